@@ -1,0 +1,59 @@
+"""stickslip: bifurcation analysis of friction-induced stick-slip in flexible rotor systems.
+
+The public API. Names are loaded on first use so that ``import stickslip`` stays fast (the
+compiled kernels and numba load only when a simulation runs).
+
+Units are SI with radians throughout: time [s], angles [rad], angular velocities [rad/s],
+torques [N m], inertias [kg m^2/rad], input voltage [V].
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+__version__ = "0.1.0"
+
+_EXPORTS: dict[str, str] = {
+    # parameters and errors
+    "Parameters": "stickslip.params",
+    "StickslipError": "stickslip.errors",
+    "InputError": "stickslip.errors",
+    "ParameterError": "stickslip.errors",
+    "DataError": "stickslip.errors",
+    "IntegrationError": "stickslip.errors",
+    "ConvergenceError": "stickslip.errors",
+    # friction laws
+    "FrictionLaw": "stickslip.friction",
+    "StribeckFriction": "stickslip.friction",
+    "AsymmetricCoulombViscousFriction": "stickslip.friction",
+    "CoulombFriction": "stickslip.friction",
+    # simulation
+    "simulate": "stickslip.simulate",
+    "Trajectory": "stickslip.simulate",
+    "Event": "stickslip.simulate",
+    "SolverOptions": "stickslip.simulate",
+}
+
+__all__ = sorted(_EXPORTS) + ["__version__"]
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
+    from .errors import (ConvergenceError, DataError, InputError, IntegrationError,
+                         ParameterError, StickslipError)
+    from .friction import (AsymmetricCoulombViscousFriction, CoulombFriction, FrictionLaw,
+                           StribeckFriction)
+    from .params import Parameters
+    from .simulate import Event, SolverOptions, Trajectory, simulate
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'stickslip' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__

@@ -1,0 +1,1 @@
+"""Compiled (numba) kernels: the hot loop and what it calls. Private; cached on disk."""

@@ -1,0 +1,157 @@
+"""The ``stickslip`` command line.
+
+Every command validates its input and turns stickslip's typed errors into one line on stderr
+with a non-zero exit code (2 for bad input, 1 for a computation that failed); set
+``STICKSLIP_DEBUG=1`` to see the traceback of an unexpected error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any, NoReturn
+
+from .errors import StickslipError
+
+Handler = Callable[[argparse.Namespace], int]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit code 2) instead of usage dumps."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _load_params(path: str | None) -> Any:
+    from .params import Parameters
+
+    return Parameters.nominal() if path is None else Parameters.from_toml(path)
+
+
+# -- simulate ------------------------------------------------------------------------------
+def _add_simulate(sub: Any) -> None:
+    p = sub.add_parser("simulate", help="simulate the set-up at a constant voltage",
+                       description="Simulate the drill-string model (exact event-driven "
+                       "stick-slip by default) and write the trajectory as CSV or a plot.")
+    p.add_argument("--u", type=_finite_float, required=True, help="input voltage [V]")
+    p.add_argument("--t-end", type=_finite_float, required=True, help="final time [s]")
+    p.add_argument("--params", metavar="FILE.toml", help="parameter file (default: Table 1)")
+    p.add_argument("--method", choices=("event", "switch", "smooth"), default="event",
+                   help="exact event-driven model (default), Leine's switch model, or smoothed")
+    p.add_argument("--eps", type=_finite_float, default=1e-3,
+                   help="band / smoothing width [rad/s] for switch and smooth (default 1e-3)")
+    p.add_argument("--rate", type=_finite_float, default=100.0,
+                   help="output sampling rate [Hz] (default 100)")
+    p.add_argument("--rtol", type=_finite_float, default=1e-8, help="relative tolerance")
+    p.add_argument("--atol", type=_finite_float, default=1e-10, help="absolute tolerance")
+    p.add_argument("--x0", type=_finite_float, nargs=3, metavar=("ALPHA", "OMEGA_U", "OMEGA_L"),
+                   help="initial twist [rad] and velocities [rad/s] (default: rest)")
+    p.add_argument("--out", metavar="traj.csv", help="write the samples as CSV")
+    p.add_argument("--plot", metavar="traj.png", help="write a figure (.png, .svg, .pdf)")
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.set_defaults(handler=_cmd_simulate)
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .simulate import simulate
+
+    params = _load_params(args.params)
+    traj = simulate(params, args.u, args.t_end, x0=args.x0, method=args.method, rtol=args.rtol,
+                    atol=args.atol, rate=args.rate, eps=args.eps)
+    if args.out:
+        traj.to_csv(args.out)
+    if args.plot:
+        traj.plot(args.plot)
+    if not args.quiet:
+        print(traj.summary())
+        for path in (args.out, args.plot):
+            if path:
+                print(f"  wrote {path}")
+    return 0
+
+
+# -- params --------------------------------------------------------------------------------
+def _add_params(sub: Any) -> None:
+    p = sub.add_parser("params", help="show or write parameter files",
+                       description="Show a parameter set or write Table 1 as a TOML file.")
+    psub = p.add_subparsers(dest="params_command", required=True, parser_class=_Parser)
+    show = psub.add_parser("show", help="print the parameters with units")
+    show.add_argument("--params", metavar="FILE.toml", help="parameter file (default: Table 1)")
+    show.set_defaults(handler=_cmd_params_show)
+    write = psub.add_parser("write", help="write a parameter file (Table 1 by default)")
+    write.add_argument("path", metavar="FILE.toml", help="file to write")
+    write.add_argument("--params", metavar="FILE.toml", help="copy (and validate) this file")
+    write.set_defaults(handler=_cmd_params_write)
+
+
+def _cmd_params_show(args: argparse.Namespace) -> int:
+    params = _load_params(args.params)
+    source = args.params or "Table 1 (nominal: 20.5 N, ondina oil 68, 25-30 degC)"
+    print(f"parameters: {source}")
+    for name, value, unit, meaning in params.table():
+        print(f"  {name:<9} = {value:>12.6g}  {unit:<11} {meaning}")
+    for disc, law in (("upper", params.upper_law), ("lower", params.lower_law)):
+        if law is not None:
+            print(f"  {disc} friction law: {law}")
+    return 0
+
+
+def _cmd_params_write(args: argparse.Namespace) -> int:
+    params = _load_params(args.params)
+    params.to_toml(args.path)
+    print(f"wrote {args.path}")
+    return 0
+
+
+# -- entry point ---------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    parser = _Parser(prog="stickslip", description="Numerical and experimental bifurcation "
+                     "analysis of friction-induced stick-slip in flexible rotor systems.")
+    parser.add_argument("--version", action="version", version=f"stickslip {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _add_simulate(sub)
+    _add_params(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 success, 2 bad input, 1 failed computation)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handler: Handler = args.handler
+    try:
+        return handler(args)
+    except StickslipError as exc:
+        print(f"stickslip {args.command}: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print(f"stickslip {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except OSError as exc:
+        print(f"stickslip {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # an unexpected failure: one line, traceback on request
+        if os.environ.get("STICKSLIP_DEBUG"):
+            raise
+        print(f"stickslip {args.command}: internal error: {type(exc).__name__}: {exc} "
+              "(set STICKSLIP_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

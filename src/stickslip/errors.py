@@ -1,0 +1,66 @@
+"""Typed errors of stickslip.
+
+Every failure a user can act on raises a subclass of :class:`StickslipError` with a message
+that names what is wrong. The command-line interface turns these into one line on stderr and
+exit code 2 (bad input) or 1 (a computation that failed); nothing below the CLI prints.
+"""
+
+from __future__ import annotations
+
+
+class StickslipError(Exception):
+    """Base class of all errors raised deliberately by stickslip."""
+
+    #: exit code the CLI uses for this kind of error
+    exit_code = 1
+
+
+class InputError(StickslipError, ValueError):
+    """An argument, option or file content that cannot be used as given."""
+
+    exit_code = 2
+
+
+class ParameterError(InputError):
+    """A physical parameter violates a rule (finite, positive, ordering, dissipativity).
+
+    Attributes
+    ----------
+    field : str
+        Name of the offending parameter.
+    value : object
+        The rejected value.
+    rule : str
+        The rule it breaks, in words.
+    """
+
+    def __init__(self, field: str, value: object, rule: str):
+        self.field = field
+        self.value = value
+        self.rule = rule
+        super().__init__(f"parameter {field} = {value!r} is invalid: {rule}")
+
+
+class DataError(InputError):
+    """A data file that is malformed or inconsistent (names the file, column and row)."""
+
+
+class IntegrationError(StickslipError, RuntimeError):
+    """The hybrid integrator could not continue (step size underflow, chattering, NaN).
+
+    Attributes
+    ----------
+    status : int
+        The integrator's status code (see :mod:`stickslip.simulate.trajectory`).
+    t : float
+        Time [s] at which integration stopped.
+    """
+
+    def __init__(self, message: str, status: int = -1, t: float = float("nan")):
+        self.status = status
+        self.t = t
+        super().__init__(message)
+
+
+class ConvergenceError(StickslipError, RuntimeError):
+    """An iterative method (Newton, root finding, continuation) did not converge."""

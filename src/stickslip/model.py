@@ -1,0 +1,87 @@
+"""The drill-string model as data: modes, system constants, and the compiled representation.
+
+States are ``x = (alpha, omega_u, omega_l)`` [rad, rad/s, rad/s] with alpha = theta_l -
+theta_u the twist of the string. Each disc is in one of three *modes*:
+
+========  ====  =================================================================
+name      code  dynamics
+========  ====  =================================================================
+slip+     +1    omega > 0, friction on the positive branch of the law
+slip-     -1    omega < 0, friction on the negative branch
+stick      0    omega = 0 held exactly; friction balances the applied torque
+========  ====  =================================================================
+
+A slipping disc whose velocity reaches zero sticks if the static interval can hold the applied
+torque (motor + string for the upper disc, string for the lower), otherwise it reverses; a
+stuck disc breaks away when the applied torque leaves the static interval. The vector fields,
+guards and transition rule themselves live in :mod:`stickslip._compiled.model`, compiled, and
+are the single source used by simulation and analysis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .params import Parameters
+
+STICK = 0
+SLIP_POS = 1
+SLIP_NEG = -1
+MODE_NAMES: dict[int, str] = {SLIP_POS: "slip+", SLIP_NEG: "slip-", STICK: "stick"}
+MODE_CODES: dict[str, int] = {name: code for code, name in MODE_NAMES.items()}
+DISC_NAMES: tuple[str, str] = ("upper", "lower")
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledModel:
+    """The arrays the compiled kernels take: ``sysp = (J_u, J_l, k_m, k_theta)`` and laws."""
+
+    sysp: NDArray[np.float64]
+    upper_kind: int
+    upper_coef: NDArray[np.float64]
+    lower_kind: int
+    lower_coef: NDArray[np.float64]
+
+    @classmethod
+    def from_params(cls, params: Parameters) -> CompiledModel:
+        upper_kind, upper_coef = params.upper_friction().compiled()
+        lower_kind, lower_coef = params.lower_friction().compiled()
+        sysp = np.array([params.J_u, params.J_l, params.k_m, params.k_theta], dtype=np.float64)
+        return cls(sysp, int(upper_kind), np.ascontiguousarray(upper_coef, dtype=np.float64),
+                   int(lower_kind), np.ascontiguousarray(lower_coef, dtype=np.float64))
+
+    def kernel_args(self) -> tuple[NDArray[np.float64], int, NDArray[np.float64], int,
+                                   NDArray[np.float64]]:
+        """``(sysp, ku, cu, kl, cl)`` in the order of the compiled signatures."""
+        return self.sysp, self.upper_kind, self.upper_coef, self.lower_kind, self.lower_coef
+
+
+def vector_field(params: Parameters, x: NDArray[np.float64], u: float,
+                 modes: tuple[int, int] | None = None) -> NDArray[np.float64]:
+    """dx/dt [rad/s, rad/s^2, rad/s^2] of the set-valued model in the given modes.
+
+    Parameters
+    ----------
+    params : Parameters
+    x : array (3,)
+        ``(alpha, omega_u, omega_l)``.
+    u : float
+        Input voltage [V].
+    modes : (mode_u, mode_l), optional
+        Default: slip in the direction of each velocity, stick where it is zero and the static
+        interval holds (the rule the simulator applies).
+    """
+    from ._compiled.hybrid import _initial_modes
+    from ._compiled.model import EVENT, rhs
+
+    model = CompiledModel.from_params(params)
+    y = np.zeros(4)
+    y[:3] = np.asarray(x, dtype=float)
+    if modes is None:
+        modes = _initial_modes(y, float(u), 2, 2, *model.kernel_args())
+    dy = np.empty(4)
+    rhs(y, modes[0], modes[1], *model.kernel_args(), float(u), EVENT, 0.0, False, dy)
+    return dy[:3]
