@@ -29,21 +29,31 @@ _EXPORTS: dict[str, str] = {
     "AsymmetricCoulombViscousFriction": "stickslip.friction",
     "CoulombFriction": "stickslip.friction",
     # simulation
-    "simulate": "stickslip.simulate",
-    "Trajectory": "stickslip.simulate",
-    "Event": "stickslip.simulate",
-    "SolverOptions": "stickslip.simulate",
+    "simulate": "stickslip.simulation",
+    "Trajectory": "stickslip.simulation",
+    "Event": "stickslip.simulation",
+    "SolverOptions": "stickslip.simulation",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
-    from .errors import (ConvergenceError, DataError, InputError, IntegrationError,
-                         ParameterError, StickslipError)
-    from .friction import (AsymmetricCoulombViscousFriction, CoulombFriction, FrictionLaw,
-                           StribeckFriction)
+    from .errors import (
+        ConvergenceError,
+        DataError,
+        InputError,
+        IntegrationError,
+        ParameterError,
+        StickslipError,
+    )
+    from .friction import (
+        AsymmetricCoulombViscousFriction,
+        CoulombFriction,
+        FrictionLaw,
+        StribeckFriction,
+    )
     from .params import Parameters
-    from .simulate import Event, SolverOptions, Trajectory, simulate
+    from .simulation import Event, SolverOptions, Trajectory, simulate
 
 
 def __getattr__(name: str) -> Any:

@@ -66,7 +66,7 @@ def _add_simulate(sub: Any) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from .simulate import simulate
+    from .simulation import simulate
 
     params = _load_params(args.params)
     traj = simulate(params, args.u, args.t_end, x0=args.x0, method=args.method, rtol=args.rtol,

@@ -51,7 +51,7 @@ class IntegrationError(StickslipError, RuntimeError):
     Attributes
     ----------
     status : int
-        The integrator's status code (see :mod:`stickslip.simulate.trajectory`).
+        The integrator's status code (see :mod:`stickslip.simulation.trajectory`).
     t : float
         Time [s] at which integration stopped.
     """

@@ -22,7 +22,7 @@ KIND_STRIBECK = 1
 _BLOCK = 6
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def branch_torque(kind, coef, v, side):
     """Torque [N m] and slope [N m s/rad] of the slip branch ``side`` (+1/-1) at v [rad/s].
 
@@ -42,15 +42,19 @@ def branch_torque(kind, coef, v, side):
         if drop == 0.0:
             return s * coulomb + viscous * v, viscous
         x = abs(v) / v_s
-        e = math.exp(-(x ** delta))
+        x_delta = x ** delta
+        e = math.exp(-x_delta)
         # d|v|/dv is +1 on the branch's own side (and at v = 0), -1 on its continuation
         own = 1.0 if v * s >= 0.0 else -1.0
-        de_dx = -delta * x ** (delta - 1.0) * e
+        if x > 0.0:
+            de_dx = -delta * (x_delta / x) * e  # x^(delta-1) without a second pow
+        else:
+            de_dx = -delta * x ** (delta - 1.0)  # 0, -1 or -inf for delta >, =, < 1
         return s * (coulomb + drop * e) + viscous * v, own * drop * de_dx / v_s + viscous
     return math.nan, math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def static_limits(kind, coef):
     """Magnitudes ``(negative, positive)`` [N m] of the static interval [-neg, pos]."""
     if kind == KIND_STRIBECK:

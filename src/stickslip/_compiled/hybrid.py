@@ -53,8 +53,10 @@ from .model import (
     applied_torques,
     guard_gradient,
     guard_value,
+    guard_values,
     mode_at_rest,
     rhs,
+    rhs_inlined,
 )
 
 # status codes
@@ -88,9 +90,19 @@ _A61, _A62, _A63 = 9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0
 _A64, _A65 = 49.0 / 176.0, -5103.0 / 18656.0
 _A71, _A73, _A74 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0
 _A75, _A76 = -2187.0 / 6784.0, 11.0 / 84.0
+_A = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [_A21, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [_A31, _A32, 0.0, 0.0, 0.0, 0.0],
+    [_A41, _A42, _A43, 0.0, 0.0, 0.0],
+    [_A51, _A52, _A53, _A54, 0.0, 0.0],
+    [_A61, _A62, _A63, _A64, _A65, 0.0],
+    [_A71, 0.0, _A73, _A74, _A75, _A76],
+])
 # error coefficients b5 - b4
 _E1, _E3, _E4 = 71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0
 _E5, _E6, _E7 = -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0
+_E = np.array([_E1, 0.0, _E3, _E4, _E5, _E6, _E7])
 # dense output (Shampine 1986, in Hairer's DOPRI5 form)
 _D1 = -12715105075.0 / 11282082432.0
 _D3 = 87487479700.0 / 32700410799.0
@@ -100,13 +112,13 @@ _D6 = -1453857185.0 / 822651844.0
 _D7 = 69997945.0 / 29380423.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def input_at(t, u_times, u_values, segment):
     """Input voltage [V] at time t [s], known to lie in zero-order-hold segment ``segment``."""
     return u_values[segment]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def dp5_step(y, h, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl, method, width, with_var,
              rtol, atol, y_new, y_tmp):
     """One Dormand-Prince step of length h from y (``K[0] = f(y)`` on entry).
@@ -114,37 +126,28 @@ def dp5_step(y, h, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl, method, 
     Fills ``K[1:7]`` (``K[6] = f(y_new)``, first-same-as-last) and ``y_new``; returns the
     RMS error norm of the four states (<= 1 means acceptable).
     """
+    for s in range(1, 7):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _A[s, j] * K[j, i]
+            y_tmp[i] = y[i] + h * acc
+        # one call site, so the inlined vector field is compiled once
+        rhs_inlined(y_tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[s], method, width,
+                    with_var, K[s])
     for i in range(n):
-        y_tmp[i] = y[i] + h * _A21 * K[0, i]
-    rhs(y_tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[1], method, width, with_var, K[1])
-    for i in range(n):
-        y_tmp[i] = y[i] + h * (_A31 * K[0, i] + _A32 * K[1, i])
-    rhs(y_tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[2], method, width, with_var, K[2])
-    for i in range(n):
-        y_tmp[i] = y[i] + h * (_A41 * K[0, i] + _A42 * K[1, i] + _A43 * K[2, i])
-    rhs(y_tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[3], method, width, with_var, K[3])
-    for i in range(n):
-        y_tmp[i] = y[i] + h * (_A51 * K[0, i] + _A52 * K[1, i] + _A53 * K[2, i]
-                               + _A54 * K[3, i])
-    rhs(y_tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[4], method, width, with_var, K[4])
-    for i in range(n):
-        y_tmp[i] = y[i] + h * (_A61 * K[0, i] + _A62 * K[1, i] + _A63 * K[2, i]
-                               + _A64 * K[3, i] + _A65 * K[4, i])
-    rhs(y_tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[5], method, width, with_var, K[5])
-    for i in range(n):
-        y_new[i] = y[i] + h * (_A71 * K[0, i] + _A73 * K[2, i] + _A74 * K[3, i]
-                               + _A75 * K[4, i] + _A76 * K[5, i])
-    rhs(y_new, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[6], method, width, with_var, K[6])
+        y_new[i] = y_tmp[i]  # the last stage is evaluated at the 5th-order solution (FSAL)
     acc = 0.0
     for i in range(N_STATE):
-        e = h * (_E1 * K[0, i] + _E3 * K[2, i] + _E4 * K[3, i] + _E5 * K[4, i]
-                 + _E6 * K[5, i] + _E7 * K[6, i])
+        e = 0.0
+        for j in range(7):
+            e += _E[j] * K[j, i]
         scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
-        acc += (e / scale) ** 2
+        acc += (h * e / scale) ** 2
     return math.sqrt(acc / N_STATE)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def dense_coefficients(y, y_new, K, h, n, rc):
     """Coefficients ``rc`` (5 x n) of the order-4 continuous extension of the last step."""
     for i in range(n):
@@ -158,7 +161,7 @@ def dense_coefficients(y, y_new, K, h, n, rc):
                         + _D6 * K[5, i] + _D7 * K[6, i])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def dense_eval(rc, theta, n, out):
     """Dense output at fraction ``theta`` in [0, 1] of the step into ``out[:n]``."""
     t1 = 1.0 - theta
@@ -167,7 +170,7 @@ def dense_eval(rc, theta, n, out):
                                                                          + t1 * rc[4, i])))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times, u_values,
                     segment, tmp):
     dense_eval(rc, theta, N_STATE, tmp)
@@ -175,7 +178,7 @@ def _guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_
     return guard_value(k, tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _locate_on_dense(k, g_start, g_end, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times,
                      u_values, segment, tmp):
     """Fraction of the step at which guard k first crosses zero (-1.0 if it does not)."""
@@ -303,7 +306,7 @@ def _initial_step(y, f, h_max, rtol, atol, n, mode_u, mode_l, sysp, ku, cu, kl, 
     return min(100.0 * h0, h1, h_max)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _stage_inputs(t, h, u_times, u_values, segment, u_stage):
     """Input at the seven stage times of a step of length h from t (stage 7 = end)."""
     u_stage[0] = input_at(t, u_times, u_values, segment)
@@ -332,7 +335,7 @@ def _push_event(ev_t, ev_info, n_ev, t, disc, mode_from, mode_to):
     return ev_t, ev_info, n_ev + 1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _write_outputs(t_out, i_out, t, t_stop, h, y, y_new, K, n, rc, mode_u, mode_l, y_out,
                    modes_out, tmp):
     """Dense output of the step [t, t + h] at every output time up to t_stop; new i_out."""
@@ -500,8 +503,7 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
                       method, width, with_var, y_tmp, y_new)
     counters[C_RHS] += 2
     if method == EVENT:
-        for k in range(4):
-            g_start[k] = guard_value(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
+        guard_values(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, g_start)
 
     status = OK
     zeno = 0
@@ -543,11 +545,8 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
         k_event = -1
         theta_event = 2.0
         if method == EVENT:
-            crossed = False
-            for k in range(4):
-                g_end[k] = guard_value(k, y_new, mode_u, mode_l, sysp, ku, cu, kl, cl,
-                                       u_stage[6])
-                crossed = crossed or g_end[k] < 0.0
+            guard_values(y_new, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[6], g_end)
+            crossed = g_end[0] < 0.0 or g_end[1] < 0.0 or g_end[2] < 0.0 or g_end[3] < 0.0
             if crossed:
                 dense_coefficients(y, y_new, K, h, n, rc)
                 for k in range(4):
@@ -592,8 +591,7 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
                 break
             rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, K[0])
             counters[C_RHS] += 1
-            for k in range(4):
-                g_start[k] = guard_value(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
+            guard_values(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, g_start)
             # the vector field changed: choose the next step afresh rather than reusing h
             h = _initial_step(y, K[0], min(h_wanted, h_max), rtol, atol, n, mode_u, mode_l,
                               sysp, ku, cu, kl, cl, u, method, width, with_var, y_tmp, y_new)
@@ -627,8 +625,7 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
                     mode_l = mode_at_rest(t_l, kl, cl)
                     ev_t, ev_info, n_ev = _push_event(ev_t, ev_info, n_ev, t, 1, STICK, mode_l)
                     counters[C_EVENTS] += 1
-                for k in range(4):
-                    g_start[k] = guard_value(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
+                guard_values(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, g_start)
             rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, K[0])
             counters[C_RHS] += 1
         h = h_next

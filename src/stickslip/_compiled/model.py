@@ -36,7 +36,7 @@ N_STATE = 4  # alpha, omega_u, omega_l, theta_u
 N_VAR = 12  # 3 x 4 sensitivity matrix
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def disc_acceleration(method, mode, kind, coef, omega, T_applied, J, width):
     """Angular acceleration of one disc [rad/s^2] and its partial derivatives.
 
@@ -85,7 +85,7 @@ def disc_acceleration(method, mode, kind, coef, omega, T_applied, J, width):
     return (T_applied - torque) / J, -slope / J, 1.0 / J
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def applied_torques(sysp, alpha, u):
     """Non-friction torques [N m] on the upper and lower disc at twist alpha, input u."""
     k_m = sysp[2]
@@ -124,6 +124,12 @@ def rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, dy)
             dy[8 + j] = a10 * x0 + dacc_u_dw * x1
             dy[12 + j] = a20 * x0 + dacc_l_dw * x2
         dy[8 + 3] += k_m * dacc_u_dT
+
+
+# The same vector field inlined at numba-IR level into the Runge-Kutta step: calls across
+# compiled functions pay atomic reference counting on every array argument, which dominated
+# the run time; inlining it everywhere instead made compilation minutes long.
+rhs_inlined = njit(cache=True, inline="always")(rhs.py_func)
 
 
 @njit(cache=True)
@@ -184,3 +190,13 @@ def mode_at_rest(t_applied, kind, coef):
     if t_applied < -neg:
         return SLIP_NEG
     return STICK
+
+
+@njit(cache=True, _nrt=False)
+def guard_values(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, out):
+    """All four guards (see :func:`guard_value`) into ``out`` in one call."""
+    for k in range(4):
+        out[k] = _guard_value_inlined(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
+
+
+_guard_value_inlined = njit(cache=True, inline="always")(guard_value.py_func)

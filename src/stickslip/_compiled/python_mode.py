@@ -19,7 +19,7 @@ from typing import Any
 from numba.core.registry import CPUDispatcher
 
 
-def python_version(kernel: CPUDispatcher, overrides: Mapping[str, Callable[..., Any]]
+def python_version(kernel: Any, overrides: Mapping[str, Callable[..., Any]]
                    ) -> Callable[..., Any]:
     """A pure-Python copy of ``kernel`` in which the global names in ``overrides`` are replaced.
 

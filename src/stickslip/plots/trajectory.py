@@ -10,7 +10,7 @@ import numpy as np
 from ._common import new_figure, save_figure
 
 if TYPE_CHECKING:
-    from ..simulate.trajectory import Trajectory
+    from ..simulation.trajectory import Trajectory
 
 
 def plot_trajectory(traj: Trajectory, path: str | Path | None = None) -> Any:

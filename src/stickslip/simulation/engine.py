@@ -120,7 +120,7 @@ def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: fl
         Physical parameters (and friction laws).
     u : float, (t_k, u_k) samples, or callable
         Input voltage [V]: constant, zero-order-hold samples, or u(t) (see
-        :mod:`stickslip.simulate.inputs`).
+        :mod:`stickslip.simulation.inputs`).
     t_end : float
         Final time [s], > t0.
     x0 : array (3,), optional
@@ -131,7 +131,7 @@ def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: fl
         Initial time [s].
     method : {"event", "switch", "smooth"}
         Exact event-driven set-valued model (default), Leine's switch model, or the smoothed
-        model; see :mod:`stickslip.simulate.engine`.
+        model; see :mod:`stickslip.simulation.engine`.
     rtol, atol : float
         Local error tolerances.
     rate : float or None

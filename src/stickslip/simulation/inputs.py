@@ -51,8 +51,9 @@ class InputSignal:
     def value(self, t: Any) -> NDArray[np.float64]:
         """u(t) [V] at times ``t`` [s] (vectorised)."""
         t_arr = np.asarray(t, dtype=float)
-        if self.func is not None:
-            return np.vectorize(lambda s: _checked_call(self.func, s), otypes=[float])(t_arr)
+        func = self.func
+        if func is not None:
+            return np.vectorize(lambda s: _checked_call(func, s), otypes=[float])(t_arr)
         index = np.searchsorted(self.times, t_arr, side="right") - 1
         return self.values[np.clip(index, 0, self.values.shape[0] - 1)]
 
@@ -84,15 +85,19 @@ def as_input(u: Any, t0: float = 0.0) -> InputSignal:
         if not math.isfinite(value):
             raise InputError(f"input voltage u = {value!r} must be finite")
         return InputSignal(np.array([t0]), np.array([value]))
-    if isinstance(u, tuple) and len(u) == 2:
-        times = np.asarray(u[0], dtype=float)
-        values = np.asarray(u[1], dtype=float)
-    else:
-        arr = np.asarray(u, dtype=float)
-        if arr.ndim != 2 or arr.shape[1] != 2:
-            raise InputError("input u must be a number, a callable u(t), or samples (t_k, u_k) "
-                             f"(a pair of arrays or an (n, 2) array); got shape {arr.shape}")
-        times, values = arr[:, 0], arr[:, 1]
+    expected = ("input u must be a number, a callable u(t), or samples (t_k, u_k) (a pair of "
+                "arrays or an (n, 2) array)")
+    try:
+        if isinstance(u, tuple) and len(u) == 2:
+            times = np.asarray(u[0], dtype=float)
+            values = np.asarray(u[1], dtype=float)
+        else:
+            arr = np.asarray(u, dtype=float)
+            if arr.ndim != 2 or arr.shape[1] != 2:
+                raise InputError(f"{expected}; got shape {arr.shape}")
+            times, values = arr[:, 0], arr[:, 1]
+    except (TypeError, ValueError):
+        raise InputError(f"{expected}; got {u!r}") from None
     if times.ndim != 1 or values.ndim != 1 or times.shape != values.shape or times.size == 0:
         raise InputError("input samples (t_k, u_k) must be two 1-D arrays of equal, non-zero "
                          f"length; got shapes {times.shape} and {values.shape}")

@@ -1,0 +1,13 @@
+"""Shared fixtures. Reference values carry their provenance where they are defined."""
+
+from __future__ import annotations
+
+import pytest
+
+from stickslip import Parameters
+
+
+@pytest.fixture(scope="session")
+def nominal() -> Parameters:
+    """Table 1 of the paper (see reference/model.md)."""
+    return Parameters.nominal()

@@ -1,0 +1,69 @@
+"""The command line: outputs, one-line errors, exit codes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from stickslip.cli import main
+
+
+def test_simulate_writes_csv_and_plot(tmp_path, capsys):
+    out = tmp_path / "traj.csv"
+    plot = tmp_path / "traj.png"
+    code = main(["simulate", "--u", "1.0", "--t-end", "30", "--out", str(out), "--plot",
+                 str(plot)])
+    assert code == 0
+    assert "integration reached t_end" in capsys.readouterr().out
+    frame = pd.read_csv(out, comment="#")
+    assert frame["t"].iloc[-1] == 30.0 and plot.stat().st_size > 0
+
+
+def test_params_write_and_show(tmp_path, capsys):
+    path = tmp_path / "nominal.toml"
+    assert main(["params", "write", str(path)]) == 0
+    assert main(["params", "show", "--params", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "k_theta" in out and "0.0775" in out and "N m/rad" in out
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["simulate", "--u", "nan", "--t-end", "3"], "not a finite number"),
+    (["simulate", "--u", "1", "--t-end", "-3"], "t_end"),
+    (["simulate", "--u", "1", "--t-end", "3", "--method", "rk4"], "invalid choice"),
+    (["simulate", "--u", "1", "--t-end", "3", "--params", "/nonexistent.toml"], "cannot read"),
+    (["simulate", "--t-end", "3"], "--u"),
+])
+def test_bad_input_one_line_exit_2(argv, match, capsys):
+    code = _run(argv)
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert len(err.splitlines()) == 1 and match in err and "Traceback" not in err
+
+
+def test_invalid_parameter_file_names_field(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    assert main(["params", "write", str(path)]) == 0
+    path.write_text(path.read_text().replace("k_theta = 0.0775", "k_theta = -0.0775"))
+    code = main(["params", "show", "--params", str(path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "k_theta" in err and "-0.0775" in err
+
+
+def test_console_script_no_traceback(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("J_u = 'heavy'\n")
+    proc = subprocess.run([sys.executable, "-m", "stickslip.cli", "params", "show", "--params",
+                           str(bad)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
+
+
+def _run(argv):
+    try:
+        return main(argv)
+    except SystemExit as exc:  # argparse errors exit directly with code 2
+        return exc.code
