@@ -16,13 +16,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from . import inlined, kernel
 
 KIND_STRIBECK = 1
 _BLOCK = 6
 
 
-@njit(cache=True, inline="always")
+@inlined
 def branch_torque(kind, coef, v, side):
     """Torque [N m] and slope [N m s/rad] of the slip branch ``side`` (+1/-1) at v [rad/s].
 
@@ -54,7 +55,7 @@ def branch_torque(kind, coef, v, side):
     return math.nan, math.nan
 
 
-@njit(cache=True, inline="always")
+@inlined
 def static_limits(kind, coef):
     """Magnitudes ``(negative, positive)`` [N m] of the static interval [-neg, pos]."""
     if kind == KIND_STRIBECK:
@@ -62,7 +63,7 @@ def static_limits(kind, coef):
     return math.nan, math.nan
 
 
-@njit(cache=True)
+@kernel
 def branch_torque_array(kind, coef, v, side):
     """:func:`branch_torque` over an array of velocities; returns (torque, slope) arrays."""
     torque = np.empty(v.shape[0])

@@ -43,8 +43,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from . import inlined, kernel, leaf
 from .model import (
     EVENT,
     N_STATE,
@@ -112,13 +112,13 @@ _D6 = -1453857185.0 / 822651844.0
 _D7 = 69997945.0 / 29380423.0
 
 
-@njit(cache=True, inline="always")
+@inlined
 def input_at(t, u_times, u_values, segment):
     """Input voltage [V] at time t [s], known to lie in zero-order-hold segment ``segment``."""
     return u_values[segment]
 
 
-@njit(cache=True, _nrt=False)
+@leaf
 def dp5_step(y, h, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl, method, width, with_var,
              rtol, atol, y_new, y_tmp):
     """One Dormand-Prince step of length h from y (``K[0] = f(y)`` on entry).
@@ -147,7 +147,7 @@ def dp5_step(y, h, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl, method, 
     return math.sqrt(acc / N_STATE)
 
 
-@njit(cache=True, _nrt=False)
+@leaf
 def dense_coefficients(y, y_new, K, h, n, rc):
     """Coefficients ``rc`` (5 x n) of the order-4 continuous extension of the last step."""
     for i in range(n):
@@ -161,7 +161,7 @@ def dense_coefficients(y, y_new, K, h, n, rc):
                         + _D6 * K[5, i] + _D7 * K[6, i])
 
 
-@njit(cache=True, _nrt=False)
+@leaf
 def dense_eval(rc, theta, n, out):
     """Dense output at fraction ``theta`` in [0, 1] of the step into ``out[:n]``."""
     t1 = 1.0 - theta
@@ -170,7 +170,7 @@ def dense_eval(rc, theta, n, out):
                                                                          + t1 * rc[4, i])))
 
 
-@njit(cache=True, _nrt=False)
+@leaf
 def _guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times, u_values,
                     segment, tmp):
     dense_eval(rc, theta, N_STATE, tmp)
@@ -178,7 +178,7 @@ def _guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_
     return guard_value(k, tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
 
 
-@njit(cache=True, _nrt=False)
+@leaf
 def _locate_on_dense(k, g_start, g_end, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times,
                      u_values, segment, tmp):
     """Fraction of the step at which guard k first crosses zero (-1.0 if it does not)."""
@@ -235,7 +235,7 @@ def _locate_on_dense(k, g_start, g_end, rc, t, h, mode_u, mode_l, sysp, ku, cu, 
     return b
 
 
-@njit(cache=True)
+@kernel
 def _apply_transition(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var,
                       f_minus, f_plus, grad):
     """Mode change through guard k at state y; returns the new (mode_u, mode_l).
@@ -277,7 +277,7 @@ def _apply_transition(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, wid
     return new_u, new_l
 
 
-@njit(cache=True)
+@kernel
 def _initial_step(y, f, h_max, rtol, atol, n, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method,
                   width, with_var, y_tmp, f_tmp):
     """Starting step size (Hairer, Norsett & Wanner, sec. II.4)."""
@@ -306,7 +306,7 @@ def _initial_step(y, f, h_max, rtol, atol, n, mode_u, mode_l, sysp, ku, cu, kl, 
     return min(100.0 * h0, h1, h_max)
 
 
-@njit(cache=True, _nrt=False)
+@leaf
 def _stage_inputs(t, h, u_times, u_values, segment, u_stage):
     """Input at the seven stage times of a step of length h from t (stage 7 = end)."""
     u_stage[0] = input_at(t, u_times, u_values, segment)
@@ -318,7 +318,7 @@ def _stage_inputs(t, h, u_times, u_values, segment, u_stage):
     u_stage[6] = u_stage[5]
 
 
-@njit(cache=True)
+@kernel
 def _push_event(ev_t, ev_info, n_ev, t, disc, mode_from, mode_to):
     """Append an event, growing the arrays by doubling; returns (ev_t, ev_info, n_ev)."""
     if n_ev == ev_t.shape[0]:
@@ -335,7 +335,7 @@ def _push_event(ev_t, ev_info, n_ev, t, disc, mode_from, mode_to):
     return ev_t, ev_info, n_ev + 1
 
 
-@njit(cache=True, _nrt=False)
+@leaf
 def _write_outputs(t_out, i_out, t, t_stop, h, y, y_new, K, n, rc, mode_u, mode_l, y_out,
                    modes_out, tmp):
     """Dense output of the step [t, t + h] at every output time up to t_stop; new i_out."""
@@ -353,7 +353,7 @@ def _write_outputs(t_out, i_out, t, t_stop, h, y, y_new, K, n, rc, mode_u, mode_
     return i_out
 
 
-@njit(cache=True)
+@kernel
 def _event_step(k, t, y, h_full, theta, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl,
                 u_times, u_values, segment, method, width, with_var, rtol, atol, y_new, y_tmp,
                 grad, counters):
@@ -387,7 +387,7 @@ def _event_step(k, t, y, h_full, theta, K, u_stage, n, mode_u, mode_l, sysp, ku,
     return h_e
 
 
-@njit(cache=True)
+@kernel
 def _initial_modes(y, u, mode0_u, mode0_l, sysp, ku, cu, kl, cl):
     """Modes at the start: given ones, or inferred (2) from the velocities and stick rule."""
     t_u, t_l = applied_torques(sysp, y[0], u)
@@ -406,7 +406,7 @@ def _initial_modes(y, u, mode0_u, mode0_l, sysp, ku, cu, kl, cl):
     return mode_u, mode_l
 
 
-@njit(cache=True)
+@kernel
 def _zero_stuck_rows(y, mode_u, mode_l, with_var):
     """Hold a stuck disc's velocity (and its sensitivity row) at exactly zero."""
     for disc in range(2):
@@ -417,7 +417,7 @@ def _zero_stuck_rows(y, mode_u, mode_l, with_var):
                     y[4 + 4 * (1 + disc) + j] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_values, t_out,
               rtol, atol, h_max, max_steps, method, width, with_var):
     """Integrate the drill-string model from ``(t0, y0)`` to ``t_end``.

@@ -20,8 +20,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from . import inlined, kernel, leaf
 from .friction import branch_torque, static_limits
 
 EVENT = 0
@@ -36,7 +35,7 @@ N_STATE = 4  # alpha, omega_u, omega_l, theta_u
 N_VAR = 12  # 3 x 4 sensitivity matrix
 
 
-@njit(cache=True, inline="always")
+@inlined
 def disc_acceleration(method, mode, kind, coef, omega, T_applied, J, width):
     """Angular acceleration of one disc [rad/s^2] and its partial derivatives.
 
@@ -85,7 +84,7 @@ def disc_acceleration(method, mode, kind, coef, omega, T_applied, J, width):
     return (T_applied - torque) / J, -slope / J, 1.0 / J
 
 
-@njit(cache=True, inline="always")
+@inlined
 def applied_torques(sysp, alpha, u):
     """Non-friction torques [N m] on the upper and lower disc at twist alpha, input u."""
     k_m = sysp[2]
@@ -93,7 +92,7 @@ def applied_torques(sysp, alpha, u):
     return k_m * u + k_theta * alpha, -k_theta * alpha
 
 
-@njit(cache=True)
+@kernel
 def rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, dy):
     """Right-hand side ``dy = f(y)`` of the state (and sensitivities if ``with_var``)."""
     J_u = sysp[0]
@@ -129,10 +128,10 @@ def rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, dy)
 # The same vector field inlined at numba-IR level into the Runge-Kutta step: calls across
 # compiled functions pay atomic reference counting on every array argument, which dominated
 # the run time; inlining it everywhere instead made compilation minutes long.
-rhs_inlined = njit(cache=True, inline="always")(rhs.py_func)
+rhs_inlined = inlined(rhs.py_func)
 
 
-@njit(cache=True)
+@kernel
 def guard_value(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u):
     """Guard ``k`` (0..3) of the event-driven model; a mode ends when its guard turns < 0.
 
@@ -159,7 +158,7 @@ def guard_value(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u):
     return t_app + neg
 
 
-@njit(cache=True)
+@kernel
 def guard_gradient(k, mode_u, mode_l, sysp, grad):
     """Gradient of guard ``k`` w.r.t. (alpha, omega_u, omega_l) into ``grad``; returns dg/du."""
     k_m = sysp[2]
@@ -181,7 +180,7 @@ def guard_gradient(k, mode_u, mode_l, sysp, grad):
     return 0.0
 
 
-@njit(cache=True)
+@kernel
 def mode_at_rest(t_applied, kind, coef):
     """Mode of a disc at zero velocity: stick if the static interval can hold t_applied."""
     neg, pos = static_limits(kind, coef)
@@ -192,11 +191,11 @@ def mode_at_rest(t_applied, kind, coef):
     return STICK
 
 
-@njit(cache=True, _nrt=False)
+@leaf
 def guard_values(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, out):
     """All four guards (see :func:`guard_value`) into ``out`` in one call."""
     for k in range(4):
         out[k] = _guard_value_inlined(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
 
 
-_guard_value_inlined = njit(cache=True, inline="always")(guard_value.py_func)
+_guard_value_inlined = inlined(guard_value.py_func)
