@@ -73,3 +73,29 @@ def test_stuck_disc_velocity_is_exactly_zero(nominal):
     traj = simulate(nominal, 1.0, 60.0)
     assert np.all(traj.omega_l[traj.mode_l == 0] == 0.0)
     assert np.all(traj.omega_l[traj.mode_l == 1] > 0.0)
+
+
+def test_energy_balance_with_input_steps_upper_stick_and_reversals(nominal):
+    """The same balance through every kind of transition: a zero-order-hold input that stops
+    the upper disc (0.05 V), restarts it, reverses it (-0.8 V) and lets it come to rest. The
+    input power k_m u omega_u is integrated per constant-input segment, so that the jumps of u
+    at the breakpoints are not smeared by the quadrature. Trapezoid rule at 8 kHz: its error is
+    about 1.4e-9 of the friction work here (16 times larger at 2 kHz, as h^2 predicts)."""
+    p = nominal
+    times = np.array([0.0, 20.0, 40.0, 60.0, 80.0])
+    volts = np.array([1.0, 0.05, 1.2, -0.8, 0.0])
+    traj = simulate(p, (times, volts), 100.0, rtol=1e-11, atol=1e-13, rate=8000)
+    kinds = {(e.disc, e.from_mode, e.to_mode) for e in traj.events}
+    assert {("upper", "slip+", "stick"), ("upper", "stick", "slip+"),
+            ("upper", "slip+", "slip-"), ("lower", "stick", "slip-")} <= kinds
+    bounds = np.append(times, 100.0)
+    work_in = 0.0
+    for u_k, a, b in zip(volts, bounds[:-1], bounds[1:], strict=True):
+        inside = (traj.t >= a) & (traj.t <= b)
+        work_in += trapezoid(p.k_m * u_k * traj.omega_u[inside], traj.t[inside])
+    work_friction = trapezoid(_friction_power(p.upper_friction(), traj.omega_u)
+                              + _friction_power(p.lower_friction(), traj.omega_l), traj.t)
+    energy = (0.5 * p.J_u * traj.omega_u ** 2 + 0.5 * p.J_l * traj.omega_l ** 2
+              + 0.5 * p.k_theta * traj.alpha ** 2)
+    imbalance = work_in - work_friction - (energy[-1] - energy[0])
+    assert abs(imbalance) < 1e-8 * work_friction
