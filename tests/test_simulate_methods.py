@@ -53,6 +53,15 @@ def _friction_power(law, omega):
     return power
 
 
+def _energy_imbalance(p, traj, work_in):
+    """Input work minus friction work minus the change of stored energy; and the friction work."""
+    work_friction = trapezoid(_friction_power(p.upper_friction(), traj.omega_u)
+                              + _friction_power(p.lower_friction(), traj.omega_l), traj.t)
+    energy = (0.5 * p.J_u * traj.omega_u ** 2 + 0.5 * p.J_l * traj.omega_l ** 2
+              + 0.5 * p.k_theta * traj.alpha ** 2)
+    return work_in - work_friction - (energy[-1] - energy[0]), work_friction
+
+
 def test_energy_balance_over_many_stick_slip_cycles(nominal):
     """Input work = friction work + change of kinetic and elastic energy (from eqs. (1)):
     dE/dt = k_m u omega_u - T_fu omega_u - T_fl omega_l, E = J_u w_u^2/2 + J_l w_l^2/2 +
@@ -61,11 +70,7 @@ def test_energy_balance_over_many_stick_slip_cycles(nominal):
     traj = simulate(p, 1.0, 200.0, rtol=1e-11, atol=1e-13, rate=2000)
     assert traj.event_times("lower", "stick").size >= 25  # many stick-slip cycles
     work_in = trapezoid(p.k_m * traj.u * traj.omega_u, traj.t)
-    work_friction = trapezoid(_friction_power(p.upper_friction(), traj.omega_u)
-                              + _friction_power(p.lower_friction(), traj.omega_l), traj.t)
-    energy = (0.5 * p.J_u * traj.omega_u ** 2 + 0.5 * p.J_l * traj.omega_l ** 2
-              + 0.5 * p.k_theta * traj.alpha ** 2)
-    imbalance = work_in - work_friction - (energy[-1] - energy[0])
+    imbalance, _ = _energy_imbalance(p, traj, work_in)
     assert abs(imbalance) < 1e-8 * work_in
 
 
@@ -93,9 +98,5 @@ def test_energy_balance_with_input_steps_upper_stick_and_reversals(nominal):
     for u_k, a, b in zip(volts, bounds[:-1], bounds[1:], strict=True):
         inside = (traj.t >= a) & (traj.t <= b)
         work_in += trapezoid(p.k_m * u_k * traj.omega_u[inside], traj.t[inside])
-    work_friction = trapezoid(_friction_power(p.upper_friction(), traj.omega_u)
-                              + _friction_power(p.lower_friction(), traj.omega_l), traj.t)
-    energy = (0.5 * p.J_u * traj.omega_u ** 2 + 0.5 * p.J_l * traj.omega_l ** 2
-              + 0.5 * p.k_theta * traj.alpha ** 2)
-    imbalance = work_in - work_friction - (energy[-1] - energy[0])
+    imbalance, work_friction = _energy_imbalance(p, traj, work_in)
     assert abs(imbalance) < 1e-8 * work_friction

@@ -387,23 +387,22 @@ def _event_step(k, t, y, h_full, theta, K, u_stage, n, mode_u, mode_l, sysp, ku,
     return h_e
 
 
+@inlined
+def _inferred_mode(given, omega, t_applied, kind, coef):
+    """A given mode, or (given == 2) slip in the direction of omega, or the rest rule."""
+    if given != 2:
+        return given
+    if omega != 0.0:
+        return 1 if omega > 0.0 else -1
+    return mode_at_rest(t_applied, kind, coef)
+
+
 @kernel
 def _initial_modes(y, u, mode0_u, mode0_l, sysp, ku, cu, kl, cl):
     """Modes at the start: given ones, or inferred (2) from the velocities and stick rule."""
     t_u, t_l = applied_torques(sysp, y[0], u)
-    if mode0_u != 2:
-        mode_u = mode0_u
-    elif y[1] != 0.0:
-        mode_u = 1 if y[1] > 0.0 else -1
-    else:
-        mode_u = mode_at_rest(t_u, ku, cu)
-    if mode0_l != 2:
-        mode_l = mode0_l
-    elif y[2] != 0.0:
-        mode_l = 1 if y[2] > 0.0 else -1
-    else:
-        mode_l = mode_at_rest(t_l, kl, cl)
-    return mode_u, mode_l
+    return (_inferred_mode(mode0_u, y[1], t_u, ku, cu),
+            _inferred_mode(mode0_l, y[2], t_l, kl, cl))
 
 
 @kernel
