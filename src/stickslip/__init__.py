@@ -33,11 +33,24 @@ _EXPORTS: dict[str, str] = {
     "Trajectory": "stickslip.simulation",
     "Event": "stickslip.simulation",
     "SolverOptions": "stickslip.simulation",
+    # equilibria
+    "equilibria": "stickslip.analysis.equilibria",
+    "EquilibriumResult": "stickslip.analysis.equilibria",
+    "Equilibrium": "stickslip.analysis.equilibria",
+    "EquilibriumSet": "stickslip.analysis.equilibria",
+    "equilibrium_branch": "stickslip.analysis.equilibrium_branch",
+    "EquilibriumBranch": "stickslip.analysis.equilibrium_branch",
+    "HopfPoint": "stickslip.analysis.hopf",
+    "SpecialPoint": "stickslip.analysis.special_points",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
+    from .analysis.equilibria import Equilibrium, EquilibriumResult, EquilibriumSet, equilibria
+    from .analysis.equilibrium_branch import EquilibriumBranch, equilibrium_branch
+    from .analysis.hopf import HopfPoint
+    from .analysis.special_points import SpecialPoint
     from .errors import (
         ConvergenceError,
         DataError,

@@ -116,6 +116,35 @@ def _cmd_params_write(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- equilibria ----------------------------------------------------------------------------
+def _add_equilibria(sub: Any) -> None:
+    p = sub.add_parser("equilibria", help="equilibria, their stability and Hopf points",
+                       description="The equilibrium branch (equilibrium set and isolated "
+                       "equilibria) over a voltage range, with the sticking threshold, the "
+                       "interval of unstable equilibria and the Hopf points.")
+    p.add_argument("--params", metavar="FILE.toml", help="parameter file (default: Table 1)")
+    p.add_argument("--u-min", type=_finite_float, default=0.0, help="lowest voltage [V]")
+    p.add_argument("--u-max", type=_finite_float, default=5.0, help="highest voltage [V]")
+    p.add_argument("--points", type=int, default=400, help="samples along the branch")
+    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write a figure (.png, .svg, .pdf)")
+    p.set_defaults(handler=_cmd_equilibria)
+
+
+def _cmd_equilibria(args: argparse.Namespace) -> int:
+    from .analysis.equilibrium_branch import equilibrium_branch
+
+    branch = equilibrium_branch(_load_params(args.params), args.u_min, args.u_max,
+                                n_points=args.points)
+    if args.json:
+        branch.to_json(args.json)
+    else:
+        print(branch.summary())
+    if args.plot:
+        branch.plot(args.plot)
+    return 0
+
+
 # -- entry point ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
@@ -126,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _add_simulate(sub)
     _add_params(sub)
+    _add_equilibria(sub)
     return parser
 
 

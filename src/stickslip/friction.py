@@ -119,6 +119,34 @@ class FrictionLaw(ABC):
         """dT_f/dv [N m s/rad] for v != 0 (NaN at v == 0)."""
         return self._by_sign(v, 1)
 
+    def higher_derivatives(self, v: float) -> tuple[float, float]:
+        """Second and third derivatives of T_f at v != 0 [N m s^2/rad^2, N m s^3/rad^3].
+
+        Richardson-extrapolated central differences of the analytic slope (error of order
+        h^4 with h = 1e-3 max(|v|, 1e-3)); used by the normal-form (Lyapunov) coefficients.
+        Laws with closed-form derivatives may override this.
+        """
+        v = float(v)
+        if v == 0.0:
+            raise InputError("friction derivatives are defined for v != 0 only")
+        side = 1 if v > 0 else -1
+        h = 1e-3 * max(abs(v), 1e-3)
+        h = min(h, 0.5 * abs(v))  # stay on the branch of v
+
+        def slope_at(w: float) -> float:
+            from ._compiled.friction import branch_torque_array
+
+            kind, coef = self.compiled()
+            return float(branch_torque_array(kind, coef, np.array([w]), side)[1][0])
+
+        def central(step: float) -> tuple[float, float]:
+            s_plus, s_0, s_minus = slope_at(v + step), slope_at(v), slope_at(v - step)
+            return (s_plus - s_minus) / (2 * step), (s_plus - 2 * s_0 + s_minus) / step ** 2
+
+        d2_h, d3_h = central(h)
+        d2_h2, d3_h2 = central(h / 2)
+        return (4 * d2_h2 - d2_h) / 3, (4 * d3_h2 - d3_h) / 3
+
     def kinetic_limits(self) -> tuple[float, float]:
         """Slip torques at v -> 0- and v -> 0+ [N m]."""
         return float(self.branch_torque(0.0, -1)), float(self.branch_torque(0.0, 1))

@@ -1,0 +1,2 @@
+"""Analysis of the model: equilibria and their stability, Hopf points, periodic orbits,
+continuation and bifurcation diagrams."""

@@ -1,0 +1,310 @@
+"""Equilibria of the set-valued drill-string model and their local stability.
+
+Two kinds of equilibria exist (Mihajlovic et al., section 4; Mihajlovic, PhD thesis 2005):
+
+* the **equilibrium set**: both discs at rest, the twist alpha anywhere in the interval where
+  both static frictions hold: ``k_m u + k_theta alpha`` in the upper static interval and
+  ``-k_theta alpha`` in the lower one. It is non-empty for u between the two *sticking
+  thresholds* ``-(|T_lo,u| + |T_lo,l|)/k_m`` and ``(T_hi,u + T_hi,l)/k_m`` and condenses to a
+  point (the paper's point A) at the positive threshold;
+* **isolated equilibria** with both discs turning at the same speed omega_u = omega_l = omega
+  != 0 and alpha = -T_fl(omega)/k_theta, where ``k_m u = T_fu(omega) + T_fl(omega)``. The
+  friction curve need not be monotone, so all roots are found (bracketed on a dense grid, then
+  Brent's method to rounding).
+
+Isolated equilibria lie in the smooth part of the phase space (both discs slipping), so their
+local stability follows from the eigenvalues of the linearisation. The characteristic
+polynomial is ``lambda^3 + a2 lambda^2 + a1 lambda + a0`` with (c_u, c_l the friction slopes
+dT_f/domega at the equilibrium)::
+
+    a2 = c_u/J_u + c_l/J_l,  a1 = c_u c_l/(J_u J_l) + k_theta/J_u + k_theta/J_l,
+    a0 = k_theta (c_u + c_l)/(J_u J_l)
+
+and Routh-Hurwitz (a2 > 0, a0 > 0, a2 a1 > a0) gives, for c_u > 0, the paper's condition
+(5)-(6): stable iff ``c_l > delta`` with::
+
+    delta = (-(J_l c_u^2 + k_theta J_u^2)
+             + sqrt((J_l c_u^2 + k_theta J_u^2)^2 - 4 c_u^2 k_theta J_u J_l^2)) / (2 c_u J_u)
+
+(a2 a1 - a0 is a quadratic in c_l with positive leading coefficient c_u/J_u; delta is its
+larger root, or, where a2 > 0 and a0 > 0 bind harder or the quadratic has no real root, the
+bound -c_u min(1, J_l/J_u) from those conditions).
+Units: u [V], omega [rad/s], alpha [rad], slopes and delta [N m s/rad].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from ..errors import InputError
+from ..params import Parameters
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+#: velocities above this [rad/s] are not searched for equilibria
+OMEGA_SEARCH_LIMIT = 1e7
+
+
+@dataclass(frozen=True)
+class EquilibriumSet:
+    """Both discs at rest with the twist anywhere in ``[alpha_min, alpha_max]`` [rad]."""
+
+    u: float
+    alpha_min: float
+    alpha_max: float
+
+    @property
+    def width(self) -> float:
+        """Length of the twist interval [rad]; zero at the sticking threshold (point A)."""
+        return self.alpha_max - self.alpha_min
+
+    def contains(self, alpha: float) -> bool:
+        return self.alpha_min <= alpha <= self.alpha_max
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """An isolated equilibrium omega_u = omega_l = omega, alpha = -T_fl(omega)/k_theta.
+
+    Attributes
+    ----------
+    u : float
+        Input voltage [V].
+    omega : float
+        Common velocity of both discs [rad/s].
+    alpha : float
+        Twist [rad].
+    eigenvalues : complex array (3,)
+        Of the linearisation, sorted by decreasing real part [1/s].
+    stable : bool
+        All eigenvalues in the open left half plane.
+    slope_upper, slope_lower : float
+        Friction slopes dT_fu/domega, dT_fl/domega at omega [N m s/rad].
+    threshold : float
+        The paper's delta (6) [N m s/rad]; NaN where the closed form does not apply
+        (slope_upper <= 0).
+    closed_form_stable : bool
+        Routh-Hurwitz: a2 > 0, a0 > 0, a2 a1 > a0.
+    """
+
+    u: float
+    omega: float
+    alpha: float
+    eigenvalues: NDArray[np.complex128] = field(repr=False)
+    stable: bool
+    slope_upper: float
+    slope_lower: float
+    threshold: float
+    closed_form_stable: bool
+
+    @property
+    def x(self) -> NDArray[np.float64]:
+        """State ``(alpha, omega_u, omega_l)``."""
+        return np.array([self.alpha, self.omega, self.omega])
+
+
+@dataclass(frozen=True)
+class EquilibriumResult:
+    """All equilibria at one input voltage ``u`` [V]: the set (or None) and isolated points."""
+
+    u: float
+    set: EquilibriumSet | None
+    points: tuple[Equilibrium, ...]
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per equilibrium (the set as a row with kind ``"set"`` and omega = 0)."""
+        import pandas as pd
+
+        rows: list[dict[str, Any]] = []
+        if self.set is not None:
+            rows.append({"u": self.u, "kind": "set", "omega": 0.0, "alpha": math.nan,
+                         "alpha_min": self.set.alpha_min, "alpha_max": self.set.alpha_max,
+                         "stable": True})
+        for eq in self.points:
+            rows.append({"u": self.u, "kind": "point", "omega": eq.omega, "alpha": eq.alpha,
+                         "alpha_min": eq.alpha, "alpha_max": eq.alpha, "stable": eq.stable,
+                         "slope_lower": eq.slope_lower, "threshold": eq.threshold,
+                         "max_real_eigenvalue": float(eq.eigenvalues[0].real)})
+        return pd.DataFrame(rows)
+
+
+# -- the equilibrium set --------------------------------------------------------------------
+def sticking_thresholds(params: Parameters) -> tuple[float, float]:
+    """The input voltages ``(u_neg, u_pos)`` [V] between which the equilibrium set exists.
+
+    ``u_pos = (T_hi,u + T_hi,l) / k_m`` is the paper's u_s (point A for u > 0).
+    """
+    lo_u, hi_u = params.upper_friction().static_interval()
+    lo_l, hi_l = params.lower_friction().static_interval()
+    return (lo_u + lo_l) / params.k_m, (hi_u + hi_l) / params.k_m
+
+
+def equilibrium_set(params: Parameters, u: float) -> EquilibriumSet | None:
+    """The set of twists [rad] at which both discs stay at rest at voltage u, or None."""
+    lo_u, hi_u = params.upper_friction().static_interval()
+    lo_l, hi_l = params.lower_friction().static_interval()
+    k = params.k_theta
+    # upper: lo_u <= k_m u + k alpha <= hi_u ; lower: lo_l <= -k alpha <= hi_l
+    alpha_min = max((lo_u - params.k_m * u) / k, -hi_l / k)
+    alpha_max = min((hi_u - params.k_m * u) / k, -lo_l / k)
+    if alpha_min > alpha_max:
+        return None
+    return EquilibriumSet(float(u), float(alpha_min), float(alpha_max))
+
+
+# -- isolated equilibria --------------------------------------------------------------------
+def balance_torque(params: Parameters, omega: Any) -> NDArray[np.float64]:
+    """F(omega) = T_fu(omega) + T_fl(omega) [N m]: the motor torque k_m u that an isolated
+    equilibrium at velocity omega != 0 [rad/s] needs."""
+    omega = np.asarray(omega, dtype=float)
+    return params.upper_friction().slip_torque(omega) + params.lower_friction().slip_torque(omega)
+
+
+def balance_slope(params: Parameters, omega: Any) -> NDArray[np.float64]:
+    """dF/domega [N m s/rad] (zero at a fold of the equilibrium branch)."""
+    omega = np.asarray(omega, dtype=float)
+    return params.upper_friction().slope(omega) + params.lower_friction().slope(omega)
+
+
+def velocity_grid(params: Parameters, omega_max: float, n: int = 4001) -> NDArray[np.float64]:
+    """Positive velocities [rad/s] for bracketing roots: logarithmic near zero (where the
+    Stribeck curve varies on the scale of its Stribeck velocity), linear beyond."""
+    log_part = np.geomspace(1e-9, max(omega_max, 1e-6), n // 2)
+    lin_part = np.linspace(0.0, omega_max, n - n // 2)[1:]
+    return np.unique(np.concatenate([log_part, lin_part]))
+
+
+def velocity_limit(params: Parameters, torque: float) -> float:
+    """A velocity [rad/s] beyond which |F| exceeds ``torque`` (grows by doubling); inf if the
+    friction cannot balance the torque at any speed (no viscous friction)."""
+    omega = 10.0
+    while omega < OMEGA_SEARCH_LIMIT:
+        if balance_torque(params, omega) > torque and -balance_torque(params, -omega) > torque:
+            return omega
+        omega *= 2.0
+    return math.inf
+
+
+def equilibrium_velocities(params: Parameters, u: float) -> list[float]:
+    """All velocities omega != 0 [rad/s] of isolated equilibria at voltage u, sorted.
+
+    Raises
+    ------
+    InputError
+        If u is not finite.
+    """
+    u = float(u)
+    if not math.isfinite(u):
+        raise InputError(f"u = {u!r} must be finite")
+    torque = params.k_m * u
+    if torque == 0.0:
+        return []
+    side = 1.0 if torque > 0 else -1.0
+    omega_max = velocity_limit(params, abs(torque))
+    if not math.isfinite(omega_max):
+        omega_max = OMEGA_SEARCH_LIMIT
+    grid = velocity_grid(params, omega_max)
+
+    def gap(w: float) -> float:
+        return float(side * balance_torque(params, side * w) - abs(torque))
+
+    values = side * balance_torque(params, side * grid) - abs(torque)
+    roots: list[float] = []
+    for i in np.flatnonzero(values[:-1] * values[1:] <= 0.0):
+        a, b = grid[i], grid[i + 1]
+        if values[i] == 0.0:
+            roots.append(a)
+        elif values[i + 1] != 0.0:
+            roots.append(brentq(gap, a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps,
+                                maxiter=200))
+    roots = sorted(set(roots))
+    return [side * r for r in (roots if side > 0 else roots[::-1])]
+
+
+def characteristic_coefficients(params: Parameters, slope_upper: float, slope_lower: float
+                                ) -> tuple[float, float, float]:
+    """``(a2, a1, a0)`` of det(lambda I - A) at an isolated equilibrium (see module doc)."""
+    J_u, J_l, k = params.J_u, params.J_l, params.k_theta
+    cu, cl = slope_upper / J_u, slope_lower / J_l
+    return cu + cl, cu * cl + k / J_u + k / J_l, k * (slope_upper + slope_lower) / (J_u * J_l)
+
+
+def stability_threshold(params: Parameters, slope_upper: float) -> float:
+    """The paper's delta, eq. (6) [N m s/rad]: an isolated equilibrium is stable iff the
+    lower-disc friction slope exceeds it. Requires slope_upper > 0 (else NaN).
+
+    It is the largest of the larger root of the Routh-Hurwitz quadratic a2 a1 - a0 = 0 in
+    c_l and the bounds from a2 > 0 and a0 > 0 (which the quadratic root dominates for
+    realistic parameters).
+    """
+    c = float(slope_upper)
+    if not c > 0.0:
+        return math.nan
+    J_u, J_l, k = params.J_u, params.J_l, params.k_theta
+    s = J_l * c * c + k * J_u * J_u
+    discriminant = s * s - 4.0 * c * c * k * J_u * J_l * J_l
+    # no real root: a2 a1 - a0 > 0 for every c_l, only a2 > 0 and a0 > 0 bound it
+    root = (-s + math.sqrt(discriminant)) / (2.0 * c * J_u) if discriminant >= 0 else -math.inf
+    return max(root, -c * J_l / J_u, -c)
+
+
+def routh_hurwitz_stable(params: Parameters, slope_upper: float, slope_lower: float) -> bool:
+    """Closed-form stability (Routh-Hurwitz for the cubic)."""
+    a2, a1, a0 = characteristic_coefficients(params, slope_upper, slope_lower)
+    return a2 > 0.0 and a0 > 0.0 and a2 * a1 > a0
+
+
+def jacobian(params: Parameters, x: Any, u: float) -> NDArray[np.float64]:
+    """Jacobian (3 x 3) of the vector field at a state where both discs slip [1/s, ...].
+
+    Evaluated by the compiled variational equations, the same code the simulator integrates.
+    """
+    from .._compiled.model import EVENT, rhs
+    from ..model import CompiledModel
+
+    x = np.asarray(x, dtype=float)
+    modes = tuple(1 if w > 0 else -1 for w in x[1:3])
+    if 0.0 in (x[1], x[2]):
+        raise InputError("the Jacobian is defined where both discs slip (omega_u, omega_l != 0)")
+    model = CompiledModel.from_params(params)
+    y = np.zeros(16)
+    y[:3] = x
+    y[4:16] = np.hstack([np.eye(3), np.zeros((3, 1))]).ravel()
+    dy = np.empty(16)
+    rhs(y, modes[0], modes[1], *model.kernel_args(), float(u), EVENT, 0.0, True, dy)
+    return dy[4:16].reshape(3, 4)[:, :3].copy()
+
+
+def isolated_equilibrium(params: Parameters, u: float, omega: float) -> Equilibrium:
+    """The isolated equilibrium at velocity omega [rad/s] (assumed to solve the balance at u)."""
+    alpha = -float(params.lower_friction().slip_torque(omega)) / params.k_theta
+    slope_upper = float(params.upper_friction().slope(omega))
+    slope_lower = float(params.lower_friction().slope(omega))
+    eig = np.asarray(np.linalg.eigvals(jacobian(params, (alpha, omega, omega), u)), dtype=complex)
+    eig = eig[np.argsort(-eig.real, kind="stable")]
+    return Equilibrium(
+        u=float(u), omega=float(omega), alpha=alpha, eigenvalues=eig,
+        stable=bool(np.all(eig.real < 0.0)), slope_upper=slope_upper, slope_lower=slope_lower,
+        threshold=stability_threshold(params, slope_upper),
+        closed_form_stable=routh_hurwitz_stable(params, slope_upper, slope_lower))
+
+
+def equilibria(params: Parameters, u: float) -> EquilibriumResult:
+    """All equilibria at input voltage u [V]: the equilibrium set and isolated equilibria.
+
+    Examples
+    --------
+    >>> from stickslip import Parameters, equilibria
+    >>> eq = equilibria(Parameters.nominal(), 4.0)
+    >>> [round(e.omega, 4) for e in eq.points], eq.points[0].stable
+    ([6.9521], True)
+    """
+    points = tuple(isolated_equilibrium(params, u, w) for w in equilibrium_velocities(params, u))
+    return EquilibriumResult(float(u), equilibrium_set(params, u), points)

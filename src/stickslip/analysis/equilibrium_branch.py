@@ -1,0 +1,326 @@
+"""The branch of equilibria over a range of input voltages, with its special points.
+
+The branch consists of the equilibrium set (both discs at rest; between the sticking
+thresholds) and the curves of isolated equilibria on either side. The isolated equilibria are
+parametrised by their velocity omega, since u(omega) = F(omega)/k_m is explicit
+(:func:`~stickslip.analysis.equilibria.balance_torque`); this follows folds of a non-monotone
+friction curve without any continuation. Samples are spread uniformly in arclength of the
+(u, omega) curve normalised to the plotted ranges; the special points (sticking threshold,
+Hopf points, folds) are located by root finding to about 1e-14 in omega and inserted exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._io import atomic_write_json
+from ..errors import InputError
+from ..params import Parameters
+from .equilibria import (
+    balance_torque,
+    equilibrium_set,
+    equilibrium_velocities,
+    isolated_equilibrium,
+    sticking_thresholds,
+    velocity_grid,
+)
+from .hopf import HopfPoint, fold_velocities, hopf_point, hopf_velocities
+from .special_points import SpecialPoint
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+
+@dataclass(frozen=True, eq=False)
+class EquilibriumBranch:
+    """Sampled equilibria for u in [u_min, u_max] [V] and their special points.
+
+    Attributes
+    ----------
+    u, omega, alpha : arrays (n,)
+        Voltage [V], velocity [rad/s] (0 on the set) and twist [rad] (NaN on the set).
+    alpha_min, alpha_max : arrays (n,)
+        Bounds of the twist interval on the set [rad] (equal to alpha on isolated points).
+    is_set : bool array (n,)
+        True on the equilibrium set.
+    eigenvalues : complex array (n, 3)
+        Of the linearisation at isolated points (NaN on the set), decreasing real part.
+    stable : bool array (n,)
+        Local stability (the attracting equilibrium set counts as stable).
+    hopf : tuple of HopfPoint
+    special_points : tuple of SpecialPoint
+        Sticking threshold(s), Hopf points and folds within the range, sorted by u.
+    sticking_thresholds : (float, float)
+        ``(u_neg, u_pos)`` [V] between which the equilibrium set exists.
+    unstable_omega_intervals, unstable_u_intervals : tuple of (float, float)
+        Where isolated equilibria are unstable (within the range), as omega [rad/s] and u [V]
+        intervals.
+    """
+
+    params: Parameters
+    u_min: float
+    u_max: float
+    u: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    alpha: NDArray[np.float64]
+    alpha_min: NDArray[np.float64]
+    alpha_max: NDArray[np.float64]
+    is_set: NDArray[np.bool_]
+    eigenvalues: NDArray[np.complex128]
+    stable: NDArray[np.bool_]
+    hopf: tuple[HopfPoint, ...]
+    special_points: tuple[SpecialPoint, ...]
+    sticking_thresholds: tuple[float, float]
+    unstable_omega_intervals: tuple[tuple[float, float], ...]
+    unstable_u_intervals: tuple[tuple[float, float], ...]
+
+    @property
+    def sticking_threshold_u(self) -> float:
+        """The positive sticking threshold u_s [V] (the paper's point A)."""
+        return self.sticking_thresholds[1]
+
+    @property
+    def unstable_omega_interval(self) -> tuple[float, float] | None:
+        """The first interval of positive velocities with unstable equilibria, or None."""
+        positive = [iv for iv in self.unstable_omega_intervals if iv[0] >= 0.0]
+        return positive[0] if positive else None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (see the CLI ``stickslip equilibria --json``)."""
+        interval = self.unstable_omega_interval
+        rows = []
+        for i in range(self.u.size):
+            rows.append({
+                "u": self.u[i], "omega": self.omega[i], "alpha": self.alpha[i],
+                "alpha_min": self.alpha_min[i], "alpha_max": self.alpha_max[i],
+                "kind": "set" if self.is_set[i] else "point", "stable": self.stable[i],
+                "eigenvalues": [[ev.real, ev.imag] for ev in self.eigenvalues[i]],
+            })
+        return {
+            "u_range": [self.u_min, self.u_max],
+            "sticking_threshold_u": self.sticking_threshold_u,
+            "sticking_threshold_u_negative": self.sticking_thresholds[0],
+            "unstable_omega_interval": list(interval) if interval else None,
+            "unstable_omega_intervals": [list(iv) for iv in self.unstable_omega_intervals],
+            "unstable_u_intervals": [list(iv) for iv in self.unstable_u_intervals],
+            "hopf": [h.to_dict() for h in self.hopf],
+            "special_points": [sp.to_dict() for sp in self.special_points],
+            "branch": rows,
+            "parameters": self.params.to_dict(),
+        }
+
+    def to_json(self, path: str | Path) -> None:
+        """Write :meth:`to_dict` as JSON (atomically)."""
+        atomic_write_json(Path(path), self.to_dict())
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per sample (u, omega, alpha, alpha_min, alpha_max, kind, stable, eig)."""
+        import pandas as pd
+
+        return pd.DataFrame({
+            "u": self.u, "omega": self.omega, "alpha": self.alpha,
+            "alpha_min": self.alpha_min, "alpha_max": self.alpha_max,
+            "kind": np.where(self.is_set, "set", "point"), "stable": self.stable,
+            "max_real_eigenvalue": self.eigenvalues[:, 0].real,
+        })
+
+    def plot(self, path: str | Path | None = None) -> Any:
+        """Branch in the (u, omega_l) plane, stable solid, unstable dashed, points labelled."""
+        from ..plots.equilibria import plot_equilibrium_branch
+
+        return plot_equilibrium_branch(self, path)
+
+    def summary(self) -> str:
+        """A readable table of the special points."""
+        lines = [f"equilibria for u in [{self.u_min:g}, {self.u_max:g}] V "
+                 f"({self.u.size} samples)",
+                 f"  equilibrium set for u in [{self.sticking_thresholds[0]:.10g}, "
+                 f"{self.sticking_thresholds[1]:.10g}] V (sticking threshold "
+                 f"u_s = {self.sticking_threshold_u:.10g} V)"]
+        if self.unstable_omega_intervals:
+            for (w0, w1), (u0, u1) in zip(self.unstable_omega_intervals,
+                                          self.unstable_u_intervals, strict=True):
+                lines.append(f"  unstable equilibria for omega in [{w0:.6g}, {w1:.6g}] rad/s, "
+                             f"u in [{u0:.6g}, {u1:.6g}] V")
+        else:
+            lines.append("  all isolated equilibria in range are stable")
+        lines.append("  special points:")
+        lines.append(f"    {'label':<6}{'kind':<20}{'u [V]':>16}{'omega_l [rad/s]':>18}  details")
+        for sp in self.special_points:
+            extra = ""
+            if sp.kind == "hopf":
+                extra = (f"{sp.info['criticality']}, frequency {sp.info['frequency']:.6g} rad/s,"
+                         f" l1 = {sp.info['lyapunov_coefficient']:.4g}")
+            lines.append(f"    {sp.label:<6}{sp.kind:<20}{sp.u:>16.10g}{sp.omega_l:>18.10g}  "
+                         f"{extra}")
+        return "\n".join(lines)
+
+
+def equilibrium_branch(params: Parameters, u_min: float = 0.0, u_max: float = 5.0, *,
+                       n_points: int = 400) -> EquilibriumBranch:
+    """Equilibria for u in [u_min, u_max] [V], sampled with about ``n_points`` points.
+
+    Raises
+    ------
+    InputError
+        For a non-finite or empty range, or too few points.
+    """
+    u_min, u_max = float(u_min), float(u_max)
+    if not (math.isfinite(u_min) and math.isfinite(u_max) and u_min < u_max):
+        raise InputError(f"u range [{u_min!r}, {u_max!r}] V must be finite with u_min < u_max")
+    if not (isinstance(n_points, int) and n_points >= 10):
+        raise InputError(f"n_points = {n_points!r} must be an integer >= 10")
+    u_neg, u_pos = sticking_thresholds(params)
+    rows: list[dict[str, Any]] = []
+    special: list[SpecialPoint] = []
+    hopf_all: list[HopfPoint] = []
+    unstable_w: list[tuple[float, float]] = []
+    unstable_u: list[tuple[float, float]] = []
+
+    n_set = max(2, n_points // 10)
+    set_lo, set_hi = max(u_min, u_neg), min(u_max, u_pos)
+    if set_lo <= set_hi:
+        for u in np.linspace(set_lo, set_hi, n_set):
+            eq_set = equilibrium_set(params, float(u))
+            if eq_set is not None:
+                rows.append(_set_row(float(u), eq_set.alpha_min, eq_set.alpha_max))
+    for u_s, label in ((u_pos, "A"), (u_neg, "A-")):
+        if u_min <= u_s <= u_max:
+            eq_set = equilibrium_set(params, u_s)
+            alpha = eq_set.alpha_min if eq_set is not None else math.nan
+            special.append(SpecialPoint("sticking_threshold", u_s, 0.0, label,
+                                        "set -> isolated equilibria" if u_s > 0 else
+                                        "isolated equilibria -> set", {"alpha": alpha}))
+
+    for side in (1, -1):
+        piece = _slip_piece(params, side, u_min, u_max, n_points)
+        if piece is None:
+            continue
+        piece_rows, piece_special, piece_hopf, w_intervals, u_intervals = piece
+        rows += piece_rows
+        special += piece_special
+        hopf_all += piece_hopf
+        unstable_w += w_intervals
+        unstable_u += u_intervals
+
+    rows.sort(key=lambda r: (r["omega"], r["u"]))
+    special.sort(key=lambda sp: sp.u)
+    if not rows:
+        raise InputError(f"no equilibria for u in [{u_min:g}, {u_max:g}] V")
+    eig = np.array([r["eig"] for r in rows])
+    return EquilibriumBranch(
+        params=params, u_min=u_min, u_max=u_max,
+        u=np.array([r["u"] for r in rows]), omega=np.array([r["omega"] for r in rows]),
+        alpha=np.array([r["alpha"] for r in rows]),
+        alpha_min=np.array([r["alpha_min"] for r in rows]),
+        alpha_max=np.array([r["alpha_max"] for r in rows]),
+        is_set=np.array([r["is_set"] for r in rows]), eigenvalues=eig,
+        stable=np.array([r["stable"] for r in rows]),
+        hopf=tuple(sorted(hopf_all, key=lambda h: h.u)), special_points=tuple(special),
+        sticking_thresholds=(u_neg, u_pos),
+        unstable_omega_intervals=tuple(sorted(unstable_w)),
+        unstable_u_intervals=tuple(sorted(unstable_u)),
+    )
+
+
+def _set_row(u: float, alpha_min: float, alpha_max: float) -> dict[str, Any]:
+    return {"u": u, "omega": 0.0, "alpha": math.nan, "alpha_min": alpha_min,
+            "alpha_max": alpha_max, "is_set": True, "stable": True,
+            "eig": np.full(3, np.nan, dtype=complex)}
+
+
+def _point_row(params: Parameters, omega: float) -> dict[str, Any]:
+    u = float(balance_torque(params, omega)) / params.k_m
+    eq = isolated_equilibrium(params, u, omega)
+    return {"u": u, "omega": omega, "alpha": eq.alpha, "alpha_min": eq.alpha,
+            "alpha_max": eq.alpha, "is_set": False, "stable": eq.stable, "eig": eq.eigenvalues}
+
+
+def _slip_piece(params: Parameters, side: int, u_min: float, u_max: float, n_points: int
+                ) -> tuple[list[dict[str, Any]], list[SpecialPoint], list[HopfPoint],
+                           list[tuple[float, float]], list[tuple[float, float]]] | None:
+    """Isolated equilibria with sign(omega) = side inside the u range (None if there are none)."""
+    u_end = u_max if side > 0 else u_min
+    if side * u_end <= 0.0:
+        return None
+    onset = float(side * balance_torque(params, side * 1e-12)) / params.k_m  # |u| at omega -> 0
+    roots_end = equilibrium_velocities(params, u_end)
+    roots_end = [w for w in roots_end if w * side > 0]
+    if not roots_end:
+        return None
+    w_b = max(abs(w) for w in roots_end)
+    u_start = u_min if side > 0 else u_max
+    if side * u_start <= onset:
+        w_a = 1e-9 * max(w_b, 1.0)
+    else:
+        starts = [abs(w) for w in equilibrium_velocities(params, u_start) if w * side > 0]
+        w_a = min(starts) if starts else 1e-9 * max(w_b, 1.0)
+
+    grid = velocity_grid(params, w_b, n=8001)
+    grid = grid[(grid >= w_a) & (grid <= w_b)]
+    grid = np.unique(np.concatenate([[w_a], grid, [w_b]]))
+    signed = side * grid
+
+    def in_range(u: float) -> bool:
+        return u_min - 1e-12 <= u <= u_max + 1e-12
+
+    u_grid = balance_torque(params, signed) / params.k_m
+    # samples uniform in normalised arclength of (u, omega)
+    du = np.diff(u_grid) / max(u_max - u_min, 1e-300)
+    dw = np.diff(grid) / max(w_b - w_a, 1e-300)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(du, dw))])
+    targets = np.linspace(0.0, s[-1], n_points)
+    sample_w = np.interp(targets, s, grid)
+
+    hopf_w = [w for w in hopf_velocities(params, signed) if in_range(_u_of(params, w))]
+    fold_w = [w for w in fold_velocities(params, signed) if in_range(_u_of(params, w))]
+    sample_w = np.unique(np.concatenate([sample_w, np.abs(hopf_w), np.abs(fold_w)]))
+    rows = [_point_row(params, side * float(w)) for w in sample_w]
+    rows = [r for r in rows if in_range(r["u"])]
+
+    # stability between consecutive stability boundaries (Hopf points and folds)
+    bounds = sorted({w_a, w_b, *np.abs(hopf_w), *np.abs(fold_w)})
+    w_intervals: list[tuple[float, float]] = []
+    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+        mid = side * 0.5 * (lo + hi)
+        if not _point_row(params, mid)["stable"]:
+            if w_intervals and math.isclose(w_intervals[-1][1], lo, rel_tol=0, abs_tol=1e-15):
+                w_intervals[-1] = (w_intervals[-1][0], hi)
+            else:
+                w_intervals.append((lo, hi))
+    signed_w = [tuple(sorted((side * lo, side * hi))) for lo, hi in w_intervals]
+    u_intervals = [tuple(sorted((_u_of(params, a), _u_of(params, b)))) for a, b in signed_w]
+
+    hopf = [hopf_point(params, w) for w in hopf_w]
+    special: list[SpecialPoint] = []
+    letters = iter("BC") if side > 0 and len(hopf) <= 2 else iter(())
+    for k, h in enumerate(sorted(hopf, key=lambda h: h.u)):
+        label = next(letters, f"H{k + 1}") + ("" if side > 0 else "-")
+        special.append(SpecialPoint("hopf", h.u, h.omega, label,
+                                    _stability_change(params, h.omega), h.to_dict()))
+    for k, w in enumerate(fold_w):
+        alpha = -float(params.lower_friction().slip_torque(w)) / params.k_theta
+        special.append(SpecialPoint("fold", _u_of(params, w), w,
+                                    f"F{k + 1}" + ("" if side > 0 else "-"),
+                                    _stability_change(params, w), {"alpha": alpha}))
+    return rows, special, hopf, signed_w, u_intervals  # type: ignore[return-value]
+
+
+def _stability_change(params: Parameters, omega: float) -> str:
+    """``"stable -> unstable"`` or the reverse, in the direction of increasing u."""
+    eps = 1e-6 * max(abs(omega), 1e-3)
+    before, after = _point_row(params, omega - eps), _point_row(params, omega + eps)
+    if before["u"] > after["u"]:
+        before, after = after, before
+    words = {True: "stable", False: "unstable"}
+    return f"{words[before['stable']]} -> {words[after['stable']]}"
+
+
+def _u_of(params: Parameters, omega: float) -> float:
+    return float(balance_torque(params, omega)) / params.k_m

@@ -1,0 +1,177 @@
+"""Hopf points of the isolated equilibria and their first Lyapunov coefficient.
+
+Along the branch of isolated equilibria (parametrised by their velocity omega), stability
+changes where the Routh-Hurwitz margin ``m(omega) = a2 a1 - a0`` changes sign while a0 > 0
+and a1 > 0: a pair of eigenvalues crosses the imaginary axis at ``+/- i sqrt(a1)`` (at m = 0
+the characteristic polynomial factors as (lambda + a2)(lambda^2 + a1)). Where ``a0`` changes
+sign a real eigenvalue crosses zero instead: a fold of the equilibrium branch (dF/domega = 0).
+
+Near an isolated equilibrium both discs slip, so the vector field is smooth and the Hopf point
+is classified by the first Lyapunov coefficient of its normal form (Kuznetsov, *Elements of
+Applied Bifurcation Theory*, 3rd ed., eq. (3.20)):
+
+    l1 = Re[<p, C(q,q,q*)> - 2 <p, B(q, A^-1 B(q,q*))> + <p, B(q*, (2 i w0 - A)^-1 B(q,q))>]
+         / (2 w0)
+
+with A q = i w0 q, A^T p = -i w0 p, <p, q> = conj(p) . q = 1. The model's only nonlinearity
+is friction, so ``B(x, y) = (0, -T_fu'' x_1 y_1 / J_u, -T_fl'' x_2 y_2 / J_l)`` and ``C`` likewise
+with third derivatives (states ordered alpha, omega_u, omega_l). l1 < 0: supercritical (stable
+cycles are born); l1 > 0: subcritical (unstable cycles).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from ..params import Parameters
+from .equilibria import balance_torque, characteristic_coefficients, jacobian
+
+
+@dataclass(frozen=True)
+class HopfPoint:
+    """A Hopf bifurcation of the isolated equilibria.
+
+    Attributes
+    ----------
+    u : float
+        Input voltage [V].
+    omega : float
+        Equilibrium velocity [rad/s].
+    alpha : float
+        Equilibrium twist [rad].
+    frequency : float
+        Imaginary part of the critical eigenvalue pair [rad/s] (cycles are born with period
+        about 2 pi / frequency).
+    lyapunov_coefficient : float
+        First Lyapunov coefficient l1 [s^-1 per unit normal-form amplitude squared].
+    crossing_speed : float
+        d Re(lambda) / d u at the point [1/(s V)] (nonzero: a transversal crossing).
+    """
+
+    u: float
+    omega: float
+    alpha: float
+    frequency: float
+    lyapunov_coefficient: float
+    crossing_speed: float
+
+    @property
+    def criticality(self) -> str:
+        """``"subcritical"`` (l1 > 0) or ``"supercritical"`` (l1 < 0)."""
+        return "subcritical" if self.lyapunov_coefficient > 0 else "supercritical"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"u": self.u, "omega": self.omega, "alpha": self.alpha,
+                "frequency": self.frequency, "lyapunov_coefficient": self.lyapunov_coefficient,
+                "criticality": self.criticality, "crossing_speed": self.crossing_speed}
+
+
+def _slopes(params: Parameters, omega: Any) -> tuple[Any, Any]:
+    return params.upper_friction().slope(omega), params.lower_friction().slope(omega)
+
+
+def routh_hurwitz_margin(params: Parameters, omega: Any) -> Any:
+    """``a2 a1 - a0`` at the isolated equilibria of velocities omega [rad/s] (zero at Hopf).
+
+    Vectorised over omega.
+    """
+    a2, a1, a0 = characteristic_coefficients(params, *_slopes(params, omega))
+    return a2 * a1 - a0
+
+
+def _roots(func: Any, grid: NDArray[np.float64]) -> list[float]:
+    """Roots of a vectorised function, bracketed on ``grid`` and refined by Brent's method."""
+    values = np.asarray(func(grid), dtype=float)
+    roots = []
+    for i in np.flatnonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0):
+        roots.append(brentq(lambda w: float(func(w)), grid[i], grid[i + 1], xtol=1e-14,
+                            rtol=4 * np.finfo(float).eps, maxiter=200))
+    return roots
+
+
+def hopf_velocities(params: Parameters, grid: NDArray[np.float64]) -> list[float]:
+    """Velocities [rad/s] (within the span of ``grid``, one sign) of Hopf points, to 1e-14."""
+    roots = _roots(lambda w: routh_hurwitz_margin(params, w), grid)
+    out = []
+    for w in roots:
+        _, a1, a0 = characteristic_coefficients(params, *_slopes(params, w))
+        if a1 > 0 and a0 > 0:
+            out.append(w)
+    return out
+
+
+def fold_velocities(params: Parameters, grid: NDArray[np.float64]) -> list[float]:
+    """Velocities [rad/s] where dF/domega = 0: folds (saddle-nodes) of the equilibrium branch."""
+    from .equilibria import balance_slope
+
+    return _roots(lambda w: balance_slope(params, w), grid)
+
+
+def first_lyapunov_coefficient(params: Parameters, omega: float) -> tuple[float, float]:
+    """``(l1, w0)`` at the isolated equilibrium of velocity omega [rad/s] (a Hopf point).
+
+    Uses the eigenvalue pair closest to the imaginary axis (with positive imaginary part) as
+    +/- i w0; at a Hopf point located to 1e-14 its real part is negligible.
+    """
+    alpha = -float(params.lower_friction().slip_torque(omega)) / params.k_theta
+    u = float(balance_torque(params, omega)) / params.k_m
+    a = jacobian(params, (alpha, omega, omega), u)
+    vals, right = np.linalg.eig(a)
+    candidates = np.flatnonzero(vals.imag > 0)
+    if candidates.size == 0:
+        return math.nan, math.nan
+    i = candidates[np.argmin(np.abs(vals[candidates].real))]
+    w0 = float(vals[i].imag)
+    q = right[:, i]
+    vals_t, left = np.linalg.eig(a.T)
+    j = int(np.argmin(np.abs(vals_t - (-1j * w0))))
+    p = left[:, j]
+    p = p / np.conj(np.vdot(p, q))  # now <p, q> = conj(p) . q = 1
+
+    d2_u, d3_u = params.upper_friction().higher_derivatives(omega)
+    d2_l, d3_l = params.lower_friction().higher_derivatives(omega)
+
+    def bilinear(x: Any, y: Any) -> Any:
+        return np.array([0.0, -d2_u * x[1] * y[1] / params.J_u, -d2_l * x[2] * y[2] / params.J_l])
+
+    def trilinear(x: Any, y: Any, z: Any) -> Any:
+        return np.array([0.0, -d3_u * x[1] * y[1] * z[1] / params.J_u,
+                         -d3_l * x[2] * y[2] * z[2] / params.J_l])
+
+    qb = np.conj(q)
+    term_c = np.vdot(p, trilinear(q, q, qb))
+    term_1 = np.vdot(p, bilinear(q, np.linalg.solve(a, bilinear(q, qb))))
+    term_2 = np.vdot(p, bilinear(qb, np.linalg.solve(2j * w0 * np.eye(3) - a, bilinear(q, q))))
+    return float((term_c - 2.0 * term_1 + term_2).real / (2.0 * w0)), w0
+
+
+def hopf_point(params: Parameters, omega: float) -> HopfPoint:
+    """The Hopf point at equilibrium velocity omega [rad/s] (a root of the margin)."""
+    l1, w0 = first_lyapunov_coefficient(params, omega)
+    u = float(balance_torque(params, omega)) / params.k_m
+    alpha = -float(params.lower_friction().slip_torque(omega)) / params.k_theta
+    return HopfPoint(u=u, omega=float(omega), alpha=alpha, frequency=w0,
+                     lyapunov_coefficient=l1, crossing_speed=_crossing_speed(params, omega))
+
+
+def _crossing_speed(params: Parameters, omega: float) -> float:
+    """d Re(lambda_critical)/du by central differences along the branch."""
+    h = 1e-6 * max(abs(omega), 1e-3)
+
+    def re_and_u(w: float) -> tuple[float, float]:
+        alpha = -float(params.lower_friction().slip_torque(w)) / params.k_theta
+        u = float(balance_torque(params, w)) / params.k_m
+        vals = np.linalg.eigvals(jacobian(params, (alpha, w, w), u))
+        complex_pair = vals[np.abs(vals.imag) > 0]
+        re = float(complex_pair.real.max()) if complex_pair.size else float(vals.real.max())
+        return re, u
+
+    re_plus, u_plus = re_and_u(omega + h)
+    re_minus, u_minus = re_and_u(omega - h)
+    return (re_plus - re_minus) / (u_plus - u_minus)
