@@ -67,3 +67,22 @@ def _run(argv):
         return main(argv)
     except SystemExit as exc:  # argparse errors exit directly with code 2
         return exc.code
+
+
+def test_equilibria_table_json_and_plot(tmp_path, capsys):
+    import json
+
+    assert main(["equilibria"]) == 0
+    out = capsys.readouterr().out
+    assert "sticking threshold" in out and "subcritical" in out and "hopf" in out
+    path, plot = tmp_path / "eq.json", tmp_path / "eq.svg"
+    assert main(["equilibria", "--u-min", "0", "--u-max", "5", "--json", str(path),
+                 "--plot", str(plot)]) == 0
+    data = json.loads(path.read_text())
+    assert {"sticking_threshold_u", "unstable_omega_interval", "hopf", "branch"} <= set(data)
+    assert plot.read_text().lstrip().startswith("<?xml")
+
+
+def test_equilibria_bad_range_exit_2(capsys):
+    assert main(["equilibria", "--u-min", "3", "--u-max", "1"]) == 2
+    assert "u_min < u_max" in capsys.readouterr().err
