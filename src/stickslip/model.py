@@ -58,6 +58,29 @@ class CompiledModel:
         """``(sysp, ku, cu, kl, cl)`` in the order of the compiled signatures."""
         return self.sysp, self.upper_kind, self.upper_coef, self.lower_kind, self.lower_coef
 
+    def default_modes(self, x: NDArray[np.float64], u: float) -> tuple[int, int]:
+        """The modes the simulator chooses at x: slip along nonzero velocities, else the
+        static rule."""
+        from ._compiled.hybrid import _initial_modes
+
+        y = np.zeros(4)
+        y[:3] = x
+        mode_u, mode_l = _initial_modes(y, float(u), 2, 2, *self.kernel_args())
+        return int(mode_u), int(mode_l)
+
+    def vector_field(self, x: NDArray[np.float64], u: float,
+                     modes: tuple[int, int] | None = None) -> NDArray[np.float64]:
+        """dx/dt of the set-valued model at x = (alpha, omega_u, omega_l), input u [V]."""
+        from ._compiled.model import EVENT, rhs
+
+        y = np.zeros(4)
+        y[:3] = np.asarray(x, dtype=float)
+        if modes is None:
+            modes = self.default_modes(y[:3], u)
+        dy = np.empty(4)
+        rhs(y, modes[0], modes[1], *self.kernel_args(), float(u), EVENT, 0.0, False, dy)
+        return dy[:3]
+
 
 def vector_field(params: Parameters, x: NDArray[np.float64], u: float,
                  modes: tuple[int, int] | None = None) -> NDArray[np.float64]:
@@ -74,14 +97,4 @@ def vector_field(params: Parameters, x: NDArray[np.float64], u: float,
         Default: slip in the direction of each velocity, stick where it is zero and the static
         interval holds (the rule the simulator applies).
     """
-    from ._compiled.hybrid import _initial_modes
-    from ._compiled.model import EVENT, rhs
-
-    model = CompiledModel.from_params(params)
-    y = np.zeros(4)
-    y[:3] = np.asarray(x, dtype=float)
-    if modes is None:
-        modes = _initial_modes(y, float(u), 2, 2, *model.kernel_args())
-    dy = np.empty(4)
-    rhs(y, modes[0], modes[1], *model.kernel_args(), float(u), EVENT, 0.0, False, dy)
-    return dy[:3]
+    return CompiledModel.from_params(params).vector_field(x, u, modes)

@@ -171,6 +171,101 @@ def dense_eval(rc, theta, n, out):
 
 
 @leaf
+def dense_component(rc, theta, i):
+    """Dense output of component i at fraction theta, and its derivative d/dtheta."""
+    t1 = 1.0 - theta
+    r = rc[3, i] + t1 * rc[4, i]
+    q = rc[2, i] + theta * r
+    p = rc[1, i] + t1 * q
+    dq = r - theta * rc[4, i]
+    dp = -q + t1 * dq
+    return rc[0, i] + theta * p, p + theta * dp
+
+
+@leaf
+def _locate_extremum(rc, i):
+    """Fraction in [0, 1] where d(component i)/dtheta vanishes (it changes sign in the step),
+    by the Illinois method; returns (theta, value)."""
+    a = 0.0
+    b = 1.0
+    fa = dense_component(rc, a, i)[1]
+    fb = dense_component(rc, b, i)[1]
+    if fa == 0.0:
+        return a, dense_component(rc, a, i)[0]
+    if fb == 0.0 or fa * fb > 0.0:
+        return b, dense_component(rc, b, i)[0]
+    side = 0
+    for _ in range(200):
+        if b - a <= 4e-16:
+            break
+        c = (a * fb - b * fa) / (fb - fa)
+        if not (a < c < b):
+            c = 0.5 * (a + b)
+        fc = dense_component(rc, c, i)[1]
+        if fc * fa > 0.0:
+            a = c
+            fa = fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        elif fc * fb > 0.0:
+            b = c
+            fb = fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            a = c
+            b = c
+            break
+    theta = 0.5 * (a + b)
+    return theta, dense_component(rc, theta, i)[0]
+
+
+@kernel
+def _record_extrema(t, h, y, y_new, K, n, rc, mode_u, mode_l, ex_t, ex_v, ex_info, n_ex):
+    """Append the local extrema of omega_u and omega_l inside the step [t, t + h].
+
+    An extremum of a slipping disc's velocity is where its acceleration (K[0] at the start,
+    K[6] at the end of the step) changes sign; it is located on the dense output. Rows of
+    ``ex_info`` are ``(disc, +1 max / -1 min)``. Returns the (possibly grown) arrays and count.
+    """
+    have_rc = False
+    for disc in range(2):
+        if (mode_u if disc == 0 else mode_l) == STICK:
+            continue
+        a0 = K[0, 1 + disc]
+        a1 = K[6, 1 + disc]
+        kind = 0
+        if a0 > 0.0 and a1 <= 0.0:
+            kind = 1
+        elif a0 < 0.0 and a1 >= 0.0:
+            kind = -1
+        if kind == 0:
+            continue
+        if not have_rc:
+            dense_coefficients(y, y_new, K, h, n, rc)
+            have_rc = True
+        theta, value = _locate_extremum(rc, 1 + disc)
+        if n_ex == ex_t.shape[0]:
+            grown_t = np.empty(2 * n_ex)
+            grown_v = np.empty(2 * n_ex)
+            grown_i = np.empty((2 * n_ex, 2), dtype=np.int8)
+            grown_t[:n_ex] = ex_t[:n_ex]
+            grown_v[:n_ex] = ex_v[:n_ex]
+            grown_i[:n_ex] = ex_info[:n_ex]
+            ex_t = grown_t
+            ex_v = grown_v
+            ex_info = grown_i
+        ex_t[n_ex] = t + theta * h
+        ex_v[n_ex] = value
+        ex_info[n_ex, 0] = disc
+        ex_info[n_ex, 1] = kind
+        n_ex += 1
+    return ex_t, ex_v, ex_info, n_ex
+
+
+@leaf
 def _guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times, u_values,
                     segment, tmp):
     dense_eval(rc, theta, N_STATE, tmp)
@@ -180,11 +275,12 @@ def _guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_
 
 @leaf
 def _locate_on_dense(k, g_start, g_end, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times,
-                     u_values, segment, tmp):
-    """Fraction of the step at which guard k first crosses zero (-1.0 if it does not)."""
+                     u_values, segment, tmp, b_end):
+    """Fraction of the step at which guard k first crosses zero, searched in [0, b_end]
+    where the guard is ``g_end`` < 0 at ``b_end``."""
     a = 0.0
     ga = g_start
-    b = 1.0
+    b = b_end
     gb = g_end
     if not g_start > 0.0:
         # the mode started on its guard: look for the first positive excursion
@@ -233,6 +329,75 @@ def _locate_on_dense(k, g_start, g_end, rc, t, h, mode_u, mode_l, sysp, ku, cu, 
         else:
             return c
     return b
+
+
+@leaf
+def _guard_rate_on_dense(rc, theta, grad):
+    """d/dtheta of a guard that is linear in the state with gradient ``grad``."""
+    rate = 0.0
+    for i in range(3):
+        rate += grad[i] * dense_component(rc, theta, i)[1]
+    return rate
+
+
+@leaf
+def _hidden_minimum(rc, grad):
+    """Fraction where a linear guard, decreasing at the step start and increasing at its end,
+    has its minimum on the dense output (Illinois method on its rate)."""
+    a = 0.0
+    b = 1.0
+    fa = _guard_rate_on_dense(rc, a, grad)
+    fb = _guard_rate_on_dense(rc, b, grad)
+    side = 0
+    for _ in range(200):
+        if b - a <= 4e-16:
+            break
+        c = (a * fb - b * fa) / (fb - fa)
+        if not (a < c < b):
+            c = 0.5 * (a + b)
+        fc = _guard_rate_on_dense(rc, c, grad)
+        if fc < 0.0:
+            a = c
+            fa = fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        elif fc > 0.0:
+            b = c
+            fb = fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            return c
+    return 0.5 * (a + b)
+
+
+@leaf
+def _dips(k, g_start, K, mode_u, mode_l, sysp, grad):
+    """True if guard k is positive at the step start, decreasing there and increasing at the
+    end: its minimum lies inside the step (a cheap test before any dense output)."""
+    guard_gradient(k, mode_u, mode_l, sysp, grad)
+    rate_start = grad[0] * K[0, 0] + grad[1] * K[0, 1] + grad[2] * K[0, 2]
+    rate_end = grad[0] * K[6, 0] + grad[1] * K[6, 1] + grad[2] * K[6, 2]
+    return g_start > 0.0 and rate_start < 0.0 and rate_end > 0.0
+
+
+@leaf
+def _hidden_crossing(k, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times, u_values,
+                     segment, grad, tmp):
+    """A crossing of guard k hidden inside a step whose ends are both non-negative.
+
+    A trajectory that dips below a guard and comes back within one step (typical near a
+    grazing, where the orbit touches omega_l = 0) has the guard decreasing at the step start
+    and increasing at its end (:func:`_dips`, which also fills ``grad``). The guard's minimum
+    is located on the dense output; if it is negative, its fraction is returned (a bracket
+    end for the root), else -1.0.
+    """
+    theta = _hidden_minimum(rc, grad)
+    g_min = _guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times,
+                            u_values, segment, tmp)
+    return theta if g_min < 0.0 else -1.0
 
 
 @kernel
@@ -418,7 +583,7 @@ def _zero_stuck_rows(y, mode_u, mode_l, with_var):
 
 @kernel
 def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_values, t_out,
-              rtol, atol, h_max, max_steps, method, width, with_var):
+              rtol, atol, h_max, max_steps, method, width, with_var, record_extrema):
     """Integrate the drill-string model from ``(t0, y0)`` to ``t_end``.
 
     Parameters
@@ -444,12 +609,16 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
         EVENT, SWITCH or SMOOTH; ``width`` [rad/s] for the latter two.
     with_var : bool
         Also integrate the 3 x 4 sensitivity matrix (EVENT and SMOOTH only).
+    record_extrema : bool
+        Record the local extrema of omega_u and omega_l (time, value, disc, max/min).
 
     Returns
     -------
-    status, t, y, mode_u, mode_l, y_out, modes_out, n_out, ev_t, ev_info, n_ev, counters
+    status, t, y, mode_u, mode_l, y_out, modes_out, n_out, ev_t, ev_info, n_ev, counters,
+    ex_t, ex_v, ex_info
         ``y`` is the final state (with sensitivities), ``y_out`` the states at ``t_out[:n_out]``
-        (4 columns), ``ev_info`` rows ``(disc, from, to)``.
+        (4 columns), ``ev_info`` rows ``(disc, from, to)``, ``ex_info`` rows
+        ``(disc, +1 max / -1 min)``.
     """
     n = N_STATE + (N_VAR if with_var else 0)
     y = np.zeros(n)
@@ -464,6 +633,10 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
     ev_t = np.empty(64)
     ev_info = np.empty((64, 3), dtype=np.int8)
     n_ev = 0
+    ex_t = np.empty(64)
+    ex_v = np.empty(64)
+    ex_info = np.empty((64, 2), dtype=np.int8)
+    n_ex = 0
 
     K = np.empty((7, n))
     y_new = np.empty(n)
@@ -545,17 +718,34 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
         theta_event = 2.0
         if method == EVENT:
             guard_values(y_new, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[6], g_end)
-            crossed = g_end[0] < 0.0 or g_end[1] < 0.0 or g_end[2] < 0.0 or g_end[3] < 0.0
-            if crossed:
-                dense_coefficients(y, y_new, K, h, n, rc)
-                for k in range(4):
-                    if g_end[k] < 0.0:
-                        theta = _locate_on_dense(k, g_start[k], g_end[k], rc, t, h, mode_u,
-                                                 mode_l, sysp, ku, cu, kl, cl, u_times, u_values,
-                                                 segment, tmp4)
-                        if theta < theta_event:
-                            theta_event = theta
-                            k_event = k
+            have_rc = False
+            for k in range(4):
+                if g_end[k] < 0.0:
+                    if not have_rc:
+                        dense_coefficients(y, y_new, K, h, n, rc)
+                        have_rc = True
+                    theta = _locate_on_dense(k, g_start[k], g_end[k], rc, t, h, mode_u, mode_l,
+                                             sysp, ku, cu, kl, cl, u_times, u_values, segment,
+                                             tmp4, 1.0)
+                elif g_end[k] < math.inf and _dips(k, g_start[k], K, mode_u, mode_l, sysp,
+                                                   grad):
+                    if not have_rc:
+                        dense_coefficients(y, y_new, K, h, n, rc)
+                        have_rc = True
+                    b_end = _hidden_crossing(k, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl,
+                                             u_times, u_values, segment, grad, tmp4)
+                    if b_end < 0.0:
+                        continue
+                    g_b = _guard_on_dense(k, rc, b_end, t, h, mode_u, mode_l, sysp, ku, cu, kl,
+                                          cl, u_times, u_values, segment, tmp4)
+                    theta = _locate_on_dense(k, g_start[k], g_b, rc, t, h, mode_u, mode_l,
+                                             sysp, ku, cu, kl, cl, u_times, u_values, segment,
+                                             tmp4, b_end)
+                else:
+                    continue
+                if theta < theta_event:
+                    theta_event = theta
+                    k_event = k
 
         if k_event >= 0:
             h_e = _event_step(k_event, t, y, h, theta_event, K, u_stage, n, mode_u, mode_l, sysp,
@@ -565,6 +755,10 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
             if h_e > 0.0:
                 i_out = _write_outputs(t_out, i_out, t, t_e, h_e, y, y_new, K, n, rc, mode_u,
                                        mode_l, y_out, modes_out, tmp4)
+                if record_extrema:
+                    ex_t, ex_v, ex_info, n_ex = _record_extrema(t, h_e, y, y_new, K, n, rc,
+                                                                mode_u, mode_l, ex_t, ex_v,
+                                                                ex_info, n_ex)
             y[:] = y_new
             u = u_stage[6]
             old_u = mode_u
@@ -600,6 +794,9 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
         # ---- accepted step without event ---------------------------------------------------
         i_out = _write_outputs(t_out, i_out, t, t_new, h, y, y_new, K, n, rc, mode_u, mode_l,
                                y_out, modes_out, tmp4)
+        if record_extrema:
+            ex_t, ex_v, ex_info, n_ex = _record_extrema(t, h, y, y_new, K, n, rc, mode_u, mode_l,
+                                                        ex_t, ex_v, ex_info, n_ex)
         y[:] = y_new
         K[0, :] = K[6, :]
         t = t_new
@@ -630,4 +827,5 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
         h = h_next
 
     return (status, t, y, mode_u, mode_l, y_out, modes_out, i_out, ev_t[:n_ev].copy(),
-            ev_info[:n_ev].copy(), n_ev, counters)
+            ev_info[:n_ev].copy(), n_ev, counters, ex_t[:n_ex].copy(), ex_v[:n_ex].copy(),
+            ex_info[:n_ex].copy())

@@ -158,7 +158,7 @@ def guard_value(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u):
     return t_app + neg
 
 
-@kernel
+@inlined
 def guard_gradient(k, mode_u, mode_l, sysp, grad):
     """Gradient of guard ``k`` w.r.t. (alpha, omega_u, omega_l) into ``grad``; returns dg/du."""
     k_m = sysp[2]

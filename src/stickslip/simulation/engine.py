@@ -80,15 +80,21 @@ class KernelResult(NamedTuple):
     ev_t: NDArray[np.float64]
     ev_info: NDArray[np.int8]
     counters: dict[str, int]
+    ex_t: NDArray[np.float64]
+    ex_value: NDArray[np.float64]
+    ex_info: NDArray[np.int8]
 
 
 def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: float,
                signal: InputSignal, t_out: NDArray[np.float64], *, method: str = "event",
                eps: float = 0.0, options: SolverOptions = SolverOptions(),
-               modes0: tuple[int, int] = (2, 2), with_var: bool = False) -> KernelResult:
+               modes0: tuple[int, int] = (2, 2), with_var: bool = False,
+               record_extrema: bool = False) -> KernelResult:
     """Run the compiled integrator (or its Python copy for a callable input).
 
-    ``y0`` is ``(alpha, omega_u, omega_l, theta_u)``; ``modes0`` entries of 2 mean "infer".
+    ``y0`` is ``(alpha, omega_u, omega_l, theta_u)``; ``modes0`` entries of 2 mean "infer";
+    ``with_var`` adds the sensitivities to ``y`` (row-major 3 x 4 after the 4 states);
+    ``record_extrema`` records the local extrema of both velocities.
     """
     from .._compiled.hybrid import integrate
 
@@ -101,11 +107,14 @@ def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: 
                  int(modes0[0]), int(modes0[1]), *model.kernel_args(), signal.times,
                  signal.values, np.ascontiguousarray(t_out, dtype=np.float64),
                  float(options.rtol), float(options.atol), float(options.h_max),
-                 int(options.max_steps), METHODS[method], float(eps), bool(with_var))
-    status, t, y, mode_u, mode_l, y_out, modes_out, n_out, ev_t, ev_info, _, counters = out
+                 int(options.max_steps), METHODS[method], float(eps), bool(with_var),
+                 bool(record_extrema))
+    (status, t, y, mode_u, mode_l, y_out, modes_out, n_out, ev_t, ev_info, _, counters, ex_t,
+     ex_v, ex_info) = out
     return KernelResult(int(status), float(t), y, (int(mode_u), int(mode_l)), y_out[:n_out],
                         modes_out[:n_out], ev_t, ev_info,
-                        dict(zip(COUNTER_NAMES, (int(c) for c in counters), strict=True)))
+                        dict(zip(COUNTER_NAMES, (int(c) for c in counters), strict=True)),
+                        ex_t, ex_v, ex_info)
 
 
 def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: float = 0.0,

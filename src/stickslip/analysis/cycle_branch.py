@@ -1,0 +1,428 @@
+"""Branches of periodic orbits, followed through the onset and end of stick-slip.
+
+The unknowns are y = (alpha0, omega_u0, omega_l0, T, p) with p the continuation parameter (the
+input voltage ``u`` by default, or any field of :class:`~stickslip.Parameters`). The shooting
+residual of :mod:`stickslip.analysis.periodic` is the zero problem; the exact event-driven flow
+supplies the monodromy with saltation jumps, so a branch crosses from cycles without stick to
+stick-slip cycles without the user fixing any sequence of stick and slip segments.
+
+Special points found along a branch (sign changes of test functions between consecutive
+points, then bisection on the arclength):
+
+``grazing``
+    The orbit's minimum of omega_l touches zero (test: min omega_l without stick, minus the
+    stick duration with stick; continuous and zero at the touching).
+``discontinuous_fold``
+    A grazing at which the branch turns back in p (du/ds changes sign at the non-smooth
+    point) and a multiplier jumps through the unit circle: the paper's points D and E.
+``fold``
+    A smooth turning point (du/ds = 0 without grazing).
+``period_doubling``, ``neimark_sacker``
+    A real non-trivial multiplier crosses -1; a complex pair crosses the unit circle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ConvergenceError, InputError
+from ..params import TABLE_FIELDS, Parameters
+from .continuation import (
+    BranchPoint,
+    ContinuationOptions,
+    Evaluation,
+    continue_branch,
+    correct,
+    locate_on_step,
+    tangent_of,
+)
+from .flow import Flow
+from .periodic import (
+    PeriodicOrbit,
+    ShootingOptions,
+    equilibrium_velocity_near,
+    equilibrium_velocity_slope,
+    hopf_start_guess,
+    orbit_from_flow,
+    scaled_residual,
+    section_value,
+    shooting_system,
+)
+from .special_points import SpecialPoint
+
+
+class CycleProblem:
+    """Shooting residual of periodic orbits with the continuation parameter as unknown.
+
+    Parameters
+    ----------
+    params : Parameters
+    parameter : str
+        ``"u"`` (input voltage [V]) or a Table-1 field name.
+    u : float
+        Input voltage [V] when ``parameter`` is not ``"u"``.
+    options : ShootingOptions
+    """
+
+    def __init__(self, params: Parameters, parameter: str = "u", u: float | None = None,
+                 options: ShootingOptions = ShootingOptions()) -> None:
+        if parameter != "u" and parameter not in TABLE_FIELDS:
+            raise InputError(f"continuation parameter {parameter!r} is neither 'u' nor a "
+                             f"parameter name ({', '.join(TABLE_FIELDS)})")
+        if parameter != "u" and u is None:
+            raise InputError(f"continuation in {parameter} needs a fixed input voltage u")
+        self.params = params
+        self.parameter = parameter
+        self.u = u
+        self.options = options
+
+    def flow_at(self, p: float) -> Flow:
+        if self.parameter == "u":
+            return Flow(self.params, p, self.options.flow)
+        return Flow(self.params.replace(**{self.parameter: p}), self.u, self.options.flow)
+
+    def evaluate(self, y: NDArray[np.float64]) -> Evaluation:
+        x0, period, p = y[:3], float(y[3]), float(y[4])
+        if not (period > 0 and x0[2] > 0 and x0[1] != 0):
+            raise ConvergenceError(f"left the section's domain at y = {y.tolist()}")
+        flow = self.flow_at(p)
+        g, jac, dg_du, result, curvature = shooting_system(flow, x0, period)
+        full = np.zeros((4, 5))
+        full[:, :4] = jac
+        if self.parameter == "u":
+            full[:, 4] = dg_du
+        else:
+            full[:, 4] = self._parameter_derivative(x0, period, p)
+        orbit = orbit_from_flow(p, x0, period, result, residual=scaled_residual(g, x0),
+                                parameter=self.parameter, section_curvature=curvature)
+        return Evaluation(g, full, orbit)
+
+    def _parameter_derivative(self, x0: NDArray[np.float64], period: float, p: float
+                              ) -> NDArray[np.float64]:
+        """dG/dp by central differences (parameters other than u)."""
+        h = 1e-6 * max(abs(p), 1e-3)
+        values = []
+        for q in (p + h, p - h):
+            flow = self.flow_at(q)
+            values.append(np.concatenate([flow.evolve(x0, period).x,
+                                          [section_value(flow, x0)]]))
+        return (values[0] - values[1]) / (2 * h)
+
+    def residual_norm(self, y: NDArray[np.float64], residual: NDArray[np.float64]) -> float:
+        return scaled_residual(residual, y[:3])
+
+
+@dataclass(frozen=True, eq=False)
+class CycleBranch:
+    """A branch of periodic orbits.
+
+    Attributes
+    ----------
+    parameter : str
+        The continuation parameter (``"u"`` or a parameter name).
+    orbits : tuple of PeriodicOrbit
+        In the order of continuation.
+    special_points : tuple of SpecialPoint
+        Located on the branch (their ``omega_l`` is the orbit's maximum of omega_l).
+    start, end : str
+        How the branch started and why it ended.
+    """
+
+    parameter: str
+    orbits: tuple[PeriodicOrbit, ...]
+    special_points: tuple[SpecialPoint, ...]
+    start: str
+    end: str
+    arclength: NDArray[np.float64] = field(repr=False, default_factory=lambda: np.empty(0))
+
+    @property
+    def u(self) -> NDArray[np.float64]:
+        return np.array([o.u for o in self.orbits])
+
+    @property
+    def omega_l_max(self) -> NDArray[np.float64]:
+        return np.array([o.omega_l_max for o in self.orbits])
+
+    @property
+    def omega_l_min(self) -> NDArray[np.float64]:
+        return np.array([o.omega_l_min for o in self.orbits])
+
+    @property
+    def stable(self) -> NDArray[np.bool_]:
+        return np.array([o.stable for o in self.orbits])
+
+    @property
+    def sticks(self) -> NDArray[np.bool_]:
+        return np.array([o.sticks for o in self.orbits])
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": "cycle", "parameter": self.parameter, "start": self.start,
+                "end": self.end, "points": [o.to_dict() for o in self.orbits],
+                "special_points": [sp.to_dict() for sp in self.special_points]}
+
+
+# -- test functions -------------------------------------------------------------------------
+def _du_ds(point: BranchPoint) -> float:
+    return float(point.tangent[-1])
+
+
+def _grazing(point: BranchPoint) -> float:
+    return float(point.data.grazing_function)
+
+
+def _period_doubling(point: BranchPoint) -> float:
+    mult = point.data.nontrivial_multipliers
+    real = mult[np.abs(mult.imag) <= 1e-9 * np.maximum(1.0, np.abs(mult))]
+    if real.size != mult.size:
+        return math.nan
+    return float(np.prod(real.real + 1.0))
+
+
+def _neimark_sacker(point: BranchPoint) -> float:
+    mult = point.data.nontrivial_multipliers
+    pair = mult[np.abs(mult.imag) > 1e-9 * np.maximum(1.0, np.abs(mult))]
+    if pair.size != 2:
+        return math.nan
+    return float(np.abs(pair[0]) ** 2 - 1.0)
+
+
+def _changes_sign(test: Callable[[BranchPoint], float], a: BranchPoint, b: BranchPoint) -> bool:
+    fa, fb = test(a), test(b)
+    return bool(np.isfinite(fa) and np.isfinite(fb) and fa * fb < 0)
+
+
+def _special_point(kind: str, at: BranchPoint, before: BranchPoint, after: BranchPoint
+                   ) -> SpecialPoint:
+    orbit: PeriodicOrbit = at.data
+    words = {True: "stable", False: "unstable"}
+    change = ""
+    if before.data.stable != after.data.stable:
+        change = f"{words[before.data.stable]} -> {words[after.data.stable]}"
+    info = {"omega_l_min": orbit.omega_l_min, "omega_l_max": orbit.omega_l_max,
+            "period": orbit.period, "stick_duration": orbit.stick_duration_lower,
+            "multipliers_before": [[m.real, m.imag] for m in before.data.multipliers],
+            "multipliers_after": [[m.real, m.imag] for m in after.data.multipliers],
+            "parameter": orbit.parameter}
+    return SpecialPoint(kind, orbit.u, orbit.omega_l_max, "", change, info)
+
+
+def detect_special_points(problem: CycleProblem, a: BranchPoint, b: BranchPoint,
+                          options: ContinuationOptions) -> list[SpecialPoint]:
+    """Special points between consecutive branch points a and b, located by bisection."""
+    found: list[SpecialPoint] = []
+    turns = _changes_sign(_du_ds, a, b)
+    if _changes_sign(_grazing, a, b):
+        at = locate_on_step(problem, a, b, _grazing, options=options)
+        found.append(_special_point("discontinuous_fold" if turns else "grazing", at, a, b))
+    elif turns:
+        at = locate_on_step(problem, a, b, _du_ds, options=options)
+        found.append(_special_point("fold", at, a, b))
+    for kind, test in (("period_doubling", _period_doubling),
+                       ("neimark_sacker", _neimark_sacker)):
+        if _changes_sign(test, a, b):
+            found.append(_special_point(kind, locate_on_step(problem, a, b, test,
+                                                             options=options), a, b))
+    return found
+
+
+# -- starting and following branches ---------------------------------------------------------
+def start_point(problem: CycleProblem, orbit: PeriodicOrbit, direction: NDArray[np.float64],
+                options: ContinuationOptions) -> BranchPoint:
+    """A branch point at a converged orbit with its tangent oriented along ``direction``."""
+    y = np.concatenate([orbit.x0, [orbit.period, orbit.u]])
+    ev = problem.evaluate(y)
+    w = np.ones(5) if options.weights is None else np.asarray(options.weights)
+    t = tangent_of(ev.jacobian, direction, w)
+    return BranchPoint(y, t, ev.data, 0.0, orbit.newton_iterations)
+
+
+def hopf_cycle(params: Parameters, hopf: Any, *, amplitude: float = 1e-3,
+               options: ShootingOptions = ShootingOptions()) -> tuple[PeriodicOrbit,
+                                                                      NDArray[np.float64]]:
+    """The small cycle born at a Hopf point, with omega_l amplitude ``amplitude`` [rad/s]
+    about the equilibrium, and the direction of growing amplitude in y-space.
+
+    Solves the shooting system plus the amplitude condition omega_l0 - omega_eq(u) = amplitude
+    for (x0, T, u), from the first-order guess of the critical eigenvector.
+    """
+    problem = CycleProblem(params, "u", options=options)
+    u, x0, period = hopf_start_guess(params, hopf, amplitude)
+    y = np.concatenate([x0, [period, u]])
+    history = []
+    for _ in range(options.max_iterations):
+        omega_eq = equilibrium_velocity_near(params, y[4], hopf.omega)
+        ev = problem.evaluate(y)
+        g = np.concatenate([ev.residual, [y[2] - omega_eq - amplitude]])
+        norm = max(problem.residual_norm(y, ev.residual), abs(g[4]))
+        history.append(norm)
+        if norm < options.tol:
+            slope = equilibrium_velocity_slope(params, omega_eq)
+            grow = np.array([0.0, 0.0, 1.0, 0.0, -slope])  # d(amplitude) direction
+            jac = np.vstack([ev.jacobian, grow])
+            direction = np.linalg.solve(jac, np.array([0.0, 0.0, 0.0, 0.0, 1.0]))
+            return ev.data, direction
+        jac = np.vstack([ev.jacobian, [0.0, 0.0, 1.0, 0.0,
+                                       -equilibrium_velocity_slope(params, omega_eq)]])
+        y = y + np.linalg.solve(jac, -g)
+    raise ConvergenceError(f"no cycle of amplitude {amplitude:g} rad/s found near the Hopf "
+                           f"point at u = {hopf.u:.6g} V; residuals "
+                           + ", ".join(f"{r:.1e}" for r in history))
+
+
+def _near_grazing(orbit: PeriodicOrbit) -> bool:
+    """The orbit is close to touching omega_l = 0 (from either side)."""
+    if orbit.sticks:
+        return orbit.stick_duration_lower < 0.05 * orbit.period
+    return 0.0 <= orbit.omega_l_min < 0.05 * max(orbit.amplitude, 1e-12)
+
+
+def _solve_at_grazing_level(problem: CycleProblem, y_guess: NDArray[np.float64], level: float,
+                            options: ContinuationOptions) -> tuple[NDArray[np.float64],
+                                                                   Evaluation]:
+    """The branch point where the corner coordinate (a smooth version of the grazing
+    function) equals ``level``: Newton on the shooting residual plus c(y) = level, with the
+    gradient of c by forward differences."""
+    y = y_guess.copy()
+    history = []
+    for _ in range(options.max_newton + 4):
+        ev = problem.evaluate(y)
+        g = ev.data.corner_coordinate
+        norm = problem.residual_norm(y, ev.residual)
+        history.append(max(norm, abs(g - level)))
+        if norm < options.tol and abs(g - level) < 1e-9:
+            return y, ev
+        grad = np.empty(y.size)
+        for i in range(y.size):
+            h = 1e-7 * max(1.0, abs(y[i]))
+            y_h = y.copy()
+            y_h[i] += h
+            grad[i] = (problem.evaluate(y_h).data.corner_coordinate - g) / h
+        system = np.vstack([ev.jacobian, grad])
+        y = y + np.linalg.solve(system, -np.concatenate([ev.residual, [g - level]]))
+    raise ConvergenceError(f"no orbit at grazing level {level:g}; residuals "
+                           + ", ".join(f"{r:.1e}" for r in history))
+
+
+def cross_grazing_corner(problem: CycleProblem, last: BranchPoint, previous: BranchPoint,
+                         options: ContinuationOptions) -> tuple[list[BranchPoint], SpecialPoint]:
+    """Continue through a grazing where pseudo-arclength stalls (the branch reverses sharply,
+    as at the paper's point E).
+
+    Near a grazing the corner coordinate c (min omega_l without stick, minus a scaled squared
+    stick duration with stick) is a monotone local coordinate of the branch through the
+    corner, so the branch is followed by natural continuation in c: to c = 0 (the grazing
+    orbit) and then to the other side, after which pseudo-arclength resumes. Returns the new
+    points (the grazing orbit first) and the special point (``discontinuous_fold`` when u turns
+    there, else ``grazing``).
+    """
+    w = np.ones(5) if options.weights is None else np.asarray(options.weights)
+    g_last = last.data.corner_coordinate
+    g_prev = previous.data.corner_coordinate
+    if g_last == g_prev:
+        raise ConvergenceError("the corner coordinate does not change near the grazing")
+    # the incoming leg is smooth up to the grazing: a secant guess for c = 0
+    dg_dy = (last.y - previous.y) / (g_last - g_prev)
+    y_g, ev_g = _solve_at_grazing_level(problem, last.y - g_last * dg_dy, 0.0, options)
+    # then natural continuation in c onto the other leg, starting from the grazing orbit
+    sign = 1.0 if g_last < 0 else -1.0
+    step = 2e-3 * max(last.data.amplitude, 1e-9)
+    points: list[BranchPoint] = []
+    trail = [y_g]
+    s = last.s + float(np.linalg.norm(w * (y_g - last.y)))
+    for k in (1, 2, 3):
+        guess = trail[-1] if len(trail) < 2 else 2 * trail[-1] - trail[-2]
+        y_new, ev = _solve_at_grazing_level(problem, guess, sign * k * step, options)
+        s += float(np.linalg.norm(w * (y_new - trail[-1])))
+        points.append(BranchPoint(y_new, tangent_of(ev.jacobian, y_new - trail[-1], w), ev.data,
+                                  s, 0))
+        trail.append(y_new)
+    at = BranchPoint(y_g, tangent_of(ev_g.jacobian, points[0].y - y_g, w), ev_g.data,
+                     last.s + float(np.linalg.norm(w * (y_g - last.y))), 0)
+    u_g = y_g[4]
+    turns = (last.y[4] - u_g) * (points[0].y[4] - u_g) > 0
+    special = _special_point("discontinuous_fold" if turns else "grazing", at, last, points[-1])
+    return [at, *points], special
+
+
+def follow_cycles(params: Parameters, orbit: PeriodicOrbit, direction: NDArray[np.float64], *,
+                  parameter: str = "u", u: float | None = None, p_range: tuple[float, float],
+                  start: str = "", min_amplitude: float = 0.0,
+                  options: ContinuationOptions = ContinuationOptions(),
+                  shooting: ShootingOptions = ShootingOptions(),
+                  on_orbit: Callable[[PeriodicOrbit], None] = lambda orbit: None,
+                  max_corners: int = 8) -> CycleBranch:
+    """Follow the branch of cycles through ``orbit`` in ``direction`` until it leaves
+    ``p_range``, shrinks below ``min_amplitude`` (it reached a Hopf point), or ends.
+
+    Where pseudo-arclength stalls at a grazing (a sharp corner of the non-smooth branch), the
+    branch is carried through by :func:`cross_grazing_corner` and followed on.
+
+    Raises
+    ------
+    InputError
+        If the range is not finite and increasing.
+    """
+    lo, hi = p_range
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InputError(f"parameter range {p_range!r} must be finite and increasing")
+    problem = CycleProblem(params, parameter, u, shooting)
+    first = start_point(problem, orbit, direction, options)
+    special: list[SpecialPoint] = []
+    peak = [first.data.amplitude]
+
+    def stop(points: list[BranchPoint]) -> str | None:
+        a, b = points[-2], points[-1]
+        o: PeriodicOrbit = b.data
+        if o.section_curvature > 0 or (o.amplitude < min_amplitude
+                                       and peak[0] > 4 * min_amplitude):
+            # x0 turned from the maximum into the minimum of omega_l: the branch passed
+            # through zero amplitude, i.e. it reached a Hopf point; drop that point
+            points.pop()
+            return (f"shrank to an equilibrium (Hopf point) near {parameter} = "
+                    f"{points[-1].data.u:.6g}")
+        special.extend(detect_special_points(problem, a, b, options))
+        peak[0] = max(peak[0], o.amplitude)
+        if not lo <= o.u <= hi:
+            return f"left the range [{lo:g}, {hi:g}] at {parameter} = {o.u:.6g}"
+        return None
+
+    branch_points: list[BranchPoint] = []
+    segment_start = first
+    reason = ""
+    for _ in range(max_corners + 1):
+        points, reason = continue_branch(problem, segment_start, options=options, stop=stop,
+                                         on_point=lambda point: on_orbit(point.data))
+        branch_points += points if not branch_points else points[1:]
+        stalled = reason.startswith("step size")
+        if not (stalled and len(branch_points) >= 2 and _near_grazing(branch_points[-1].data)):
+            break
+        try:
+            corner, sp = cross_grazing_corner(problem, branch_points[-1], branch_points[-2],
+                                              options)
+        except ConvergenceError as exc:
+            reason = f"{reason}; could not cross the grazing there: {exc}"
+            break
+        special.append(sp)
+        for point in corner:
+            on_orbit(point.data)
+        branch_points += corner
+        segment_start = corner[-1]
+        if not lo <= corner[-1].data.u <= hi:
+            reason = f"left the range [{lo:g}, {hi:g}] at {parameter} = {corner[-1].data.u:.6g}"
+            break
+    return CycleBranch(parameter=parameter, orbits=tuple(p.data for p in branch_points),
+                       special_points=tuple(special), start=start, end=reason,
+                       arclength=np.array([p.s for p in branch_points]))
+
+
+def refine_orbit(problem: CycleProblem, point: BranchPoint,
+                 options: ContinuationOptions) -> PeriodicOrbit:
+    """Re-correct a branch point (a zero step) and return its orbit record."""
+    _, ev, _ = correct(problem, point.y, point.y, point.tangent, 0.0, options)
+    return ev.data

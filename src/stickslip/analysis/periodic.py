@@ -1,0 +1,314 @@
+"""Periodic orbits of the exact hybrid flow: shooting, Floquet multipliers, orbit records.
+
+Shooting problem
+----------------
+Unknowns: the initial state x0 = (alpha0, omega_u0, omega_l0) [rad, rad/s, rad/s] and the
+period T [s]. Equations: periodicity phi_T(x0) - x0 = 0 and the *phase condition*
+s(x0) = domega_l/dt (x0) = 0: x0 lies where the lower-disc velocity has its maximum. The
+maximum of omega_l is always in slip, for small cycles around an equilibrium and for stick-slip
+cycles alike, so this Poincare section stays valid when the orbit changes its sequence of stick
+and slip phases, and x0 is always a point where the flow is smooth. Newton's method uses the
+monodromy matrix M = d phi_T / d x0 from the variational equations with saltation jumps::
+
+    [ M - I      f(phi_T(x0)) ] [dx0]   [ -(phi_T(x0) - x0) ]
+    [ grad s(x0)      0       ] [dT ] = [ -s(x0)            ]
+
+Floquet multipliers are the eigenvalues of M, sorted by modulus; one is the trivial multiplier
+1 (eigenvector f(x0)), checked on every orbit; during a stick phase the lower disc's velocity
+direction collapses, so stick-slip orbits have a multiplier that is exactly zero. Stability is
+decided by the others (all inside the unit circle).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ConvergenceError, InputError
+from ..params import Parameters
+from ..simulation.engine import SolverOptions
+from .equilibria import balance_slope, equilibrium_velocities, jacobian
+from .flow import Flow, FlowResult
+
+
+@dataclass(frozen=True)
+class ShootingOptions:
+    """Newton settings of the shooting method.
+
+    Attributes
+    ----------
+    tol : float
+        Convergence when the periodicity error (scaled by 1 + |x0|) and the phase condition
+        (scaled by the acceleration scale) are below ``tol``.
+    max_iterations : int
+    flow : SolverOptions
+        Integrator tolerances for the flow and its monodromy.
+    """
+
+    tol: float = 1e-9
+    max_iterations: int = 15
+    flow: SolverOptions = field(default_factory=lambda: SolverOptions(rtol=1e-10, atol=1e-12))
+
+
+@dataclass(frozen=True, eq=False)
+class PeriodicOrbit:
+    """A periodic orbit and its Floquet multipliers.
+
+    Attributes
+    ----------
+    u : float
+        Input voltage [V] (or the value of the continuation parameter ``parameter``).
+    x0 : array (3,)
+        State at the maximum of omega_l [rad, rad/s, rad/s].
+    period : float
+        [s].
+    multipliers : complex array (3,)
+        Floquet multipliers, decreasing modulus.
+    trivial_error : float
+        Distance of the multiplier nearest 1 from 1 (a check of the monodromy).
+    stable : bool
+        All non-trivial multipliers strictly inside the unit circle.
+    omega_l_min, omega_l_max, omega_u_min, omega_u_max : float
+        Extremes of the velocities over the orbit [rad/s].
+    stick_duration_lower, stick_duration_upper : float
+        Time per period each disc sticks [s].
+    n_events : int
+        Mode changes per period.
+    newton_iterations : int
+    residual : float
+        Scaled residual at convergence.
+    parameter : str
+        Name of the parameter ``u`` holds (``"u"`` for the input voltage).
+    section_curvature : float
+        d^2 omega_l / dt^2 at x0 [rad/s^3]: negative where x0 is the maximum of omega_l, as
+        the phase condition intends. A branch followed through a Hopf point comes back with
+        x0 at the minimum (positive curvature); continuation stops there.
+    """
+
+    u: float
+    x0: NDArray[np.float64]
+    period: float
+    multipliers: NDArray[np.complex128]
+    trivial_error: float
+    stable: bool
+    omega_l_min: float
+    omega_l_max: float
+    omega_u_min: float
+    omega_u_max: float
+    stick_duration_lower: float
+    stick_duration_upper: float
+    n_events: int
+    newton_iterations: int = 0
+    residual: float = 0.0
+    parameter: str = "u"
+    section_curvature: float = math.nan
+
+    @property
+    def sticks(self) -> bool:
+        """True for stick-slip orbits (the lower disc sticks for a finite time)."""
+        return self.stick_duration_lower > 0.0
+
+    @property
+    def nontrivial_multipliers(self) -> NDArray[np.complex128]:
+        return _nontrivial(self.multipliers)
+
+    @property
+    def grazing_function(self) -> float:
+        """min omega_l for orbits without stick, minus the stick time with stick: continuous
+        across the onset of stick-slip (a grazing of omega_l = 0) and zero there."""
+        return -self.stick_duration_lower if self.sticks else self.omega_l_min
+
+    @property
+    def corner_coordinate(self) -> float:
+        """Like :attr:`grazing_function`, but smooth in the distance to the grazing on both
+        sides: the stick duration grows like the square root of that distance (the arrival
+        acceleration does), so its signed square is used, scaled by amplitude (2 pi/T)^2 / 8
+        to be in rad/s like min omega_l."""
+        if not self.sticks:
+            return self.omega_l_min
+        curvature = self.amplitude * (2.0 * math.pi / self.period) ** 2
+        return -curvature * self.stick_duration_lower ** 2 / 8.0
+
+    @property
+    def amplitude(self) -> float:
+        """omega_l_max - omega_l_min [rad/s]."""
+        return self.omega_l_max - self.omega_l_min
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            self.parameter: self.u, "period": self.period, "omega_l_min": self.omega_l_min,
+            "omega_l_max": self.omega_l_max, "omega_u_min": self.omega_u_min,
+            "omega_u_max": self.omega_u_max, "sticks": self.sticks,
+            "stick_duration": self.stick_duration_lower,
+            "stick_fraction": self.stick_duration_lower / self.period,
+            "upper_stick_duration": self.stick_duration_upper,
+            "multipliers": [[m.real, m.imag] for m in self.multipliers],
+            "trivial_multiplier_error": self.trivial_error, "stable": self.stable,
+            "x0": self.x0.tolist(), "newton_iterations": self.newton_iterations,
+        }
+
+
+def _nontrivial(multipliers: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    i = int(np.argmin(np.abs(multipliers - 1.0)))
+    return np.delete(multipliers, i)
+
+
+def floquet_multipliers(monodromy: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """Eigenvalues of the monodromy matrix, sorted by decreasing modulus."""
+    vals = np.asarray(np.linalg.eigvals(monodromy), dtype=complex)
+    return vals[np.argsort(-np.abs(vals), kind="stable")]
+
+
+def section_value(flow: Flow, x: NDArray[np.float64]) -> float:
+    """The phase condition s(x) = d omega_l / dt in slip [rad/s^2] (zero at the maximum)."""
+    return float(flow.vector_field(x, (_slip(x[1]), _slip(x[2])))[2])
+
+
+def section_gradient(flow: Flow, x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """d s / d x (the lower-disc row of the Jacobian)."""
+    return jacobian(flow.params, x, float(flow.signal.values[0]))[2].copy()
+
+
+def _slip(omega: float) -> int:
+    return 1 if omega >= 0.0 else -1
+
+
+def orbit_from_flow(u: float, x0: NDArray[np.float64], period: float, result: FlowResult, *,
+                    iterations: int = 0, residual: float = 0.0, parameter: str = "u",
+                    section_curvature: float = math.nan) -> PeriodicOrbit:
+    """The orbit record from a monodromy run (with extrema) over one period from x0."""
+    if result.monodromy is None:
+        raise InputError("orbit_from_flow needs a run with the monodromy")
+    mult = floquet_multipliers(result.monodromy)
+    trivial_error = float(np.min(np.abs(mult - 1.0)))
+    stick_l = result.stick_duration(1, period)
+    stick_u = result.stick_duration(0, period)
+    extremes: dict[int, list[float]] = {0: [x0[1], result.x[1]], 1: [x0[2], result.x[2]]}
+    for value, info in zip(result.extrema_values, result.extrema_info, strict=True):
+        extremes[int(info[0])].append(float(value))
+    if stick_u > 0:
+        extremes[0].append(0.0)
+    if stick_l > 0:
+        extremes[1].append(0.0)
+    return PeriodicOrbit(
+        u=float(u), x0=np.array(x0, dtype=float), period=float(period), multipliers=mult,
+        trivial_error=trivial_error, stable=bool(np.all(np.abs(_nontrivial(mult)) < 1.0)),
+        omega_l_min=min(extremes[1]), omega_l_max=max(extremes[1]),
+        omega_u_min=min(extremes[0]), omega_u_max=max(extremes[0]),
+        stick_duration_lower=stick_l, stick_duration_upper=stick_u,
+        n_events=int(result.event_times.size), newton_iterations=iterations,
+        residual=residual, parameter=parameter, section_curvature=section_curvature)
+
+
+def shooting_system(flow: Flow, x0: NDArray[np.float64], period: float
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                               FlowResult, float]:
+    """Residual G (4,), Jacobian dG/d(x0, T) (4 x 4), dG/du (4,), the flow run, and the
+    section curvature d^2 omega_l/dt^2 at x0 (negative at a maximum)."""
+    result = flow.evolve_with_monodromy(x0, period, record_extrema=True)
+    assert result.monodromy is not None and result.dx_du is not None
+    g = np.empty(4)
+    g[:3] = result.x - x0
+    g[3] = section_value(flow, x0)
+    jac = np.zeros((4, 4))
+    jac[:3, :3] = result.monodromy - np.eye(3)
+    jac[:3, 3] = flow.vector_field(result.x, result.modes)
+    jac[3, :3] = section_gradient(flow, x0)
+    dg_du = np.zeros(4)
+    dg_du[:3] = result.dx_du
+    curvature = float(jac[3, :3] @ flow.vector_field(x0, (_slip(x0[1]), _slip(x0[2]))))
+    return g, jac, dg_du, result, curvature
+
+
+def scaled_residual(g: NDArray[np.float64], x0: NDArray[np.float64]) -> float:
+    """max of the periodicity error relative to 1 + |x0| and the phase condition."""
+    return float(max(np.max(np.abs(g[:3]) / (1.0 + np.abs(x0))), abs(g[3])))
+
+
+def find_periodic_orbit(params: Parameters, u: float, x0: Any, period: float, *,
+                        options: ShootingOptions = ShootingOptions()) -> PeriodicOrbit:
+    """Newton's method for a periodic orbit at voltage u [V] from a guess (x0, period).
+
+    Raises
+    ------
+    ConvergenceError
+        If Newton does not converge in ``options.max_iterations`` (the message gives the
+        residual history), or the iterates leave the region where the section is defined.
+    """
+    flow = Flow(params, u, options.flow)
+    x = np.asarray(x0, dtype=float).copy()
+    T = float(period)
+    history: list[float] = []
+    for iteration in range(1, options.max_iterations + 1):
+        if not (T > 0 and x[1] != 0 and x[2] > 0):
+            raise ConvergenceError(f"shooting at u = {u:g} V left the section's domain "
+                                   f"(x0 = {x.tolist()}, T = {T:g} s); a better initial guess "
+                                   "is needed")
+        g, jac, _, result, curvature = shooting_system(flow, x, T)
+        res = scaled_residual(g, x)
+        history.append(res)
+        if res < options.tol:
+            return orbit_from_flow(u, x, T, result, iterations=iteration - 1, residual=res,
+                                   section_curvature=curvature)
+        step = np.linalg.solve(jac, -g)
+        x = x + step[:3]
+        T = T + step[3]
+    raise ConvergenceError(f"shooting at u = {u:g} V did not converge in "
+                           f"{options.max_iterations} Newton iterations; residuals "
+                           f"{', '.join(f'{r:.2e}' for r in history)}")
+
+
+def periodic_orbit_from_simulation(params: Parameters, u: float, *, t_transient: float = 400.0,
+                                   options: ShootingOptions = ShootingOptions()
+                                   ) -> PeriodicOrbit:
+    """Simulate at constant u [V] past the transient, then refine the steady cycle by shooting.
+
+    Raises
+    ------
+    ConvergenceError
+        If the steady state is not oscillating (no maxima of omega_l after the transient).
+    """
+    flow = Flow(params, u, options.flow)
+    run = flow.evolve(np.zeros(3), t_transient, record_extrema=True)
+    maxima = run.extrema_times[(run.extrema_info[:, 0] == 1) & (run.extrema_info[:, 1] == 1)]
+    late = maxima[maxima > 0.5 * t_transient]
+    if late.size < 3:
+        raise ConvergenceError(f"no sustained oscillation of omega_l at u = {u:g} V after "
+                               f"{t_transient:g} s of simulation")
+    t_peak = float(late[-2])
+    guess = flow.evolve(np.zeros(3), t_peak).x
+    return find_periodic_orbit(params, u, guess, float(late[-1] - late[-2]), options=options)
+
+
+def equilibrium_velocity_near(params: Parameters, u: float, omega_guess: float) -> float:
+    """The isolated equilibrium velocity at u [V] closest to omega_guess [rad/s]."""
+    roots = equilibrium_velocities(params, u)
+    if not roots:
+        return math.nan
+    return min(roots, key=lambda w: abs(w - omega_guess))
+
+
+def hopf_start_guess(params: Parameters, hopf: Any, amplitude: float
+                     ) -> tuple[float, NDArray[np.float64], float]:
+    """First-order guess ``(u, x0, T)`` of the cycle born at a Hopf point, with omega_l
+    amplitude ``amplitude`` [rad/s] about the equilibrium, from the critical eigenvector and
+    the normal form r^2 = -mu / (l1 w0), mu = crossing_speed (u - u_H)."""
+    xs = np.array([hopf.alpha, hopf.omega, hopf.omega])
+    a = jacobian(params, xs, hopf.u)
+    vals, right = np.linalg.eig(a)
+    i = int(np.argmax(vals.imag))
+    q = right[:, i]
+    q = q * np.exp(-1j * np.angle(q[2]))  # omega_l component real positive: its maximum
+    r = amplitude / (2.0 * abs(q[2]))
+    mu = -hopf.lyapunov_coefficient * hopf.frequency * r * r
+    u = hopf.u + mu / hopf.crossing_speed
+    return u, xs + 2.0 * r * q.real, 2.0 * math.pi / hopf.frequency
+
+
+def equilibrium_velocity_slope(params: Parameters, omega: float) -> float:
+    """d omega_eq / d u = k_m / F'(omega_eq) [rad/s per V] along the equilibrium branch."""
+    return params.k_m / float(balance_slope(params, omega))
