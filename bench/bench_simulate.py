@@ -13,91 +13,26 @@ Run:  python bench/bench_simulate.py [--repeats 5]
 from __future__ import annotations
 
 import argparse
-import math
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 import stickslip
 from stickslip import Parameters
 
+sys.path.insert(0, str(Path(__file__).parent))
+from scipy_baseline import scipy_flow  # noqa: E402
+
 
 def scipy_event_driven(p: Parameters, u: float, t_end: float, rtol: float, atol: float,
                        rate: float):
-    """The set-valued model with solve_ivp and terminal events (Python callbacks)."""
-    up_pos, up_neg = p.T_su + p.dT_su, p.T_su - p.dT_su
-    b_pos, b_neg = p.b_u + p.db_u, p.b_u - p.db_u
-
-    def t_fu(w, side):
-        return up_pos + b_pos * w if side > 0 else -up_neg + b_neg * w
-
-    def t_fl(w, side):
-        return side * (p.T_cl + (p.T_sl - p.T_cl) * math.exp(-abs(w / p.omega_sl) ** p.delta_sl)
-                       ) + p.b_l * w
-
-    def rhs(t, y, mu, ml):
-        alpha, wu, wl = y[0], y[1], y[2]
-        acc_u = 0.0 if mu == 0 else (p.k_m * u + p.k_theta * alpha - t_fu(wu, mu)) / p.J_u
-        acc_l = 0.0 if ml == 0 else (-p.k_theta * alpha - t_fl(wl, ml)) / p.J_l
-        return [wl - wu, acc_u, acc_l, wu]
-
-    def rest_mode(t_app, neg, pos):
-        return 1 if t_app > pos else (-1 if t_app < -neg else 0)
-
-    def velocity_guard(disc, mode):
-        def g(t, y, *args):  # solve_ivp passes its args to events too
-            return mode * y[1 + disc]
-        g.terminal, g.direction = True, -1
-        return g
-
-    def static_guard(disc, which, neg, pos):
-        def g(t, y, *args):
-            t_app = (p.k_m * u + p.k_theta * y[0]) if disc == 0 else -p.k_theta * y[0]
-            return pos - t_app if which == 0 else t_app + neg
-        g.terminal, g.direction = True, -1
-        return g
-
-    def make_events(mu, ml):
-        events = []
-        for disc, mode in ((0, mu), (1, ml)):
-            if mode != 0:
-                events.append((velocity_guard(disc, mode), disc, None))
-            else:
-                neg, pos = (up_neg, up_pos) if disc == 0 else (p.T_sl, p.T_sl)
-                events.append((static_guard(disc, 0, neg, pos), disc, 1))
-                events.append((static_guard(disc, 1, neg, pos), disc, -1))
-        return events
-
-    t, y = 0.0, np.zeros(4)
-    mu = rest_mode(p.k_m * u, up_neg, up_pos)
-    ml = rest_mode(0.0, p.T_sl, p.T_sl)
-    t_eval_all = np.arange(0.0, t_end + 0.5 / rate, 1.0 / rate)
-    outputs, n_events = [], 0
-    while t < t_end:
-        events = make_events(mu, ml)
-        t_eval = t_eval_all[(t_eval_all >= t) & (t_eval_all <= t_end)]
-        sol = solve_ivp(rhs, (t, t_end), y, method="RK45", rtol=rtol, atol=atol, args=(mu, ml),
-                        events=[e[0] for e in events], t_eval=t_eval)
-        outputs.append(sol.y)
-        if sol.status != 1:
-            y = sol.y[:, -1]  # the state at t_end
-            break
-        hit = next(i for i, te in enumerate(sol.t_events) if te.size)
-        _, disc, to_mode = events[hit]
-        t, y = float(sol.t_events[hit][0]), sol.y_events[hit][0].copy()
-        if to_mode is None:  # velocity reached zero
-            y[1 + disc] = 0.0
-            t_app = (p.k_m * u + p.k_theta * y[0]) if disc == 0 else -p.k_theta * y[0]
-            neg, pos = (up_neg, up_pos) if disc == 0 else (p.T_sl, p.T_sl)
-            to_mode = rest_mode(t_app, neg, pos)
-        if disc == 0:
-            mu = to_mode
-        else:
-            ml = to_mode
-        n_events += 1
-    return y[:3], n_events
+    """The baseline run: from rest, output at ``rate`` [Hz]."""
+    t_eval = np.arange(0.0, t_end + 0.5 / rate, 1.0 / rate)
+    x, n_events, _ = scipy_flow(p, u, np.zeros(3), t_end, rtol=rtol, atol=atol, t_eval=t_eval)
+    return x, n_events
 
 
 def _median_time(func, repeats):

@@ -42,14 +42,39 @@ _EXPORTS: dict[str, str] = {
     "EquilibriumBranch": "stickslip.analysis.equilibrium_branch",
     "HopfPoint": "stickslip.analysis.hopf",
     "SpecialPoint": "stickslip.analysis.special_points",
+    # limit cycles and the diagram
+    "Flow": "stickslip.analysis.flow",
+    "PeriodicOrbit": "stickslip.analysis.periodic",
+    "ShootingOptions": "stickslip.analysis.periodic",
+    "find_periodic_orbit": "stickslip.analysis.periodic",
+    "periodic_orbit_from_simulation": "stickslip.analysis.periodic",
+    "floquet_multipliers": "stickslip.analysis.periodic",
+    "ContinuationOptions": "stickslip.analysis.continuation",
+    "CycleBranch": "stickslip.analysis.cycle_branch",
+    "follow_cycles": "stickslip.analysis.cycle_branch",
+    "hopf_cycle": "stickslip.analysis.cycle_branch",
+    "bifurcation_diagram": "stickslip.analysis.diagram",
+    "Diagram": "stickslip.analysis.diagram",
+    "DiagramOptions": "stickslip.analysis.diagram",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
+    from .analysis.continuation import ContinuationOptions
+    from .analysis.cycle_branch import CycleBranch, follow_cycles, hopf_cycle
+    from .analysis.diagram import Diagram, DiagramOptions, bifurcation_diagram
     from .analysis.equilibria import Equilibrium, EquilibriumResult, EquilibriumSet, equilibria
     from .analysis.equilibrium_branch import EquilibriumBranch, equilibrium_branch
+    from .analysis.flow import Flow
     from .analysis.hopf import HopfPoint
+    from .analysis.periodic import (
+        PeriodicOrbit,
+        ShootingOptions,
+        find_periodic_orbit,
+        floquet_multipliers,
+        periodic_orbit_from_simulation,
+    )
     from .analysis.special_points import SpecialPoint
     from .errors import (
         ConvergenceError,

@@ -145,6 +145,39 @@ def _cmd_equilibria(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- diagram -------------------------------------------------------------------------------
+def _add_diagram(sub: Any) -> None:
+    p = sub.add_parser("diagram", help="the bifurcation diagram (equilibria and limit cycles)",
+                       description="Equilibrium branch and all limit-cycle branches (from the "
+                       "Hopf points, through the onset and end of stick-slip) with their "
+                       "special points; the paper's Figure 7.")
+    p.add_argument("--params", metavar="FILE.toml", help="parameter file (default: Table 1)")
+    p.add_argument("--u-min", type=_finite_float, default=0.0, help="lowest voltage [V]")
+    p.add_argument("--u-max", type=_finite_float, default=5.0, help="highest voltage [V]")
+    p.add_argument("--seed", type=_finite_float, action="append", default=[], metavar="U",
+                   help="also seed a cycle branch from a simulated steady state at U [V] "
+                   "(repeatable)")
+    p.add_argument("--json", metavar="FILE", help="write the diagram as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write Figure 7 (.png, .svg, .pdf)")
+    p.add_argument("--quiet", action="store_true", help="no progress display or summary")
+    p.set_defaults(handler=_cmd_diagram)
+
+
+def _cmd_diagram(args: argparse.Namespace) -> int:
+    from .analysis.diagram import DiagramOptions, bifurcation_diagram
+
+    diagram = bifurcation_diagram(_load_params(args.params), args.u_min, args.u_max,
+                                  options=DiagramOptions(seeds=tuple(args.seed)),
+                                  quiet=args.quiet)
+    if args.json:
+        diagram.to_json(args.json)
+    if args.plot:
+        diagram.plot(args.plot)
+    if not args.quiet:
+        print(diagram.summary())
+    return 0
+
+
 # -- entry point ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
@@ -156,6 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_simulate(sub)
     _add_params(sub)
     _add_equilibria(sub)
+    _add_diagram(sub)
     return parser
 
 

@@ -89,7 +89,7 @@ class CycleProblem:
 
     def evaluate(self, y: NDArray[np.float64]) -> Evaluation:
         x0, period, p = y[:3], float(y[3]), float(y[4])
-        if not (period > 0 and x0[2] > 0 and x0[1] != 0):
+        if not (period > 0 and x0[2] != 0 and x0[1] != 0):
             raise ConvergenceError(f"left the section's domain at y = {y.tolist()}")
         flow = self.flow_at(p)
         g, jac, dg_du, result, curvature = shooting_system(flow, x0, period)
@@ -213,21 +213,23 @@ def _special_point(kind: str, at: BranchPoint, before: BranchPoint, after: Branc
 
 
 def detect_special_points(problem: CycleProblem, a: BranchPoint, b: BranchPoint,
-                          options: ContinuationOptions) -> list[SpecialPoint]:
-    """Special points between consecutive branch points a and b, located by bisection."""
-    found: list[SpecialPoint] = []
+                          options: ContinuationOptions) -> list[tuple[SpecialPoint, BranchPoint]]:
+    """Special points between consecutive branch points a and b, located by bisection, with
+    the located branch points (to be inserted into the branch)."""
+    found: list[tuple[SpecialPoint, BranchPoint]] = []
     turns = _changes_sign(_du_ds, a, b)
     if _changes_sign(_grazing, a, b):
         at = locate_on_step(problem, a, b, _grazing, options=options)
-        found.append(_special_point("discontinuous_fold" if turns else "grazing", at, a, b))
+        found.append((_special_point("discontinuous_fold" if turns else "grazing", at, a, b),
+                      at))
     elif turns:
         at = locate_on_step(problem, a, b, _du_ds, options=options)
-        found.append(_special_point("fold", at, a, b))
+        found.append((_special_point("fold", at, a, b), at))
     for kind, test in (("period_doubling", _period_doubling),
                        ("neimark_sacker", _neimark_sacker)):
         if _changes_sign(test, a, b):
-            found.append(_special_point(kind, locate_on_step(problem, a, b, test,
-                                                             options=options), a, b))
+            at = locate_on_step(problem, a, b, test, options=options)
+            found.append((_special_point(kind, at, a, b), at))
     return found
 
 
@@ -258,17 +260,18 @@ def hopf_cycle(params: Parameters, hopf: Any, *, amplitude: float = 1e-3,
     for _ in range(options.max_iterations):
         omega_eq = equilibrium_velocity_near(params, y[4], hopf.omega)
         ev = problem.evaluate(y)
-        g = np.concatenate([ev.residual, [y[2] - omega_eq - amplitude]])
+        side = 1.0 if hopf.omega > 0 else -1.0
+        g = np.concatenate([ev.residual, [side * (y[2] - omega_eq) - amplitude]])
         norm = max(problem.residual_norm(y, ev.residual), abs(g[4]))
         history.append(norm)
         if norm < options.tol:
             slope = equilibrium_velocity_slope(params, omega_eq)
-            grow = np.array([0.0, 0.0, 1.0, 0.0, -slope])  # d(amplitude) direction
+            grow = side * np.array([0.0, 0.0, 1.0, 0.0, -slope])  # d(amplitude) direction
             jac = np.vstack([ev.jacobian, grow])
             direction = np.linalg.solve(jac, np.array([0.0, 0.0, 0.0, 0.0, 1.0]))
             return ev.data, direction
-        jac = np.vstack([ev.jacobian, [0.0, 0.0, 1.0, 0.0,
-                                       -equilibrium_velocity_slope(params, omega_eq)]])
+        jac = np.vstack([ev.jacobian, side * np.array(
+            [0.0, 0.0, 1.0, 0.0, -equilibrium_velocity_slope(params, omega_eq)])])
         y = y + np.linalg.solve(jac, -g)
     raise ConvergenceError(f"no cycle of amplitude {amplitude:g} rad/s found near the Hopf "
                            f"point at u = {hopf.u:.6g} V; residuals "
@@ -279,7 +282,7 @@ def _near_grazing(orbit: PeriodicOrbit) -> bool:
     """The orbit is close to touching omega_l = 0 (from either side)."""
     if orbit.sticks:
         return orbit.stick_duration_lower < 0.05 * orbit.period
-    return 0.0 <= orbit.omega_l_min < 0.05 * max(orbit.amplitude, 1e-12)
+    return 0.0 <= orbit.clearance < 0.05 * max(orbit.amplitude, 1e-12)
 
 
 def _solve_at_grazing_level(problem: CycleProblem, y_guess: NDArray[np.float64], level: float,
@@ -379,14 +382,17 @@ def follow_cycles(params: Parameters, orbit: PeriodicOrbit, direction: NDArray[n
     def stop(points: list[BranchPoint]) -> str | None:
         a, b = points[-2], points[-1]
         o: PeriodicOrbit = b.data
-        if o.section_curvature > 0 or (o.amplitude < min_amplitude
-                                       and peak[0] > 4 * min_amplitude):
-            # x0 turned from the maximum into the minimum of omega_l: the branch passed
-            # through zero amplitude, i.e. it reached a Hopf point; drop that point
+        if not o.section_is_far_extremum or (o.amplitude < min_amplitude
+                                             and peak[0] > 4 * min_amplitude):
+            # x0 turned into the other extremum of omega_l: the branch passed through zero
+            # amplitude, i.e. it reached a Hopf point; drop that point
             points.pop()
             return (f"shrank to an equilibrium (Hopf point) near {parameter} = "
                     f"{points[-1].data.u:.6g}")
-        special.extend(detect_special_points(problem, a, b, options))
+        for sp, at in detect_special_points(problem, a, b, options):
+            special.append(sp)
+            if a.s < at.s < b.s:
+                points.insert(len(points) - 1, at)  # the curve passes through the point
         peak[0] = max(peak[0], o.amplitude)
         if not lo <= o.u <= hi:
             return f"left the range [{lo:g}, {hi:g}] at {parameter} = {o.u:.6g}"

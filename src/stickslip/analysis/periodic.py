@@ -4,10 +4,11 @@ Shooting problem
 ----------------
 Unknowns: the initial state x0 = (alpha0, omega_u0, omega_l0) [rad, rad/s, rad/s] and the
 period T [s]. Equations: periodicity phi_T(x0) - x0 = 0 and the *phase condition*
-s(x0) = domega_l/dt (x0) = 0: x0 lies where the lower-disc velocity has its maximum. The
-maximum of omega_l is always in slip, for small cycles around an equilibrium and for stick-slip
-cycles alike, so this Poincare section stays valid when the orbit changes its sequence of stick
-and slip phases, and x0 is always a point where the flow is smooth. Newton's method uses the
+s(x0) = domega_l/dt (x0) = 0: x0 lies where the lower-disc velocity is extremal, at the
+extremum farthest from zero (the maximum for orbits with omega_l > 0, the minimum for
+omega_l < 0). That extremum is always in slip, for small cycles around an equilibrium and for
+stick-slip cycles alike, so this Poincare section stays valid when the orbit changes its
+sequence of stick and slip phases, and x0 is always a point where the flow is smooth. Newton's method uses the
 monodromy matrix M = d phi_T / d x0 from the variational equations with saltation jumps::
 
     [ M - I      f(phi_T(x0)) ] [dx0]   [ -(phi_T(x0) - x0) ]
@@ -21,6 +22,7 @@ decided by the others (all inside the unit circle).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -63,7 +65,7 @@ class PeriodicOrbit:
     u : float
         Input voltage [V] (or the value of the continuation parameter ``parameter``).
     x0 : array (3,)
-        State at the maximum of omega_l [rad, rad/s, rad/s].
+        State at the extremum of omega_l farthest from zero (the section) [rad, rad/s, rad/s].
     period : float
         [s].
     multipliers : complex array (3,)
@@ -81,12 +83,14 @@ class PeriodicOrbit:
     newton_iterations : int
     residual : float
         Scaled residual at convergence.
+    residual_history : tuple of float
+        Scaled residual at every Newton iterate (for :func:`find_periodic_orbit`).
     parameter : str
         Name of the parameter ``u`` holds (``"u"`` for the input voltage).
     section_curvature : float
-        d^2 omega_l / dt^2 at x0 [rad/s^3]: negative where x0 is the maximum of omega_l, as
-        the phase condition intends. A branch followed through a Hopf point comes back with
-        x0 at the minimum (positive curvature); continuation stops there.
+        d^2 omega_l / dt^2 at x0 [rad/s^3]: of the sign opposite to omega_l0 where x0 is the
+        extremum the phase condition intends. A branch followed through a Hopf point comes
+        back with x0 at the other extremum; continuation stops there.
     """
 
     u: float
@@ -106,6 +110,17 @@ class PeriodicOrbit:
     residual: float = 0.0
     parameter: str = "u"
     section_curvature: float = math.nan
+    residual_history: tuple[float, ...] = ()
+
+    @property
+    def side(self) -> int:
+        """+1 for orbits in omega_l > 0 (slip+), -1 for omega_l < 0."""
+        return 1 if self.x0[2] > 0 else -1
+
+    @property
+    def section_is_far_extremum(self) -> bool:
+        """x0 is the extremum of omega_l farthest from zero, as the phase condition intends."""
+        return not self.section_curvature * self.side > 0
 
     @property
     def sticks(self) -> bool:
@@ -117,10 +132,15 @@ class PeriodicOrbit:
         return _nontrivial(self.multipliers)
 
     @property
+    def clearance(self) -> float:
+        """Closest approach of omega_l to zero [rad/s] (min omega_l for side +1)."""
+        return self.omega_l_min if self.side > 0 else -self.omega_l_max
+
+    @property
     def grazing_function(self) -> float:
-        """min omega_l for orbits without stick, minus the stick time with stick: continuous
+        """The clearance for orbits without stick, minus the stick time with stick: continuous
         across the onset of stick-slip (a grazing of omega_l = 0) and zero there."""
-        return -self.stick_duration_lower if self.sticks else self.omega_l_min
+        return -self.stick_duration_lower if self.sticks else self.clearance
 
     @property
     def corner_coordinate(self) -> float:
@@ -129,7 +149,7 @@ class PeriodicOrbit:
         acceleration does), so its signed square is used, scaled by amplitude (2 pi/T)^2 / 8
         to be in rad/s like min omega_l."""
         if not self.sticks:
-            return self.omega_l_min
+            return self.clearance
         curvature = self.amplitude * (2.0 * math.pi / self.period) ** 2
         return -curvature * self.stick_duration_lower ** 2 / 8.0
 
@@ -244,7 +264,7 @@ def find_periodic_orbit(params: Parameters, u: float, x0: Any, period: float, *,
     T = float(period)
     history: list[float] = []
     for iteration in range(1, options.max_iterations + 1):
-        if not (T > 0 and x[1] != 0 and x[2] > 0):
+        if not (T > 0 and x[1] != 0 and x[2] != 0):
             raise ConvergenceError(f"shooting at u = {u:g} V left the section's domain "
                                    f"(x0 = {x.tolist()}, T = {T:g} s); a better initial guess "
                                    "is needed")
@@ -252,8 +272,9 @@ def find_periodic_orbit(params: Parameters, u: float, x0: Any, period: float, *,
         res = scaled_residual(g, x)
         history.append(res)
         if res < options.tol:
-            return orbit_from_flow(u, x, T, result, iterations=iteration - 1, residual=res,
-                                   section_curvature=curvature)
+            orbit = orbit_from_flow(u, x, T, result, iterations=iteration - 1, residual=res,
+                                    section_curvature=curvature)
+            return dataclasses.replace(orbit, residual_history=tuple(history))
         step = np.linalg.solve(jac, -g)
         x = x + step[:3]
         T = T + step[3]
@@ -302,7 +323,8 @@ def hopf_start_guess(params: Parameters, hopf: Any, amplitude: float
     vals, right = np.linalg.eig(a)
     i = int(np.argmax(vals.imag))
     q = right[:, i]
-    q = q * np.exp(-1j * np.angle(q[2]))  # omega_l component real positive: its maximum
+    # omega_l component real, pointing away from zero: the extremum farthest from zero
+    q = q * np.exp(-1j * np.angle(q[2])) * (1.0 if hopf.omega > 0 else -1.0)
     r = amplitude / (2.0 * abs(q[2]))
     mu = -hopf.lyapunov_coefficient * hopf.frequency * r * r
     u = hopf.u + mu / hopf.crossing_speed

@@ -1,0 +1,236 @@
+"""The bifurcation diagram: equilibrium branch, all cycle branches, their special points.
+
+Cycle branches start at every Hopf point of the equilibrium branch (from the critical
+eigenvector) and, optionally, at steady states simulated at seed voltages; each is followed
+through the onset and end of stick-slip until it leaves the voltage range or returns to a
+Hopf point. Special points are labelled in the paper's style: A the sticking threshold, B, C
+the Hopf points, then D, E, ... the discontinuous folds in increasing u; smooth folds F1.., 
+grazings G1.., period doublings PD1.., Neimark-Sacker points NS1...
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .._io import atomic_write_json
+from .._progress import Progress
+from ..errors import ConvergenceError, IntegrationError
+from ..params import Parameters
+from .continuation import ContinuationOptions
+from .cycle_branch import CycleBranch, follow_cycles, hopf_cycle
+from .equilibrium_branch import EquilibriumBranch, equilibrium_branch
+from .periodic import PeriodicOrbit, ShootingOptions, periodic_orbit_from_simulation
+from .special_points import SpecialPoint
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+
+@dataclass(frozen=True)
+class DiagramOptions:
+    """Settings of :func:`bifurcation_diagram`.
+
+    Attributes
+    ----------
+    hopf_amplitude : float
+        omega_l amplitude [rad/s] of the first cycle computed at each Hopf point.
+    seeds : tuple of float
+        Voltages [V] at which a simulated steady cycle seeds a branch if it is not on a branch
+        found from the Hopf points (branches not connected to any Hopf point).
+    continuation, shooting : options of the two layers.
+    equilibrium_points : int
+        Samples of the equilibrium branch.
+    """
+
+    hopf_amplitude: float = 1e-3
+    seeds: tuple[float, ...] = ()
+    continuation: ContinuationOptions = field(default_factory=lambda: ContinuationOptions(
+        ds=0.002, ds_max=0.2, max_points=3000))
+    shooting: ShootingOptions = field(default_factory=ShootingOptions)
+    equilibrium_points: int = 400
+
+
+@dataclass(frozen=True, eq=False)
+class Diagram:
+    """A bifurcation diagram in u [V].
+
+    Attributes
+    ----------
+    equilibria : EquilibriumBranch
+    cycles : tuple of CycleBranch
+    special_points : tuple of SpecialPoint
+        All special points, labelled, sorted by u.
+    elapsed : float
+        Computation time [s].
+    """
+
+    params: Parameters
+    u_min: float
+    u_max: float
+    equilibria: EquilibriumBranch
+    cycles: tuple[CycleBranch, ...]
+    special_points: tuple[SpecialPoint, ...]
+    elapsed: float = 0.0
+
+    def point(self, label: str) -> SpecialPoint:
+        """The special point with this label (e.g. ``"E"``)."""
+        for sp in self.special_points:
+            if sp.label == label:
+                return sp
+        raise KeyError(f"no special point labelled {label!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: ``branches`` (``kind`` equilibrium/cycle with ``points``) and
+        ``special_points``."""
+        eq = self.equilibria.to_dict()
+        branches: list[dict[str, Any]] = [{"kind": "equilibrium", "points": eq["branch"],
+                                           "unstable_omega_intervals":
+                                               eq["unstable_omega_intervals"]}]
+        branches += [c.to_dict() for c in self.cycles]
+        return {"u_range": [self.u_min, self.u_max], "branches": branches,
+                "special_points": [sp.to_dict() for sp in self.special_points],
+                "sticking_threshold_u": eq["sticking_threshold_u"],
+                "hopf": eq["hopf"], "parameters": self.params.to_dict(),
+                "elapsed_seconds": self.elapsed}
+
+    def to_json(self, path: str | Path) -> None:
+        atomic_write_json(Path(path), self.to_dict())
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """Long table: one row per branch point (branch index, kind, u, omega_l min/max,
+        stable, sticks, period)."""
+        import pandas as pd
+
+        eq = self.equilibria
+        rows: list[dict[str, Any]] = [
+            {"branch": 0, "kind": "equilibrium", "u": u, "omega_l_min": w, "omega_l_max": w,
+             "stable": s, "sticks": bool(z), "period": np.nan}
+            for u, w, s, z in zip(eq.u, eq.omega, eq.stable, eq.is_set, strict=True)]
+        for i, c in enumerate(self.cycles, start=1):
+            rows += [{"branch": i, "kind": "cycle", "u": o.u, "omega_l_min": o.omega_l_min,
+                      "omega_l_max": o.omega_l_max, "stable": o.stable, "sticks": o.sticks,
+                      "period": o.period} for o in c.orbits]
+        return pd.DataFrame(rows)
+
+    def special_points_dataframe(self) -> pd.DataFrame:
+        import pandas as pd
+
+        return pd.DataFrame([{"label": sp.label, "kind": sp.kind, "u": sp.u,
+                              "omega_l": sp.omega_l, "stability_change": sp.stability_change}
+                             for sp in self.special_points])
+
+    def plot(self, path: str | Path | None = None) -> Any:
+        """The paper's Figure 7: (a) the full range, (b) a zoom on small u."""
+        from ..plots.diagram import plot_diagram
+
+        return plot_diagram(self, path)
+
+    def summary(self) -> str:
+        lines = [f"bifurcation diagram for u in [{self.u_min:g}, {self.u_max:g}] V, "
+                 f"{len(self.cycles)} cycle branch(es), computed in {self.elapsed:.2f} s"]
+        for i, c in enumerate(self.cycles, start=1):
+            lines.append(f"  cycle branch {i}: {len(c.orbits)} orbits, from {c.start}; "
+                         f"ended: {c.end}")
+        lines.append(f"  {'label':<6}{'kind':<20}{'u [V]':>14}{'omega_l [rad/s]':>17}  "
+                     "stability change")
+        for sp in self.special_points:
+            lines.append(f"  {sp.label:<6}{sp.kind:<20}{sp.u:>14.8g}{sp.omega_l:>17.8g}  "
+                         f"{sp.stability_change}")
+        return "\n".join(lines)
+
+
+def bifurcation_diagram(params: Parameters, u_min: float = 0.0, u_max: float = 5.0, *,
+                        options: DiagramOptions = DiagramOptions(),
+                        quiet: bool = False) -> Diagram:
+    """Equilibria and limit cycles of ``params`` for u in [u_min, u_max] [V].
+
+    Raises
+    ------
+    InputError
+        For an invalid range (from the equilibrium branch).
+    """
+    started = time.perf_counter()
+    eq = equilibrium_branch(params, u_min, u_max, n_points=options.equilibrium_points)
+    branches: list[CycleBranch] = []
+    visited: set[int] = set()
+    hopf_labels = {round(sp.u, 12): sp.label for sp in eq.special_points if sp.kind == "hopf"}
+    with Progress("bifurcation diagram", quiet=quiet, unit="orbits") as progress:
+        def on_orbit(orbit: PeriodicOrbit) -> None:
+            progress.update(1, f"u = {orbit.u:.4f} V, max omega_l = {orbit.omega_l_max:.3f}"
+                            f"{' stick-slip' if orbit.sticks else ''}")
+
+        for index, hopf in enumerate(eq.hopf):
+            if index in visited:
+                continue
+            visited.add(index)
+            label = hopf_labels.get(round(hopf.u, 12), "")
+            try:
+                orbit, direction = hopf_cycle(params, hopf, amplitude=options.hopf_amplitude,
+                                              options=options.shooting)
+                branch = follow_cycles(params, orbit, direction, p_range=(u_min, u_max),
+                                       start=f"Hopf point {label} (u = {hopf.u:.6g} V)",
+                                       options=options.continuation, shooting=options.shooting,
+                                       on_orbit=on_orbit)
+            except (ConvergenceError, IntegrationError) as exc:
+                progress.write(f"cycle branch from Hopf point {label} failed: {exc}")
+                continue
+            branches.append(branch)
+            if branch.end.startswith("shrank"):
+                end_u = branch.orbits[-1].u
+                nearest = int(np.argmin([abs(h.u - end_u) for h in eq.hopf]))
+                visited.add(nearest)
+        for u_seed in options.seeds:
+            try:
+                orbit = periodic_orbit_from_simulation(params, u_seed, options=options.shooting)
+            except (ConvergenceError, IntegrationError):
+                continue
+            if any(_on_branch(orbit, b) for b in branches):
+                continue
+            for sign in (1.0, -1.0):
+                branches.append(follow_cycles(
+                    params, orbit, sign * np.eye(5)[4], p_range=(u_min, u_max),
+                    start=f"simulated steady state at u = {u_seed:g} V",
+                    options=options.continuation, shooting=options.shooting,
+                    on_orbit=on_orbit))
+    special = label_special_points(list(eq.special_points)
+                                   + [sp for b in branches for sp in b.special_points])
+    labelled = {(sp.kind, sp.u): sp for sp in special}
+    branches = [dataclasses.replace(b, special_points=tuple(
+        labelled[(sp.kind, sp.u)] for sp in b.special_points)) for b in branches]
+    return Diagram(params, float(u_min), float(u_max), eq, tuple(branches), tuple(special),
+                   elapsed=time.perf_counter() - started)
+
+
+def label_special_points(points: list[SpecialPoint]) -> list[SpecialPoint]:
+    """Labels in the paper's style (see the module docstring), sorted by u."""
+    points = sorted(points, key=lambda sp: sp.u)
+    used = {sp.label for sp in points if sp.label}
+    letters = [c for c in "DEFGHIJKLMNOPQRSTUVWXYZ" if c not in used]
+    counters: dict[str, int] = {}
+    prefixes = {"fold": "F", "grazing": "G", "period_doubling": "PD", "neimark_sacker": "NS"}
+    out = []
+    for sp in points:
+        if sp.label:
+            out.append(sp)
+            continue
+        if sp.kind == "discontinuous_fold" and letters:
+            label = letters.pop(0)
+        else:
+            prefix = prefixes.get(sp.kind, "X")
+            counters[prefix] = counters.get(prefix, 0) + 1
+            label = f"{prefix}{counters[prefix]}"
+        out.append(dataclasses.replace(sp, label=label))
+    return out
+
+
+def _on_branch(orbit: PeriodicOrbit, branch: CycleBranch, tol: float = 1e-3) -> bool:
+    """The orbit lies on the branch (a branch orbit at nearly the same u and maximum)."""
+    return any(abs(o.u - orbit.u) < tol * max(1.0, abs(orbit.u))
+               and abs(o.omega_l_max - orbit.omega_l_max) < 10 * tol * max(1.0, orbit.amplitude)
+               for o in branch.orbits)
