@@ -4,7 +4,7 @@ Cycle branches start at every Hopf point of the equilibrium branch (from the cri
 eigenvector) and, optionally, at steady states simulated at seed voltages; each is followed
 through the onset and end of stick-slip until it leaves the voltage range or returns to a
 Hopf point. Special points are labelled in the paper's style: A the sticking threshold, B, C
-the Hopf points, then D, E, ... the discontinuous folds in increasing u; smooth folds F1.., 
+the Hopf points, then D, E, ... the discontinuous folds in increasing u; smooth folds F1..,
 grazings G1.., period doublings PD1.., Neimark-Sacker points NS1...
 """
 

@@ -36,8 +36,10 @@ def draw_cycle_branch(ax: Any, branch: CycleBranch, *, color: str | None = None,
 
 def _legend(ax: Any) -> None:
     ax.plot([], [], color="k", lw=1.4, label="equilibria (stable / - - unstable)")
-    ax.plot([], [], color=STICK_SLIP_COLOR, lw=1.3, label=r"cycles with stick-slip: max/min $\omega_l$")
-    ax.plot([], [], color=NO_STICK_COLOR, lw=1.3, label=r"cycles without stick: max/min $\omega_l$")
+    ax.plot([], [], color=STICK_SLIP_COLOR, lw=1.3,
+            label=r"cycles with stick-slip: max/min $\omega_l$")
+    ax.plot([], [], color=NO_STICK_COLOR, lw=1.3,
+            label=r"cycles without stick: max/min $\omega_l$")
     ax.legend(fontsize=7, loc="upper left")
 
 
@@ -46,7 +48,8 @@ def plot_diagram(diagram: Diagram, path: str | Path | None = None) -> Any:
     window = zoom_window(diagram.special_points, diagram.u_min, diagram.u_max)
     ncols = 2 if window else 1
     fig, axes = new_figure(1, ncols, figsize=(7.5 * ncols, 4.8), squeeze=False)
-    panels = [(axes[0, 0], None, "(a) bifurcation diagram")]
+    panels: list[tuple[Any, tuple[float, float] | None, str]] = [
+        (axes[0, 0], None, "(a) bifurcation diagram")]
     if window:
         panels.append((axes[0, 1], window, "(b) small input voltages"))
     for ax, win, title in panels:
