@@ -9,7 +9,8 @@ extremum farthest from zero (the maximum for orbits with omega_l > 0, the minimu
 omega_l < 0). That extremum is always in slip, for small cycles around an equilibrium and for
 stick-slip cycles alike, so this Poincare section stays valid when the orbit changes its
 sequence of stick and slip phases, and x0 is always a point where the flow is smooth. Newton's
-method uses the monodromy matrix M = d phi_T / d x0 from the variational equations with saltation jumps::
+method uses the monodromy matrix M = d phi_T / d x0 from the variational equations with
+saltation jumps::
 
     [ M - I      f(phi_T(x0)) ] [dx0]   [ -(phi_T(x0) - x0) ]
     [ grad s(x0)      0       ] [dT ] = [ -s(x0)            ]
