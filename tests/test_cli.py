@@ -86,3 +86,15 @@ def test_equilibria_table_json_and_plot(tmp_path, capsys):
 def test_equilibria_bad_range_exit_2(capsys):
     assert main(["equilibria", "--u-min", "3", "--u-max", "1"]) == 2
     assert "u_min < u_max" in capsys.readouterr().err
+
+
+def test_diagram_json_and_plot(tmp_path, capsys):
+    import json
+
+    path, plot = tmp_path / "d.json", tmp_path / "d.png"
+    assert main(["diagram", "--json", str(path), "--plot", str(plot)]) == 0
+    out = capsys.readouterr().out
+    assert "discontinuous_fold" in out and " E " in out
+    data = json.loads(path.read_text())
+    assert [sp["label"] for sp in data["special_points"]] == ["A", "D", "B", "C", "E"]
+    assert plot.stat().st_size > 10_000

@@ -53,6 +53,8 @@ _EXPORTS: dict[str, str] = {
     "CycleBranch": "stickslip.analysis.cycle_branch",
     "follow_cycles": "stickslip.analysis.cycle_branch",
     "hopf_cycle": "stickslip.analysis.cycle_branch",
+    "continue_equilibria": "stickslip.analysis.equilibrium_continuation",
+    "EquilibriumContinuation": "stickslip.analysis.equilibrium_continuation",
     "bifurcation_diagram": "stickslip.analysis.diagram",
     "Diagram": "stickslip.analysis.diagram",
     "DiagramOptions": "stickslip.analysis.diagram",
@@ -66,6 +68,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
     from .analysis.diagram import Diagram, DiagramOptions, bifurcation_diagram
     from .analysis.equilibria import Equilibrium, EquilibriumResult, EquilibriumSet, equilibria
     from .analysis.equilibrium_branch import EquilibriumBranch, equilibrium_branch
+    from .analysis.equilibrium_continuation import EquilibriumContinuation, continue_equilibria
     from .analysis.flow import Flow
     from .analysis.hopf import HopfPoint
     from .analysis.periodic import (

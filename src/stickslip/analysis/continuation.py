@@ -153,9 +153,12 @@ def continue_branch(problem: ZeroProblem, start: BranchPoint, *,
                     options: ContinuationOptions = ContinuationOptions(),
                     stop: Callable[[list[BranchPoint]], str | None] = lambda points: None,
                     on_point: Callable[[BranchPoint], None] = lambda point: None,
+                    accept: Callable[[BranchPoint, BranchPoint], bool] = lambda last, new: True,
                     ) -> tuple[list[BranchPoint], str]:
     """Follow the branch from ``start`` along its tangent until ``stop`` returns a reason.
 
+    ``accept(last, new)`` may reject a corrected point (it is then treated like a failed
+    corrector: the step is halved), e.g. a jump onto another solution family.
     Returns the points and the reason the branch ended (from ``stop``, or the step-size or
     point limit).
     """
@@ -163,6 +166,7 @@ def continue_branch(problem: ZeroProblem, start: BranchPoint, *,
     points = [start]
     on_point(start)
     ds = options.ds
+    failure = ""
     while len(points) < options.max_points:
         last = points[-1]
         try:
@@ -171,11 +175,15 @@ def continue_branch(problem: ZeroProblem, start: BranchPoint, *,
             t = tangent_of(ev.jacobian, last.tangent, w)
             if float(np.dot(w * w * t, last.tangent)) < 0.5 and ds > 16 * options.ds_min:
                 raise ConvergenceError("tangent turned by more than 60 degrees")
-        except ConvergenceError:
+            if not accept(last, BranchPoint(y, t, ev.data, last.s + ds, iterations)):
+                raise ConvergenceError("corrected point rejected (jump to another branch)")
+        except ConvergenceError as exc:
+            failure = str(exc)
             ds *= 0.5
             if ds < options.ds_min:
                 return points, (f"step size fell below ds_min = {options.ds_min:g} at "
-                                f"y = {np.array2string(last.y, precision=6)}")
+                                f"y = {np.array2string(last.y, precision=6)} (last failure: "
+                                f"{failure})")
             continue
         point = BranchPoint(y, t, ev.data, last.s + ds, iterations)
         points.append(point)

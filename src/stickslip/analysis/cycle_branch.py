@@ -236,8 +236,13 @@ def detect_special_points(problem: CycleProblem, a: BranchPoint, b: BranchPoint,
 # -- starting and following branches ---------------------------------------------------------
 def start_point(problem: CycleProblem, orbit: PeriodicOrbit, direction: NDArray[np.float64],
                 options: ContinuationOptions) -> BranchPoint:
-    """A branch point at a converged orbit with its tangent oriented along ``direction``."""
-    y = np.concatenate([orbit.x0, [orbit.period, orbit.u]])
+    """A branch point at a converged orbit with its tangent oriented along ``direction``.
+
+    The orbit's continuation parameter is its ``u`` when the problem continues in u, else
+    the problem's current value of the parameter."""
+    p0 = orbit.u if problem.parameter == orbit.parameter else float(
+        getattr(problem.params, problem.parameter))
+    y = np.concatenate([orbit.x0, [orbit.period, p0]])
     ev = problem.evaluate(y)
     w = np.ones(5) if options.weights is None else np.asarray(options.weights)
     t = tangent_of(ev.jacobian, direction, w)
@@ -276,6 +281,13 @@ def hopf_cycle(params: Parameters, hopf: Any, *, amplitude: float = 1e-3,
     raise ConvergenceError(f"no cycle of amplitude {amplitude:g} rad/s found near the Hopf "
                            f"point at u = {hopf.u:.6g} V; residuals "
                            + ", ".join(f"{r:.1e}" for r in history))
+
+
+def _no_collapse(last: BranchPoint, new: BranchPoint) -> bool:
+    """Reject a corrector that fell onto the trivial solutions (an equilibrium, with any
+    period, solves the shooting equations too): the amplitude may shrink gradually towards a
+    Hopf point, but not collapse in one step."""
+    return bool(new.data.amplitude > 1e-2 * last.data.amplitude)
 
 
 def _near_grazing(orbit: PeriodicOrbit) -> bool:
@@ -403,7 +415,8 @@ def follow_cycles(params: Parameters, orbit: PeriodicOrbit, direction: NDArray[n
     reason = ""
     for _ in range(max_corners + 1):
         points, reason = continue_branch(problem, segment_start, options=options, stop=stop,
-                                         on_point=lambda point: on_orbit(point.data))
+                                         on_point=lambda point: on_orbit(point.data),
+                                         accept=_no_collapse)
         branch_points += points if not branch_points else points[1:]
         stalled = reason.startswith("step size")
         if not (stalled and len(branch_points) >= 2 and _near_grazing(branch_points[-1].data)):

@@ -230,7 +230,17 @@ def label_special_points(points: list[SpecialPoint]) -> list[SpecialPoint]:
 
 
 def _on_branch(orbit: PeriodicOrbit, branch: CycleBranch, tol: float = 1e-3) -> bool:
-    """The orbit lies on the branch (a branch orbit at nearly the same u and maximum)."""
-    return any(abs(o.u - orbit.u) < tol * max(1.0, abs(orbit.u))
-               and abs(o.omega_l_max - orbit.omega_l_max) < 10 * tol * max(1.0, orbit.amplitude)
-               for o in branch.orbits)
+    """The orbit lies on the branch: between two consecutive branch orbits of the same kind
+    (stick-slip or not) that bracket its u, the interpolated maximum of omega_l matches."""
+    orbits = branch.orbits
+    for a, b in zip(orbits[:-1], orbits[1:], strict=True):
+        if a.sticks != orbit.sticks or b.sticks != orbit.sticks:
+            continue
+        lo, hi = sorted((a.u, b.u))
+        if not lo <= orbit.u <= hi:
+            continue
+        frac = 0.0 if hi == lo else (orbit.u - a.u) / (b.u - a.u)
+        peak = a.omega_l_max + frac * (b.omega_l_max - a.omega_l_max)
+        if abs(peak - orbit.omega_l_max) < tol * max(1.0, abs(orbit.omega_l_max)):
+            return True
+    return False
