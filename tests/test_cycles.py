@@ -168,3 +168,18 @@ def test_diagram_json(tmp_path, diagram):
         sp["kind"] for sp in data["special_points"]}
     for sp in data["special_points"]:
         assert {"kind", "u", "omega_l"} <= set(sp)
+
+
+@pytest.mark.parametrize("rtol", [1e-5, 1e-7, 1e-9])
+def test_grazing_dips_inside_a_step_are_not_missed(nominal, diagram, rtol):
+    """Near E the orbit touches omega_l = 0 tangentially; with long steps the dip below zero
+    can lie inside one step with both ends positive. The event must still be found: the lower
+    disc never moves backwards in slip+ (omega_l >= 0 at every sample, > 0 in slip+)."""
+    e = diagram.point("E")
+    branch = diagram.cycles[0]
+    grazing = min(branch.orbits, key=lambda o: abs(o.u - e.u) + abs(o.omega_l_max - e.omega_l))
+    for du in (-2e-3, -2e-4, 0.0, 2e-4):
+        traj = simulate(nominal, e.u + du, 60.0, x0=grazing.x0, rtol=rtol, atol=rtol * 1e-2,
+                        rate=2000)
+        assert np.all(traj.omega_l >= 0.0)
+        assert np.all(traj.omega_l[traj.mode_l == 1] > 0.0)
