@@ -43,6 +43,8 @@ class FlowResult:
     extrema_times, extrema_values, extrema_info : arrays
         Local extrema of omega_u and omega_l (rows ``disc, +1 max / -1 min``).
     counters : dict
+    theta_u : float
+        Angle turned by the upper disc over [0, T] [rad] (theta_l = theta_u + alpha - alpha0).
     """
 
     x: NDArray[np.float64]
@@ -55,12 +57,12 @@ class FlowResult:
     extrema_values: NDArray[np.float64]
     extrema_info: NDArray[np.int8]
     counters: dict[str, int]
+    theta_u: float = 0.0
 
-    def stick_duration(self, disc: int, t_end: float) -> float:
-        """Total time [s] disc (0 upper, 1 lower) spent in stick on [0, t_end], assuming it
-        did not stick at t = 0."""
+    def stick_duration(self, disc: int, t_end: float, *, stuck_at_start: bool = False) -> float:
+        """Total time [s] disc (0 upper, 1 lower) spent in stick on [0, t_end]."""
         total = 0.0
-        start = None
+        start: float | None = 0.0 if stuck_at_start else None
         for t, info in zip(self.event_times, self.event_info, strict=True):
             if int(info[0]) != disc:
                 continue
@@ -117,11 +119,12 @@ class Flow:
             monodromy = sens[:, :3].copy()
             dx_du = sens[:, 3].copy()
         return FlowResult(res.y[:3].copy(), res.modes, monodromy, dx_du, res.ev_t, res.ev_info,
-                          res.ex_t, res.ex_value, res.ex_info, res.counters)
+                          res.ex_t, res.ex_value, res.ex_info, res.counters, float(res.y[3]))
 
     def evolve(self, x0: Any, T: float, *, record_extrema: bool = False,
                modes0: tuple[int, int] = (2, 2)) -> FlowResult:
-        """phi_T(x0): the state after time T [s] from x0 (modes inferred unless given)."""
+        """phi_T(x0): the state after time T [s] from x0 (modes inferred unless given; pass
+        the previous run's final modes to continue a run exactly)."""
         return self._run(x0, T, False, record_extrema, modes0)
 
     def evolve_with_monodromy(self, x0: Any, T: float, *, record_extrema: bool = False,

@@ -1,0 +1,78 @@
+"""Drive chains of dependent steady-state runs on an executor, storing results as they come.
+
+A *chain* is a generator that yields :class:`Task` requests and receives each result (the
+dict form of a :class:`~stickslip.sweep.steady_state.SteadyState`); its return value is the
+chain's outcome. An up sweep is a chain (each voltage starts from the previous steady state, as
+on the rig), and so is the bisection of one transition. The driver keeps one task of every
+unfinished chain in flight, so independent chains run in parallel on any executor while each
+chain stays sequential. Every result goes to the :class:`~stickslip.sweep.store.ResultStore`
+under the task's key before the chain continues, and a task whose key is already stored is not
+computed again (resume).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+from dataclasses import dataclass
+from typing import Any
+
+from .._progress import Progress
+from ..params import Parameters
+from .executors import Executor
+from .steady_state import SteadyStateOptions, settle
+from .store import ResultStore
+
+
+@dataclass(frozen=True)
+class Task:
+    """One steady-state run: settle ``params`` at input ``u`` [V] from ``x0`` / ``modes0``."""
+
+    key: str
+    params: Parameters
+    u: float
+    x0: tuple[float, float, float] | None
+    modes0: tuple[int, int]
+    options: SteadyStateOptions
+
+
+def run_task(task: Task) -> dict[str, Any]:
+    """Execute a task (a top-level function, so that process pools and Dask can pickle it)."""
+    state = settle(task.params, task.u, task.x0, task.modes0, options=task.options)
+    return state.to_dict()
+
+
+Chain = Generator[Task, dict[str, Any], Any]
+
+
+def drive(chains: list[Chain], executor: Executor, store: ResultStore,
+          progress: Progress | None = None) -> list[Any]:
+    """Run all chains to completion; returns their return values in order."""
+    outcomes: list[Any] = [None] * len(chains)
+    in_flight: dict[Any, tuple[int, Task]] = {}
+
+    def advance(index: int, value: dict[str, Any] | None) -> None:
+        while True:
+            try:
+                task = chains[index].send(value)  # type: ignore[arg-type]
+            except StopIteration as stop:
+                outcomes[index] = stop.value
+                return
+            cached = store.get(task.key)
+            if cached is None:
+                in_flight[executor.submit(run_task, task)] = (index, task)
+                return
+            if progress is not None:
+                progress.update(1, f"{task.key} (stored)")
+            value = cached
+
+    for index in range(len(chains)):
+        advance(index, None)
+    while in_flight:
+        for future in executor.wait_any(list(in_flight)):
+            index, task = in_flight.pop(future)
+            result = future.result()
+            store.put(task.key, result)
+            if progress is not None:
+                progress.update(1, f"u = {task.u:.4f} V: {result['class']}")
+            advance(index, result)
+    return outcomes

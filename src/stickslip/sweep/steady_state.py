@@ -1,0 +1,318 @@
+"""Steady states by simulation, as on the rig: hold the input, wait for the transient to die
+out, then record statistics of the last part of the motion.
+
+The integration runs in chunks (compiled); after each chunk the recorded local maxima of
+omega_l decide convergence:
+
+* **cycle**: the last ``n_check`` maxima and the time between them agree to ``rtol``, allowing
+  orbits with up to four maxima per period (the maxima repeat with lag k, the period is the
+  time over k maxima);
+* **rest / constant velocity**: no extrema in the chunk (or their spread below ``atol``) and the
+  vector field at the end below ``atol`` in every component (both discs stuck: the
+  equilibrium set; both slipping at the same speed: an isolated equilibrium). The lower disc
+  stuck while the upper one creeps to rest (it approaches the equilibrium set only
+  asymptotically when static and kinetic levels coincide) counts as sticking once its
+  velocity is below ``atol``. An isolated equilibrium reached exactly but unstable (a chain
+  that arrives from a neighbouring equilibrium) is nudged by ``nudge`` [rad/s], as the rig's
+  noise would, and integration goes on;
+* **decay to an equilibrium**: near a Hopf point the oscillation decays so slowly that it
+  would outlast any practical ``t_max``; when the amplitudes of the last oscillations fall
+  geometrically (constant ratio < 1, Aitken-extrapolated limit near zero), the state is
+  classified as the equilibrium it converges to.
+
+Classes (the experimentalist's): ``"sticking"`` (equilibrium set), ``"equilibrium"`` (both
+discs at one constant speed), ``"stick_slip"`` (cycle in which the lower disc sticks for a
+finite time), ``"cycle"`` (vibration without stick), ``"unsettled"`` (no convergence within
+``t_max``). Statistics are those of the paper's experiments: mean omega_l without vibration;
+the mean (and spread) of the local maxima and of the local minima with vibration (a stick
+phase counts as a minimum at 0), period and stick fraction. Mean velocities over whole
+periods are exact: angle increments over time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..analysis.flow import Flow, FlowResult
+from ..errors import InputError
+from ..params import Parameters
+from ..simulation.engine import SolverOptions
+
+CLASSES = ("sticking", "equilibrium", "stick_slip", "cycle", "unsettled")
+
+
+@dataclass(frozen=True)
+class SteadyStateOptions:
+    """Settings of :func:`settle`.
+
+    Attributes
+    ----------
+    t_chunk : float
+        Length of each integration chunk [s].
+    t_min, t_max : float
+        Shortest and longest simulated time before a verdict [s].
+    rtol : float
+        Relative agreement of successive maxima and periods for a converged cycle.
+    atol : float
+        Velocity [rad/s] (and acceleration [rad/s^2]) below which motion has settled.
+    n_check : int
+        Maxima (per lag) that must agree.
+    stat_periods : int
+        Periods over which cycle statistics are taken (at least ``t_stat`` seconds).
+    t_stat : float
+        Window for the statistics of equilibria and the minimum window for cycles [s].
+    nudge : float
+        Velocity perturbation [rad/s] applied to an exactly reached unstable equilibrium.
+    solver : SolverOptions
+        Integrator tolerances.
+    """
+
+    t_chunk: float = 40.0
+    t_min: float = 40.0
+    t_max: float = 3000.0
+    rtol: float = 1e-6
+    atol: float = 1e-7
+    n_check: int = 3
+    stat_periods: int = 5
+    t_stat: float = 20.0
+    nudge: float = 1e-4
+    solver: SolverOptions = field(default_factory=lambda: SolverOptions(rtol=1e-9,
+                                                                        atol=1e-11))
+
+    def __post_init__(self) -> None:
+        if not (0 < self.t_chunk and 0 <= self.t_min <= self.t_max and self.t_stat > 0):
+            raise InputError("steady-state times must satisfy t_chunk > 0, 0 <= t_min <= "
+                             "t_max, t_stat > 0")
+        if not (0 < self.rtol < 1 and self.atol > 0 and self.n_check >= 2
+                and self.stat_periods >= 1):
+            raise InputError("steady-state tolerances must be positive, n_check >= 2, "
+                             "stat_periods >= 1")
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """The steady state reached at one input (or parameter value).
+
+    Attributes
+    ----------
+    u : float
+        Input voltage [V].
+    klass : str
+        One of :data:`CLASSES` (``class`` in tables and JSON).
+    converged : bool
+    t_simulated : float
+        Time simulated until the verdict [s] (the statistics window included).
+    x, modes : final state ``(alpha, omega_u, omega_l)`` and modes (to chain the next run).
+    omega_l_min, omega_l_max, omega_l_mean, omega_u_min, omega_u_max, omega_u_mean : float
+        Over the statistics window [rad/s].
+    mean_local_max, mean_local_min, std_local_max, std_local_min : float
+        Mean and spread of the local maxima and minima of omega_l [rad/s] (NaN without
+        vibration).
+    period : float
+        [s] (NaN without vibration).
+    stick_fraction : float
+        Fraction of the window the lower disc sticks.
+    """
+
+    u: float
+    klass: str
+    converged: bool
+    t_simulated: float
+    x: tuple[float, float, float]
+    modes: tuple[int, int]
+    omega_l_min: float
+    omega_l_max: float
+    omega_l_mean: float
+    omega_u_min: float
+    omega_u_max: float
+    omega_u_mean: float
+    mean_local_max: float
+    mean_local_min: float
+    std_local_max: float
+    std_local_min: float
+    period: float
+    stick_fraction: float
+
+    def to_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        data["class"] = data.pop("klass")
+        data["x"] = list(self.x)
+        data["modes"] = list(self.modes)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SteadyState:
+        data = dict(data)
+        data["klass"] = data.pop("class")
+        data["x"] = tuple(float(v) for v in data["x"])
+        data["modes"] = tuple(int(v) for v in data["modes"])
+        return cls(**{k: (math.nan if v is None else v) for k, v in data.items()})
+
+
+@dataclass
+class _Record:
+    """Accumulated history of a run: extrema of omega_l with absolute times."""
+
+    t: float = 0.0
+    max_t: list[float] = field(default_factory=list)
+    max_v: list[float] = field(default_factory=list)
+    min_v: list[float] = field(default_factory=list)
+
+    def add(self, run: FlowResult, t0: float) -> None:
+        lower = run.extrema_info[:, 0] == 1
+        lower_max = lower & (run.extrema_info[:, 1] == 1)
+        self.max_t += (run.extrema_times[lower_max] + t0).tolist()
+        self.max_v += run.extrema_values[lower_max].tolist()
+        self.min_v += run.extrema_values[lower & (run.extrema_info[:, 1] == -1)].tolist()
+
+
+def _decays_to_equilibrium(record: _Record) -> bool:
+    """The last oscillation amplitudes fall geometrically towards zero (without stick)."""
+    n = min(len(record.max_v), len(record.min_v))
+    if n < 6:
+        return False
+    amp = np.asarray(record.max_v[-6:]) - np.asarray(record.min_v[-6:])
+    if np.any(amp <= 0):
+        return False
+    ratios = amp[1:] / amp[:-1]
+    if not (np.all(ratios < 1.0) and np.ptp(ratios) < 0.02 * np.mean(ratios)):
+        return False
+    d1, d2 = amp[-1] - amp[-2], amp[-2] - amp[-3]
+    limit = amp[-1] - d1 * d1 / (d1 - d2) if d1 != d2 else amp[-1]
+    return bool(abs(limit) < 0.05 * amp[-1])
+
+
+def _cycle_lag(times: list[float], values: list[float], minima: list[float],
+               opts: SteadyStateOptions) -> tuple[int, float] | None:
+    """(lag k, period) if the last maxima repeat with lag k <= 4 to rtol, else None.
+
+    Agreement is measured relative to the oscillation's amplitude (maxima minus the recent
+    minima, or minus 0 when the disc sticks instead of reaching a minimum), so that a tiny,
+    slowly growing oscillation around an equilibrium is not mistaken for a cycle.
+    """
+    v = np.asarray(values)
+    t = np.asarray(times)
+    for k in range(1, 5):
+        need = k * opts.n_check + k + 1
+        if v.size < need:
+            return None
+        tail_v = v[-need:]
+        tail_t = t[-need:]
+        floor = min(minima[-need:]) if len(minima) >= need else 0.0
+        scale = max(float(np.max(tail_v)) - min(floor, float(np.min(tail_v))), opts.atol)
+        same_v = np.all(np.abs(tail_v[k:] - tail_v[:-k]) <= opts.rtol * scale)
+        periods = tail_t[k:] - tail_t[:-k]
+        same_p = np.ptp(periods) <= opts.rtol * max(1.0, float(np.mean(periods)))
+        if same_v and same_p:
+            return k, float(np.mean(periods))
+    return None
+
+
+def _settled(flow: Flow, run: FlowResult, opts: SteadyStateOptions) -> bool:
+    """Rest or constant speed: no oscillation left and the vector field (nearly) zero."""
+    if run.extrema_values.size:
+        lower = run.extrema_info[:, 0] == 1
+        if lower.any() and np.ptp(run.extrema_values[lower]) > opts.atol:
+            return False
+    f = flow.vector_field(run.x, run.modes)
+    if np.all(np.abs(f) <= opts.atol):
+        return True
+    # lower disc stuck, upper disc creeping towards rest: the equilibrium set, asymptotically
+    return run.modes[1] == 0 and abs(run.x[1]) <= opts.atol and abs(f[1]) <= opts.atol
+
+
+def settle(params: Parameters, u: float, x0: Any = None, modes0: tuple[int, int] = (2, 2), *,
+           options: SteadyStateOptions = SteadyStateOptions()) -> SteadyState:
+    """Simulate at constant input u [V] from x0 (default rest) until a steady state.
+
+    Returns a :class:`SteadyState`; ``klass == "unsettled"`` (``converged`` False) if no
+    verdict within ``options.t_max``.
+    """
+    flow = Flow(params, u, options.solver)
+    x = np.zeros(3) if x0 is None else np.asarray(x0, dtype=float)
+    modes = modes0
+    record = _Record()
+    verdict = "unsettled"
+    lag_period: tuple[int, float] | None = None
+    while record.t < options.t_max:
+        span = min(options.t_chunk, options.t_max - record.t)
+        run = flow.evolve(x, span, record_extrema=True, modes0=modes)
+        record.add(run, record.t)
+        record.t += span
+        x, modes = run.x, run.modes
+        if record.t < options.t_min:
+            continue
+        if _settled(flow, run, options):
+            if modes == (1, 1) or modes == (-1, -1):
+                if _unstable_equilibrium(params, x, float(u)):
+                    x = x + np.array([0.0, 0.0, options.nudge])  # what the rig's noise does
+                    continue
+            verdict = "rest"
+            break
+        lag_period = _cycle_lag(record.max_t, record.max_v, record.min_v, options)
+        if lag_period is not None:
+            verdict = "cycle"
+            break
+        if modes[1] != 0 and run.event_times.size == 0 and _decays_to_equilibrium(record):
+            verdict = "rest"
+            break
+    return _statistics(flow, float(u), x, modes, record, verdict, lag_period, options)
+
+
+def _unstable_equilibrium(params: Parameters, x: NDArray[np.float64], u: float) -> bool:
+    from ..analysis.equilibria import jacobian
+
+    eig = np.linalg.eigvals(jacobian(params, x, u))
+    return bool(np.max(eig.real) > 0.0)
+
+
+def _statistics(flow: Flow, u: float, x: NDArray[np.float64], modes: tuple[int, int],
+                record: _Record, verdict: str, lag_period: tuple[int, float] | None,
+                opts: SteadyStateOptions) -> SteadyState:
+    """Run the statistics window from the converged state and summarise it."""
+    if verdict == "cycle" and lag_period is not None:
+        period = lag_period[1]
+        window = period * max(opts.stat_periods, math.ceil(opts.t_stat / period))
+    else:
+        period = math.nan
+        window = opts.t_stat
+    run = flow.evolve(x, window, record_extrema=True, modes0=modes)
+    alpha0 = x[0]
+    theta_l = run.theta_u + run.x[0] - alpha0
+    stick_l = run.stick_duration(1, window, stuck_at_start=modes[1] == 0)
+    info = run.extrema_info
+    lower = info[:, 0] == 1
+    upper = info[:, 0] == 0
+    maxima = run.extrema_values[lower & (info[:, 1] == 1)]
+    minima = run.extrema_values[lower & (info[:, 1] == -1)]
+    stick_phases = int(np.sum((run.event_info[:, 0] == 1) & (run.event_info[:, 2] == 0))) \
+        if run.event_info.size else 0
+    if stick_phases:
+        minima = np.concatenate([minima, np.zeros(stick_phases)])
+    lower_values = np.concatenate([run.extrema_values[lower], [x[2], run.x[2]],
+                                   [0.0] if stick_l > 0 else []])
+    upper_values = np.concatenate([run.extrema_values[upper], [x[1], run.x[1]]])
+    if verdict == "rest":
+        klass = "sticking" if modes[1] == 0 else "equilibrium"
+    elif verdict == "cycle":
+        klass = "stick_slip" if stick_l > 0 else "cycle"
+    else:
+        klass = "unsettled"
+    vibrating = klass in ("stick_slip", "cycle", "unsettled") and maxima.size > 0
+    return SteadyState(
+        u=u, klass=klass, converged=verdict != "unsettled", t_simulated=record.t + window,
+        x=(float(run.x[0]), float(run.x[1]), float(run.x[2])),
+        modes=(int(run.modes[0]), int(run.modes[1])),
+        omega_l_min=float(lower_values.min()), omega_l_max=float(lower_values.max()),
+        omega_l_mean=float(theta_l / window), omega_u_min=float(upper_values.min()),
+        omega_u_max=float(upper_values.max()), omega_u_mean=float(run.theta_u / window),
+        mean_local_max=float(maxima.mean()) if vibrating else math.nan,
+        mean_local_min=float(minima.mean()) if vibrating and minima.size else math.nan,
+        std_local_max=float(maxima.std()) if vibrating else math.nan,
+        std_local_min=float(minima.std()) if vibrating and minima.size else math.nan,
+        period=period, stick_fraction=float(stick_l / window))

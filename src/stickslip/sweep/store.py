@@ -1,0 +1,112 @@
+"""An append-only results store for long sweeps, so that an interrupted sweep resumes.
+
+A JSON Lines file: a header line with the sweep's configuration fingerprint, then one line per
+finished task ``{"key": ..., "result": {...}}``, appended and flushed as each result arrives.
+A line cut off by a crash is ignored on reading. Resuming replays the sweep; every task whose
+key is in the store takes its stored result instead of being computed, so nothing finished is
+recomputed and, the algorithm being deterministic, the resumed sweep equals an uninterrupted
+one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import IO, Any
+
+from .._io import to_jsonable
+from ..errors import InputError
+
+FORMAT = "stickslip-sweep-store/1"
+
+
+def fingerprint(config: Any) -> str:
+    """A stable hash of a JSON-able configuration."""
+    text = json.dumps(to_jsonable(config), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+class ResultStore:
+    """Results keyed by task key, optionally backed by a JSON Lines file.
+
+    Parameters
+    ----------
+    path : Path or None
+        The file (None: in memory only).
+    config : object
+        The sweep's configuration (its fingerprint guards against resuming another sweep).
+    resume : bool
+        Load the finished tasks from ``path`` (else the file is started afresh).
+
+    Raises
+    ------
+    InputError
+        When resuming a file written for a different configuration, or an unreadable file.
+    """
+
+    def __init__(self, path: Path | None, config: Any, *, resume: bool = False) -> None:
+        self.path = path
+        self.fingerprint = fingerprint(config)
+        self.results: dict[str, dict[str, Any]] = {}
+        self.reused = 0
+        self.computed = 0
+        self._handle: IO[str] | None = None
+        if path is None:
+            return
+        if resume and path.exists():
+            self._load(path)
+            self._handle = open(path, "a", encoding="utf-8")
+        else:
+            if not path.parent.is_dir():
+                raise InputError(f"cannot write {path}: directory {path.parent} does not exist")
+            self._handle = open(path, "w", encoding="utf-8")
+            self._write({"format": FORMAT, "config": self.fingerprint})
+
+    def _load(self, path: Path) -> None:
+        try:
+            lines = path.read_text(encoding="utf-8").splitlines()
+        except OSError as exc:
+            raise InputError(f"cannot read the results store {path}: {exc.strerror}") from None
+        if not lines:
+            raise InputError(f"the results store {path} is empty; run without --resume")
+        try:
+            header = json.loads(lines[0])
+        except json.JSONDecodeError:
+            raise InputError(f"{path} is not a stickslip results store") from None
+        if header.get("format") != FORMAT:
+            raise InputError(f"{path} is not a stickslip results store")
+        if header.get("config") != self.fingerprint:
+            raise InputError(f"the results store {path} belongs to a different sweep "
+                             "(parameters, voltages or options changed); run without --resume "
+                             "or choose another output file")
+        for number, line in enumerate(lines[1:], start=2):
+            try:
+                entry = json.loads(line)
+                self.results[str(entry["key"])] = entry["result"]
+            except (json.JSONDecodeError, KeyError, TypeError):
+                if number == len(lines):
+                    break  # cut off by an interruption: that task is recomputed
+                raise InputError(f"{path}, line {number}: malformed entry") from None
+
+    def _write(self, obj: Any) -> None:
+        assert self._handle is not None
+        self._handle.write(json.dumps(to_jsonable(obj)) + "\n")
+        self._handle.flush()
+
+    def get(self, key: str) -> dict[str, Any] | None:
+        result = self.results.get(key)
+        if result is not None:
+            self.reused += 1
+        return result
+
+    def put(self, key: str, result: dict[str, Any]) -> None:
+        self.results[key] = result
+        self.computed += 1
+        if self._handle is not None:
+            self._write({"key": key, "result": result})
+
+    def close(self) -> None:
+        if self._handle is not None:
+            self._handle.close()
+            self._handle = None

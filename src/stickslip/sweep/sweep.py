@@ -1,0 +1,475 @@
+"""Brute-force sweeps: the experimentalist's bifurcation diagram.
+
+``sweep(params, values)`` applies each value of the swept quantity (the input voltage u by
+default, or any field of :class:`~stickslip.Parameters` at a fixed u), waits for the steady
+state (:func:`~stickslip.sweep.steady_state.settle`) and records it:
+
+* ``mode="chained"`` (default): each run starts from the final state of the previous one, as
+  on the rig; ``direction`` ``"up"``, ``"down"`` or ``"both"`` (two independent chains, each
+  from the initial state at its first value). Comparing up and down reveals coexistence
+  (hysteresis).
+* ``mode="fixed"``: every value starts from each of the given initial states (basins of
+  coexisting attractors); all runs are independent.
+
+Where the class of the steady state changes between neighbouring values, the transition is
+located by bisection: the run at the midpoint starts from the last steady state on the side of
+the old class (the experiment steps the voltage from there), until the bracket is below
+``refine_tol``. Chains run in parallel through the executor; results are stored as they arrive
+and a stored sweep resumes without recomputing finished runs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._io import atomic_write, atomic_write_json
+from .._progress import Progress
+from ..errors import InputError
+from ..params import TABLE_FIELDS, Parameters
+from .driver import Chain, Task, drive
+from .executors import Executor, SerialExecutor
+from .steady_state import SteadyState, SteadyStateOptions
+from .store import ResultStore
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+DIRECTIONS = ("up", "down", "both")
+POINT_COLUMNS = ("direction", "class", "omega_l_min", "omega_l_max", "omega_l_mean",
+                 "mean_local_max", "mean_local_min", "std_local_max", "std_local_min",
+                 "omega_u_min", "omega_u_max", "omega_u_mean", "period", "stick_fraction",
+                 "converged", "t_simulated", "start")
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    """Settings of a sweep.
+
+    Attributes
+    ----------
+    steady : SteadyStateOptions
+        Steady-state detection.
+    refine_tol : float
+        Width of the bracket [units of the swept value] to which transitions are refined;
+        0 disables refinement.
+    max_refine : int
+        Runs per refined grid interval at most.
+    """
+
+    steady: SteadyStateOptions = field(default_factory=SteadyStateOptions)
+    refine_tol: float = 1e-3
+    max_refine: int = 80
+
+    def __post_init__(self) -> None:
+        if not (self.refine_tol >= 0 and self.max_refine >= 0):
+            raise InputError("refine_tol and max_refine must be >= 0")
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """The steady state at one value of a sweep."""
+
+    value: float
+    direction: str
+    index: int
+    state: SteadyState
+    start: int = 0
+
+    def to_dict(self, name: str = "u") -> dict[str, Any]:
+        data = self.state.to_dict()
+        out: dict[str, Any] = {name: self.value, "direction": self.direction}
+        for key in POINT_COLUMNS[1:-1]:
+            out[key] = data[key]
+        out["start"] = self.start
+        return out
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A change of steady-state class between neighbouring values, refined by bisection.
+
+    ``value`` is the midpoint of the final bracket ``(lo, hi)`` (in the sweep's direction,
+    ``lo`` on the side of ``from_class``).
+    """
+
+    direction: str
+    value: float
+    from_class: str
+    to_class: str
+    bracket: tuple[float, float]
+    start: int = 0
+
+    def to_dict(self, name: str = "u") -> dict[str, Any]:
+        return {"direction": self.direction, name: self.value, "from": self.from_class,
+                "to": self.to_class, "bracket": list(self.bracket), "start": self.start}
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    """Steady states of a sweep, its transitions and the coexistence it revealed.
+
+    Attributes
+    ----------
+    parameter : str
+        The swept quantity (``"u"`` or a parameter name); ``u`` the fixed voltage otherwise.
+    points : tuple of SweepPoint
+    transitions : tuple of Transition
+    coexistence : tuple of dict
+        Intervals ``{low, high, up, down}`` where the up and down sweeps settled in different
+        classes (at the grid values; edges from the refined transitions where available).
+    counters : dict
+        ``computed`` and ``reused`` runs, ``elapsed`` [s], ``executor``.
+    """
+
+    parameter: str
+    u: float | None
+    mode: str
+    points: tuple[SweepPoint, ...]
+    transitions: tuple[Transition, ...]
+    coexistence: tuple[dict[str, Any], ...]
+    counters: dict[str, Any]
+    params: Parameters
+
+    def select(self, direction: str) -> list[SweepPoint]:
+        return [p for p in self.points if p.direction == direction]
+
+    def to_dict(self) -> dict[str, Any]:
+        name = self.parameter
+        return {"parameter": name, "u": self.u, "mode": self.mode,
+                "points": [p.to_dict(name) for p in self.points],
+                "transitions": [t.to_dict(name) for t in self.transitions],
+                "coexistence": list(self.coexistence), "counters": self.counters,
+                "parameters": self.params.to_dict()}
+
+    def to_json(self, path: str | Path) -> None:
+        atomic_write_json(Path(path), self.to_dict())
+
+    def to_dataframe(self) -> pd.DataFrame:
+        import pandas as pd
+
+        return pd.DataFrame([p.to_dict(self.parameter) for p in self.points])
+
+    def to_csv(self, path: str | Path) -> None:
+        """The points as CSV (atomically) with a units comment header."""
+        frame = self.to_dataframe()
+        unit = "V" if self.parameter == "u" else "see parameter table"
+
+        def write(handle: Any) -> None:
+            handle.write(f"# stickslip sweep over {self.parameter} [{unit}]"
+                         + (f" at u = {self.u:g} V" if self.u is not None else "") + "\n")
+            handle.write("# velocities in rad/s, period and t_simulated in s; class: "
+                         "sticking, equilibrium, stick_slip, cycle, unsettled\n")
+            frame.to_csv(handle, index=False)
+
+        atomic_write(Path(path), write)
+
+    def plot(self, path: str | Path | None = None, *, diagram: Any = None) -> Any:
+        """Steady states with the paper's experimental symbols (optionally over a diagram)."""
+        from ..plots.sweep import plot_sweep
+
+        return plot_sweep(self, path, diagram=diagram)
+
+    def summary(self) -> str:
+        lines = [f"sweep over {self.parameter}: {len(self.points)} steady states "
+                 f"({self.counters.get('computed', 0)} computed, "
+                 f"{self.counters.get('reused', 0)} from the store) in "
+                 f"{self.counters.get('elapsed', 0.0):.2f} s on "
+                 f"{self.counters.get('executor', '')}"]
+        for t in self.transitions:
+            lines.append(f"  {t.direction:>4}: {t.from_class} -> {t.to_class} at "
+                         f"{self.parameter} = {t.value:.6g} (bracket {t.bracket[0]:.6g} .. "
+                         f"{t.bracket[1]:.6g})")
+        for c in self.coexistence:
+            lines.append(f"  coexistence for {self.parameter} in [{c['low']:.6g}, "
+                         f"{c['high']:.6g}]: up {c['up']}, down {c['down']}")
+        unsettled = [p for p in self.points if not p.state.converged]
+        if unsettled:
+            lines.append(f"  {len(unsettled)} point(s) did not settle within t_max")
+        return "\n".join(lines)
+
+
+# -- chains --------------------------------------------------------------------------------
+def _at(params: Parameters, parameter: str, u: float | None, value: float
+        ) -> tuple[Parameters, float]:
+    if parameter == "u":
+        return params, float(value)
+    assert u is not None
+    return params.replace(**{parameter: float(value)}), float(u)
+
+
+def _chain(params: Parameters, parameter: str, u: float | None, values: NDArray[np.float64],
+           x0: tuple[float, float, float] | None, label: str, options: SweepOptions) -> Chain:
+    states = []
+    x, modes = x0, (2, 2)
+    for i, value in enumerate(values):
+        p, uu = _at(params, parameter, u, value)
+        result = yield Task(f"{label}/{i}", p, uu, x, modes, options.steady)
+        state = SteadyState.from_dict(result)
+        states.append(state)
+        x, modes = state.x, state.modes
+    return states
+
+
+def _walk(params: Parameters, parameter: str, u: float | None, lo: float, lo_state: SteadyState,
+          hi: float, hi_class: str, limit: float, direction: str, label: str,
+          options: SweepOptions, fixed_start: tuple[float, float, float] | None, start: int
+          ) -> Chain:
+    """Locate the transitions between grid values lo and hi by a quasi-static walk.
+
+    From the last steady state of the old class the value *advances* by steps that double
+    (up to half the grid gap) while the class persists, like a slow ramp on the rig, so the
+    attractor is followed as far as it exists, past ``hi`` up to ``limit`` if a large grid
+    step had left it early (as near a fold whose basin is thin). At the first change of class
+    the bracket is *bisected*, each run starting from the last state of the old class, to
+    ``refine_tol``; the end of the bracket is then tried once more from the closest state, and
+    if the old class survives the walk advances again. Further transitions before ``hi`` are
+    sought from the new class on. With ``fixed_start`` every run starts from that state (basin
+    mode). Returns the transitions.
+    """
+    transitions: list[Transition] = []
+    sign = 1.0 if hi > lo else -1.0
+    max_step = max(0.5 * abs(hi - lo), 2 * options.refine_tol)
+    tiny = 1e-12 * max(1.0, abs(limit))
+    value, state = lo, lo_state
+    runs = 0
+    step = max_step
+
+    def run(at: float, origin: SteadyState) -> Chain:
+        nonlocal runs
+        p, uu = _at(params, parameter, u, at)
+        x0 = fixed_start if fixed_start is not None else origin.x
+        modes = (2, 2) if fixed_start is not None else origin.modes
+        result = yield Task(f"{label}/{runs}", p, uu, x0, modes, options.steady)
+        runs += 1
+        return SteadyState.from_dict(result)
+
+    while runs < options.max_refine:
+        klass = state.klass
+        # advance while the class persists
+        failed: tuple[float, SteadyState] | None = None
+        while runs < options.max_refine:
+            if sign * (limit - value) <= tiny:
+                break
+            trial = value + sign * min(step, abs(limit - value))
+            trial_state = yield from run(trial, state)
+            if trial_state.klass != klass:
+                failed = (trial, trial_state)
+                break
+            value, state = trial, trial_state
+            step = min(2 * step, max_step)
+        if failed is None:
+            break  # the old class persists to the end of the range
+        # bisect [value, failed] from the old-class side; then confirm the failure nearby
+        while runs < options.max_refine:
+            while abs(failed[0] - value) > options.refine_tol and runs < options.max_refine:
+                mid = 0.5 * (value + failed[0])
+                mid_state = yield from run(mid, state)
+                if mid_state.klass == klass:
+                    value, state = mid, mid_state
+                else:
+                    failed = (mid, mid_state)
+            confirm = yield from run(failed[0], state)
+            if confirm.klass != klass:
+                failed = (failed[0], confirm)
+                break
+            value, state = failed[0], confirm  # it was the size of the jump: go on, gently
+            failed = None
+            break
+        if failed is None:
+            step = 2 * options.refine_tol
+            continue
+        step = max_step
+        transitions.append(Transition(direction, 0.5 * (value + failed[0]), klass,
+                                      failed[1].klass, (value, failed[0]), start))
+        value, state = failed
+        if state.klass == hi_class or sign * (hi - value) <= options.refine_tol:
+            break
+    return transitions
+
+
+def _transitions_of(points: list[SweepPoint]) -> list[tuple[SweepPoint, SweepPoint]]:
+    return [(a, b) for a, b in zip(points[:-1], points[1:], strict=True)
+            if a.state.klass != b.state.klass]
+
+
+def _coexistence(points: list[SweepPoint], transitions: list[Transition]
+                 ) -> list[dict[str, Any]]:
+    """Runs of grid values where up and down settled differently; each edge moved to the
+    refined transition (of either sweep) that leaves one of the two classes in the grid gap
+    next to it."""
+    up = {p.value: p.state.klass for p in points if p.direction == "up"}
+    down = {p.value: p.state.klass for p in points if p.direction == "down"}
+    values = sorted(set(up) & set(down))
+    intervals: list[dict[str, Any]] = []
+    for i, v in enumerate(values):
+        if up[v] == down[v]:
+            continue
+        last = intervals[-1] if intervals else None
+        if last and last["up"] == up[v] and last["down"] == down[v] and \
+                last["high"] == values[i - 1]:
+            last["high"] = v
+        else:
+            intervals.append({"low": v, "high": v, "up": up[v], "down": down[v]})
+    for iv in intervals:
+        pair = (iv["up"], iv["down"])
+        i_low, i_high = values.index(iv["low"]), values.index(iv["high"])
+        gap_low = values[i_low - 1] if i_low > 0 else iv["low"]
+        gap_high = values[i_high + 1] if i_high + 1 < len(values) else iv["high"]
+        lows = [t.value for t in transitions if t.from_class in pair
+                and gap_low <= t.value <= iv["low"]]
+        highs = [t.value for t in transitions if t.from_class in pair
+                 and iv["high"] <= t.value <= max(gap_high, max(t.bracket))]
+        if lows:
+            iv["low"] = min(lows)
+        if highs:
+            iv["high"] = max(highs)
+    return intervals
+
+
+def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: str = "u",
+          u: float | None = None, mode: str = "chained", x0: Any = None,
+          initial_states: Any = None, options: SweepOptions = SweepOptions(),
+          executor: Executor | None = None, store_path: str | Path | None = None,
+          resume: bool = False, quiet: bool = False) -> SweepResult:
+    """Steady states over ``values`` of ``parameter`` (see the module docstring).
+
+    Parameters
+    ----------
+    params : Parameters
+    values : array
+        The swept values, in increasing order (u [V] or the parameter's unit).
+    direction : {"up", "down", "both"}
+        Chained sweeps only.
+    parameter : str
+        ``"u"`` or a Table-1 field; then ``u`` is the fixed voltage [V].
+    mode : {"chained", "fixed"}
+    x0 : array (3,), optional
+        Initial state of each chain (default rest).
+    initial_states : array (k, 3), optional
+        For ``mode="fixed"``: the starting states (default: rest only).
+    options : SweepOptions
+    executor : executor, optional
+        Default: in-process.
+    store_path : path, optional
+        JSON Lines results store (incremental; resumable with ``resume=True``).
+    quiet : bool
+        No progress bar.
+
+    Raises
+    ------
+    InputError
+        For invalid values, directions, parameter names or a store of another sweep.
+    """
+    values = np.asarray(values, dtype=float)
+    if values.ndim != 1 or values.size < 1 or not np.all(np.isfinite(values)):
+        raise InputError("sweep values must be a non-empty 1-D array of finite numbers")
+    if values.size > 1 and not np.all(np.diff(values) > 0):
+        raise InputError("sweep values must increase strictly")
+    if direction not in DIRECTIONS:
+        raise InputError(f"direction {direction!r} is not one of {', '.join(DIRECTIONS)}")
+    if mode not in ("chained", "fixed"):
+        raise InputError(f"mode {mode!r} is not 'chained' or 'fixed'")
+    if parameter != "u":
+        if parameter not in TABLE_FIELDS:
+            raise InputError(f"parameter {parameter!r} is neither 'u' nor one of "
+                             f"{', '.join(TABLE_FIELDS)}")
+        if u is None or not math.isfinite(float(u)):
+            raise InputError(f"a sweep over {parameter} needs a fixed, finite voltage u")
+        for v in values:
+            params.replace(**{parameter: float(v)})  # validate every value up front
+    start_state = None if x0 is None else tuple(float(v) for v in np.asarray(x0, dtype=float))
+    starts = ([None] if initial_states is None else
+              [tuple(float(v) for v in s) for s in np.atleast_2d(initial_states)])
+    config = {"params": params.to_dict(), "values": values, "direction": direction,
+              "parameter": parameter, "u": u, "mode": mode, "x0": start_state,
+              "starts": starts, "options": repr(options)}
+    store = ResultStore(Path(store_path) if store_path else None, config, resume=resume)
+    executor = executor or SerialExecutor()
+    began = time.perf_counter()
+    try:
+        with Progress("sweep", quiet=quiet, unit="runs") as progress:
+            if mode == "chained":
+                points, transitions = _run_chained(params, parameter, u, values, direction,
+                                                   start_state, options, executor, store,
+                                                   progress)
+            else:
+                points, transitions = _run_fixed(params, parameter, u, values, starts,
+                                                 options, executor, store, progress)
+    finally:
+        store.close()
+    counters = {"computed": store.computed, "reused": store.reused,
+                "elapsed": time.perf_counter() - began, "executor": getattr(executor, "name",
+                                                                            "executor")}
+    return SweepResult(parameter, None if u is None else float(u), mode, tuple(points),
+                       tuple(transitions), tuple(_coexistence(points, transitions)), counters,
+                       params)
+
+
+def _run_chained(params: Parameters, parameter: str, u: float | None,
+                 values: NDArray[np.float64], direction: str,
+                 start: tuple[float, float, float] | None, options: SweepOptions,
+                 executor: Executor, store: ResultStore, progress: Progress
+                 ) -> tuple[list[SweepPoint], list[Transition]]:
+    directions = ["up", "down"] if direction == "both" else [direction]
+    ordered = {"up": values, "down": values[::-1]}
+    chains = [_chain(params, parameter, u, ordered[d], start, d, options) for d in directions]
+    outcomes = drive(chains, executor, store, progress)
+    points: list[SweepPoint] = []
+    per_direction: dict[str, list[SweepPoint]] = {}
+    for d, states in zip(directions, outcomes, strict=True):
+        pts = [SweepPoint(float(v), d, i, s) for i, (v, s) in enumerate(zip(ordered[d], states,
+                                                                             strict=True))]
+        per_direction[d] = pts
+        points += pts
+    transitions: list[Transition] = []
+    refine = []
+    for d, pts in per_direction.items():
+        end = pts[-1].value
+        for k, (a, b) in enumerate(_transitions_of(pts)):
+            if options.refine_tol > 0:
+                refine.append(_walk(params, parameter, u, a.value, a.state, b.value,
+                                    b.state.klass, end, d, f"{d}/refine/{k}", options, None, 0))
+            else:
+                transitions.append(Transition(d, 0.5 * (a.value + b.value), a.state.klass,
+                                              b.state.klass, (a.value, b.value)))
+    for found in drive(refine, executor, store, progress):
+        transitions += found
+    return points, transitions
+
+
+def _run_fixed(params: Parameters, parameter: str, u: float | None,
+               values: NDArray[np.float64], starts: list[Any], options: SweepOptions,
+               executor: Executor, store: ResultStore, progress: Progress
+               ) -> tuple[list[SweepPoint], list[Transition]]:
+    chains = []
+    layout = []
+    for j, x0 in enumerate(starts):
+        for i, value in enumerate(values):
+            chains.append(_chain(params, parameter, u, np.array([value]), x0,
+                                 f"fixed/{j}/{i}", options))
+            layout.append((j, i, float(value)))
+    outcomes = drive(chains, executor, store, progress)
+    points = [SweepPoint(value, "fixed", i, states[0], j)
+              for (j, i, value), states in zip(layout, outcomes, strict=True)]
+    transitions: list[Transition] = []
+    refine = []
+    for j, x0 in enumerate(starts):
+        row = [p for p in points if p.start == j]
+        for k, (a, b) in enumerate(_transitions_of(row)):
+            if options.refine_tol > 0:
+                refine.append(_walk(params, parameter, u, a.value, a.state, b.value,
+                                    b.state.klass, b.value, "fixed", f"fixed/{j}/refine/{k}",
+                                    options, x0 if x0 is not None else (0.0, 0.0, 0.0), j))
+            else:
+                transitions.append(Transition("fixed", 0.5 * (a.value + b.value), a.state.klass,
+                                              b.state.klass, (a.value, b.value), j))
+    for found in drive(refine, executor, store, progress):
+        transitions += found
+    return points, transitions
