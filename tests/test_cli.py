@@ -98,3 +98,44 @@ def test_diagram_json_and_plot(tmp_path, capsys):
     data = json.loads(path.read_text())
     assert [sp["label"] for sp in data["special_points"]] == ["A", "D", "B", "C", "E"]
     assert plot.stat().st_size > 10_000
+
+
+def test_sweep_outputs_and_resume(tmp_path, capsys):
+    import json
+
+    out, js, plot = tmp_path / "s.csv", tmp_path / "s.json", tmp_path / "s.png"
+    argv = ["sweep", "--u-min", "1.5", "--u-max", "4.2", "--step", "0.3", "--workers", "1",
+            "--out", str(out), "--json", str(js), "--plot", str(plot)]
+    assert main(argv) == 0
+    data = json.loads(js.read_text())
+    point_keys = {"u", "direction", "class", "omega_l_min", "omega_l_max", "omega_l_mean",
+                  "mean_local_max", "mean_local_min", "period", "stick_fraction", "converged"}
+    assert point_keys <= set(data["points"][0])
+    assert {"direction", "u", "from", "to"} <= set(data["transitions"][0])
+    assert (tmp_path / "s.csv.store.jsonl").exists() and plot.stat().st_size > 0
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 0
+    assert "0 computed" in capsys.readouterr().out
+
+
+def test_sweep_map_cli(tmp_path):
+    import json
+
+    js = tmp_path / "m.json"
+    assert main(["sweep", "--u-min", "2", "--u-max", "4", "--step", "0.5", "--param", "b_l",
+                 "--values", "0.0105", "0.02", "--workers", "1", "--refine", "0",
+                 "--json", str(js), "--quiet"]) == 0
+    data = json.loads(js.read_text())
+    assert len(data["classes"]) == 2 and len(data["classes"][0]) == 5
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["sweep", "--resume"], "--out"),
+    (["sweep", "--param", "b_l"], "go together"),
+    (["sweep", "--step", "0"], "step"),
+    (["sweep", "--u", "1", "--param", "J_x", "--values", "1", "2", "--workers", "1"],
+     "J_x"),
+])
+def test_sweep_bad_input(argv, match, capsys):
+    assert main(argv) == 2
+    assert match in capsys.readouterr().err

@@ -15,6 +15,15 @@ from typing import IO, Any
 from .errors import InputError
 
 
+def _current_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _current_umask()
+
+
 def atomic_write(path: Path, write: Callable[[IO[Any]], object], *, binary: bool = False) -> None:
     """Call ``write(handle)`` on a temporary file and move it to ``path`` atomically.
 
@@ -39,6 +48,7 @@ def atomic_write(path: Path, write: Callable[[IO[Any]], object], *, binary: bool
     except OSError as exc:
         raise InputError(f"cannot write {path}: {exc.strerror}") from None
     try:
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp creates 0600; outputs are ordinary files
         if binary:
             handle: IO[Any] = os.fdopen(fd, "wb")
         else:

@@ -13,7 +13,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
-from .errors import StickslipError
+from .errors import InputError, StickslipError
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -178,6 +178,129 @@ def _cmd_diagram(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- sweep ---------------------------------------------------------------------------------
+def _values(text: list[str]) -> list[float]:
+    """Numbers, or one ``start:stop:step`` range (stop included when on the grid)."""
+    if len(text) == 1 and ":" in text[0]:
+        try:
+            start, stop, step = (float(v) for v in text[0].split(":"))
+        except ValueError:
+            raise InputError(f"--values {text[0]!r}: expected start:stop:step") from None
+        if not step > 0 or stop < start:
+            raise InputError(f"--values {text[0]!r}: need step > 0 and stop >= start")
+        return _grid(start, stop, step)
+    try:
+        return [float(v) for v in text]
+    except ValueError as exc:
+        raise InputError(f"--values: {exc}") from None
+
+
+def _grid(start: float, stop: float, step: float) -> list[float]:
+    import numpy as np
+
+    n = int(np.floor((stop - start) / step + 1e-9)) + 1
+    return [round(start + i * step, 12) for i in range(n)]
+
+
+def _add_sweep(sub: Any) -> None:
+    p = sub.add_parser("sweep", help="brute-force sweep of steady states (up/down, maps)",
+                       description="Apply each voltage (or parameter value), wait for the "
+                       "steady state, classify it and step on, as on the rig; transitions are "
+                       "refined. With --param and a voltage range: a 2-D behaviour map.")
+    p.add_argument("--params", metavar="FILE.toml", help="parameter file (default: Table 1)")
+    p.add_argument("--u-min", type=_finite_float, default=0.0, help="lowest voltage [V]")
+    p.add_argument("--u-max", type=_finite_float, default=5.0, help="highest voltage [V]")
+    p.add_argument("--step", type=_finite_float, default=0.05, help="voltage step [V]")
+    p.add_argument("--direction", choices=("up", "down", "both"), default="both",
+                   help="sweep direction(s) (default both: reveals coexistence)")
+    p.add_argument("--param", metavar="NAME", help="also sweep this parameter (2-D map), or "
+                   "only it at the fixed voltage --u")
+    p.add_argument("--values", nargs="+", metavar="V", help="values of --param: numbers or "
+                   "one start:stop:step")
+    p.add_argument("--u", type=_finite_float, help="fixed voltage [V] for a 1-D sweep of --param")
+    p.add_argument("--refine", type=_finite_float, default=1e-3, metavar="TOL",
+                   help="refine transitions to this width (0: off; default 1e-3)")
+    p.add_argument("--t-max", type=_finite_float, default=3000.0,
+                   help="longest simulation per steady state [s]")
+    p.add_argument("--scheduler", metavar="local|ADDRESS", help="run on Dask: 'local' starts a "
+                   "LocalCluster, else the address of a scheduler (tcp://host:8786)")
+    p.add_argument("--workers", type=int, help="worker processes (default: all cores; 1: "
+                   "in-process)")
+    p.add_argument("--out", metavar="FILE.csv", help="write the steady states as CSV; results "
+                   "are stored incrementally in FILE.csv.store.jsonl for --resume")
+    p.add_argument("--json", metavar="FILE", help="write points and transitions as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write a figure (.png, .svg, .pdf)")
+    p.add_argument("--overlay", action="store_true",
+                   help="draw the continuation diagram under the sweep")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted sweep from "
+                   "the store of --out (nothing finished is recomputed)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(handler=_cmd_sweep)
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .sweep.executors import make_executor
+    from .sweep.grid import sweep_map
+    from .sweep.steady_state import SteadyStateOptions
+    from .sweep.sweep import SweepOptions, sweep
+
+    params = _load_params(args.params)
+    if args.resume and not args.out:
+        raise InputError("--resume needs --out (the store lives beside the output file)")
+    if (args.param is None) != (args.values is None):
+        raise InputError("--param and --values go together")
+    if not (args.step > 0 and args.u_max > args.u_min):
+        raise InputError("need --step > 0 and --u-max > --u-min")
+    store = Path(args.out + ".store.jsonl") if args.out else None
+    options = SweepOptions(steady=SteadyStateOptions(t_max=args.t_max), refine_tol=args.refine)
+    executor = make_executor(args.scheduler, args.workers)
+    try:
+        if args.param and args.u is None:
+            result: Any = sweep_map(params, _grid(args.u_min, args.u_max, args.step),
+                                    args.param, _values(args.values),
+                                    direction="up" if args.direction == "both" else args.direction,
+                                    options=options, executor=executor, store_path=store,
+                                    resume=args.resume, quiet=args.quiet)
+        elif args.param:
+            result = sweep(params, _values(args.values), parameter=args.param, u=args.u,
+                           direction=args.direction, options=options, executor=executor,
+                           store_path=store, resume=args.resume, quiet=args.quiet)
+        else:
+            result = sweep(params, _grid(args.u_min, args.u_max, args.step),
+                           direction=args.direction, options=options, executor=executor,
+                           store_path=store, resume=args.resume, quiet=args.quiet)
+    finally:
+        executor.close()
+    if args.out:
+        if hasattr(result, "to_csv"):
+            result.to_csv(args.out)
+        else:
+            import pandas as pd
+
+            from ._io import atomic_write
+
+            frame = pd.DataFrame(result.to_dict()["points"])
+            atomic_write(Path(args.out), lambda h: frame.to_csv(h, index=False))
+    if args.json:
+        result.to_json(args.json)
+    if args.plot:
+        if args.overlay and not args.param:
+            from .analysis.diagram import bifurcation_diagram
+
+            diagram = bifurcation_diagram(params, args.u_min, args.u_max, quiet=True)
+            result.plot(args.plot, diagram=diagram)
+        else:
+            result.plot(args.plot)
+    if not args.quiet and hasattr(result, "summary"):
+        print(result.summary())
+    elif not args.quiet:
+        print(f"map over u x {args.param}: {result.classes.size} steady states, "
+              f"{len(result.transitions)} transitions, {result.counters['elapsed']:.2f} s")
+    return 0
+
+
 # -- entry point ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
@@ -190,6 +313,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_params(sub)
     _add_equilibria(sub)
     _add_diagram(sub)
+    _add_sweep(sub)
     return parser
 
 

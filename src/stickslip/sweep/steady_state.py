@@ -59,7 +59,11 @@ class SteadyStateOptions:
     rtol : float
         Relative agreement of successive maxima and periods for a converged cycle.
     atol : float
-        Velocity [rad/s] (and acceleration [rad/s^2]) below which motion has settled.
+        Velocity [rad/s] (and acceleration [rad/s^2]) below which motion has settled. The
+        remaining error of a settled velocity is about atol / |Re lambda| (about 1e-6 rad/s
+        for the nominal equilibria); much smaller values sit below what the integrator
+        resolves at its tolerance (the numerical solution hovers ~rtol |omega| away from an
+        equilibrium when error control, not stability, limits the step).
     n_check : int
         Maxima (per lag) that must agree.
     stat_periods : int
@@ -151,7 +155,8 @@ class SteadyState:
         data["klass"] = data.pop("class")
         data["x"] = tuple(float(v) for v in data["x"])
         data["modes"] = tuple(int(v) for v in data["modes"])
-        return cls(**{k: (math.nan if v is None else v) for k, v in data.items()})
+        values: dict[str, Any] = {k: (math.nan if v is None else v) for k, v in data.items()}
+        return cls(**values)
 
 
 @dataclass
@@ -171,8 +176,9 @@ class _Record:
         self.min_v += run.extrema_values[lower & (run.extrema_info[:, 1] == -1)].tolist()
 
 
-def _decays_to_equilibrium(record: _Record) -> bool:
-    """The last oscillation amplitudes fall geometrically towards zero (without stick)."""
+def _decays_too_slowly(record: _Record, opts: SteadyStateOptions) -> bool:
+    """The last oscillation amplitudes fall geometrically towards zero (without stick), but
+    too slowly to reach ``atol`` within ``t_max``: classify by the limit instead of waiting."""
     n = min(len(record.max_v), len(record.min_v))
     if n < 6:
         return False
@@ -184,7 +190,12 @@ def _decays_to_equilibrium(record: _Record) -> bool:
         return False
     d1, d2 = amp[-1] - amp[-2], amp[-2] - amp[-3]
     limit = amp[-1] - d1 * d1 / (d1 - d2) if d1 != d2 else amp[-1]
-    return bool(abs(limit) < 0.05 * amp[-1])
+    if not abs(limit) < 0.05 * amp[-1]:
+        return False
+    period = (record.max_t[-1] - record.max_t[-6]) / 5.0
+    ratio = float(np.mean(ratios))
+    t_needed = period * math.log(opts.atol / amp[-1]) / math.log(ratio)
+    return bool(record.t + t_needed > opts.t_max)
 
 
 def _cycle_lag(times: list[float], values: list[float], minima: list[float],
@@ -258,7 +269,7 @@ def settle(params: Parameters, u: float, x0: Any = None, modes0: tuple[int, int]
         if lag_period is not None:
             verdict = "cycle"
             break
-        if modes[1] != 0 and run.event_times.size == 0 and _decays_to_equilibrium(record):
+        if modes[1] != 0 and run.event_times.size == 0 and _decays_too_slowly(record, options):
             verdict = "rest"
             break
     return _statistics(flow, float(u), x, modes, record, verdict, lag_period, options)

@@ -55,7 +55,9 @@ class ResultStore:
         if path is None:
             return
         if resume and path.exists():
-            self._load(path)
+            valid = self._load(path)
+            with open(path, "r+b") as raw:  # drop a line torn by an interruption
+                raw.truncate(valid)
             self._handle = open(path, "a", encoding="utf-8")
         else:
             if not path.parent.is_dir():
@@ -63,11 +65,13 @@ class ResultStore:
             self._handle = open(path, "w", encoding="utf-8")
             self._write({"format": FORMAT, "config": self.fingerprint})
 
-    def _load(self, path: Path) -> None:
+    def _load(self, path: Path) -> int:
+        """Read the finished tasks; returns the byte length of the complete lines."""
         try:
-            lines = path.read_text(encoding="utf-8").splitlines()
+            raw = path.read_bytes()
         except OSError as exc:
             raise InputError(f"cannot read the results store {path}: {exc.strerror}") from None
+        lines = raw.decode("utf-8", errors="replace").splitlines()
         if not lines:
             raise InputError(f"the results store {path} is empty; run without --resume")
         try:
@@ -80,14 +84,19 @@ class ResultStore:
             raise InputError(f"the results store {path} belongs to a different sweep "
                              "(parameters, voltages or options changed); run without --resume "
                              "or choose another output file")
+        valid = len(raw) if raw.endswith(b"\n") else raw.rfind(b"\n") + 1
         for number, line in enumerate(lines[1:], start=2):
             try:
                 entry = json.loads(line)
                 self.results[str(entry["key"])] = entry["result"]
             except (json.JSONDecodeError, KeyError, TypeError):
                 if number == len(lines):
-                    break  # cut off by an interruption: that task is recomputed
+                    # cut off by an interruption: that task is recomputed
+                    valid = raw.rfind(b"\n", 0, max(valid - 1, 0)) + 1 if raw.endswith(
+                        b"\n") else valid
+                    break
                 raise InputError(f"{path}, line {number}: malformed entry") from None
+        return valid
 
     def _write(self, obj: Any) -> None:
         assert self._handle is not None

@@ -384,7 +384,13 @@ def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: 
             raise InputError(f"a sweep over {parameter} needs a fixed, finite voltage u")
         for v in values:
             params.replace(**{parameter: float(v)})  # validate every value up front
-    start_state = None if x0 is None else tuple(float(v) for v in np.asarray(x0, dtype=float))
+    start_state: tuple[float, float, float] | None = None
+    if x0 is not None:
+        x0_arr = np.asarray(x0, dtype=float)
+        if x0_arr.shape != (3,) or not np.all(np.isfinite(x0_arr)):
+            raise InputError(f"x0 = {x0!r} must be three finite numbers (alpha, omega_u, "
+                             "omega_l)")
+        start_state = (float(x0_arr[0]), float(x0_arr[1]), float(x0_arr[2]))
     starts = ([None] if initial_states is None else
               [tuple(float(v) for v in s) for s in np.atleast_2d(initial_states)])
     config = {"params": params.to_dict(), "values": values, "direction": direction,
@@ -396,9 +402,9 @@ def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: 
     try:
         with Progress("sweep", quiet=quiet, unit="runs") as progress:
             if mode == "chained":
-                points, transitions = _run_chained(params, parameter, u, values, direction,
-                                                   start_state, options, executor, store,
-                                                   progress)
+                points, transitions = _run_chained([("", params)], parameter, u, values,
+                                                   direction, start_state, options, executor,
+                                                   store, progress)[0]
             else:
                 points, transitions = _run_fixed(params, parameter, u, values, starts,
                                                  options, executor, store, progress)
@@ -412,36 +418,38 @@ def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: 
                        params)
 
 
-def _run_chained(params: Parameters, parameter: str, u: float | None,
+def _run_chained(rows: list[tuple[str, Parameters]], parameter: str, u: float | None,
                  values: NDArray[np.float64], direction: str,
                  start: tuple[float, float, float] | None, options: SweepOptions,
                  executor: Executor, store: ResultStore, progress: Progress
-                 ) -> tuple[list[SweepPoint], list[Transition]]:
+                 ) -> list[tuple[list[SweepPoint], list[Transition]]]:
+    """Chained sweeps of several rows (parameter sets, labelled) driven together, so that
+    rows and directions run in parallel; then all their transitions are refined together."""
     directions = ["up", "down"] if direction == "both" else [direction]
     ordered = {"up": values, "down": values[::-1]}
-    chains = [_chain(params, parameter, u, ordered[d], start, d, options) for d in directions]
+    jobs = [(r, d) for r in range(len(rows)) for d in directions]
+    chains = [_chain(rows[r][1], parameter, u, ordered[d], start, f"{rows[r][0]}{d}", options)
+              for r, d in jobs]
     outcomes = drive(chains, executor, store, progress)
-    points: list[SweepPoint] = []
-    per_direction: dict[str, list[SweepPoint]] = {}
-    for d, states in zip(directions, outcomes, strict=True):
-        pts = [SweepPoint(float(v), d, i, s) for i, (v, s) in enumerate(zip(ordered[d], states,
-                                                                             strict=True))]
-        per_direction[d] = pts
-        points += pts
-    transitions: list[Transition] = []
-    refine = []
-    for d, pts in per_direction.items():
-        end = pts[-1].value
+    points: list[list[SweepPoint]] = [[] for _ in rows]
+    walks, owners = [], []
+    simple: list[list[Transition]] = [[] for _ in rows]
+    for (r, d), states in zip(jobs, outcomes, strict=True):
+        pts = [SweepPoint(float(v), d, i, st)
+               for i, (v, st) in enumerate(zip(ordered[d], states, strict=True))]
+        points[r] += pts
         for k, (a, b) in enumerate(_transitions_of(pts)):
             if options.refine_tol > 0:
-                refine.append(_walk(params, parameter, u, a.value, a.state, b.value,
-                                    b.state.klass, end, d, f"{d}/refine/{k}", options, None, 0))
+                walks.append(_walk(rows[r][1], parameter, u, a.value, a.state, b.value,
+                                   b.state.klass, pts[-1].value, d,
+                                   f"{rows[r][0]}{d}/refine/{k}", options, None, 0))
+                owners.append(r)
             else:
-                transitions.append(Transition(d, 0.5 * (a.value + b.value), a.state.klass,
-                                              b.state.klass, (a.value, b.value)))
-    for found in drive(refine, executor, store, progress):
-        transitions += found
-    return points, transitions
+                simple[r].append(Transition(d, 0.5 * (a.value + b.value), a.state.klass,
+                                            b.state.klass, (a.value, b.value)))
+    for r, found in zip(owners, drive(walks, executor, store, progress), strict=True):
+        simple[r] += found
+    return list(zip(points, simple, strict=True))
 
 
 def _run_fixed(params: Parameters, parameter: str, u: float | None,
