@@ -25,23 +25,33 @@ from .store import ResultStore
 
 @dataclass(frozen=True)
 class Task:
-    """One steady-state run: settle ``params`` at input ``u`` [V] from ``x0`` / ``modes0``."""
+    """Steady-state runs chained in one worker: run k settles ``runs[k] = (params, u)`` from
+    the final state of run k-1 (the first from ``x0`` / ``modes0``). A segment of a chained
+    sweep, or a single run (one key). Each run has its own key in the results store."""
 
-    key: str
-    params: Parameters
-    u: float
+    keys: tuple[str, ...]
+    runs: tuple[tuple[Parameters, float], ...]
     x0: tuple[float, float, float] | None
     modes0: tuple[int, int]
     options: SteadyStateOptions
 
+    @property
+    def u(self) -> float:
+        return self.runs[-1][1]
 
-def run_task(task: Task) -> dict[str, Any]:
+
+def run_task(task: Task) -> list[dict[str, Any]]:
     """Execute a task (a top-level function, so that process pools and Dask can pickle it)."""
-    state = settle(task.params, task.u, task.x0, task.modes0, options=task.options)
-    return state.to_dict()
+    results = []
+    x, modes = task.x0, task.modes0
+    for params, u in task.runs:
+        state = settle(params, u, x, modes, options=task.options)
+        results.append(state.to_dict())
+        x, modes = state.x, state.modes
+    return results
 
 
-Chain = Generator[Task, dict[str, Any], Any]
+Chain = Generator[Task, list[dict[str, Any]], Any]
 
 
 def drive(chains: list[Chain], executor: Executor, store: ResultStore,
@@ -50,29 +60,30 @@ def drive(chains: list[Chain], executor: Executor, store: ResultStore,
     outcomes: list[Any] = [None] * len(chains)
     in_flight: dict[Any, tuple[int, Task]] = {}
 
-    def advance(index: int, value: dict[str, Any] | None) -> None:
+    def advance(index: int, value: list[dict[str, Any]] | None) -> None:
         while True:
             try:
                 task = chains[index].send(value)  # type: ignore[arg-type]
             except StopIteration as stop:
                 outcomes[index] = stop.value
                 return
-            cached = store.get(task.key)
-            if cached is None:
+            cached = [store.get(key) for key in task.keys]
+            if any(c is None for c in cached):
                 in_flight[executor.submit(run_task, task)] = (index, task)
                 return
             if progress is not None:
-                progress.update(1, f"{task.key} (stored)")
-            value = cached
+                progress.update(len(task.keys), f"{task.keys[-1]} (stored)")
+            value = cached  # type: ignore[assignment]
 
     for index in range(len(chains)):
         advance(index, None)
     while in_flight:
         for future in executor.wait_any(list(in_flight)):
             index, task = in_flight.pop(future)
-            result = future.result()
-            store.put(task.key, result)
+            results = future.result()
+            for key, result in zip(task.keys, results, strict=True):
+                store.put(key, result)
             if progress is not None:
-                progress.update(1, f"u = {task.u:.4f} V: {result['class']}")
-            advance(index, result)
+                progress.update(len(results), f"u = {task.u:.4f} V: {results[-1]['class']}")
+            advance(index, results)
     return outcomes

@@ -50,7 +50,14 @@ class ProcessExecutor:
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers or os.cpu_count() or 1
         context = multiprocessing.get_context("spawn")
-        self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
+        self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=context,
+                                            initializer=_warm_worker)
+
+    def warm(self) -> None:
+        """Start every worker and load the compiled kernels now (about a second each, in
+        parallel) rather than at the first tasks."""
+        futures = [self._pool.submit(_ready) for _ in range(self.workers)]
+        cf.wait(futures)
 
     def submit(self, func: Callable[[Any], Any], arg: Any) -> cf.Future[Any]:
         return self._pool.submit(func, arg)
@@ -61,6 +68,18 @@ class ProcessExecutor:
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _warm_worker() -> None:
+    """Process-pool initializer: load the compiled kernels before the first task."""
+    from ..params import Parameters
+    from ..sweep.steady_state import settle
+
+    settle(Parameters.nominal(), 1.0)
+
+
+def _ready() -> bool:
+    return True
 
 
 class DaskExecutor:

@@ -61,15 +61,19 @@ class SweepOptions:
         0 disables refinement.
     max_refine : int
         Runs per refined grid interval at most.
+    segment : int
+        Consecutive values of a chained sweep run as one task in a worker (amortises the
+        per-task cost of process pools and Dask; each run is still stored on its own).
     """
 
     steady: SteadyStateOptions = field(default_factory=SteadyStateOptions)
     refine_tol: float = 1e-3
     max_refine: int = 80
+    segment: int = 10
 
     def __post_init__(self) -> None:
-        if not (self.refine_tol >= 0 and self.max_refine >= 0):
-            raise InputError("refine_tol and max_refine must be >= 0")
+        if not (self.refine_tol >= 0 and self.max_refine >= 0 and self.segment >= 1):
+            raise InputError("refine_tol and max_refine must be >= 0, segment >= 1")
 
 
 @dataclass(frozen=True)
@@ -206,14 +210,15 @@ def _at(params: Parameters, parameter: str, u: float | None, value: float
 
 def _chain(params: Parameters, parameter: str, u: float | None, values: NDArray[np.float64],
            x0: tuple[float, float, float] | None, label: str, options: SweepOptions) -> Chain:
-    states = []
+    states: list[SteadyState] = []
     x, modes = x0, (2, 2)
-    for i, value in enumerate(values):
-        p, uu = _at(params, parameter, u, value)
-        result = yield Task(f"{label}/{i}", p, uu, x, modes, options.steady)
-        state = SteadyState.from_dict(result)
-        states.append(state)
-        x, modes = state.x, state.modes
+    for first in range(0, len(values), options.segment):
+        chunk = range(first, min(first + options.segment, len(values)))
+        results = yield Task(tuple(f"{label}/{i}" for i in chunk),
+                             tuple(_at(params, parameter, u, values[i]) for i in chunk),
+                             x, modes, options.steady)
+        states += [SteadyState.from_dict(r) for r in results]
+        x, modes = states[-1].x, states[-1].modes
     return states
 
 
@@ -243,12 +248,12 @@ def _walk(params: Parameters, parameter: str, u: float | None, lo: float, lo_sta
 
     def run(at: float, origin: SteadyState) -> Chain:
         nonlocal runs
-        p, uu = _at(params, parameter, u, at)
         x0 = fixed_start if fixed_start is not None else origin.x
         modes = (2, 2) if fixed_start is not None else origin.modes
-        result = yield Task(f"{label}/{runs}", p, uu, x0, modes, options.steady)
+        results = yield Task((f"{label}/{runs}",), (_at(params, parameter, u, at),), x0, modes,
+                             options.steady)
         runs += 1
-        return SteadyState.from_dict(result)
+        return SteadyState.from_dict(results[0])
 
     while runs < options.max_refine:
         klass = state.klass
