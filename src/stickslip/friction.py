@@ -7,21 +7,30 @@ A friction law gives, for a disc turning at angular velocity v [rad/s],
 * for v = 0 the *static interval* [T_lo, T_hi] (T_lo <= 0 <= T_hi, N m) of torques the
   contact can transmit while the disc sticks.
 
-The laws of the paper (eqs. (2)-(4)) are the upper disc's asymmetric Coulomb + viscous law
-and the lower disc's Stribeck law; :class:`CoulombFriction` (static level above the
-kinetic one) is the classical law of the spring-block oscillator.
+Laws provided
+-------------
+* :class:`StribeckFriction`: the paper's lower-disc law (4); :class:`AsymmetricCoulombViscous`
+  ``Friction``: the paper's upper-disc law (3); :class:`CoulombFriction`: static above kinetic.
+* :class:`ExtendedStribeckFriction`: the Stribeck law with an adjustable low-velocity part
+  (positive or negative damping near zero speed at the same static level) and a viscous knee
+  (more or less viscous friction beyond a speed, the curve below unchanged): the families of
+  the paper's section 4.2 in closed form.
+* :class:`TabulatedFriction`: a measured steady-state friction curve, interpolated with a
+  shape-preserving (monotone, PCHIP) cubic, with its own static level.
+* :class:`CustomFriction`: user-defined laws in Python (subclass it; see its docstring).
 
-Interface for new laws
-----------------------
-The simulator and every analysis use a law only through :meth:`FrictionLaw.compiled`, which
-returns a law *kind* code and a float coefficient array evaluated by the compiled kernels in
-:mod:`stickslip._compiled.friction`. Each slip direction (side +1 for v > 0, -1 for v < 0) is a
-smooth *branch* that is also defined slightly across v = 0, so that the integrator's stages may
-step past a velocity zero before the event is located. A new law kind adds its evaluation to
-that module; the simulator is not touched.
-
-Each law must satisfy: T_hi >= T_f(0+) >= 0 and T_lo <= T_f(0-) <= 0 (a disc released from
+Contract for every law: T_hi >= T_f(0+) >= 0 and T_lo <= T_f(0-) <= 0 (a disc released from
 stick accelerates away from rest), and T_f(v) v >= 0 (dissipative).
+
+How laws reach the compiled code
+--------------------------------
+The simulator and every analysis use a law through :meth:`FrictionLaw.compiled`, a kind code
+and a coefficient array evaluated by :mod:`stickslip._compiled.friction`. Each slip direction
+(side +1 for v > 0, -1 for v < 0) is a smooth *branch* also defined slightly across v = 0, so
+that the integrator's stages may step past a velocity zero before the event is located.
+:class:`CustomFriction` laws have no compiled form: the integrator then runs the same algorithm
+as Python (:mod:`stickslip._compiled.python_mode`), exactly but more slowly; convert them with
+:meth:`FrictionLaw.tabulated` for speed.
 """
 
 from __future__ import annotations
@@ -29,7 +38,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any, ClassVar
 
 import numpy as np
@@ -37,17 +46,23 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import InputError, ParameterError
 
-#: kind code of the Stribeck family in the compiled kernels (see ``_compiled/friction.py``)
+#: kind codes of the compiled kernels (see ``_compiled/friction.py``)
 KIND_STRIBECK = 1
+KIND_TABULATED = 2
+KIND_PYTHON = 99
+
+#: Python laws known to the Python-mode integrator, by ``id``
+PYTHON_LAWS: dict[int, CustomFriction] = {}
 
 
 @dataclass(frozen=True)
 class StribeckBranch:
-    """One slip direction of a Stribeck-family law, as magnitudes for ``side * v > 0``.
+    """One slip direction of a Stribeck-family law, as magnitudes in x = side * v > 0::
 
-    The branch torque at velocity v for side s (+1 or -1) is::
+        M(x) = coulomb + (zero - coulomb) exp(-(x / v_s)^delta) + viscous x
+               + low_slope x exp(-(x / low_velocity)^2) + knee_slope h(x - knee_omega)
 
-        T(v) = s * (coulomb + (zero - coulomb) * exp(-(|v| / v_s) ** delta)) + viscous * v
+    with h a C2 ramp of width knee_width (0 below, slope 1 beyond the width).
 
     Attributes
     ----------
@@ -56,13 +71,15 @@ class StribeckBranch:
     zero : float
         Slip torque magnitude at v -> 0 on this side [N m], <= static.
     coulomb : float
-        Slip torque magnitude the Stribeck part tends to at high speed [N m].
-    v_s : float
-        Stribeck velocity [rad/s] (irrelevant when zero == coulomb).
-    delta : float
-        Stribeck shape exponent [-].
+        Level the Stribeck part tends to at high speed [N m].
+    v_s, delta : float
+        Stribeck velocity [rad/s] and shape exponent [-].
     viscous : float
-        Viscous coefficient on this side [N m s/rad], >= 0.
+        Viscous coefficient [N m s/rad].
+    low_slope, low_velocity : float
+        Extra damping at very low speed [N m s/rad] and its velocity scale [rad/s].
+    knee_slope, knee_omega, knee_width : float
+        Extra viscous slope [N m s/rad] beyond knee_omega [rad/s], ramped in over knee_width.
     """
 
     static: float
@@ -71,9 +88,16 @@ class StribeckBranch:
     v_s: float
     delta: float
     viscous: float
+    low_slope: float = 0.0
+    low_velocity: float = 1.0
+    knee_slope: float = 0.0
+    knee_omega: float = 0.0
+    knee_width: float = 1.0
 
     def as_array(self) -> list[float]:
-        return [self.static, self.zero, self.coulomb, self.v_s, self.delta, self.viscous]
+        return [self.static, self.zero, self.coulomb, self.v_s, self.delta, self.viscous,
+                self.low_slope, self.low_velocity, self.knee_slope, self.knee_omega,
+                self.knee_width]
 
 
 class FrictionLaw(ABC):
@@ -90,6 +114,15 @@ class FrictionLaw(ABC):
     def to_dict(self) -> dict[str, Any]:
         """The law as a TOML-ready dict with a ``kind`` key."""
 
+    # -- evaluation (compiled kinds; CustomFriction overrides) ------------------------------
+    def branch_arrays(self, v: NDArray[np.float64], side: int
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Torque [N m] and slope [N m s/rad] of branch ``side`` at the velocities v (1-D)."""
+        from ._compiled.friction import branch_torque_array
+
+        kind, coef = self.compiled()
+        return branch_torque_array(kind, coef, np.ascontiguousarray(v, dtype=float), side)
+
     def static_interval(self) -> tuple[float, float]:
         """Torques ``(T_lo, T_hi)`` [N m] transmittable while the disc sticks; T_lo <= 0 <= T_hi."""
         from ._compiled.friction import static_limits
@@ -98,18 +131,17 @@ class FrictionLaw(ABC):
         neg, pos = static_limits(kind, coef)
         return -float(neg), float(pos)
 
+    # -- derived quantities -----------------------------------------------------------------
     def branch_torque(self, v: ArrayLike, side: int) -> NDArray[np.float64]:
         """Torque [N m] of the slip branch of direction ``side`` (+1/-1) at velocities ``v``.
 
         The branch is smooth and defined slightly across v = 0 (its continuation).
         """
-        from ._compiled.friction import branch_torque_array
-
-        kind, coef = self.compiled()
         if side not in (1, -1):
             raise InputError(f"side must be +1 or -1, not {side!r}")
-        torque, _ = branch_torque_array(kind, coef, np.asarray(v, dtype=float).ravel(), side)
-        return torque.reshape(np.shape(v))
+        v_arr = np.asarray(v, dtype=float)
+        torque, _ = self.branch_arrays(v_arr.ravel(), side)
+        return torque.reshape(v_arr.shape)
 
     def slip_torque(self, v: ArrayLike) -> NDArray[np.float64]:
         """Slip torque T_f(v) [N m] for v != 0 (NaN at v == 0, where the law is set-valued)."""
@@ -119,48 +151,61 @@ class FrictionLaw(ABC):
         """dT_f/dv [N m s/rad] for v != 0 (NaN at v == 0)."""
         return self._by_sign(v, 1)
 
+    def kinetic_limits(self) -> tuple[float, float]:
+        """Slip torques at v -> 0- and v -> 0+ [N m]."""
+        return float(self.branch_torque(0.0, -1)), float(self.branch_torque(0.0, 1))
+
     def higher_derivatives(self, v: float) -> tuple[float, float]:
         """Second and third derivatives of T_f at v != 0 [N m s^2/rad^2, N m s^3/rad^3].
 
         Richardson-extrapolated central differences of the analytic slope (error of order
         h^4 with h = 1e-3 max(|v|, 1e-3)); used by the normal-form (Lyapunov) coefficients.
-        Laws with closed-form derivatives may override this.
         """
         v = float(v)
         if v == 0.0:
             raise InputError("friction derivatives are defined for v != 0 only")
         side = 1 if v > 0 else -1
-        h = 1e-3 * max(abs(v), 1e-3)
-        h = min(h, 0.5 * abs(v))  # stay on the branch of v
-
-        def slope_at(w: float) -> float:
-            from ._compiled.friction import branch_torque_array
-
-            kind, coef = self.compiled()
-            return float(branch_torque_array(kind, coef, np.array([w]), side)[1][0])
+        h = min(1e-3 * max(abs(v), 1e-3), 0.5 * abs(v))  # stay on the branch of v
 
         def central(step: float) -> tuple[float, float]:
-            s_plus, s_0, s_minus = slope_at(v + step), slope_at(v), slope_at(v - step)
+            s_plus, s_0, s_minus = self.branch_arrays(np.array([v + step, v, v - step]),
+                                                      side)[1]
             return (s_plus - s_minus) / (2 * step), (s_plus - 2 * s_0 + s_minus) / step ** 2
 
         d2_h, d3_h = central(h)
         d2_h2, d3_h2 = central(h / 2)
         return (4 * d2_h2 - d2_h) / 3, (4 * d3_h2 - d3_h) / 3
 
-    def kinetic_limits(self) -> tuple[float, float]:
-        """Slip torques at v -> 0- and v -> 0+ [N m]."""
-        return float(self.branch_torque(0.0, -1)), float(self.branch_torque(0.0, 1))
+    def tabulated(self, omega_max: float = 50.0, n: int = 400) -> TabulatedFriction:
+        """This law sampled on ``n`` knots per direction (denser near zero) up to
+        ``omega_max`` [rad/s] as a :class:`TabulatedFriction` (fast compiled evaluation)."""
+        knots = np.unique(np.concatenate([[0.0], np.geomspace(1e-4, omega_max, n - 1)]))
+        lo, hi = self.static_interval()
+        pos = self.branch_arrays(knots, 1)[0]
+        neg = -self.branch_arrays(-knots, -1)[0]
+        return TabulatedFriction(tuple(knots), tuple(pos), static=hi,
+                                 negative_omega=tuple(knots), negative_torque=tuple(neg),
+                                 negative_static=-lo)
 
     def _by_sign(self, v: ArrayLike, which: int) -> NDArray[np.float64]:
-        from ._compiled.friction import branch_torque_array
-
-        kind, coef = self.compiled()
         v_arr = np.asarray(v, dtype=float)
         flat = v_arr.ravel()
-        pos = branch_torque_array(kind, coef, flat, 1)[which]
-        neg = branch_torque_array(kind, coef, flat, -1)[which]
+        pos = self.branch_arrays(flat, 1)[which]
+        neg = self.branch_arrays(flat, -1)[which]
         out = np.where(flat > 0, pos, np.where(flat < 0, neg, np.nan))
         return out.reshape(v_arr.shape)
+
+
+def _finite_fields(law: Any) -> None:
+    """Coerce dataclass fields to float and check finiteness (names the field)."""
+    for f in fields(law):
+        value = getattr(law, f.name)
+        if isinstance(value, tuple):
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
+                value):
+            raise ParameterError(f"{law.kind}.{f.name}", value, "must be a finite number")
+        object.__setattr__(law, f.name, float(value))
 
 
 class _StribeckFamily(FrictionLaw):
@@ -178,12 +223,7 @@ class _StribeckFamily(FrictionLaw):
         return {"kind": self.kind, **asdict(self)}  # type: ignore[call-overload]
 
     def _validate(self) -> None:
-        for f in fields(self):  # type: ignore[arg-type]
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
-                    value):
-                raise ParameterError(f"{self.kind}.{f.name}", value, "must be a finite number")
-            object.__setattr__(self, f.name, float(value))
+        _finite_fields(self)
         for side, branch in zip(("positive", "negative"), self.branches(), strict=True):
             where = f"{self.kind} ({side} direction)"
             if branch.zero < 0 or branch.coulomb < 0:
@@ -198,6 +238,25 @@ class _StribeckFamily(FrictionLaw):
             if not (branch.v_s > 0 and branch.delta > 0):
                 raise ParameterError(where, branch.as_array(),
                                      "Stribeck velocity and exponent must be > 0")
+            if not (branch.low_velocity > 0 and branch.knee_width > 0):
+                raise ParameterError(where, branch.as_array(),
+                                     "low_velocity and knee_width must be > 0")
+            if branch.viscous + branch.knee_slope < 0:
+                raise ParameterError(where, branch.as_array(), "the viscous slope beyond the "
+                                     "knee (viscous + knee_slope) must be >= 0")
+            if branch.low_slope < 0:  # the only term that can make the torque change sign
+                _check_dissipative(self, side)
+
+
+def _check_dissipative(law: FrictionLaw, side: str) -> None:
+    """M(x) >= 0 on a dense grid up to 1e3 rad/s (the slip torque opposes the motion)."""
+    s = 1 if side == "positive" else -1
+    x = np.concatenate([np.geomspace(1e-6, 1e3, 2000), [0.0]])
+    magnitude = s * law.branch_arrays(s * x, s)[0]
+    if np.any(magnitude < -1e-12):
+        raise ParameterError(f"{law.kind} ({side} direction)", float(x[np.argmin(magnitude)]),
+                             "the slip torque must oppose the motion (it changes sign at "
+                             "this speed [rad/s]); reduce the negative low-velocity slope")
 
 
 @dataclass(frozen=True)
@@ -234,6 +293,59 @@ class StribeckFriction(_StribeckFamily):
     def branches(self) -> tuple[StribeckBranch, StribeckBranch]:
         branch = StribeckBranch(self.T_s, self.T_s, self.T_c, self.omega_s, self.delta, self.b)
         return branch, branch
+
+
+@dataclass(frozen=True)
+class ExtendedStribeckFriction(_StribeckFamily):
+    """The Stribeck law (4) with an adjustable low-velocity part and a viscous knee.
+
+    T_cl(x) = T_c + (T_s - T_c) exp(-(x/omega_s)^delta) + b x
+              + low_slope x exp(-(x/low_velocity)^2) + knee_slope h(x - knee_omega)
+
+    for x = |v|, symmetric. ``low_slope`` > 0 adds positive damping at very low speed, < 0
+    negative damping, without changing the static level T_s or the curve well above
+    ``low_velocity``; ``knee_slope`` changes the viscous slope beyond ``knee_omega`` only (h is
+    a C2 ramp of width ``knee_width``; the curve below knee_omega is unchanged).
+
+    Attributes
+    ----------
+    T_s, T_c, omega_s, delta, b : float
+        As :class:`StribeckFriction` [N m, N m, rad/s, -, N m s/rad].
+    low_slope : float
+        Extra slope at zero speed [N m s/rad].
+    low_velocity : float
+        Its velocity scale [rad/s], > 0.
+    knee_slope : float
+        Extra viscous slope beyond the knee [N m s/rad] (b + knee_slope >= 0).
+    knee_omega, knee_width : float
+        Start [rad/s] and ramp width [rad/s] (> 0) of the knee.
+    """
+
+    kind: ClassVar[str] = "extended_stribeck"
+    T_s: float
+    T_c: float
+    omega_s: float
+    delta: float
+    b: float
+    low_slope: float = 0.0
+    low_velocity: float = 0.05
+    knee_slope: float = 0.0
+    knee_omega: float = 0.0
+    knee_width: float = 0.5
+
+    def __post_init__(self) -> None:
+        self._validate()
+
+    def branches(self) -> tuple[StribeckBranch, StribeckBranch]:
+        branch = StribeckBranch(self.T_s, self.T_s, self.T_c, self.omega_s, self.delta, self.b,
+                                self.low_slope, self.low_velocity, self.knee_slope,
+                                self.knee_omega, self.knee_width)
+        return branch, branch
+
+    @classmethod
+    def from_stribeck(cls, law: StribeckFriction, **changes: float) -> ExtendedStribeckFriction:
+        """The same curve as ``law``, with changes (e.g. ``low_slope=0.05``)."""
+        return cls(law.T_s, law.T_c, law.omega_s, law.delta, law.b, **changes)
 
 
 @dataclass(frozen=True)
@@ -300,8 +412,163 @@ class CoulombFriction(_StribeckFamily):
         return branch, branch
 
 
+@dataclass(frozen=True)
+class TabulatedFriction(FrictionLaw):
+    """A measured steady-state friction curve: torque magnitudes at speeds, monotone cubic
+    (PCHIP, Fritsch-Carlson) interpolation, linear extension with the end slope beyond.
+
+    Attributes
+    ----------
+    omega : tuple of float
+        Speeds [rad/s], starting at 0, strictly increasing (at least 2).
+    torque : tuple of float
+        Slip torque magnitudes [N m] at those speeds (>= 0); torque[0] is the kinetic level
+        at 0+.
+    static : float or None
+        Static level [N m] (>= torque[0]); default torque[0].
+    negative_omega, negative_torque, negative_static : optional
+        A different curve for v < 0 (as magnitudes); default: symmetric.
+    """
+
+    kind: ClassVar[str] = "tabulated"
+    omega: tuple[float, ...]
+    torque: tuple[float, ...]
+    static: float | None = None
+    negative_omega: tuple[float, ...] | None = None
+    negative_torque: tuple[float, ...] | None = None
+    negative_static: float | None = None
+    _coef: NDArray[np.float64] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        blocks = []
+        for name, x, y, s in (("positive", self.omega, self.torque, self.static),
+                              ("negative", self.negative_omega or self.omega,
+                               self.negative_torque or self.torque,
+                               self.negative_static if self.negative_static is not None
+                               else self.static)):
+            blocks.append(_pchip_block(f"tabulated ({name} direction)", x, y, s))
+        object.__setattr__(self, "omega", tuple(float(v) for v in self.omega))
+        object.__setattr__(self, "torque", tuple(float(v) for v in self.torque))
+        object.__setattr__(self, "_coef", np.concatenate(blocks))
+
+    def compiled(self) -> tuple[int, NDArray[np.float64]]:
+        return KIND_TABULATED, self._coef
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"kind": self.kind, "omega": list(self.omega),
+                               "torque": list(self.torque)}
+        if self.static is not None:
+            out["static"] = float(self.static)
+        if self.negative_omega is not None:
+            out["negative_omega"] = list(self.negative_omega)
+        if self.negative_torque is not None:
+            out["negative_torque"] = list(self.negative_torque)
+        if self.negative_static is not None:
+            out["negative_static"] = float(self.negative_static)
+        return out
+
+
+def _pchip_block(where: str, omega: Any, torque: Any, static: float | None
+                 ) -> NDArray[np.float64]:
+    from scipy.interpolate import PchipInterpolator
+
+    try:
+        x = np.asarray(omega, dtype=float)
+        y = np.asarray(torque, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(where, omega, "speeds and torques must be numbers") from None
+    if x.ndim != 1 or x.shape != y.shape or x.size < 2:
+        raise ParameterError(where, (x.shape, y.shape), "need two equal-length 1-D lists of "
+                             "at least 2 speeds [rad/s] and torques [N m]")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ParameterError(where, "non-finite entry", "speeds and torques must be finite")
+    if x[0] != 0.0 or not np.all(np.diff(x) > 0):
+        raise ParameterError(where, x.tolist()[:4], "speeds must start at 0 and increase "
+                             "strictly")
+    if np.any(y < 0):
+        raise ParameterError(where, float(y.min()), "torque magnitudes must be >= 0")
+    s = float(y[0]) if static is None else float(static)
+    if not (math.isfinite(s) and s >= y[0]):
+        raise ParameterError(where, s, f"static level must be >= the torque at 0 ({y[0]!r})")
+    d = PchipInterpolator(x, y).derivative()(x)
+    if d[-1] < 0:
+        raise ParameterError(where, float(d[-1]), "the curve must not fall at its last point "
+                             "(the extension beyond the table would become non-dissipative)")
+    return np.concatenate([[s, float(x.size)], x, y, d])
+
+
+class CustomFriction(FrictionLaw):
+    """Base class for user-defined friction laws written in Python.
+
+    Implement two methods (velocities [rad/s], torques [N m])::
+
+        def branch(self, v: float, side: int) -> tuple[float, float]:
+            '''Torque and slope dT/dv of the slip branch of direction ``side`` (+1 for v > 0,
+            -1 for v < 0) at v. Must be smooth, defined slightly across v = 0, and give a
+            torque of the sign of ``side`` on its own side.'''
+
+        def static_limits(self) -> tuple[float, float]:
+            '''Magnitudes (negative, positive) of the static interval [-neg, pos], each at
+            least the slip torque magnitude at zero speed on that side.'''
+
+    Every analysis accepts such a law; the integrator then runs as Python (same algorithm,
+    slower). For speed, use ``law.tabulated()``. Custom laws cannot be written to TOML.
+    """
+
+    kind: ClassVar[str] = "custom"
+
+    @abstractmethod
+    def branch(self, v: float, side: int) -> tuple[float, float]:
+        """Torque [N m] and slope [N m s/rad] of the branch ``side`` at v [rad/s]."""
+
+    @abstractmethod
+    def static_limits(self) -> tuple[float, float]:
+        """Magnitudes (negative, positive) [N m] of the static interval."""
+
+    def compiled(self) -> tuple[int, NDArray[np.float64]]:
+        PYTHON_LAWS[id(self)] = self
+        return KIND_PYTHON, np.array([float(id(self))])
+
+    def to_dict(self) -> dict[str, Any]:
+        raise InputError(f"{type(self).__name__} is a Python law and cannot be written to a "
+                         "parameter file; write law.tabulated() instead")
+
+    def branch_arrays(self, v: NDArray[np.float64], side: int
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        pairs = [self.branch(float(x), side) for x in np.ravel(v)]
+        torque = np.array([p[0] for p in pairs], dtype=float)
+        slope = np.array([p[1] for p in pairs], dtype=float)
+        return torque, slope
+
+    def static_interval(self) -> tuple[float, float]:
+        neg, pos = self.static_limits()
+        return -float(neg), float(pos)
+
+
+def python_branch_torque(kind: int, coef: NDArray[np.float64], v: float, side: int
+                         ) -> tuple[float, float]:
+    """``branch_torque`` for the Python-mode integrator: Python laws by registry, others
+    through the compiled kernel."""
+    if kind == KIND_PYTHON:
+        return PYTHON_LAWS[int(coef[0])].branch(float(v), int(side))
+    from ._compiled.friction import branch_torque
+
+    return branch_torque(kind, coef, v, side)  # type: ignore[no-any-return]
+
+
+def python_static_limits(kind: int, coef: NDArray[np.float64]) -> tuple[float, float]:
+    """``static_limits`` for the Python-mode integrator."""
+    if kind == KIND_PYTHON:
+        return PYTHON_LAWS[int(coef[0])].static_limits()
+    from ._compiled.friction import static_limits
+
+    return static_limits(kind, coef)  # type: ignore[no-any-return]
+
+
 _LAWS: dict[str, type[FrictionLaw]] = {
-    cls.kind: cls for cls in (StribeckFriction, AsymmetricCoulombViscousFriction, CoulombFriction)
+    cls.kind: cls for cls in (StribeckFriction, ExtendedStribeckFriction,
+                              AsymmetricCoulombViscousFriction, CoulombFriction,
+                              TabulatedFriction)
 }
 
 
@@ -318,12 +585,13 @@ def friction_law_from_dict(data: Mapping[str, Any], *, source: str = "friction l
         raise InputError(f"{source}: unknown friction law kind {kind!r}; "
                          f"known: {', '.join(sorted(_LAWS))}")
     cls = _LAWS[kind]
-    names = [f.name for f in fields(cls)]  # type: ignore[arg-type]
+    names = [f.name for f in fields(cls) if f.init]  # type: ignore[arg-type]
     extra = sorted(set(data) - set(names) - {"kind"})
     if extra:
         raise InputError(f"{source}: unknown key(s) {', '.join(extra)} for kind {kind!r}; "
                          f"expected {', '.join(names)}")
+    values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in data.items() if k != "kind"}
     try:
-        return cls(**{k: v for k, v in data.items() if k != "kind"})
+        return cls(**values)
     except TypeError as exc:
         raise InputError(f"{source}: {exc}") from None

@@ -21,6 +21,7 @@ are the single source used by simulation and analysis.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,10 +54,27 @@ class CompiledModel:
         return cls(sysp, int(upper_kind), np.ascontiguousarray(upper_coef, dtype=np.float64),
                    int(lower_kind), np.ascontiguousarray(lower_coef, dtype=np.float64))
 
+    @property
+    def has_python_law(self) -> bool:
+        """True if a disc has a Python (CustomFriction) law: the kernels then run as Python."""
+        from .friction import KIND_PYTHON
+
+        return KIND_PYTHON in (self.upper_kind, self.lower_kind)
+
     def kernel_args(self) -> tuple[NDArray[np.float64], int, NDArray[np.float64], int,
                                    NDArray[np.float64]]:
         """``(sysp, ku, cu, kl, cl)`` in the order of the compiled signatures."""
         return self.sysp, self.upper_kind, self.upper_coef, self.lower_kind, self.lower_coef
+
+    def kernel(self, func: Any) -> Any:
+        """The compiled function ``func``, or its Python-mode copy if a law is Python."""
+        if not self.has_python_law:
+            return func
+        from ._compiled.python_mode import python_version
+        from .friction import python_branch_torque, python_static_limits
+
+        return python_version(func, {"branch_torque": python_branch_torque,
+                                     "static_limits": python_static_limits})
 
     def default_modes(self, x: NDArray[np.float64], u: float) -> tuple[int, int]:
         """The modes the simulator chooses at x: slip along nonzero velocities, else the
@@ -65,7 +83,7 @@ class CompiledModel:
 
         y = np.zeros(4)
         y[:3] = x
-        mode_u, mode_l = _initial_modes(y, float(u), 2, 2, *self.kernel_args())
+        mode_u, mode_l = self.kernel(_initial_modes)(y, float(u), 2, 2, *self.kernel_args())
         return int(mode_u), int(mode_l)
 
     def vector_field(self, x: NDArray[np.float64], u: float,
@@ -78,8 +96,22 @@ class CompiledModel:
         if modes is None:
             modes = self.default_modes(y[:3], u)
         dy = np.empty(4)
-        rhs(y, modes[0], modes[1], *self.kernel_args(), float(u), EVENT, 0.0, False, dy)
+        self.kernel(rhs)(y, modes[0], modes[1], *self.kernel_args(), float(u), EVENT, 0.0,
+                         False, dy)
         return dy[:3]
+
+    def jacobian(self, x: NDArray[np.float64], u: float, modes: tuple[int, int]
+                 ) -> NDArray[np.float64]:
+        """d(dx/dt)/dx (3 x 3) in the given modes, from the compiled variational equations."""
+        from ._compiled.model import EVENT, rhs
+
+        y = np.zeros(16)
+        y[:3] = x
+        y[4:16] = np.hstack([np.eye(3), np.zeros((3, 1))]).ravel()
+        dy = np.empty(16)
+        self.kernel(rhs)(y, modes[0], modes[1], *self.kernel_args(), float(u), EVENT, 0.0,
+                         True, dy)
+        return dy[4:16].reshape(3, 4)[:, :3].copy()
 
 
 def vector_field(params: Parameters, x: NDArray[np.float64], u: float,

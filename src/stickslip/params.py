@@ -164,15 +164,23 @@ class Parameters:
         """The friction law of the upper disc: ``upper_law`` or the paper's law (3)."""
         if self.upper_law is not None:
             return self.upper_law
-        return AsymmetricCoulombViscousFriction(
-            T_s=self.T_su, dT_s=self.dT_su, b=self.b_u, db=self.db_u)
+        law = self.__dict__.get("_upper_cache")
+        if law is None:  # built (and validated) once per parameter set
+            law = AsymmetricCoulombViscousFriction(
+                T_s=self.T_su, dT_s=self.dT_su, b=self.b_u, db=self.db_u)
+            object.__setattr__(self, "_upper_cache", law)
+        return law
 
     def lower_friction(self) -> FrictionLaw:
         """The friction law of the lower disc: ``lower_law`` or the paper's Stribeck law (4)."""
         if self.lower_law is not None:
             return self.lower_law
-        return StribeckFriction(
-            T_s=self.T_sl, T_c=self.T_cl, omega_s=self.omega_sl, delta=self.delta_sl, b=self.b_l)
+        law = self.__dict__.get("_lower_cache")
+        if law is None:
+            law = StribeckFriction(T_s=self.T_sl, T_c=self.T_cl, omega_s=self.omega_sl,
+                                   delta=self.delta_sl, b=self.b_l)
+            object.__setattr__(self, "_lower_cache", law)
+        return law
 
     # -- changes and conversion -------------------------------------------------------------
     def replace(self, **changes: Any) -> Parameters:

@@ -19,9 +19,44 @@ Three decorators, chosen per function for speed *and* compile time (measured on 
 
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
 from typing import Any
 
+import numba
 from numba import njit as _njit
+
+_STAMP = "stickslip-kernels.sha256"
+
+
+def _invalidate_stale_cache() -> None:
+    """Drop cached kernels compiled from other sources than these.
+
+    numba invalidates a cached function only when its *own* source file changes, but our
+    kernels inline functions from the other modules here: after an upgrade the cache could
+    hold code built against an older coefficient layout. A hash of all kernel sources (and the
+    numba version) is kept beside the cache; when it differs, the cached kernels are removed
+    and recompiled on first use.
+    """
+    here = Path(__file__).parent
+    digest = hashlib.sha256(numba.__version__.encode())
+    for source in sorted(here.glob("*.py")):
+        digest.update(source.read_bytes())
+    cache = here / "__pycache__"
+    stamp = cache / _STAMP
+    try:
+        if stamp.exists() and stamp.read_text() == digest.hexdigest():
+            return
+        if cache.is_dir():
+            for stale in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
+                stale.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:  # a read-only installation: numba then caches elsewhere, per user
+        pass
+
+
+_invalidate_stale_cache()
 
 _numba_jit: Any = _njit
 

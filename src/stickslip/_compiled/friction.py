@@ -4,11 +4,31 @@ Each law (see :mod:`stickslip.friction`) is a kind code plus a float coefficient
 function here is a numba kernel so that the integrator calls it without Python overhead.
 Adding a law kind means adding a branch to :func:`branch_torque` and :func:`static_limits`.
 
-Kind 1, Stribeck family: ``coef`` holds two blocks of six numbers, the positive direction
-first, then the negative one: ``static, zero, coulomb, v_s, delta, viscous`` (N m, N m, N m,
-rad/s, -, N m s/rad). The branch of direction s at velocity v [rad/s] is::
+A branch of direction s (+1 or -1) is described by its *magnitude curve* M(x) in the own-side
+coordinate x = s v (x > 0 on the branch's side, x < 0 its continuation across v = 0):
+the torque is T(v) = s M(s v) and the slope dT/dv = M'(s v).
 
-    T(v) = s * (coulomb + (zero - coulomb) * exp(-(|v| / v_s) ** delta)) + viscous * v
+Kind 1, Stribeck family (two blocks of 11 numbers, positive direction first)::
+
+    static, zero, coulomb, v_s, delta, viscous, low_slope, low_velocity,
+    knee_slope, knee_omega, knee_width
+
+    M(x) = coulomb + (zero - coulomb) exp(-(|x| / v_s)^delta) + viscous x
+           + low_slope x exp(-(x / low_velocity)^2) + knee_slope h(x - knee_omega)
+
+with h the C2 ramp h(y) = 0 (y <= 0), w (z^3 - z^4 / 2) (z = y / w <= 1), y - w / 2 beyond:
+the low-velocity term changes the damping near zero speed only (same static level), the knee
+adds viscous slope beyond knee_omega only (the curve below is unchanged).
+
+Kind 2, tabulated (monotone cubic Hermite, PCHIP, per direction)::
+
+    static, n, x_0..x_{n-1}, M_0..M_{n-1}, d_0..d_{n-1}   (then the negative block)
+
+with knots x_0 = 0 < x_1 < ..., magnitudes M_i and knot slopes d_i; linear extension with the
+end slopes beyond the table (x > x_{n-1}: viscous; x < 0: the continuation).
+
+Kind 99: a Python law (coefficient 0 is its registry index); evaluated only by the Python-mode
+integrator (see :mod:`stickslip._compiled.python_mode`).
 """
 
 from __future__ import annotations
@@ -20,38 +40,118 @@ import numpy as np
 from . import inlined, kernel
 
 KIND_STRIBECK = 1
-_BLOCK = 6
+KIND_TABULATED = 2
+KIND_PYTHON = 99
+STRIBECK_BLOCK = 11
+
+
+@inlined
+def _ramp(y, w):
+    """C2 ramp h(y) and h'(y): 0 below 0, cubic-quartic over [0, w], slope 1 beyond."""
+    if y <= 0.0:
+        return 0.0, 0.0
+    if y >= w:
+        return y - 0.5 * w, 1.0
+    z = y / w
+    return w * (z ** 3 - 0.5 * z ** 4), 3.0 * z * z - 2.0 * z ** 3
+
+
+@inlined
+def _stribeck_magnitude(coef, off, x):
+    """M(x) and M'(x) of a Stribeck-family block starting at ``off``."""
+    zero = coef[off + 1]
+    coulomb = coef[off + 2]
+    v_s = coef[off + 3]
+    delta = coef[off + 4]
+    viscous = coef[off + 5]
+    low_slope = coef[off + 6]
+    low_velocity = coef[off + 7]
+    knee_slope = coef[off + 8]
+    knee_omega = coef[off + 9]
+    knee_width = coef[off + 10]
+    m = coulomb + viscous * x
+    dm = viscous
+    drop = zero - coulomb
+    if drop != 0.0:
+        r = abs(x) / v_s
+        r_delta = r ** delta
+        e = math.exp(-r_delta)
+        # d|x|/dx = sign(x); at x = 0 the one-sided slope of the own side
+        sign = 1.0 if x >= 0.0 else -1.0
+        if r > 0.0:
+            de = -delta * (r_delta / r) * e / v_s
+        else:
+            de = -delta * r ** (delta - 1.0) / v_s  # 0, -1/v_s or -inf for delta >, =, < 1
+        m += drop * e
+        dm += drop * de * sign
+    if low_slope != 0.0:
+        q = x / low_velocity
+        g = math.exp(-q * q)
+        m += low_slope * x * g
+        dm += low_slope * g * (1.0 - 2.0 * q * q)
+    if knee_slope != 0.0:
+        h, dh = _ramp(x - knee_omega, knee_width)
+        m += knee_slope * h
+        dm += knee_slope * dh
+    return m, dm
+
+
+@inlined
+def _tabulated_magnitude(coef, off, x):
+    """M(x), M'(x) of a tabulated block at ``off`` (cubic Hermite on the knots)."""
+    n = int(coef[off + 1])
+    xs = off + 2
+    ms = xs + n
+    ds = ms + n
+    if x <= 0.0:
+        return coef[ms] + coef[ds] * x, coef[ds]
+    last = n - 1
+    if x >= coef[xs + last]:
+        return coef[ms + last] + coef[ds + last] * (x - coef[xs + last]), coef[ds + last]
+    lo = 0
+    hi = last
+    while hi - lo > 1:  # bisection for the knot interval
+        mid = (lo + hi) // 2
+        if coef[xs + mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    h = coef[xs + hi] - coef[xs + lo]
+    t = (x - coef[xs + lo]) / h
+    y0 = coef[ms + lo]
+    y1 = coef[ms + hi]
+    d0 = coef[ds + lo]
+    d1 = coef[ds + hi]
+    t2 = t * t
+    t3 = t2 * t
+    m = ((2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + t) * h * d0 + (-2 * t3 + 3 * t2) * y1
+         + (t3 - t2) * h * d1)
+    dm = ((6 * t2 - 6 * t) * y0 / h + (3 * t2 - 4 * t + 1) * d0 + (-6 * t2 + 6 * t) * y1 / h
+          + (3 * t2 - 2 * t) * d1)
+    return m, dm
+
+
+@inlined
+def _tabulated_negative_offset(coef):
+    return 2 + 3 * int(coef[1])
 
 
 @inlined
 def branch_torque(kind, coef, v, side):
     """Torque [N m] and slope [N m s/rad] of the slip branch ``side`` (+1/-1) at v [rad/s].
 
-    The branch is smooth across v = 0 (its continuation to the other sign), as the
-    integrator's stages may step slightly past a velocity zero. At v = 0 the slope is the
-    one-sided value from the branch's own side.
+    The branch is smooth and defined slightly across v = 0 (its continuation to the other
+    sign), as the integrator's stages may step past a velocity zero.
     """
+    s = 1.0 if side > 0 else -1.0
+    x = s * v
     if kind == KIND_STRIBECK:
-        off = 0 if side > 0 else _BLOCK
-        zero = coef[off + 1]
-        coulomb = coef[off + 2]
-        v_s = coef[off + 3]
-        delta = coef[off + 4]
-        viscous = coef[off + 5]
-        drop = zero - coulomb
-        s = 1.0 if side > 0 else -1.0
-        if drop == 0.0:
-            return s * coulomb + viscous * v, viscous
-        x = abs(v) / v_s
-        x_delta = x ** delta
-        e = math.exp(-x_delta)
-        # d|v|/dv is +1 on the branch's own side (and at v = 0), -1 on its continuation
-        own = 1.0 if v * s >= 0.0 else -1.0
-        if x > 0.0:
-            de_dx = -delta * (x_delta / x) * e  # x^(delta-1) without a second pow
-        else:
-            de_dx = -delta * x ** (delta - 1.0)  # 0, -1 or -inf for delta >, =, < 1
-        return s * (coulomb + drop * e) + viscous * v, own * drop * de_dx / v_s + viscous
+        m, dm = _stribeck_magnitude(coef, 0 if side > 0 else STRIBECK_BLOCK, x)
+        return s * m, dm
+    if kind == KIND_TABULATED:
+        m, dm = _tabulated_magnitude(coef, 0 if side > 0 else _tabulated_negative_offset(coef),
+                                     x)
+        return s * m, dm
     return math.nan, math.nan
 
 
@@ -59,7 +159,9 @@ def branch_torque(kind, coef, v, side):
 def static_limits(kind, coef):
     """Magnitudes ``(negative, positive)`` [N m] of the static interval [-neg, pos]."""
     if kind == KIND_STRIBECK:
-        return coef[_BLOCK], coef[0]
+        return coef[STRIBECK_BLOCK], coef[0]
+    if kind == KIND_TABULATED:
+        return coef[_tabulated_negative_offset(coef)], coef[0]
     return math.nan, math.nan
 
 

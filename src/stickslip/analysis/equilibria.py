@@ -266,20 +266,13 @@ def jacobian(params: Parameters, x: Any, u: float) -> NDArray[np.float64]:
 
     Evaluated by the compiled variational equations, the same code the simulator integrates.
     """
-    from .._compiled.model import EVENT, rhs
     from ..model import CompiledModel
 
     x = np.asarray(x, dtype=float)
-    modes = tuple(1 if w > 0 else -1 for w in x[1:3])
     if 0.0 in (x[1], x[2]):
         raise InputError("the Jacobian is defined where both discs slip (omega_u, omega_l != 0)")
-    model = CompiledModel.from_params(params)
-    y = np.zeros(16)
-    y[:3] = x
-    y[4:16] = np.hstack([np.eye(3), np.zeros((3, 1))]).ravel()
-    dy = np.empty(16)
-    rhs(y, modes[0], modes[1], *model.kernel_args(), float(u), EVENT, 0.0, True, dy)
-    return dy[4:16].reshape(3, 4)[:, :3].copy()
+    modes = (1 if x[1] > 0 else -1, 1 if x[2] > 0 else -1)
+    return CompiledModel.from_params(params).jacobian(x, u, modes)
 
 
 def isolated_equilibrium(params: Parameters, u: float, omega: float) -> Equilibrium:

@@ -99,10 +99,18 @@ def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: 
     from .._compiled.hybrid import integrate
 
     kernel: Any = integrate
+    overrides: dict[str, Any] = {}
     if signal.is_callable:
+        overrides["input_at"] = signal.checked_func()
+    if model.has_python_law:
+        from ..friction import python_branch_torque, python_static_limits
+
+        overrides["branch_torque"] = python_branch_torque
+        overrides["static_limits"] = python_static_limits
+    if overrides:  # the same algorithm, run as Python (see _compiled/python_mode.py)
         from .._compiled.python_mode import python_version
 
-        kernel = python_version(integrate, {"input_at": signal.checked_func()})
+        kernel = python_version(integrate, overrides)
     out = kernel(np.ascontiguousarray(y0, dtype=np.float64), float(t0), float(t_end),
                  int(modes0[0]), int(modes0[1]), *model.kernel_args(), signal.times,
                  signal.values, np.ascontiguousarray(t_out, dtype=np.float64),
