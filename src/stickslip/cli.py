@@ -301,6 +301,36 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- friction studies ----------------------------------------------------------------------
+def _add_study(sub: Any) -> None:
+    p = sub.add_parser("study", help="the paper's friction studies (section 4.2)",
+                       description="Vary one characteristic of the lower-disc friction curve "
+                       "(very-low-velocity part, negative damping, viscous level) and compare "
+                       "the bifurcation diagrams (Figures 8-10).")
+    p.add_argument("study", choices=("low-velocity", "negative-damping", "viscous"))
+    p.add_argument("--params", metavar="FILE.toml", help="parameter file (default: Table 1)")
+    p.add_argument("--u-min", type=_finite_float, default=0.0, help="lowest voltage [V]")
+    p.add_argument("--u-max", type=_finite_float, default=5.0, help="highest voltage [V]")
+    p.add_argument("--json", metavar="FILE", help="write members and special points as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write the figure (.png, .svg, .pdf)")
+    p.add_argument("--quiet", action="store_true", help="no progress display or summary")
+    p.set_defaults(handler=_cmd_study)
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from .studies.friction_study import run_study
+
+    result = run_study(_load_params(args.params), args.study, args.u_min, args.u_max,
+                       quiet=args.quiet)
+    if args.json:
+        result.to_json(args.json)
+    if args.plot:
+        result.plot(args.plot)
+    if not args.quiet:
+        print(result.summary())
+    return 0
+
+
 # -- entry point ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
@@ -314,6 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_equilibria(sub)
     _add_diagram(sub)
     _add_sweep(sub)
+    _add_study(sub)
     return parser
 
 

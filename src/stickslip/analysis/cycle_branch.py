@@ -371,9 +371,11 @@ def follow_cycles(params: Parameters, orbit: PeriodicOrbit, direction: NDArray[n
                   options: ContinuationOptions = ContinuationOptions(),
                   shooting: ShootingOptions = ShootingOptions(),
                   on_orbit: Callable[[PeriodicOrbit], None] = lambda orbit: None,
-                  max_corners: int = 8) -> CycleBranch:
+                  max_corners: int = 8, relative_amplitude: float = 1e-4) -> CycleBranch:
     """Follow the branch of cycles through ``orbit`` in ``direction`` until it leaves
-    ``p_range``, shrinks below ``min_amplitude`` (it reached a Hopf point), or ends.
+    ``p_range``, shrinks to an equilibrium (passes through a Hopf point, or its amplitude
+    falls below ``min_amplitude`` [rad/s] or ``relative_amplitude`` times its largest), or
+    ends.
 
     Where pseudo-arclength stalls at a grazing (a sharp corner of the non-smooth branch), the
     branch is carried through by :func:`cross_grazing_corner` and followed on.
@@ -394,13 +396,19 @@ def follow_cycles(params: Parameters, orbit: PeriodicOrbit, direction: NDArray[n
     def stop(points: list[BranchPoint]) -> str | None:
         a, b = points[-2], points[-1]
         o: PeriodicOrbit = b.data
-        if not o.section_is_far_extremum or (o.amplitude < min_amplitude
-                                             and peak[0] > 4 * min_amplitude):
+        if not o.section_is_far_extremum:
             # x0 turned into the other extremum of omega_l: the branch passed through zero
             # amplitude, i.e. it reached a Hopf point; drop that point
             points.pop()
             return (f"shrank to an equilibrium (Hopf point) near {parameter} = "
                     f"{points[-1].data.u:.6g}")
+        floor = max(min_amplitude, relative_amplitude * peak[0])
+        if o.amplitude < floor and peak[0] > 10 * floor:
+            # orbits this small are below what the tolerances resolve: the branch ends at
+            # the equilibrium it shrinks to (a Hopf point, or the sticking threshold where
+            # stick-slip is born with zero amplitude)
+            return (f"amplitude shrank below {floor:.2g} rad/s (to an equilibrium) near "
+                    f"{parameter} = {o.u:.6g}")
         for sp, at in detect_special_points(problem, a, b, options):
             special.append(sp)
             if a.s < at.s < b.s:

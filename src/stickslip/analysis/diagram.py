@@ -181,7 +181,7 @@ def bifurcation_diagram(params: Parameters, u_min: float = 0.0, u_max: float = 5
                 progress.write(f"cycle branch from Hopf point {label} failed: {exc}")
                 continue
             branches.append(branch)
-            if branch.end.startswith("shrank"):
+            if branch.end.startswith(("shrank", "amplitude shrank")):
                 end_u = branch.orbits[-1].u
                 nearest = int(np.argmin([abs(h.u - end_u) for h in eq.hopf]))
                 visited.add(nearest)

@@ -1,0 +1,1269 @@
+"""Analysis of one experimental steady-state recording: the lower-end (bit) speed at constant
+input, optionally with the torque on the bit.
+
+The rig's counterpart of :func:`stickslip.sweep.steady_state.settle`: the same classes
+(``"sticking"``, ``"equilibrium"``, ``"stick_slip"``, ``"cycle"``, ``"unsettled"``) and the
+same statistics (mean omega without vibration; mean and spread of the local maxima and of the
+local minima with vibration, a stick phase counting as a minimum at 0; period; stick
+fraction), computed from samples instead of from an exact trajectory. The steps, in order:
+
+1. **Validation.** Time strictly increasing without gaps, all samples finite, equal lengths
+   (:class:`~stickslip.errors.DataError` otherwise). ``window=(t0, t1)`` restricts the record.
+2. **Noise level** ``sigma`` [rad/s]: the robust standard deviation of the second differences
+   divided by sqrt(6) (for white noise ``var(x[i+1] - 2 x[i] + x[i-1]) = 6 sigma^2``; the
+   signal's own curvature contributes ``omega'' dt^2``, negligible at rig sampling rates).
+   A median is insensitive to the few samples that spikes and stick/slip corners touch. On
+   low-pass filtered channels this underestimates the fluctuation seen during stick (the
+   UFRJ bit speed: 0.01 rpm from the differences, readings wandering by +-3 rpm at rest),
+   which is why the stick threshold has a relative floor (step 4).
+3. **Outliers** (Hampel filter): a sample is an outlier when it deviates from the median of
+   the ``2 h + 1`` samples centred on it by more than ``outlier_sigmas`` times the window's
+   scaled MAD (1.4826 MAD, the standard deviation for Gaussian data), the MAD floored at
+   ``sigma``. Neighbours of an outlier that deviate by more than half that are added (the
+   flanks of a spike several samples wide). Outliers are replaced by linear interpolation
+   between the surrounding good samples and reported (count, indices, times, values). The
+   test is scale-free for any feature wider than the window: at a smooth extremum the
+   deviation is 0.8 MADs, at a corner 1.4, at a square-root cusp 2.7, below the default 5.
+4. **Stick phases.** The disc sticks while ``|omega| <= threshold``; a stick phase ends only
+   when ``|omega|`` exceeds ``release_factor * threshold`` (hysteresis, so noise at the edge
+   of the band does not split a phase), and its end time is the last crossing of the
+   threshold itself. Threshold default: ``max(stick_sigmas * sigma, stick_rel * P)`` with
+   ``P`` the 99.5th percentile of ``|omega|`` in the reference part (a robust peak speed);
+   5 sigma makes a noise crossing unlikely (p = 6e-7 per sample for Gaussian noise); the
+   relative floor (2 % of the peak) covers filtered channels whose readings at rest wander
+   more than their sample-to-sample noise suggests. Phases shorter than ``min_stick`` are
+   ignored. Boundary times are interpolated at the threshold, so each stick duration is
+   overestimated by about ``threshold / |d omega/dt|`` at each end.
+5. **Vibration and cycles.** The reference part (the last half of the window when
+   ``transient="auto"``, else what follows the fixed cut) vibrates if its 2..98 percentile
+   range exceeds ``min_amplitude`` (default ``max(10 sigma, 0.05 |median omega|)``: Gaussian
+   noise alone spans 4.1 sigma). Cycles are delimited by upward crossings of the mid level
+   (middle of the 2..98 percentile range) with a Schmitt trigger of half-width
+   ``crossing_band`` times that range, so that ripples and noise do not create extra cycles;
+   crossing times are interpolated at the mid level. Each cycle holds one high and one low
+   excursion: its local maximum and minimum are refined by a least-squares parabola through
+   the samples within 1 % of the cycle's period around the extreme sample (which averages
+   noise instead of picking its largest excursion); the minimum of a cycle with a stick
+   phase is 0 by convention.
+6. **Transient** (``"auto"``): reference values of the cycle statistics (period, local
+   maximum, local minimum) are the medians over the last half of the cycles, with tolerances
+   ``max(transient_sigmas * 1.4826 MAD, transient_tol * scale)`` (scale: the period, or the
+   amplitude for the extremes). The transient ends at the first cycle from which
+   ``n_steady`` consecutive cycles all agree with the reference: the statistics of successive
+   cycles have become stationary. Cycles after that which disagree are kept (they are the
+   rig's scatter) and counted in ``irregular_cycles``. Without vibration the transient ends
+   when the speed enters, for good, a band of ``max(threshold, 1.5 x the 1..99 percentile
+   range)`` around the median of the reference part. No such run, too few cycles (fewer than
+   ``min_cycles``) or less than a quarter of the window left: ``"unsettled"``.
+7. **Classes**: without vibration ``"sticking"`` when the median speed is within the stick
+   band or within the residual fluctuation of zero, else ``"equilibrium"``; with vibration
+   ``"stick_slip"`` when at least ``stick_cycle_fraction`` (half) of the complete cycles
+   contain a stick phase (the rig's "sticks every cycle", tolerant of a rare cycle that
+   misses the band), else ``"cycle"``.
+8. **Friction curve** (with a torque): torque against speed in slip phases only, binned by
+   speed with a median (and scaled MAD, count) per bin; see :class:`FrictionCurve` for what
+   the torque on bit means and why stick phases are excluded.
+
+Spreads are sample standard deviations (ddof = 1) over the complete cycles. Units: t [s],
+omega [rad/s], torque [N m], inertia [kg m^2/rad].
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._io import to_jsonable
+from ..errors import DataError, InputError
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+#: the classes of :mod:`stickslip.sweep.steady_state` (kept equal by a test; not imported so
+#: that analysing a recording loads no simulation code)
+CLASSES = ("sticking", "equilibrium", "stick_slip", "cycle", "unsettled")
+VIBRATING = ("stick_slip", "cycle")
+
+_MAD_TO_SIGMA = 1.4826  # 1 / Phi^-1(3/4): scaled MAD = standard deviation for Gaussian data
+_MIN_SAMPLES = 20
+_CYCLE_COLUMNS = ("t_start", "period", "local_max", "local_min", "stick_duration",
+                  "stick_fraction", "omega_mean", "steady")
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+
+@dataclass(frozen=True)
+class RecordOptions:
+    """Tuning of :func:`analyze_record` (the defaults are justified in the module docstring).
+
+    Attributes
+    ----------
+    outlier_window : float
+        Half-width of the Hampel window [s] (at least 3 samples). It must exceed the width of
+        the artefacts (UFRJ top-speed spikes: 5..9 ms) and stay well below the width of real
+        features (a stick-slip peak: a tenth of a period).
+    outlier_sigmas : float
+        Hampel threshold in scaled MADs.
+    noise : float or None
+        Noise level [rad/s]; None estimates it from the second differences.
+    stick_sigmas : float
+        Default stick threshold in noise levels.
+    stick_rel : float
+        Relative floor of the default stick threshold (fraction of the robust peak speed).
+    release_factor : float
+        A stick phase ends when |omega| exceeds ``release_factor`` times the threshold (> 1).
+    min_stick : float or None
+        Shortest stick phase [s]; None means three sample intervals.
+    min_amplitude : float or None
+        2..98 percentile range [rad/s] above which the record vibrates; None for
+        ``max(10 sigma, 0.05 |median omega|)``.
+    crossing_band : float
+        Half-width of the Schmitt trigger around the mid level, fraction of the range.
+    extremum_fit : float
+        Half-width of the parabola fit around an extremum, fraction of the cycle's period.
+    min_cycles : int
+        Fewest complete steady cycles for a verdict on a vibration.
+    n_steady : int
+        Consecutive agreeing cycles that end the transient.
+    transient_sigmas, transient_tol : float
+        Tolerances of the stationarity test (scaled MADs; fraction of period/amplitude).
+    stick_cycle_fraction : float
+        Fraction of the cycles with a stick phase above which a vibration is stick-slip.
+    friction_bins : int
+        Speed bins of the friction curve.
+    friction_min_count : int
+        Fewest samples in a reported bin.
+    """
+
+    outlier_window: float = 0.025
+    outlier_sigmas: float = 5.0
+    noise: float | None = None
+    stick_sigmas: float = 5.0
+    stick_rel: float = 0.02
+    release_factor: float = 1.5
+    min_stick: float | None = None
+    min_amplitude: float | None = None
+    crossing_band: float = 0.1
+    extremum_fit: float = 0.01
+    min_cycles: int = 3
+    n_steady: int = 3
+    transient_sigmas: float = 4.0
+    transient_tol: float = 0.05
+    stick_cycle_fraction: float = 0.5
+    friction_bins: int = 20
+    friction_min_count: int = 10
+
+    def __post_init__(self) -> None:
+        positive = {"outlier_window": self.outlier_window, "outlier_sigmas": self.outlier_sigmas,
+                    "stick_sigmas": self.stick_sigmas, "transient_sigmas": self.transient_sigmas}
+        for name, value in positive.items():
+            if not (math.isfinite(value) and value > 0):
+                raise InputError(f"RecordOptions.{name} = {value!r} must be finite and > 0")
+        fractions = {"stick_rel": self.stick_rel, "crossing_band": self.crossing_band,
+                     "extremum_fit": self.extremum_fit, "transient_tol": self.transient_tol}
+        for name, value in fractions.items():
+            if not 0 <= value < 0.5:
+                raise InputError(f"RecordOptions.{name} = {value!r} must be in [0, 0.5)")
+        if not 0 < self.stick_cycle_fraction <= 1:
+            raise InputError(f"RecordOptions.stick_cycle_fraction = {self.stick_cycle_fraction!r}"
+                             " must be in (0, 1]")
+        if not self.release_factor > 1:
+            raise InputError(f"RecordOptions.release_factor = {self.release_factor!r} must be > 1")
+        for name in ("noise", "min_stick", "min_amplitude"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value >= 0):
+                raise InputError(f"RecordOptions.{name} = {value!r} must be None or >= 0")
+        if not (self.min_cycles >= 1 and self.n_steady >= 1 and self.friction_bins >= 1
+                and self.friction_min_count >= 1):
+            raise InputError("RecordOptions.min_cycles, n_steady, friction_bins and "
+                             "friction_min_count must be >= 1")
+
+
+@dataclass(frozen=True, eq=False)
+class OutlierReport:
+    """Samples discarded as outliers (and replaced by interpolation).
+
+    Attributes
+    ----------
+    indices : int array
+        Sample indices into the arrays given to :func:`analyze_record`.
+    times : array
+        Their times [s].
+    values : array
+        The discarded readings (unit of the channel: rad/s or N m).
+    replaced_by : array
+        The interpolated values used instead.
+    n_samples : int
+        Samples examined.
+    """
+
+    indices: IntArray
+    times: FloatArray
+    values: FloatArray
+    replaced_by: FloatArray
+    n_samples: int
+
+    @property
+    def count(self) -> int:
+        return int(self.indices.size)
+
+    @property
+    def fraction(self) -> float:
+        return self.count / self.n_samples if self.n_samples else 0.0
+
+    def events(self) -> list[tuple[float, float]]:
+        """Runs of consecutive outliers as ``(t_first, t_last)`` [s] (one per spike)."""
+        if not self.count:
+            return []
+        breaks = np.flatnonzero(np.diff(self.indices) > 1)
+        first = np.concatenate([[0], breaks + 1])
+        last = np.concatenate([breaks, [self.count - 1]])
+        return [(float(self.times[a]), float(self.times[b])) for a, b in zip(first, last,
+                                                                             strict=True)]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"count": self.count, "fraction": self.fraction, "n_events": len(self.events()),
+                "indices": self.indices.tolist(), "times": self.times.tolist(),
+                "values": self.values.tolist()}
+
+
+@dataclass(frozen=True, eq=False)
+class FrictionCurve:
+    """Torque on bit against bit speed in the slip phases, binned by speed.
+
+    Why slip phases only: while the bit sticks its speed is zero and the contact transmits
+    whatever torque holds it (static friction is set-valued at zero speed), so stick samples
+    would pile up a vertical line at omega = 0 that says nothing about the friction law
+    beyond its upper end. That end, the largest torque held in a stick phase before the bit
+    breaks free, is reported separately as the breakaway torque (during stick omega' = 0, so
+    the reading is not disturbed by inertia there).
+
+    What the torque on bit is: a torque sensor measures what passes through it. Mounted
+    between the string and the bit, it reads the torque the string applies to the bit, which
+    equals the friction (cutting) torque at the rock only when the inertia below the sensor is
+    not accelerated: ``T_sensor = T_friction + J_below * d omega/dt``. In stick-slip the bit
+    accelerates strongly, so the binned curve mixes friction with the inertial torque; the
+    accelerating and decelerating samples then give different torques at the same speed (a
+    hysteresis loop, the "hysteresis cycles" the UFRJ group calibrates on). The per-bin
+    medians of both are reported; their difference is ``2 J_below omega'`` on average.
+    Given ``bit_inertia`` (J_below), :func:`analyze_record` subtracts ``J_below omega'``
+    (omega' by a central difference over the outlier window) before binning. The sign
+    convention assumed is that the torque is positive when it drives the bit in the positive
+    direction of rotation. If instead the sensor sits below the bit's inertia (at the
+    cutter), it reads the friction torque directly and both branches agree. The normal force
+    (weight on bit) varies during the cycle too; the curve is a torque-speed relation at that
+    varying load, not a friction coefficient.
+
+    Attributes
+    ----------
+    omega : array
+        Bin centres [rad/s] (bins with at least ``friction_min_count`` samples).
+    torque : array
+        Median torque per bin [N m].
+    spread : array
+        Scaled MAD of the torque per bin [N m].
+    count : int array
+        Samples per bin.
+    torque_accelerating, torque_decelerating : array
+        Median torque of the samples with omega' > 0 and omega' < 0 [N m] (NaN if fewer than
+        ``friction_min_count``).
+    edges : array
+        Edges of the reported bins [rad/s], shape (n, 2).
+    breakaway : array
+        Largest torque in each stick phase that ended inside the analysed part [N m].
+    inertia_corrected : bool
+        Whether ``bit_inertia * omega'`` was subtracted.
+    n_samples : int
+        Slip samples used.
+    """
+
+    omega: FloatArray
+    torque: FloatArray
+    spread: FloatArray
+    count: IntArray
+    torque_accelerating: FloatArray
+    torque_decelerating: FloatArray
+    edges: FloatArray
+    breakaway: FloatArray
+    inertia_corrected: bool
+    n_samples: int
+
+    @property
+    def points(self) -> list[tuple[float, float]]:
+        """``(omega [rad/s], torque [N m])`` per bin."""
+        return [(float(w), float(q)) for w, q in zip(self.omega, self.torque, strict=True)]
+
+    def to_list(self) -> list[dict[str, Any]]:
+        return [{"omega": float(self.omega[i]), "torque": float(self.torque[i]),
+                 "spread": float(self.spread[i]), "count": int(self.count[i]),
+                 "torque_accelerating": float(self.torque_accelerating[i]),
+                 "torque_decelerating": float(self.torque_decelerating[i])}
+                for i in range(self.omega.size)]
+
+
+@dataclass(frozen=True, eq=False)
+class RecordAnalysis:
+    """Steady-state statistics of one recording (see the module docstring for the method).
+
+    Attributes
+    ----------
+    klass : str
+        One of :data:`CLASSES` (``class`` in :meth:`to_dict`).
+    message : str
+        How the verdict was reached (or why none was).
+    window : (float, float)
+        Time span examined [s].
+    transient_cut : float
+        Time [s] at which the analysed part starts (end of the discarded transient).
+    t_end : float
+        End of the analysed part [s] (the last complete cycle with vibration).
+    n_cycles : int
+        Complete cycles analysed.
+    cycles_with_stick, irregular_cycles : int
+        Cycles with a stick phase; cycles outside the stationarity tolerance after the cut.
+    period, period_std : float
+        Mean and scatter of the cycle durations [s] (NaN without vibration).
+    stick_fraction, stick_fraction_std : float
+        Stick time over analysed time, and the scatter of the per-cycle fractions.
+    stick_durations : array
+        Stick time in each complete cycle [s].
+    omega_mean : float
+        Mean speed over the analysed part [rad/s] (complete cycles with vibration).
+    mean_local_max, std_local_max, mean_local_min, std_local_min : float
+        Local maxima and minima of omega over the cycles [rad/s] (a stick phase counts as a
+        minimum at 0; NaN without vibration).
+    peak_speed : float
+        Largest local maximum (largest sample without vibration) [rad/s].
+    stick_threshold, noise : float
+        Stick band and noise level used [rad/s].
+    outliers : OutlierReport
+        Discarded speed samples.
+    torque_outliers : OutlierReport or None
+    friction : FrictionCurve or None
+    cycles : dict of arrays
+        Per-cycle table (:data:`_CYCLE_COLUMNS`), all cycles of the window including the
+        transient (``steady`` marks those analysed).
+    stick_phases : array (n, 2)
+        Start and end times [s] of the stick phases in the window.
+    t, omega, omega_raw, torque : arrays
+        The window's samples (omega cleaned of outliers, and as given) for plotting.
+    """
+
+    klass: str
+    message: str
+    window: tuple[float, float]
+    transient_cut: float
+    t_end: float
+    n_cycles: int
+    cycles_with_stick: int
+    irregular_cycles: int
+    period: float
+    period_std: float
+    stick_fraction: float
+    stick_fraction_std: float
+    stick_durations: FloatArray
+    omega_mean: float
+    mean_local_max: float
+    std_local_max: float
+    mean_local_min: float
+    std_local_min: float
+    peak_speed: float
+    stick_threshold: float
+    noise: float
+    outliers: OutlierReport
+    torque_outliers: OutlierReport | None
+    friction: FrictionCurve | None
+    cycles: dict[str, NDArray[Any]] = field(repr=False)
+    stick_phases: FloatArray = field(repr=False)
+    t: FloatArray = field(repr=False)
+    omega: FloatArray = field(repr=False)
+    omega_raw: FloatArray = field(repr=False)
+    torque: FloatArray | None = field(repr=False, default=None)
+
+    @property
+    def vibrating(self) -> bool:
+        return self.klass in VIBRATING
+
+    @property
+    def friction_curve(self) -> list[tuple[float, float]]:
+        """``(omega [rad/s], torque [N m])`` points (empty without a torque signal)."""
+        return self.friction.points if self.friction is not None else []
+
+    @property
+    def cycle_rate(self) -> float:
+        """Complete cycles per second of analysed time [1/s]."""
+        span = self.t_end - self.transient_cut
+        return self.n_cycles / span if span > 0 else math.nan
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (NaN as None, arrays as lists)."""
+        data: dict[str, Any] = {
+            "class": self.klass, "message": self.message, "window": list(self.window),
+            "transient_cut": self.transient_cut, "t_end": self.t_end,
+            "n_cycles": self.n_cycles, "cycles_with_stick": self.cycles_with_stick,
+            "irregular_cycles": self.irregular_cycles, "cycle_rate": self.cycle_rate,
+            "period": self.period, "period_std": self.period_std,
+            "stick_fraction": self.stick_fraction, "stick_fraction_std": self.stick_fraction_std,
+            "stick_durations": self.stick_durations, "omega_mean": self.omega_mean,
+            "mean_local_max": self.mean_local_max, "std_local_max": self.std_local_max,
+            "mean_local_min": self.mean_local_min, "std_local_min": self.std_local_min,
+            "peak_speed": self.peak_speed, "stick_threshold": self.stick_threshold,
+            "noise": self.noise, "outliers": self.outliers.to_dict(),
+            "units": {"time": "s", "omega": "rad/s", "torque": "N m"},
+        }
+        if self.torque_outliers is not None:
+            data["torque_outliers"] = self.torque_outliers.to_dict()
+        if self.friction is not None:
+            data["friction_curve"] = self.friction.to_list()
+            data["breakaway_torque"] = self.friction.breakaway
+            data["friction_inertia_corrected"] = self.friction.inertia_corrected
+        return to_jsonable(data)  # type: ignore[no-any-return]
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per complete cycle of the window (``steady`` marks the analysed ones)."""
+        import pandas as pd
+
+        return pd.DataFrame({name: self.cycles[name] for name in _CYCLE_COLUMNS})
+
+    def summary(self) -> str:
+        """A few readable lines."""
+        lines = [f"class {self.klass}: {self.message}",
+                 f"  window {self.window[0]:g} .. {self.window[1]:g} s, analysed "
+                 f"{self.transient_cut:.4g} .. {self.t_end:.4g} s; {self.outliers.count} "
+                 f"outlier samples ({len(self.outliers.events())} events) replaced"]
+        if self.vibrating or self.n_cycles:
+            lines.append(f"  {self.n_cycles} cycles ({self.cycles_with_stick} with stick), "
+                         f"period {self.period:.4g} +- {self.period_std:.2g} s, stick fraction "
+                         f"{self.stick_fraction:.3f} +- {self.stick_fraction_std:.3f}")
+            lines.append(f"  local max {self.mean_local_max:.4g} +- {self.std_local_max:.2g} "
+                         f"rad/s, local min {self.mean_local_min:.4g} +- "
+                         f"{self.std_local_min:.2g} rad/s, peak {self.peak_speed:.4g} rad/s")
+        lines.append(f"  mean speed {self.omega_mean:.4g} rad/s; stick band "
+                     f"{self.stick_threshold:.3g} rad/s, noise {self.noise:.3g} rad/s")
+        if self.friction is not None:
+            lines.append(f"  friction curve: {self.friction.omega.size} bins from "
+                         f"{self.friction.n_samples} slip samples; breakaway torque "
+                         f"{_nanmean(self.friction.breakaway):.4g} N m")
+        return "\n".join(lines)
+
+    def plot(self, path: str | Path | None = None) -> Any:
+        """Speed against time (stick phases shaded, maxima/minima, outliers, transient cut)
+        and, with a torque, the friction curve; saved to ``path`` if given. Returns the
+        figure."""
+        from ..plots._common import new_figure, save_figure
+
+        with_friction = self.friction is not None and self.torque is not None
+        fig, axes = new_figure(1, 2 if with_friction else 1,
+                               figsize=(13, 4.5) if with_friction else (9, 4.5),
+                               gridspec_kw={"width_ratios": [2, 1]} if with_friction else None,
+                               squeeze=False)
+        ax = axes[0, 0]
+        ax.plot(self.t, self.omega, color="tab:blue", lw=0.7, label=r"$\omega$ (cleaned)")
+        for i, (a, b) in enumerate(self.stick_phases):
+            ax.axvspan(a, b, color="0.8", lw=0, label="stick" if i == 0 else None)
+        if self.transient_cut > self.window[0]:
+            ax.axvspan(self.window[0], self.transient_cut, color="tab:orange", alpha=0.12,
+                       lw=0, label="transient (discarded)")
+        cyc = self.cycles
+        if cyc["t_start"].size:
+            steady = cyc["steady"].astype(bool)
+            ax.plot(cyc["t_max"][steady], cyc["local_max"][steady], "^", color="k", ms=4,
+                    ls="none", label="local max")
+            ax.plot(cyc["t_min"][steady], cyc["local_min"][steady], "v", color="k", ms=4,
+                    mfc="none", ls="none", label="local min (stick: 0)")
+        if self.outliers.count:
+            ax.plot(self.outliers.times, self.outliers.values, "x", color="tab:red", ms=4,
+                    ls="none", label=f"outliers ({self.outliers.count})")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(r"$\omega$ [rad/s]")
+        ax.set_title(f"{self.klass}: {self.n_cycles} cycles, period {self.period:.3g} s, "
+                     f"stick fraction {self.stick_fraction:.2f}", fontsize=10)
+        ax.legend(fontsize=7, loc="upper right")
+        if with_friction and self.friction is not None and self.torque is not None:
+            axf = axes[0, 1]
+            fc = self.friction
+            axf.plot(self.omega, self.torque, ",", color="0.7", label="samples")
+            axf.errorbar(fc.omega, fc.torque, yerr=fc.spread, fmt="o-", ms=3, color="k",
+                         lw=1, label="slip median $\\pm$ MAD")
+            axf.plot(fc.omega, fc.torque_accelerating, "--", color="tab:red", lw=0.8,
+                     label=r"$\dot\omega > 0$")
+            axf.plot(fc.omega, fc.torque_decelerating, "--", color="tab:green", lw=0.8,
+                     label=r"$\dot\omega < 0$")
+            axf.set_xlabel(r"$\omega$ [rad/s]")
+            axf.set_ylabel("torque [N m]")
+            axf.set_title("friction curve (slip phases)", fontsize=10)
+            axf.legend(fontsize=7)
+        fig.tight_layout()
+        return save_figure(fig, path)
+
+
+@dataclass(frozen=True, eq=False)
+class WindowStability:
+    """Statistics of one recording over several analysis windows, with their scatter.
+
+    Attributes
+    ----------
+    windows : tuple of (float, float)
+        The windows [s].
+    analyses : tuple of RecordAnalysis
+    classes : tuple of str
+    cycle_rate, period, stick_fraction, peak_speed, mean_local_max : array
+        Per window: complete cycles per analysed second [1/s], period [s], stick fraction,
+        peak speed and mean local maximum [rad/s].
+    """
+
+    windows: tuple[tuple[float, float], ...]
+    analyses: tuple[RecordAnalysis, ...]
+    classes: tuple[str, ...]
+    cycle_rate: FloatArray
+    period: FloatArray
+    stick_fraction: FloatArray
+    peak_speed: FloatArray
+    mean_local_max: FloatArray
+
+    QUANTITIES = ("cycle_rate", "period", "stick_fraction", "peak_speed", "mean_local_max")
+
+    @property
+    def consistent_class(self) -> bool:
+        return len(set(self.classes)) == 1
+
+    def mean(self, name: str) -> float:
+        return _nanmean(getattr(self, name))
+
+    def std(self, name: str) -> float:
+        """Sample standard deviation over the windows (ddof = 1)."""
+        return _nanstd(getattr(self, name))
+
+    def relative_scatter(self, name: str) -> float:
+        """``std / |mean|`` over the windows."""
+        mean = self.mean(name)
+        return self.std(name) / abs(mean) if mean else math.nan
+
+    def to_dict(self) -> dict[str, Any]:
+        data: dict[str, Any] = {"windows": [list(w) for w in self.windows],
+                                "classes": list(self.classes),
+                                "consistent_class": self.consistent_class}
+        for name in self.QUANTITIES:
+            data[name] = {"values": getattr(self, name), "mean": self.mean(name),
+                          "std": self.std(name), "relative_scatter": self.relative_scatter(name)}
+        return to_jsonable(data)  # type: ignore[no-any-return]
+
+    def to_dataframe(self) -> pd.DataFrame:
+        import pandas as pd
+
+        frame = pd.DataFrame({"t0": [w[0] for w in self.windows],
+                              "t1": [w[1] for w in self.windows], "class": list(self.classes)})
+        for name in self.QUANTITIES:
+            frame[name] = getattr(self, name)
+        frame["n_cycles"] = [a.n_cycles for a in self.analyses]
+        return frame
+
+
+# ---------------------------------------------------------------------------------------------
+# public functions
+
+
+def analyze_record(t: ArrayLike, omega: ArrayLike, *, torque: ArrayLike | None = None,
+                   window: tuple[float, float] | None = None,
+                   transient: str | float = "auto", stick_threshold: float | None = None,
+                   bit_inertia: float | None = None,
+                   options: RecordOptions = RecordOptions()) -> RecordAnalysis:
+    """Classify and summarise one steady-state recording at constant input.
+
+    Parameters
+    ----------
+    t : array (n,)
+        Sample times [s], strictly increasing, without gaps of more than 10 sample intervals.
+    omega : array (n,)
+        Lower-end (bit) angular speed [rad/s] (convert rpm with ``2 pi / 60``).
+    torque : array (n,), optional
+        Torque on bit [N m]; gives the friction curve.
+    window : (t0, t1), optional
+        Restrict the analysis to ``t0 <= t <= t1`` [s].
+    transient : "auto" or float
+        ``"auto"`` detects the end of the initial transient (module docstring, step 6); a
+        number discards that many seconds from the start of the window (0: none).
+    stick_threshold : float, optional
+        Stick band [rad/s]; default from the noise level (step 4).
+    bit_inertia : float, optional
+        Inertia below the torque sensor [kg m^2/rad]; subtracts ``bit_inertia * omega'``
+        from the torque before binning (see :class:`FrictionCurve`).
+    options : RecordOptions
+
+    Returns
+    -------
+    RecordAnalysis
+
+    Raises
+    ------
+    DataError
+        Mismatched lengths, non-finite samples, time not strictly increasing or with gaps,
+        too few samples (in the window).
+    InputError
+        Invalid window, transient, threshold or inertia.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0.0, 10.0, 1e-3)
+    >>> phase = t % 1.0                     # 1 s cycles: stuck 0.4 s, then a 0.6 s pulse
+    >>> w = np.where(phase < 0.4, 0.0, 5.0 * np.sin(np.pi * (phase - 0.4) / 0.6) ** 2)
+    >>> r = analyze_record(t, w)
+    >>> r.klass, round(r.period, 3), round(r.peak_speed, 2)
+    ('stick_slip', 1.0, 5.0)
+    """
+    t_all, w_all = _as_samples("t", t), _as_samples("omega", omega)
+    n_all = t_all.size
+    if w_all.size != n_all:
+        raise DataError(f"t and omega differ in length: {n_all} and {w_all.size} samples")
+    q_all = None
+    if torque is not None:
+        q_all = _as_samples("torque", torque)
+        if q_all.size != n_all:
+            raise DataError(f"torque has {q_all.size} samples, t and omega {n_all}")
+    _check_time(t_all)
+    start, stop = _window_slice(t_all, window)
+    tw, w_raw = t_all[start:stop], w_all[start:stop]
+    dt = float(np.median(np.diff(tw))) if tw.size > 1 else math.nan
+    h = max(3, int(round(options.outlier_window / dt))) if tw.size > 1 else 3
+    if tw.size < max(_MIN_SAMPLES, 4 * h + 2):
+        raise DataError(f"too short a record: {tw.size} samples in the analysis window "
+                        f"{tw[0] if tw.size else math.nan:g} .. "
+                        f"{tw[-1] if tw.size else math.nan:g} s, need at least "
+                        f"{max(_MIN_SAMPLES, 4 * h + 2)} (four outlier windows)")
+    cut_request = _transient_request(transient)
+    if stick_threshold is not None and not (math.isfinite(stick_threshold)
+                                            and stick_threshold > 0):
+        raise InputError(f"stick_threshold = {stick_threshold!r} rad/s must be finite and > 0")
+    if bit_inertia is not None:
+        if not (math.isfinite(bit_inertia) and bit_inertia >= 0):
+            raise InputError(f"bit_inertia = {bit_inertia!r} kg m^2/rad must be finite, >= 0")
+        if q_all is None:
+            raise InputError("bit_inertia needs a torque signal")
+
+    # noise, outliers
+    sigma = options.noise if options.noise is not None else noise_level(w_raw)
+    mask = hampel(w_raw, h, options.outlier_sigmas, floor=sigma)
+    w = _replace(tw, w_raw, mask)
+    outliers = _report(tw, w_raw, w, mask, start)
+
+    # reference part: where the steady behaviour is expected
+    i_ref = _ref_start(tw, cut_request)
+    if tw.size - i_ref < max(_MIN_SAMPLES, 2 * h + 1):
+        raise DataError(f"too short a record after the transient cut of {cut_request} s: "
+                        f"{tw.size - i_ref} samples left")
+    ref = w[i_ref:]
+    if stick_threshold is None:
+        thr = max(options.stick_sigmas * sigma,
+                  options.stick_rel * float(np.percentile(np.abs(ref), 99.5)))
+        if thr == 0:  # noiseless record at exact rest
+            thr = np.finfo(float).eps
+    else:
+        thr = float(stick_threshold)
+    min_stick = options.min_stick if options.min_stick is not None else 3 * dt
+    phases = stick_phases(tw, w, thr, release_factor=options.release_factor,
+                          min_duration=min_stick)
+
+    lo, hi = (float(v) for v in np.percentile(ref, [2, 98]))
+    median_ref = float(np.median(ref))
+    min_amp = (options.min_amplitude if options.min_amplitude is not None
+               else max(10 * sigma, 0.05 * abs(median_ref)))
+    vibrating = hi - lo > min_amp
+    common = dict(t=tw, w=w, w_raw=w_raw, phases=phases, thr=thr, sigma=sigma,
+                  outliers=outliers, options=options)
+    if vibrating:
+        result = _analyse_vibration(level=0.5 * (lo + hi), band=options.crossing_band * (hi - lo),
+                                    i_ref=i_ref, auto=cut_request is None, **common)
+    else:
+        result = _analyse_rest(i_ref=i_ref, auto=cut_request is None, median_ref=median_ref,
+                               **common)
+    if q_all is not None:
+        result = _with_friction(result, q_all[start:stop], start, h, bit_inertia, options)
+    return result
+
+
+def stability_over_windows(t: ArrayLike, omega: ArrayLike,
+                           windows: int | Sequence[tuple[float, float]],
+                           **kwargs: Any) -> WindowStability:
+    """Run :func:`analyze_record` on several windows of one recording.
+
+    Issue 8 asks that cycle count, period and stick fraction be stable under the choice of
+    analysis window and reported with their scatter; this gives the per-window values and
+    their mean, sample standard deviation and relative scatter.
+
+    Parameters
+    ----------
+    t, omega : arrays (n,)
+        Times [s] and speeds [rad/s] as for :func:`analyze_record`.
+    windows : int or sequence of (t0, t1)
+        Windows [s], or a number of equal consecutive windows covering the record.
+    **kwargs
+        Passed to :func:`analyze_record` (``torque``, ``transient``, ``stick_threshold``,
+        ``options``; not ``window``).
+
+    Returns
+    -------
+    WindowStability
+    """
+    if "window" in kwargs:
+        raise InputError("stability_over_windows takes windows, not window")
+    t_arr = _as_samples("t", t)
+    if isinstance(windows, int | np.integer):
+        if windows < 1 or t_arr.size < 2:
+            raise InputError(f"windows = {windows!r} must be a positive number of windows")
+        edges = np.linspace(t_arr[0], t_arr[-1], int(windows) + 1)
+        spans = tuple((float(a), float(b)) for a, b in zip(edges[:-1], edges[1:], strict=True))
+    else:
+        spans = tuple((float(a), float(b)) for a, b in windows)
+        if not spans:
+            raise InputError("windows is empty")
+    analyses = tuple(analyze_record(t_arr, omega, window=span, **kwargs) for span in spans)
+
+    def column(name: str) -> FloatArray:
+        return np.array([getattr(a, name) for a in analyses], dtype=float)
+
+    return WindowStability(windows=spans, analyses=analyses,
+                           classes=tuple(a.klass for a in analyses),
+                           cycle_rate=column("cycle_rate"), period=column("period"),
+                           stick_fraction=column("stick_fraction"),
+                           peak_speed=column("peak_speed"),
+                           mean_local_max=column("mean_local_max"))
+
+
+def noise_level(x: ArrayLike) -> float:
+    """Robust white-noise level of a sampled signal: 1.4826 MAD of the second differences
+    over sqrt(6) (same unit as x)."""
+    arr = np.asarray(x, dtype=float)
+    if arr.size < 3:
+        return 0.0
+    d2 = np.diff(arr, 2)
+    return float(_MAD_TO_SIGMA * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
+
+
+def hampel(x: ArrayLike, half_width: int, n_sigmas: float = 5.0, *,
+           floor: float = 0.0) -> NDArray[np.bool_]:
+    """Outlier mask of the Hampel filter (module docstring, step 3).
+
+    Parameters
+    ----------
+    x : array (n,)
+        Samples.
+    half_width : int
+        Window half-width h in samples (window 2 h + 1, reflected at the ends).
+    n_sigmas : float
+        Threshold in scaled MADs.
+    floor : float
+        Lower bound of the scaled MAD (unit of x), e.g. the noise level, so that exactly
+        constant stretches do not flag rounding-level deviations.
+
+    Returns
+    -------
+    bool array (n,)
+    """
+    arr = np.asarray(x, dtype=float)
+    n = arr.size
+    h = int(half_width)
+    if h < 1 or n < 2 * h + 1:
+        return np.zeros(n, dtype=bool)
+    padded = np.pad(arr, h, mode="reflect")
+    med = np.empty(n)
+    scale = np.empty(n)
+    chunk = 65536  # bounds the (chunk, 2h+1) work array
+    for a in range(0, n, chunk):
+        b = min(n, a + chunk)
+        view = np.lib.stride_tricks.sliding_window_view(padded[a:b + 2 * h], 2 * h + 1)
+        m = np.median(view, axis=1)
+        med[a:b] = m
+        scale[a:b] = _MAD_TO_SIGMA * np.median(np.abs(view - m[:, None]), axis=1)
+    # a relative epsilon keeps exactly constant data (scale 0) from flagging rounding errors
+    scale = np.maximum(scale, max(floor, 1e-12 * float(np.max(np.abs(arr)))))
+    dev = np.abs(arr - med)
+    mask = dev > n_sigmas * scale
+    # grow each flagged run into its flanks (wide spikes), up to h samples
+    grow = dev > 0.5 * n_sigmas * scale
+    for _ in range(h):
+        near = np.zeros(n, dtype=bool)
+        near[1:] |= mask[:-1]
+        near[:-1] |= mask[1:]
+        new = near & grow & ~mask
+        if not new.any():
+            break
+        mask |= new
+    return mask
+
+
+def stick_phases(t: ArrayLike, omega: ArrayLike, threshold: float, *,
+                 release_factor: float = 1.5, min_duration: float = 0.0) -> FloatArray:
+    """Stick phases ``(t_start, t_end)`` [s] of a speed signal (module docstring, step 4).
+
+    Parameters
+    ----------
+    t, omega : arrays (n,)
+        Times [s] and speeds [rad/s].
+    threshold : float
+        Stick band [rad/s].
+    release_factor : float
+        A phase ends when ``|omega| > release_factor * threshold``.
+    min_duration : float
+        Shorter phases are dropped [s].
+
+    Returns
+    -------
+    array (m, 2)
+        Times interpolated at the threshold (the record's ends where a phase is cut off).
+    """
+    tt = np.asarray(t, dtype=float)
+    a = np.abs(np.asarray(omega, dtype=float))
+    inside = a <= threshold
+    outside = a > release_factor * threshold
+    # hysteresis: the state is set by the last decisive sample (inside or outside the release)
+    decisive = inside | outside
+    last = np.maximum.accumulate(np.where(decisive, np.arange(a.size), -1))
+    state = np.where(last >= 0, inside[np.maximum(last, 0)], False)
+    edges = np.diff(state.astype(np.int8), prepend=np.int8(0), append=np.int8(0))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1) - 1  # last stuck sample (may be a held one)
+    out = []
+    for i0, i1 in zip(starts, ends, strict=True):
+        i1 = i0 + int(np.flatnonzero(inside[i0:i1 + 1])[-1])  # back to the last in-band sample
+        t0 = tt[i0] if i0 == 0 else _cross(tt, a, i0 - 1, threshold)
+        t1 = tt[i1] if i1 == a.size - 1 else _cross(tt, a, i1, threshold)
+        if t1 - t0 >= min_duration and t1 > t0:
+            out.append((t0, t1))
+    return np.array(out, dtype=float).reshape(-1, 2)
+
+
+# ---------------------------------------------------------------------------------------------
+# the steps
+
+
+def _analyse_vibration(*, t: FloatArray, w: FloatArray, w_raw: FloatArray, phases: FloatArray,
+                       thr: float, sigma: float, outliers: OutlierReport,
+                       options: RecordOptions, level: float, band: float, i_ref: int,
+                       auto: bool) -> RecordAnalysis:
+    cross_t, cross_i = _upward_crossings(t, w, level, band)
+    cyc = _cycle_table(t, w, cross_t, cross_i, phases, options)
+    n_all = cyc["t_start"].size
+    window = (float(t[0]), float(t[-1]))
+    steady = np.zeros(n_all, dtype=bool)
+    first = None
+    irregular = 0
+    if auto:
+        ok = _stationary_cycles(cyc, options) if n_all else steady
+        run = np.convolve(ok.astype(int), np.ones(options.n_steady, dtype=int), mode="valid") \
+            if n_all >= options.n_steady else np.zeros(0, dtype=int)
+        hits = np.flatnonzero(run == options.n_steady)
+        if hits.size:
+            first = int(hits[0])
+            irregular = int(np.sum(~ok[first:]))
+    else:
+        after = np.flatnonzero(cyc["t_start"] >= t[i_ref] - 1e-12 * max(1.0, abs(t[i_ref])))
+        if after.size:
+            first = int(after[0])
+    if first is not None:
+        steady[first:] = True
+    cyc["steady"] = steady
+    n = int(steady.sum())
+    if first is None or n < options.min_cycles:
+        why = ("no run of %d consecutive cycles with stationary statistics" % options.n_steady
+               if auto and first is None else
+               f"only {n} complete cycles after the transient (need {options.min_cycles})")
+        cut = float(cyc["t_start"][first]) if first is not None else float(t[i_ref])
+        return _unsettled(t, w, w_raw, phases, thr, sigma, outliers, cyc, window, cut,
+                          f"vibration, but {why}")
+    sel = steady
+    period = cyc["period"][sel]
+    stick = cyc["stick_duration"][sel]
+    frac = cyc["stick_fraction"][sel]
+    maxima = cyc["local_max"][sel]
+    minima = cyc["local_min"][sel]
+    t0 = float(cyc["t_start"][first])
+    t1 = float(cyc["t_start"][-1] + cyc["period"][-1])
+    with_stick = int(np.sum(stick > 0))
+    klass = "stick_slip" if with_stick >= options.stick_cycle_fraction * n else "cycle"
+    how = "auto-detected end of transient" if auto else "fixed transient cut"
+    message = (f"{n} complete cycles, {with_stick} with a stick phase ({how} at {t0:.4g} s"
+               + (f"; {irregular} irregular cycles kept" if irregular else "") + ")")
+    return RecordAnalysis(
+        klass=klass, message=message, window=window, transient_cut=t0, t_end=t1, n_cycles=n,
+        cycles_with_stick=with_stick, irregular_cycles=irregular,
+        period=float(period.mean()), period_std=_nanstd(period),
+        stick_fraction=float(stick.sum() / period.sum()), stick_fraction_std=_nanstd(frac),
+        stick_durations=stick, omega_mean=float(np.sum(cyc["omega_mean"][sel] * period)
+                                                / period.sum()),
+        mean_local_max=float(maxima.mean()), std_local_max=_nanstd(maxima),
+        mean_local_min=float(minima.mean()), std_local_min=_nanstd(minima),
+        peak_speed=float(maxima.max()), stick_threshold=thr, noise=sigma, outliers=outliers,
+        torque_outliers=None, friction=None, cycles=cyc, stick_phases=phases, t=t, omega=w,
+        omega_raw=w_raw)
+
+
+def _analyse_rest(*, t: FloatArray, w: FloatArray, w_raw: FloatArray, phases: FloatArray,
+                  thr: float, sigma: float, outliers: OutlierReport, options: RecordOptions,
+                  i_ref: int, auto: bool, median_ref: float) -> RecordAnalysis:
+    window = (float(t[0]), float(t[-1]))
+    cyc = _cycle_table(t, w, np.zeros(0), np.zeros(0, dtype=np.intp), phases, options)
+    cyc["steady"] = np.zeros(0, dtype=bool)
+    ref = w[i_ref:]
+    p1, p99 = np.percentile(ref, [1, 99])
+    spread = float(p99 - p1)
+    i0 = i_ref
+    if auto:
+        band = max(thr, 1.5 * spread)
+        out = np.flatnonzero(np.abs(w - median_ref) > band)
+        i0 = int(out[-1]) + 1 if out.size else 0
+        if i0 >= w.size or t[-1] - t[min(i0, w.size - 1)] < 0.25 * (t[-1] - t[0]):
+            cut = float(t[min(i0, w.size - 1)])
+            return _unsettled(t, w, w_raw, phases, thr, sigma, outliers, cyc, window, cut,
+                              "no vibration, but the speed leaves the band around its final "
+                              f"level ({median_ref:.4g} +- {band:.3g} rad/s) after "
+                              f"{cut:.4g} s, within the last quarter of the window")
+    seg_t, seg_w = t[i0:], w[i0:]
+    duration = float(seg_t[-1] - seg_t[0])
+    mean = float(_trapezoid(seg_w, seg_t) / duration) if duration > 0 else float(seg_w.mean())
+    stuck = _overlap(phases, float(seg_t[0]), float(seg_t[-1]))
+    at_rest = abs(median_ref) <= max(thr, spread)
+    klass = "sticking" if at_rest else "equilibrium"
+    message = (f"no vibration (2..98 percentile range below the vibration threshold); "
+               f"{'at rest' if at_rest else 'constant speed'} from {seg_t[0]:.4g} s")
+    return RecordAnalysis(
+        klass=klass, message=message, window=window, transient_cut=float(seg_t[0]),
+        t_end=float(seg_t[-1]), n_cycles=0, cycles_with_stick=0, irregular_cycles=0,
+        period=math.nan, period_std=math.nan,
+        stick_fraction=stuck / duration if duration > 0 else math.nan,
+        stick_fraction_std=math.nan, stick_durations=np.zeros(0), omega_mean=mean,
+        mean_local_max=math.nan, std_local_max=math.nan, mean_local_min=math.nan,
+        std_local_min=math.nan, peak_speed=float(np.max(seg_w)), stick_threshold=thr,
+        noise=sigma, outliers=outliers, torque_outliers=None, friction=None, cycles=cyc,
+        stick_phases=phases, t=t, omega=w, omega_raw=w_raw)
+
+
+def _unsettled(t: FloatArray, w: FloatArray, w_raw: FloatArray, phases: FloatArray, thr: float,
+               sigma: float, outliers: OutlierReport, cyc: dict[str, NDArray[Any]],
+               window: tuple[float, float], cut: float, message: str) -> RecordAnalysis:
+    """No stationary behaviour: the whole window's raw figures, cycle statistics NaN."""
+    keep = t >= cut
+    seg_t, seg_w = t[keep], w[keep]
+    duration = float(seg_t[-1] - seg_t[0]) if seg_t.size > 1 else 0.0
+    cyc["steady"] = np.zeros(cyc["t_start"].size, dtype=bool)
+    return RecordAnalysis(
+        klass="unsettled", message=message, window=window, transient_cut=cut,
+        t_end=float(t[-1]), n_cycles=0, cycles_with_stick=0, irregular_cycles=0,
+        period=math.nan, period_std=math.nan,
+        stick_fraction=(_overlap(phases, float(seg_t[0]), float(seg_t[-1])) / duration
+                        if duration > 0 else math.nan),
+        stick_fraction_std=math.nan, stick_durations=np.zeros(0),
+        omega_mean=(float(_trapezoid(seg_w, seg_t) / duration) if duration > 0
+                    else math.nan),
+        mean_local_max=math.nan, std_local_max=math.nan, mean_local_min=math.nan,
+        std_local_min=math.nan, peak_speed=float(np.max(seg_w)) if seg_w.size else math.nan,
+        stick_threshold=thr, noise=sigma, outliers=outliers, torque_outliers=None,
+        friction=None, cycles=cyc, stick_phases=phases, t=t, omega=w, omega_raw=w_raw)
+
+
+def _cycle_table(t: FloatArray, w: FloatArray, cross_t: FloatArray, cross_i: IntArray,
+                 phases: FloatArray, options: RecordOptions) -> dict[str, NDArray[Any]]:
+    """Per complete cycle (between successive upward crossings): period, refined extremes,
+    stick time, mean speed."""
+    n = max(cross_t.size - 1, 0)
+    table: dict[str, NDArray[Any]] = {name: np.full(n, math.nan) for name in _CYCLE_COLUMNS}
+    table["t_max"] = np.full(n, math.nan)
+    table["t_min"] = np.full(n, math.nan)
+    if n == 0:
+        return table
+    integral = _cumulative_trapezoid(w, t)
+    at_cross = np.interp(cross_t, t, integral)
+    dt = float(np.median(np.diff(t)))
+    for k in range(n):
+        a, b = int(cross_i[k]), int(cross_i[k + 1])
+        period = float(cross_t[k + 1] - cross_t[k])
+        m = max(1, int(round(options.extremum_fit * period / dt)))
+        seg = w[a:b]
+        i_max = a + int(np.argmax(seg))
+        i_min = a + int(np.argmin(seg))
+        t_max, v_max = _refine(t, w, i_max, m, a, b, +1)
+        t_min, v_min = _refine(t, w, i_min, m, a, b, -1)
+        stuck = _overlap(phases, float(cross_t[k]), float(cross_t[k + 1]))
+        if stuck > 0:
+            v_min = 0.0  # the simulator's convention: a stick phase is a minimum at 0
+            inside = phases[(phases[:, 1] > cross_t[k]) & (phases[:, 0] < cross_t[k + 1])]
+            t_min = float(0.5 * (inside[0, 0] + inside[-1, 1]))
+        table["t_start"][k] = cross_t[k]
+        table["period"][k] = period
+        table["local_max"][k] = v_max
+        table["t_max"][k] = t_max
+        table["local_min"][k] = v_min
+        table["t_min"][k] = t_min
+        table["stick_duration"][k] = stuck
+        table["stick_fraction"][k] = stuck / period
+        table["omega_mean"][k] = (at_cross[k + 1] - at_cross[k]) / period
+    return table
+
+
+def _stationary_cycles(cyc: dict[str, NDArray[Any]], options: RecordOptions
+                       ) -> NDArray[np.bool_]:
+    """Cycles whose period and extremes agree with the medians of the last half of the
+    cycles (tolerance: max(transient_sigmas scaled MADs, transient_tol x scale))."""
+    n = cyc["period"].size
+    tail = slice(n // 2, n)
+    ref = {name: float(np.median(cyc[name][tail])) for name in ("period", "local_max",
+                                                               "local_min")}
+    amplitude = abs(ref["local_max"] - ref["local_min"])
+    scales = {"period": ref["period"], "local_max": amplitude, "local_min": amplitude}
+    ok = np.ones(n, dtype=bool)
+    for name, value in ref.items():
+        x = cyc[name]
+        mad = _MAD_TO_SIGMA * float(np.median(np.abs(x[tail] - value)))
+        tol = max(options.transient_sigmas * mad, options.transient_tol * scales[name])
+        ok &= np.abs(x - value) <= tol
+    return ok
+
+
+def _with_friction(result: RecordAnalysis, q_raw: FloatArray, offset: int, h: int,
+                   inertia: float | None, options: RecordOptions) -> RecordAnalysis:
+    """Add the torque's outliers and the friction curve from the analysed slip samples."""
+    from dataclasses import replace
+
+    t, w = result.t, result.omega
+    sigma_q = noise_level(q_raw)
+    mask = hampel(q_raw, h, options.outlier_sigmas, floor=sigma_q)
+    q = _replace(t, q_raw, mask)
+    report = _report(t, q_raw, q, mask, offset)
+    # omega' by a central difference over the outlier window: smooth enough to give the sign
+    # of the acceleration (and the inertial torque) without amplifying sample noise
+    dw = np.empty_like(w)
+    dw[h:-h] = (w[2 * h:] - w[:-2 * h]) / (t[2 * h:] - t[:-2 * h])
+    dw[:h], dw[-h:] = dw[h], dw[-h - 1]
+    corrected = inertia is not None and inertia > 0
+    if corrected and inertia is not None:
+        q = q - inertia * dw
+    analysed = (t >= result.transient_cut) & (t <= result.t_end)
+    stuck = np.zeros(t.size, dtype=bool)
+    for a, b in result.stick_phases:
+        stuck |= (t >= a) & (t <= b)
+    release = options.release_factor * result.stick_threshold
+    slip = analysed & ~stuck & (np.abs(w) > release) & ~mask & ~_mask_of(result.outliers,
+                                                                          offset, t.size)
+    breakaway = []
+    for a, b in result.stick_phases:
+        if a >= result.transient_cut and b <= result.t_end and b < t[-1]:
+            inside = (t >= a) & (t <= b)
+            if inside.any():
+                breakaway.append(float(np.max(q[inside])))
+    curve = _bin_curve(w[slip], q[slip], dw[slip], options)
+    curve = replace(curve, breakaway=np.array(breakaway), inertia_corrected=corrected)
+    return replace(result, torque_outliers=report, friction=curve, torque=q)
+
+
+def _bin_curve(w: FloatArray, q: FloatArray, dw: FloatArray,
+               options: RecordOptions) -> FrictionCurve:
+    empty = np.zeros(0)
+    if w.size < options.friction_min_count:
+        return FrictionCurve(empty, empty, empty, np.zeros(0, dtype=np.intp), empty, empty,
+                             empty.reshape(0, 2), empty, False, int(w.size))
+    edges = np.linspace(float(w.min()), float(w.max()), options.friction_bins + 1)
+    which = np.clip(np.searchsorted(edges, w, side="right") - 1, 0, options.friction_bins - 1)
+    rows = []
+    for k in range(options.friction_bins):
+        sel = which == k
+        count = int(sel.sum())
+        if count < options.friction_min_count:
+            continue
+        qk = q[sel]
+        med = float(np.median(qk))
+        acc, dec = qk[dw[sel] > 0], qk[dw[sel] < 0]
+        rows.append((float(np.median(w[sel])), med,
+                     _MAD_TO_SIGMA * float(np.median(np.abs(qk - med))), count,
+                     float(np.median(acc)) if acc.size >= options.friction_min_count
+                     else math.nan,
+                     float(np.median(dec)) if dec.size >= options.friction_min_count
+                     else math.nan, edges[k], edges[k + 1]))
+    cols = list(zip(*rows, strict=True)) if rows else [[] for _ in range(8)]
+    return FrictionCurve(omega=np.array(cols[0], dtype=float),
+                         torque=np.array(cols[1], dtype=float),
+                         spread=np.array(cols[2], dtype=float),
+                         count=np.array(cols[3], dtype=np.intp),
+                         torque_accelerating=np.array(cols[4], dtype=float),
+                         torque_decelerating=np.array(cols[5], dtype=float),
+                         edges=np.column_stack([np.array(cols[6], dtype=float),
+                                                np.array(cols[7], dtype=float)]),
+                         breakaway=empty, inertia_corrected=False, n_samples=int(w.size))
+
+
+# ---------------------------------------------------------------------------------------------
+# helpers
+
+
+def _as_samples(name: str, x: ArrayLike) -> FloatArray:
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise DataError(f"{name} is not numeric: {exc}") from None
+    if arr.ndim != 1:
+        arr = arr.squeeze()
+        if arr.ndim != 1:
+            raise DataError(f"{name} must be one-dimensional, got shape {np.shape(x)}")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise DataError(f"{name} has {bad.size} non-finite sample(s) (NaN or inf), the first at "
+                        f"index {int(bad[0])}; remove or fill them before the analysis")
+    return arr
+
+
+def _check_time(t: FloatArray) -> None:
+    if t.size < 2:
+        raise DataError(f"too short a record: {t.size} sample(s)")
+    dt = np.diff(t)
+    bad = np.flatnonzero(dt <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise DataError(f"t must be strictly increasing: t[{i}] = {t[i]!r} s, t[{i + 1}] = "
+                        f"{t[i + 1]!r} s")
+    median = float(np.median(dt))
+    gaps = np.flatnonzero(dt > 10 * median)
+    if gaps.size:
+        i = int(gaps[0])
+        raise DataError(f"t has a gap of {dt[i]:.4g} s (sample interval {median:.4g} s) after "
+                        f"t = {t[i]:.6g} s; analyse the parts separately with window=")
+
+
+def _window_slice(t: FloatArray, window: tuple[float, float] | None) -> tuple[int, int]:
+    if window is None:
+        return 0, t.size
+    try:
+        t0, t1 = (float(v) for v in window)
+    except (TypeError, ValueError):
+        raise InputError(f"window = {window!r} must be a pair (t0, t1) of times in s") from None
+    if not (math.isfinite(t0) and math.isfinite(t1) and t0 < t1):
+        raise InputError(f"window = {window!r} must satisfy t0 < t1 (finite, in s)")
+    if t1 < t[0] or t0 > t[-1]:
+        raise InputError(f"window = ({t0:g}, {t1:g}) s lies outside the record "
+                         f"({t[0]:g} .. {t[-1]:g} s)")
+    return int(np.searchsorted(t, t0, side="left")), int(np.searchsorted(t, t1, side="right"))
+
+
+def _transient_request(transient: str | float) -> float | None:
+    """None for "auto", else the fixed cut [s]."""
+    if isinstance(transient, str):
+        if transient == "auto":
+            return None
+        raise InputError(f"transient = {transient!r} must be 'auto' or a duration in s")
+    try:
+        value = float(transient)
+    except (TypeError, ValueError):
+        raise InputError(f"transient = {transient!r} must be 'auto' or a duration in s") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise InputError(f"transient = {transient!r} s must be finite and >= 0")
+    return value
+
+
+def _ref_start(t: FloatArray, cut: float | None) -> int:
+    if cut is None:  # auto: the last half is taken as the steady reference
+        return t.size // 2
+    return int(np.searchsorted(t, t[0] + cut, side="left"))
+
+
+def _replace(t: FloatArray, x: FloatArray, mask: NDArray[np.bool_]) -> FloatArray:
+    if not mask.any():
+        return x.copy()
+    good = ~mask
+    if good.sum() < 2:
+        raise DataError("almost every sample was flagged as an outlier; give options.noise "
+                        "or a larger options.outlier_window")
+    out = x.copy()
+    out[mask] = np.interp(t[mask], t[good], x[good])
+    return out
+
+
+def _report(t: FloatArray, raw: FloatArray, clean: FloatArray, mask: NDArray[np.bool_],
+            offset: int) -> OutlierReport:
+    idx = np.flatnonzero(mask)
+    return OutlierReport(indices=(idx + offset).astype(np.intp), times=t[idx], values=raw[idx],
+                         replaced_by=clean[idx], n_samples=int(raw.size))
+
+
+def _mask_of(report: OutlierReport, offset: int, n: int) -> NDArray[np.bool_]:
+    mask = np.zeros(n, dtype=bool)
+    mask[report.indices - offset] = True
+    return mask
+
+
+def _cross(t: FloatArray, a: FloatArray, i: int, level: float) -> float:
+    """Time at which the segment between samples i and i + 1 crosses level (linear)."""
+    da = a[i + 1] - a[i]
+    frac = (level - a[i]) / da if da != 0 else 0.5
+    return float(t[i] + min(max(frac, 0.0), 1.0) * (t[i + 1] - t[i]))
+
+
+def _upward_crossings(t: FloatArray, w: FloatArray, level: float, band: float
+                      ) -> tuple[FloatArray, IntArray]:
+    """Schmitt-trigger upward crossings of level: times interpolated at level, and the index
+    of the first sample after each."""
+    high = w > level + band
+    low = w < level - band
+    decisive = high | low
+    last = np.maximum.accumulate(np.where(decisive, np.arange(w.size), -1))
+    state = np.where(last >= 0, high[np.maximum(last, 0)].astype(np.int8), np.int8(-1))
+    # a rise is a switch from the low state (0) to the high state (1)
+    rises = np.flatnonzero((state[1:] == 1) & (state[:-1] == 0)) + 1
+    below = np.maximum.accumulate(np.where(w <= level, np.arange(w.size), -1))
+    times, index = [], []
+    for j in rises:
+        i = int(below[j])  # last sample at or below the level before the rise
+        times.append(_cross(t, w, i, level))
+        index.append(i + 1)
+    return np.array(times, dtype=float), np.array(index, dtype=np.intp)
+
+
+def _refine(t: FloatArray, w: FloatArray, i: int, m: int, a: int, b: int,
+            sign: int) -> tuple[float, float]:
+    """Extremum by a least-squares parabola over samples i-m..i+m (within a..b); the sample
+    itself if the fit is not a proper extremum inside that span."""
+    lo, hi = max(a, i - m), min(b, i + m + 1)
+    if hi - lo < 5:
+        return float(t[i]), float(w[i])
+    tc = t[lo:hi] - t[i]
+    c2, c1, c0 = np.polyfit(tc, w[lo:hi], 2)
+    if sign * c2 >= 0:
+        return float(t[i]), float(w[i])
+    tv = -c1 / (2 * c2)
+    if not tc[0] <= tv <= tc[-1]:
+        return float(t[i]), float(w[i])
+    return float(t[i] + tv), float(c0 - c1 * c1 / (4 * c2))
+
+
+def _overlap(phases: FloatArray, t0: float, t1: float) -> float:
+    """Total time of the phases inside [t0, t1] [s]."""
+    if phases.size == 0:
+        return 0.0
+    return float(np.sum(np.clip(np.minimum(phases[:, 1], t1) - np.maximum(phases[:, 0], t0),
+                                0.0, None)))
+
+
+def _cumulative_trapezoid(y: FloatArray, x: FloatArray) -> FloatArray:
+    out = np.zeros_like(y)
+    out[1:] = np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(x))
+    return out
+
+
+def _trapezoid(y: FloatArray, x: FloatArray) -> float:
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
+
+
+def _nanmean(x: ArrayLike) -> float:
+    arr = np.asarray(x, dtype=float)
+    arr = arr[np.isfinite(arr)]
+    return float(arr.mean()) if arr.size else math.nan
+
+
+def _nanstd(x: ArrayLike) -> float:
+    arr = np.asarray(x, dtype=float)
+    arr = arr[np.isfinite(arr)]
+    return float(arr.std(ddof=1)) if arr.size > 1 else math.nan

@@ -1,0 +1,344 @@
+r"""Angular velocities from sampled, quantised encoder angles.
+
+Method: Savitzky-Golay differentiation
+--------------------------------------
+At every sample a polynomial of degree ``order`` (default 2) is fitted by least squares to the
+``window`` = N = 2m + 1 samples centred on it, and its derivative at the sample is the
+velocity estimate. On a uniform grid (step h) this is a linear, non-causal FIR filter
+``omega_i = sum_k w_k theta_{i+k}``, k = -m..m; for order 1 or 2 the weights are
+
+.. math:: w_k = \frac{k}{h S_2}, \qquad S_2 = \sum_{k=-m}^{m} k^2 = \frac{m(m+1)(2m+1)}{3}.
+
+Why this method
+    An encoder reports ``floor(theta / q) q`` with one count q = 2 pi / counts_per_rev: a
+    *bounded*, not a white, error. A plain difference amplifies it to q/h (3.1 rad/s for 2000
+    counts/rev at 1 kHz, the size of the signal). The fitted derivative has an explicit,
+    deterministic error bound for any bounded error e_k in an interval of width q (the constant
+    part of the floor offset cancels, because sum w_k = 0):
+
+    .. math:: |\hat\omega - \omega|_{\mathrm{quant}} \le \frac{q}{2}\sum|w_k|
+              = \frac{3q}{2Nh}\quad(\text{order} \le 2),
+
+    which holds also at low speed, where the quantisation error is a slow staircase and far from
+    white. White sensor noise of standard deviation sigma gives an error of standard deviation
+    ``sigma * sqrt(sum w_k^2) = sigma / (h sqrt(S_2))``. The fit is exact for polynomials of
+    degree <= order (for the symmetric window even degree <= 3 when order = 2), so unlike a
+    low-pass filter on differences it has no bias at constant acceleration, and the centred
+    window has **zero phase lag** (the price: it is non-causal, fine for offline
+    identification). A smoothing spline was the alternative; its effective window depends on a
+    smoothing parameter tied to the (unknown) noise and varies along the record, and it has no
+    comparably simple bound. A Kalman filter needs a model of the dynamics, which is what the
+    identification is to find. Pulse-timing (1/T) methods are better at very low speeds on
+    noise-free encoders but need the count transition times, which a sampled record does not
+    hold more finely than h, and break down with additive noise.
+
+Bias and lag
+    Lag: none in the interior. Bias (order 1 or 2): with the local Taylor expansion,
+    ``omega_hat - omega = theta''' h^2 (3 m^2 + 3 m - 1) / 30 + O(h^4 theta^(5))``, about
+    ``theta''' T_w^2 / 40`` for a window of duration T_w = N h. Orders 3 and 4 remove this term
+    at about 2.6 times the noise and quantisation gain (see :func:`velocity_error_bounds`). At a
+    stick-slip event, where the acceleration jumps by Delta a, the estimate is smeared over
+    +/- m samples, with an error of ``Delta a h 3 m (m + 1) / (8 (2m + 1))``, about
+    ``0.09 |Delta a| T_w``, at the event. In the first and last m samples the polynomial fitted
+    to the first/last full window is differentiated at the sample (still exact for degree <=
+    order, no lag, but about 3.9 times the interior error gain at the very ends for order 2).
+
+Default window
+    The smallest odd N >= max(order + 2, 5) whose worst-case quantisation error (q/2) sum|w_k|
+    is at most ``resolution`` (default 0.05 rad/s, 1 % of the lower disc's peak speed of about
+    6 rad/s in the nominal rig's stick-slip cycles at 1 V, and 3.5 % of the Stribeck velocity
+    omega_sl = 1.43 rad/s of Table 1). The count q is given or detected from the data
+    (:func:`estimate_quantum`); when the data are not quantised (or carry noise on top of the
+    counts), the noise level sigma is estimated from second differences
+    (:func:`estimate_noise_std`) and N is the smallest with 3 sigma sqrt(sum w_k^2) <=
+    ``resolution``. For 2000 counts/rev at 1 kHz this gives N = 95 (95 ms); for 8000
+    counts/rev, N = 25.
+
+Non-uniform sampling
+    If the steps differ by more than :data:`UNIFORM_RTOL` (relative), the same local fit is done
+    on the N neighbouring samples (by index) at their actual times: same properties, slower.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InputError
+
+#: default worst-case velocity error of the default window [rad/s] (see the module docstring)
+DEFAULT_RESOLUTION = 0.05
+#: steps equal to this relative tolerance count as uniform sampling (the fast FIR path)
+UNIFORM_RTOL = 1e-6
+#: largest polynomial order accepted
+MAX_ORDER = 6
+_CHUNK = 4096  # centres per batch of the non-uniform local fits (bounded memory)
+
+
+def velocity_from_angle(t: ArrayLike, theta: ArrayLike, *, window: int | None = None,
+                        order: int = 2, quantum: float | None = None,
+                        resolution: float = DEFAULT_RESOLUTION) -> NDArray[np.float64]:
+    """Angular velocity [rad/s] from sampled angles by Savitzky-Golay differentiation.
+
+    Parameters
+    ----------
+    t : array (n,)
+        Sample times [s], strictly increasing.
+    theta : array (n,)
+        Angles [rad] (encoder counts converted to rad, possibly with noise).
+    window : int, optional
+        Odd number of samples N of the local fit, ``order + 1 <= N <= n``. Default: chosen from
+        the quantisation step (or noise level) and the sample step, see
+        :func:`default_window`.
+    order : int
+        Degree of the local polynomial (1..6); 2 is the usual choice, 4 removes the
+        theta''' bias at 2.6 times the noise gain.
+    quantum : float, optional
+        Encoder count q [rad] for the default window; detected from the data if omitted.
+    resolution : float
+        Target worst-case velocity error [rad/s] of the default window.
+
+    Returns
+    -------
+    array (n,)
+        omega [rad/s] at the sample times (zero lag; see the module docstring for the bias).
+
+    Raises
+    ------
+    InputError
+        For arrays of different shape, non-finite values, times not strictly increasing, or an
+        invalid ``window`` / ``order`` (names the argument).
+    """
+    t_arr, th = _check_signal(t, theta)
+    order = _check_order(order)
+    if window is None:
+        window = default_window(t_arr, th, order=order, quantum=quantum, resolution=resolution)
+    else:
+        window = _check_window(window, order, t_arr.size)
+    steps = np.diff(t_arr)
+    h = float(np.median(steps))
+    if float(np.max(np.abs(steps - h))) <= UNIFORM_RTOL * h:
+        from scipy.signal import savgol_filter
+
+        out: NDArray[np.float64] = savgol_filter(th, window, order, deriv=1, delta=h,
+                                                 mode="interp")
+        return out
+    return _local_fit_derivative(t_arr, th, window, order)
+
+
+def velocity_error_bounds(window: int, dt: float, *, order: int = 2, quantum: float = 0.0,
+                          noise_std: float = 0.0) -> tuple[float, float]:
+    """Interior error figures of the Savitzky-Golay derivative on a uniform grid.
+
+    Parameters
+    ----------
+    window : int
+        Odd window length N.
+    dt : float
+        Sample step h [s].
+    order : int
+        Polynomial degree.
+    quantum : float
+        Encoder count q [rad] (error of each angle in an interval of width q).
+    noise_std : float
+        Standard deviation of white angle noise [rad].
+
+    Returns
+    -------
+    (float, float)
+        Worst-case velocity error from quantisation, (q/2) sum|w_k| [rad/s], and the standard
+        deviation of the velocity error from noise, noise_std sqrt(sum w_k^2) [rad/s]. For
+        order <= 2: 3q / (2 N h) and noise_std / (h sqrt(S_2)).
+    """
+    order = _check_order(order)
+    window = _check_window(window, order, None)
+    dt = _positive("dt", dt)
+    weights = _interior_weights(window, order, dt)
+    return (0.5 * float(quantum) * float(np.sum(np.abs(weights))),
+            float(noise_std) * float(np.sqrt(np.sum(weights ** 2))))
+
+
+def default_window(t: ArrayLike, theta: ArrayLike, *, order: int = 2,
+                   quantum: float | None = None, resolution: float = DEFAULT_RESOLUTION
+                   ) -> int:
+    """The default window length N of :func:`velocity_from_angle` (see the module docstring).
+
+    Parameters
+    ----------
+    t, theta : arrays (n,)
+        Sample times [s] and angles [rad].
+    order : int
+        Polynomial degree.
+    quantum : float, optional
+        Encoder count [rad]; detected with :func:`estimate_quantum` if omitted.
+    resolution : float
+        Target worst-case velocity error [rad/s].
+
+    Returns
+    -------
+    int
+        Odd N, at least max(order + 2, 5) and at most n (the largest odd number <= n).
+
+    Raises
+    ------
+    InputError
+        If there are fewer than order + 2 samples, or for invalid arguments.
+    """
+    t_arr, th = _check_signal(t, theta)
+    order = _check_order(order)
+    resolution = _positive("resolution", resolution)
+    n = t_arr.size
+    n_max = n if n % 2 else n - 1
+    n_min = max(order + 2, 5)
+    n_min += 1 - n_min % 2
+    if n_max < order + 2:
+        raise InputError(f"{n} samples are too few for a velocity estimate of order {order}; "
+                         f"at least {order + 2 + (order + 1) % 2} are needed")
+    h = float(np.median(np.diff(t_arr)))
+    q = estimate_quantum(th) if quantum is None else _positive("quantum", quantum)
+    if q is not None:
+        def error(window: int) -> float:
+            return 0.5 * q * float(np.sum(np.abs(_interior_weights(window, order, h))))
+        # closed form for order <= 2 (3q / (2Nh)); a start for higher orders
+        start = int(math.ceil(1.5 * q / (h * resolution)))
+    else:
+        sigma = estimate_noise_std(th)
+
+        def error(window: int) -> float:
+            return 3.0 * sigma * float(np.sqrt(np.sum(_interior_weights(window, order, h) ** 2)))
+        # S_2 ~ N^3 / 12 >= (3 sigma / (h r))^2 for order <= 2
+        start = int(math.ceil((12.0 * (3.0 * sigma / (h * resolution)) ** 2) ** (1.0 / 3.0)))
+    window = min(max(start, n_min), n_max)
+    window += 1 - window % 2
+    window = min(window, n_max)
+    # the weights of higher orders are larger: grow until the target is met (or n is reached)
+    while window < n_max and error(window) > resolution:
+        window = min(n_max, window + max(2, 2 * (window // 20)))
+    return max(window, min(n_min, n_max))
+
+
+def estimate_quantum(theta: ArrayLike) -> float | None:
+    """The encoder count q [rad] of quantised angles, or None if they are not quantised.
+
+    q is the smallest positive step between consecutive samples, accepted only if every step
+    is an integer multiple of it (to 1e-6 of q); noise on top of the counts, or unquantised
+    data, give None.
+    """
+    th = np.asarray(theta, dtype=float).ravel()
+    if th.size < 2 or not np.all(np.isfinite(th)):
+        return None
+    steps = np.abs(np.diff(th))
+    # differences of values k q carry rounding of order eps |theta|; ignore steps below it
+    floor = 1e-12 * max(1.0, float(np.max(np.abs(th))))
+    steps = steps[steps > floor]
+    if steps.size == 0:
+        return None
+    q = float(np.min(steps))
+    ratio = steps / q
+    if float(np.max(np.abs(ratio - np.round(ratio)))) > 1e-6:
+        return None
+    return q
+
+
+def estimate_noise_std(theta: ArrayLike) -> float:
+    """Robust estimate of white noise [rad] on sampled angles from second differences.
+
+    For white noise of standard deviation sigma the second difference theta_{k+1} - 2 theta_k +
+    theta_{k-1} has standard deviation sigma sqrt(6); the median absolute deviation (times
+    1.4826 for a Gaussian) makes the estimate insensitive to the few large values at events.
+    Smooth motion contributes h^2 theta'' per sample, negligible at kHz rates.
+    """
+    th = np.asarray(theta, dtype=float).ravel()
+    if th.size < 3:
+        return 0.0
+    d2 = np.diff(th, 2)
+    mad = float(np.median(np.abs(d2 - np.median(d2))))
+    return 1.4826 * mad / math.sqrt(6.0)
+
+
+# -- internals ------------------------------------------------------------------------------
+def _interior_weights(window: int, order: int, h: float) -> NDArray[np.float64]:
+    from scipy.signal import savgol_coeffs
+
+    weights: NDArray[np.float64] = savgol_coeffs(window, order, deriv=1, delta=h, use="dot")
+    return weights
+
+
+def _local_fit_derivative(t: NDArray[np.float64], theta: NDArray[np.float64], window: int,
+                          order: int) -> NDArray[np.float64]:
+    """Least-squares polynomial on the ``window`` neighbours of every sample (any grid)."""
+    n = t.size
+    m = window // 2
+    scale = m * float(np.median(np.diff(t)))  # local times scaled to about [-1, 1]
+    powers = np.arange(order + 1)
+    offsets = np.arange(window)
+    out = np.empty(n)
+    for c0 in range(0, n, _CHUNK):
+        centres = np.arange(c0, min(n, c0 + _CHUNK))
+        starts = np.clip(centres - m, 0, n - window)
+        idx = starts[:, None] + offsets[None, :]
+        tau = (t[idx] - t[centres][:, None]) / scale
+        y = theta[idx] - theta[centres][:, None]
+        basis = tau[..., None] ** powers  # (c, N, order + 1)
+        gram = np.einsum("cnp,cnq->cpq", basis, basis)
+        rhs = np.einsum("cnp,cn->cp", basis, y)
+        coef = np.linalg.solve(gram, rhs[..., None])[..., 0]
+        out[centres] = coef[:, 1] / scale
+    return out
+
+
+def _check_signal(t: ArrayLike, theta: ArrayLike
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    try:
+        t_arr = np.asarray(t, dtype=float)
+        th = np.asarray(theta, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("t and theta must be arrays of numbers") from None
+    if t_arr.ndim != 1 or th.shape != t_arr.shape:
+        raise InputError(f"t and theta must be 1-D arrays of equal length; got shapes "
+                         f"{t_arr.shape} and {th.shape}")
+    if t_arr.size < 2:
+        raise InputError(f"t has {t_arr.size} samples; at least 2 are needed")
+    for name, arr in (("t", t_arr), ("theta", th)):
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise InputError(f"{name}[{bad[0]}] = {arr[bad[0]]!r} is not finite")
+    back = np.flatnonzero(np.diff(t_arr) <= 0)
+    if back.size:
+        k = int(back[0]) + 1
+        raise InputError(f"t must increase strictly; t[{k}] = {t_arr[k]!r} s follows "
+                         f"t[{k - 1}] = {t_arr[k - 1]!r} s")
+    return t_arr, th
+
+
+def _check_order(order: Any) -> int:
+    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) \
+            or not 1 <= order <= MAX_ORDER:
+        raise InputError(f"order = {order!r} must be an integer in [1, {MAX_ORDER}]")
+    return int(order)
+
+
+def _check_window(window: Any, order: int, n: int | None) -> int:
+    if isinstance(window, bool) or not isinstance(window, (int, np.integer)):
+        raise InputError(f"window = {window!r} must be an odd integer number of samples")
+    window = int(window)
+    if window % 2 == 0:
+        raise InputError(f"window = {window} must be odd (a window centred on each sample)")
+    if window < order + 1:
+        raise InputError(f"window = {window} must be at least order + 1 = {order + 1}")
+    if n is not None and window > n:
+        raise InputError(f"window = {window} is longer than the {n} samples")
+    return window
+
+
+def _positive(name: str, value: Any) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r} must be a positive number") from None
+    if not (math.isfinite(out) and out > 0):
+        raise InputError(f"{name} = {value!r} must be a positive finite number")
+    return out
