@@ -176,16 +176,22 @@ class FrictionLaw(ABC):
         d2_h2, d3_h2 = central(h / 2)
         return (4 * d2_h2 - d2_h) / 3, (4 * d3_h2 - d3_h) / 3
 
-    def tabulated(self, omega_max: float = 50.0, n: int = 400) -> TabulatedFriction:
-        """This law sampled on ``n`` knots per direction (denser near zero) up to
-        ``omega_max`` [rad/s] as a :class:`TabulatedFriction` (fast compiled evaluation)."""
-        knots = np.unique(np.concatenate([[0.0], np.geomspace(1e-4, omega_max, n - 1)]))
+    def tabulated(self, omega_max: float = 20.0, n: int = 600) -> TabulatedFriction:
+        """This law sampled on ``n`` knots per direction up to ``omega_max`` [rad/s] as a
+        :class:`TabulatedFriction` (fast compiled evaluation, C2 spline through the samples):
+        a third of the knots spaced
+        geometrically below 1 rad/s (the Stribeck and low-velocity features), the rest evenly
+        above (the slope near the curve's minimum decides the upper Hopf point)."""
+        n_low = max(n // 3, 2)
+        low = np.geomspace(1e-4, min(1.0, omega_max), n_low)
+        high = np.linspace(min(1.0, omega_max), omega_max, max(n - n_low, 2))
+        knots = np.unique(np.concatenate([[0.0], low, high]))
         lo, hi = self.static_interval()
         pos = self.branch_arrays(knots, 1)[0]
         neg = -self.branch_arrays(-knots, -1)[0]
         return TabulatedFriction(tuple(knots), tuple(pos), static=hi,
                                  negative_omega=tuple(knots), negative_torque=tuple(neg),
-                                 negative_static=-lo)
+                                 negative_static=-lo, interpolation="spline")
 
     def _by_sign(self, v: ArrayLike, which: int) -> NDArray[np.float64]:
         v_arr = np.asarray(v, dtype=float)
@@ -414,8 +420,16 @@ class CoulombFriction(_StribeckFamily):
 
 @dataclass(frozen=True)
 class TabulatedFriction(FrictionLaw):
-    """A measured steady-state friction curve: torque magnitudes at speeds, monotone cubic
-    (PCHIP, Fritsch-Carlson) interpolation, linear extension with the end slope beyond.
+    """A measured steady-state friction curve: torque magnitudes at speeds, interpolated by a
+    cubic through the data, linearly extended with the end slope beyond the table.
+
+    ``interpolation="pchip"`` (default): the shape-preserving monotone cubic of Fritsch and
+    Carlson (scipy's PCHIP): no overshoot, no extrema the data do not have; it is C1 only, and
+    the jumps of its second derivative at every knot make cycle continuation noisy (Newton
+    stalls near 1e-7 relative on the nominal rig with 600 knots, measured). ``"spline"``: the
+    C2 not-a-knot cubic spline through the same data; smooth enough for continuation to
+    converge fully, but it may overshoot between sparse or sharply bending data. Sampled smooth
+    laws (:meth:`FrictionLaw.tabulated`) use the spline.
 
     Attributes
     ----------
@@ -428,6 +442,8 @@ class TabulatedFriction(FrictionLaw):
         Static level [N m] (>= torque[0]); default torque[0].
     negative_omega, negative_torque, negative_static : optional
         A different curve for v < 0 (as magnitudes); default: symmetric.
+    interpolation : {"pchip", "spline"}
+        See above.
     """
 
     kind: ClassVar[str] = "tabulated"
@@ -437,16 +453,21 @@ class TabulatedFriction(FrictionLaw):
     negative_omega: tuple[float, ...] | None = None
     negative_torque: tuple[float, ...] | None = None
     negative_static: float | None = None
+    interpolation: str = "pchip"
     _coef: NDArray[np.float64] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        if self.interpolation not in ("pchip", "spline"):
+            raise ParameterError("tabulated.interpolation", self.interpolation,
+                                 "must be 'pchip' or 'spline'")
         blocks = []
         for name, x, y, s in (("positive", self.omega, self.torque, self.static),
                               ("negative", self.negative_omega or self.omega,
                                self.negative_torque or self.torque,
                                self.negative_static if self.negative_static is not None
                                else self.static)):
-            blocks.append(_pchip_block(f"tabulated ({name} direction)", x, y, s))
+            blocks.append(_hermite_block(f"tabulated ({name} direction)", x, y, s,
+                                         self.interpolation))
         object.__setattr__(self, "omega", tuple(float(v) for v in self.omega))
         object.__setattr__(self, "torque", tuple(float(v) for v in self.torque))
         object.__setattr__(self, "_coef", np.concatenate(blocks))
@@ -465,12 +486,14 @@ class TabulatedFriction(FrictionLaw):
             out["negative_torque"] = list(self.negative_torque)
         if self.negative_static is not None:
             out["negative_static"] = float(self.negative_static)
+        out["interpolation"] = self.interpolation
         return out
 
 
-def _pchip_block(where: str, omega: Any, torque: Any, static: float | None
-                 ) -> NDArray[np.float64]:
-    from scipy.interpolate import PchipInterpolator
+def _hermite_block(where: str, omega: Any, torque: Any, static: float | None,
+                   interpolation: str) -> NDArray[np.float64]:
+    """Coefficients of one direction: static level, knots, values and knot slopes."""
+    from scipy.interpolate import CubicSpline, PchipInterpolator
 
     try:
         x = np.asarray(omega, dtype=float)
@@ -490,7 +513,10 @@ def _pchip_block(where: str, omega: Any, torque: Any, static: float | None
     s = float(y[0]) if static is None else float(static)
     if not (math.isfinite(s) and s >= y[0]):
         raise ParameterError(where, s, f"static level must be >= the torque at 0 ({y[0]!r})")
-    d = PchipInterpolator(x, y).derivative()(x)
+    if interpolation == "pchip" or x.size < 4:
+        d = PchipInterpolator(x, y).derivative()(x)
+    else:
+        d = CubicSpline(x, y, bc_type="not-a-knot").derivative()(x)
     if d[-1] < 0:
         raise ParameterError(where, float(d[-1]), "the curve must not fall at its last point "
                              "(the extension beyond the table would become non-dissipative)")

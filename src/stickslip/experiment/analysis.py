@@ -16,14 +16,16 @@ fraction), computed from samples instead of from an exact trajectory. The steps,
    low-pass filtered channels this underestimates the fluctuation seen during stick (the
    UFRJ bit speed: 0.01 rpm from the differences, readings wandering by +-3 rpm at rest),
    which is why the stick threshold has a relative floor (step 4).
-3. **Outliers** (Hampel filter): a sample is an outlier when it deviates from the median of
-   the ``2 h + 1`` samples centred on it by more than ``outlier_sigmas`` times the window's
-   scaled MAD (1.4826 MAD, the standard deviation for Gaussian data), the MAD floored at
-   ``sigma``. Neighbours of an outlier that deviate by more than half that are added (the
-   flanks of a spike several samples wide). Outliers are replaced by linear interpolation
-   between the surrounding good samples and reported (count, indices, times, values). The
-   test is scale-free for any feature wider than the window: at a smooth extremum the
-   deviation is 0.8 MADs, at a corner 1.4, at a square-root cusp 2.7, below the default 5.
+3. **Outliers** (two-sided Hampel filter, :func:`hampel`): a sample is an outlier when it
+   lies on the same side of, and more than ``outlier_sigmas`` scaled MADs (1.4826 MAD, the
+   standard deviation for Gaussian data; floored at ``sigma``) away from, both the median
+   of the ``h`` samples before it and that of the ``h`` samples after it. Neighbours of an
+   outlier that deviate by more than half that are added (the flanks of a spike several
+   samples wide). The MAD is also floored at ``outlier_rel`` (0.2 %) of the signal's 1..99
+   percentile range, so that quiet stretches do not turn tiny real wiggles into outliers. Outliers are replaced by linear interpolation between the surrounding
+   good samples and reported (count, indices, times, values). The test is scale-free for
+   features wider than the window (smooth extrema, corners, cusps and peaks about h wide
+   stay below 3.5 MADs, against the default 5; see :func:`hampel`).
 4. **Stick phases.** The disc sticks while ``|omega| <= threshold``; a stick phase ends only
    when ``|omega|`` exceeds ``release_factor * threshold`` (hysteresis, so noise at the edge
    of the band does not split a phase), and its end time is the last crossing of the
@@ -91,6 +93,7 @@ CLASSES = ("sticking", "equilibrium", "stick_slip", "cycle", "unsettled")
 VIBRATING = ("stick_slip", "cycle")
 
 _MAD_TO_SIGMA = 1.4826  # 1 / Phi^-1(3/4): scaled MAD = standard deviation for Gaussian data
+_IQR_TO_SIGMA = 1.349  # interquartile range of a standard Gaussian
 _MIN_SAMPLES = 20
 _CYCLE_COLUMNS = ("t_start", "period", "local_max", "local_min", "stick_duration",
                   "stick_fraction", "omega_mean", "steady")
@@ -111,6 +114,12 @@ class RecordOptions:
         features (a stick-slip peak: a tenth of a period).
     outlier_sigmas : float
         Hampel threshold in scaled MADs.
+    outlier_rel : float
+        Floor of the Hampel scale as a fraction of the 1..99 percentile range of the signal:
+        in quiet stretches (a stick phase) the local MAD is tiny and real small vibrations
+        narrower than the window (UFRJ bit at rest: 0.3 rpm wiggles, 45 ms period) would
+        count as outliers; deviations below ``outlier_sigmas * outlier_rel`` of the range
+        (1 %) are too small to matter for the statistics.
     noise : float or None
         Noise level [rad/s]; None estimates it from the second differences.
     stick_sigmas : float
@@ -144,6 +153,7 @@ class RecordOptions:
 
     outlier_window: float = 0.025
     outlier_sigmas: float = 5.0
+    outlier_rel: float = 0.002
     noise: float | None = None
     stick_sigmas: float = 5.0
     stick_rel: float = 0.02
@@ -166,7 +176,7 @@ class RecordOptions:
         for name, value in positive.items():
             if not (math.isfinite(value) and value > 0):
                 raise InputError(f"RecordOptions.{name} = {value!r} must be finite and > 0")
-        fractions = {"stick_rel": self.stick_rel, "crossing_band": self.crossing_band,
+        fractions = {"outlier_rel": self.outlier_rel, "stick_rel": self.stick_rel, "crossing_band": self.crossing_band,
                      "extremum_fit": self.extremum_fit, "transient_tol": self.transient_tol}
         for name, value in fractions.items():
             if not 0 <= value < 0.5:
@@ -650,7 +660,7 @@ def analyze_record(t: ArrayLike, omega: ArrayLike, *, torque: ArrayLike | None =
 
     # noise, outliers
     sigma = options.noise if options.noise is not None else noise_level(w_raw)
-    mask = hampel(w_raw, h, options.outlier_sigmas, floor=sigma)
+    mask = hampel(w_raw, h, options.outlier_sigmas, floor=_outlier_floor(w_raw, sigma, options))
     w = _replace(tw, w_raw, mask)
     outliers = _report(tw, w_raw, w, mask, start)
 
@@ -748,20 +758,39 @@ def noise_level(x: ArrayLike) -> float:
 
 
 def hampel(x: ArrayLike, half_width: int, n_sigmas: float = 5.0, *,
-           floor: float = 0.0) -> NDArray[np.bool_]:
-    """Outlier mask of the Hampel filter (module docstring, step 3).
+           floor: float = 0.0, gap: int | None = None) -> NDArray[np.bool_]:
+    """Outlier mask of a two-sided Hampel filter (module docstring, step 3).
+
+    A sample is an outlier when it lies on the same side of, and more than ``n_sigmas``
+    scaled MADs away from, both the median of the ``h`` samples before it and the median of
+    the ``h`` samples after it (skipping ``gap`` samples next to it; the ends are reflected).
+    Why not the classical centred window: it fails where an artefact coincides with a fast
+    real change of the signal. On the UFRJ top speed at t = 34.61 s the drive speeds up from
+    -5 to +70 rpm right where a -210 rpm spike sits; the centred window's MAD, inflated by
+    that rise, puts the spike at 2.9 MADs, while either side alone is quiet and puts it
+    above 20. Requiring the same sign on both sides keeps real steps, ramps and corners
+    (which lie between the two sides' levels) from being flagged; skipping the nearest
+    samples keeps a spike several samples wide out of its own reference windows.
+
+    For noiseless shapes sampled with h = 25 (gap 3) the largest ratio is 1.8 at a smooth
+    extremum or a corner (the reflected ends included), 3.4 at a square-root cusp and 3.1 at
+    a Gaussian peak with a full width at half maximum of about h (0 at a step); peaks
+    narrower than about h/2 are flagged: that is the resolution of the filter, so h must be
+    small against the real features of the signal.
 
     Parameters
     ----------
     x : array (n,)
         Samples.
     half_width : int
-        Window half-width h in samples (window 2 h + 1, reflected at the ends).
+        Samples h on each side.
     n_sigmas : float
-        Threshold in scaled MADs.
+        Threshold in scaled MADs (1.4826 MAD).
     floor : float
         Lower bound of the scaled MAD (unit of x), e.g. the noise level, so that exactly
         constant stretches do not flag rounding-level deviations.
+    gap : int, optional
+        Samples skipped next to each sample on either side; default ``h // 8``.
 
     Returns
     -------
@@ -770,24 +799,35 @@ def hampel(x: ArrayLike, half_width: int, n_sigmas: float = 5.0, *,
     arr = np.asarray(x, dtype=float)
     n = arr.size
     h = int(half_width)
-    if h < 1 or n < 2 * h + 1:
+    skip = h // 8 if gap is None else int(gap)
+    if h < 1 or skip < 0 or n < 2 * (h + skip) + 1:
         return np.zeros(n, dtype=bool)
-    padded = np.pad(arr, h, mode="reflect")
-    med = np.empty(n)
-    scale = np.empty(n)
-    chunk = 65536  # bounds the (chunk, 2h+1) work array
-    for a in range(0, n, chunk):
-        b = min(n, a + chunk)
-        view = np.lib.stride_tricks.sliding_window_view(padded[a:b + 2 * h], 2 * h + 1)
+    pad = h + skip
+    padded = np.pad(arr, pad, mode="reflect")
+    # median and scaled MAD of every run of h samples: padded[j:j+h], j = 0 .. n_runs - 1
+    n_runs = n + 2 * pad - h + 1
+    m_all = np.empty(n_runs)
+    s_all = np.empty(n_runs)
+    chunk = 65536  # bounds the (chunk, h) work array
+    for a in range(0, n_runs, chunk):
+        b = min(n_runs, a + chunk)
+        view = np.lib.stride_tricks.sliding_window_view(padded[a:b + h - 1], h)
         m = np.median(view, axis=1)
-        med[a:b] = m
-        scale[a:b] = _MAD_TO_SIGMA * np.median(np.abs(view - m[:, None]), axis=1)
+        m_all[a:b] = m
+        s_all[a:b] = _MAD_TO_SIGMA * np.median(np.abs(view - m[:, None]), axis=1)
     # a relative epsilon keeps exactly constant data (scale 0) from flagging rounding errors
-    scale = np.maximum(scale, max(floor, 1e-12 * float(np.max(np.abs(arr)))))
-    dev = np.abs(arr - med)
-    mask = dev > n_sigmas * scale
-    # grow each flagged run into its flanks (wide spikes), up to h samples
-    grow = dev > 0.5 * n_sigmas * scale
+    s_all = np.maximum(s_all, max(floor, 1e-12 * float(np.max(np.abs(arr)))))
+    # sample i sits at padded[i + pad]; its sides, samples i-skip-h .. i-skip-1 and
+    # i+skip+1 .. i+skip+h, are the runs starting at padded index i and i + 2 skip + h + 1
+    left = slice(0, n)
+    right = slice(2 * skip + h + 1, 2 * skip + h + 1 + n)
+    dev_l = (arr - m_all[left]) / s_all[left]
+    dev_r = (arr - m_all[right]) / s_all[right]
+    # same sign: outside both sides' levels (a spike), not between them (a step or a ramp)
+    ratio = np.where(dev_l * dev_r > 0, np.minimum(np.abs(dev_l), np.abs(dev_r)), 0.0)
+    mask = ratio > n_sigmas
+    # grow each flagged run into its flanks (spikes several samples wide), up to h samples
+    grow = ratio > 0.5 * n_sigmas
     for _ in range(h):
         near = np.zeros(n, dtype=bool)
         near[1:] |= mask[:-1]
@@ -1020,8 +1060,12 @@ def _stationary_cycles(cyc: dict[str, NDArray[Any]], options: RecordOptions
     ok = np.ones(n, dtype=bool)
     for name, value in ref.items():
         x = cyc[name]
-        mad = _MAD_TO_SIGMA * float(np.median(np.abs(x[tail] - value)))
-        tol = max(options.transient_sigmas * mad, options.transient_tol * scales[name])
+        # IQR, not MAD: a rig's cycles may alternate between two shapes (UFRJ 37..41 s:
+        # periods 0.33 s and 0.42 s in turn), and the MAD of a two-valued sample is the
+        # spread of one of its modes
+        q25, q75 = np.percentile(x[tail], [25, 75])
+        scatter = float(q75 - q25) / _IQR_TO_SIGMA
+        tol = max(options.transient_sigmas * scatter, options.transient_tol * scales[name])
         ok &= np.abs(x - value) <= tol
     return ok
 
@@ -1033,7 +1077,8 @@ def _with_friction(result: RecordAnalysis, q_raw: FloatArray, offset: int, h: in
 
     t, w = result.t, result.omega
     sigma_q = noise_level(q_raw)
-    mask = hampel(q_raw, h, options.outlier_sigmas, floor=sigma_q)
+    mask = hampel(q_raw, h, options.outlier_sigmas,
+                  floor=_outlier_floor(q_raw, sigma_q, options))
     q = _replace(t, q_raw, mask)
     report = _report(t, q_raw, q, mask, offset)
     # omega' by a central difference over the outlier window: smooth enough to give the sign
@@ -1168,6 +1213,11 @@ def _ref_start(t: FloatArray, cut: float | None) -> int:
     if cut is None:  # auto: the last half is taken as the steady reference
         return t.size // 2
     return int(np.searchsorted(t, t[0] + cut, side="left"))
+
+
+def _outlier_floor(x: FloatArray, sigma: float, options: RecordOptions) -> float:
+    p1, p99 = np.percentile(x, [1, 99])
+    return max(sigma, options.outlier_rel * float(p99 - p1))
 
 
 def _replace(t: FloatArray, x: FloatArray, mask: NDArray[np.bool_]) -> FloatArray:

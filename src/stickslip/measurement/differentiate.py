@@ -75,6 +75,7 @@ DEFAULT_RESOLUTION = 0.05
 UNIFORM_RTOL = 1e-6
 #: largest polynomial order accepted
 MAX_ORDER = 6
+_MAX_DIVISOR = 16  # smallest step / count tried by estimate_quantum
 _CHUNK = 4096  # centres per batch of the non-uniform local fits (bounded memory)
 
 
@@ -223,9 +224,9 @@ def default_window(t: ArrayLike, theta: ArrayLike, *, order: int = 2,
 def estimate_quantum(theta: ArrayLike) -> float | None:
     """The encoder count q [rad] of quantised angles, or None if they are not quantised.
 
-    q is the smallest positive step between consecutive samples, accepted only if every step
-    is an integer multiple of it (to 1e-6 of q); noise on top of the counts, or unquantised
-    data, give None.
+    q is the largest divisor smallest_step / j (j = 1..16) of the smallest positive step
+    between consecutive samples of which every step is an integer multiple (to 1e-6 of q);
+    noise on top of the counts, or unquantised data, give None.
     """
     th = np.asarray(theta, dtype=float).ravel()
     if th.size < 2 or not np.all(np.isfinite(th)):
@@ -236,11 +237,15 @@ def estimate_quantum(theta: ArrayLike) -> float | None:
     steps = steps[steps > floor]
     if steps.size == 0:
         return None
-    q = float(np.min(steps))
-    ratio = steps / q
-    if float(np.max(np.abs(ratio - np.round(ratio)))) > 1e-6:
-        return None
-    return q
+    smallest = float(np.min(steps))
+    # a fast disc may never move by a single count between samples (steps of 2 and 3 counts):
+    # the count is then a divisor of the smallest step
+    for divisor in range(1, _MAX_DIVISOR + 1):
+        q = smallest / divisor
+        ratio = steps / q
+        if float(np.max(np.abs(ratio - np.round(ratio)))) <= 1e-6:
+            return q
+    return None
 
 
 def estimate_noise_std(theta: ArrayLike) -> float:

@@ -1,0 +1,215 @@
+"""A measurement model: realistic synthetic recordings from any parameter set.
+
+The rig is simulated with the exact event-driven model (:func:`stickslip.simulate`, method
+``"event"``) driven by the zero-order-hold samples of an excitation, and the sampled truth is
+passed through the sensors:
+
+1. **Delay** ``d`` [s] between the input and the measured angles (amplifier and sensor
+   latency): the angles recorded at t_i are those of the rig at t_i - d. Before t = d the
+   sensors report the initial angles (theta_u = 0, theta_l = alpha_0; the rig's state before
+   t = 0 is not modelled). The simulation is exact at the shifted times, also when d is not a
+   multiple of the sample step (it is restarted on the shifted grid, see
+   :func:`synthetic_recording`).
+2. **Encoder quantisation** with counts_per_rev counts per revolution: theta -> floor(theta / q)
+   q, q = 2 pi / counts_per_rev; the encoders are zeroed at t = 0 for theta_u (theta_l starts
+   at the initial twist), and a count is lost to the floor, so the recorded angle lies in
+   (theta - q, theta], i.e. within half a count of theta - q / 2.
+3. **Additive Gaussian noise** of standard deviation ``noise_std`` [rad] on the angles (and
+   ``speed_noise_std`` [rad/s] on velocities if they are recorded).
+
+The ``u`` column is the input applied at the sample times (not delayed). The metadata records
+the truth: the parameters (``Parameters.to_dict()``), the excitation, every measurement
+setting, and the simulator's settings and counters.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..params import Parameters
+from .excitation import Excitation
+from .recording import Recording
+
+#: the largest simulated duration [s] accepted (guards against a duration in ms by mistake)
+MAX_SAMPLES = 50_000_000
+
+
+def synthetic_recording(params: Parameters, excitation: Any, duration: float, *,
+                        sample_rate: float = 1000.0, counts_per_rev: float | None = None,
+                        noise_std: float = 0.0, delay: float = 0.0, seed: int | None = None,
+                        x0: Any = None, with_velocities: bool = False,
+                        speed_noise_std: float = 0.0, rtol: float = 1e-8,
+                        atol: float = 1e-10) -> Recording:
+    """Simulate an identification experiment and measure it like the rig does.
+
+    Parameters
+    ----------
+    params : Parameters
+        The true parameters.
+    excitation : Excitation, (t_k, u_k) samples, or float
+        Input voltage [V]: an excitation spec (:mod:`.excitation`, its ``samples(duration)``
+        are used), zero-order-hold samples starting at t = 0, or a constant.
+    duration : float
+        Length of the record [s]; samples at t_i = i / sample_rate <= duration.
+    sample_rate : float
+        Sampling rate of the measurement [Hz].
+    counts_per_rev : float, optional
+        Encoder resolution (counts per revolution as counted); None for unquantised angles.
+    noise_std : float
+        Standard deviation of additive Gaussian noise on the angles [rad], after quantisation.
+    delay : float
+        Delay of the measured angles (and velocities) behind the input [s], 0 <= delay <
+        duration.
+    seed : int, optional
+        Seed of the noise generator (the excitation has its own seed).
+    x0 : array (3,), optional
+        Initial ``(alpha, omega_u, omega_l)`` [rad, rad/s, rad/s]; default rest.
+    with_velocities : bool
+        Also record omega_u, omega_l [rad/s] (delayed, with ``speed_noise_std`` noise, not
+        quantised), as from tachometers; by default only the encoder angles are recorded.
+    speed_noise_std : float
+        Standard deviation of the velocity noise [rad/s].
+    rtol, atol : float
+        Tolerances of the simulation.
+
+    Returns
+    -------
+    Recording
+        Columns t, u, theta_u, theta_l (and omega_u, omega_l); uniform sampling; metadata
+        ``synthetic = True`` and ``truth`` (parameters, excitation, settings, simulator).
+
+    Raises
+    ------
+    InputError
+        For invalid arguments (names the argument).
+    IntegrationError
+        If the simulation fails.
+    """
+    from ..simulation import simulate
+    from ..simulation.engine import initial_state
+    from ..simulation.inputs import as_input
+
+    if not isinstance(params, Parameters):
+        raise InputError(f"params must be a stickslip.Parameters, not {type(params).__name__}")
+    duration = _nonnegative("duration", duration)
+    sample_rate = _nonnegative("sample_rate", sample_rate)
+    if not (duration > 0 and sample_rate > 0):
+        raise InputError(f"duration = {duration!r} s and sample_rate = {sample_rate!r} Hz must "
+                         "be > 0")
+    noise_std = _nonnegative("noise_std", noise_std)
+    speed_noise_std = _nonnegative("speed_noise_std", speed_noise_std)
+    delay = _nonnegative("delay", delay)
+    q: float | None = None
+    if counts_per_rev is not None:
+        cpr = _nonnegative("counts_per_rev", counts_per_rev)
+        if not cpr > 0:
+            raise InputError(f"counts_per_rev = {counts_per_rev!r} must be > 0")
+        q = 2.0 * math.pi / cpr
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
+        raise InputError(f"seed = {seed!r} must be an integer or None")
+    x_init = initial_state(x0)
+
+    if isinstance(excitation, Excitation):
+        u_samples: Any = excitation.samples(duration)
+        excitation_info: dict[str, Any] = excitation.to_dict()
+    elif isinstance(excitation, (int, float, np.integer, np.floating)) \
+            and not isinstance(excitation, bool):
+        u_samples = float(excitation)
+        excitation_info = {"kind": "constant", "u": float(excitation)}
+    else:
+        u_samples = excitation
+        excitation_info = {"kind": "samples"}
+    signal = as_input(u_samples, 0.0)
+    if signal.is_callable:
+        raise InputError("synthetic_recording needs an excitation spec, samples (t_k, u_k) or a "
+                         "constant, not a callable (samples keep the simulation compiled)")
+    if excitation_info["kind"] == "samples":
+        excitation_info["n_samples"] = int(signal.times.size)
+
+    n = int(math.floor(duration * sample_rate + 1e-9)) + 1
+    if n > MAX_SAMPLES:
+        raise InputError(f"duration = {duration:g} s at {sample_rate:g} Hz gives {n} samples; "
+                         f"at most {MAX_SAMPLES} are allowed")
+    t = np.arange(n) / sample_rate
+    # first sample at or after the delay; the rig is simulated on s0 + j / rate = t_i - delay
+    i0 = int(math.ceil(delay * sample_rate - 1e-9))
+    if i0 > n - 2:
+        raise InputError(f"delay = {delay!r} s leaves fewer than 2 delayed samples in "
+                         f"duration = {duration!r} s")
+    s0 = i0 / sample_rate - delay
+    if s0 * sample_rate < 1e-9:
+        s0 = 0.0
+    t_end = s0 + (n - 1 - i0) / sample_rate
+    options: dict[str, Any] = {"rtol": rtol, "atol": atol}
+
+    theta_offset = 0.0
+    x_start = x_init
+    if s0 > 0.0:  # advance to the shifted grid first (exact, no interpolation)
+        lead = simulate(params, signal, s0, x0=x_init, rate=None, **options)
+        x_start, theta_offset = lead.x_final, float(lead.theta_u[-1])
+    traj = simulate(params, signal, t_end, t0=s0, x0=x_start, rate=sample_rate, **options)
+    if traj.t.size != n - i0:  # output_times gives exactly this grid; guard the invariant
+        raise RuntimeError(f"{traj.t.size} simulated samples for {n - i0} sample times")
+
+    theta_u = np.concatenate([np.zeros(i0), traj.theta_u + theta_offset])
+    theta_l = np.concatenate([np.full(i0, x_init[0]), traj.theta_l + theta_offset])
+    omega_u = np.concatenate([np.full(i0, x_init[1]), traj.omega_u])
+    omega_l = np.concatenate([np.full(i0, x_init[2]), traj.omega_l])
+
+    if q is not None:
+        theta_u = np.floor(theta_u / q) * q
+        theta_l = np.floor(theta_l / q) * q
+    rng = np.random.default_rng(seed)
+    if noise_std > 0:
+        theta_u = theta_u + rng.normal(0.0, noise_std, n)
+        theta_l = theta_l + rng.normal(0.0, noise_std, n)
+    speeds: dict[str, Any] = {}
+    if with_velocities:
+        if speed_noise_std > 0:
+            omega_u = omega_u + rng.normal(0.0, speed_noise_std, n)
+            omega_l = omega_l + rng.normal(0.0, speed_noise_std, n)
+        speeds = {"omega_u": omega_u, "omega_l": omega_l}
+
+    truth = {
+        "params": _params_dict(params),
+        "excitation": excitation_info,
+        "x0": x_init.tolist(),
+        "duration": duration,
+        "sample_rate": sample_rate,
+        "counts_per_rev": counts_per_rev,
+        "quantum": q,
+        "noise_std": noise_std,
+        "speed_noise_std": speed_noise_std,
+        "delay": delay,
+        "seed": seed,
+        "simulation": {"method": traj.method, "rtol": rtol, "atol": atol,
+                       "events": len(traj.events), **traj.counters},
+    }
+    return Recording(t=t, u=signal.value(t), theta_u=theta_u, theta_l=theta_l,
+                     source="synthetic", metadata={"synthetic": True, "truth": truth},
+                     **speeds)
+
+
+def _params_dict(params: Parameters) -> dict[str, Any]:
+    try:
+        return params.to_dict()
+    except Exception:  # a custom friction law may not serialise; keep the Table 1 numbers
+        from ..params import TABLE_FIELDS
+
+        return {name: getattr(params, name) for name in TABLE_FIELDS}
+
+
+def _nonnegative(name: str, value: Any) -> float:
+    if isinstance(value, bool):
+        raise InputError(f"{name} = {value!r} must be a number")
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r} must be a number") from None
+    if not (math.isfinite(out) and out >= 0):
+        raise InputError(f"{name} = {value!r} must be finite and >= 0")
+    return out
