@@ -135,13 +135,7 @@ def correct(problem: ZeroProblem, y_pred: NDArray[np.float64], anchor: NDArray[n
         norm = problem.residual_norm(y, ev.residual)
         arc = float(np.dot(w2 * direction, y - anchor)) - ds
         history.append(norm)
-        on_arc = abs(arc) < 1e-9 * max(1.0, abs(ds))
-        if norm < options.tol and on_arc:
-            return y, ev, iteration
-        # the residual of a flow with finite smoothness (a tabulated law is C1) stops falling
-        # at the integration noise: accept a stagnated iterate close to the tolerance
-        if (on_arc and len(history) >= 3 and norm < 100 * options.tol
-                and norm > 0.5 * history[-2] and history[-2] < 100 * options.tol):
+        if norm < options.tol and abs(arc) < 1e-9 * max(1.0, abs(ds)):
             return y, ev, iteration
         if iteration == options.max_newton or not np.isfinite(norm):
             break
