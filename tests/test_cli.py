@@ -139,3 +139,25 @@ def test_sweep_map_cli(tmp_path):
 def test_sweep_bad_input(argv, match, capsys):
     assert main(argv) == 2
     assert match in capsys.readouterr().err
+
+
+def test_study_json(tmp_path, capsys):
+    import json
+
+    js, plot = tmp_path / "s.json", tmp_path / "s.png"
+    assert main(["study", "viscous", "--json", str(js), "--plot", str(plot), "--quiet"]) == 0
+    data = json.loads(js.read_text())
+    assert len(data["members"]) >= 3
+    member = data["members"][0]
+    assert {"name", "static", "minimum_omega", "minimum_torque", "max_negative_slope",
+            "low_velocity_slope", "viscous_slope", "special_points"} <= set(member)
+    assert {"kind", "u", "omega_l"} <= set(member["special_points"][0])
+    assert plot.stat().st_size > 10_000
+
+
+def test_study_unknown_name_exit_2(capsys):
+    try:
+        code = main(["study", "sideways"])
+    except SystemExit as exc:
+        code = exc.code
+    assert code == 2 and "invalid choice" in capsys.readouterr().err

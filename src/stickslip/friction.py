@@ -579,7 +579,7 @@ def python_branch_torque(kind: int, coef: NDArray[np.float64], v: float, side: i
         return PYTHON_LAWS[int(coef[0])].branch(float(v), int(side))
     from ._compiled.friction import branch_torque
 
-    return branch_torque(kind, coef, v, side)  # type: ignore[no-any-return]
+    return branch_torque(kind, coef, v, side)
 
 
 def python_static_limits(kind: int, coef: NDArray[np.float64]) -> tuple[float, float]:
@@ -588,7 +588,7 @@ def python_static_limits(kind: int, coef: NDArray[np.float64]) -> tuple[float, f
         return PYTHON_LAWS[int(coef[0])].static_limits()
     from ._compiled.friction import static_limits
 
-    return static_limits(kind, coef)  # type: ignore[no-any-return]
+    return static_limits(kind, coef)
 
 
 _LAWS: dict[str, type[FrictionLaw]] = {

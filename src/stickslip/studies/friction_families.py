@@ -74,8 +74,9 @@ def _negative_damping(base: StribeckFriction, factor: float) -> ExtendedStribeck
     w_min = characteristics(base).minimum_omega
     drop = factor * (base.T_s - base.T_c)
     if not 0 < drop <= base.T_s:
+        largest = base.T_s / (base.T_s - base.T_c)
         raise InputError(f"a drop factor of {factor:g} gives a Coulomb level outside "
-                         f"[0, T_s]; choose a factor in (0, {base.T_s / (base.T_s - base.T_c):.3g}]")
+                         f"[0, T_s]; choose a factor in (0, {largest:.3g}]")
 
     def slope_at_min(omega_s: float) -> float:
         r = w_min / omega_s
