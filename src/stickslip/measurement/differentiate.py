@@ -310,12 +310,13 @@ def _check_signal(t: ArrayLike, theta: ArrayLike
     for name, arr in (("t", t_arr), ("theta", th)):
         bad = np.flatnonzero(~np.isfinite(arr))
         if bad.size:
-            raise InputError(f"{name}[{bad[0]}] = {arr[bad[0]]!r} is not finite")
+            k = int(bad[0])
+            raise InputError(f"{name}[{k}] = {float(arr[k])!r} is not finite")
     back = np.flatnonzero(np.diff(t_arr) <= 0)
     if back.size:
         k = int(back[0]) + 1
-        raise InputError(f"t must increase strictly; t[{k}] = {t_arr[k]!r} s follows "
-                         f"t[{k - 1}] = {t_arr[k - 1]!r} s")
+        raise InputError(f"t must increase strictly; t[{k}] = {float(t_arr[k])!r} s follows "
+                         f"t[{k - 1}] = {float(t_arr[k - 1])!r} s")
     return t_arr, th
 
 

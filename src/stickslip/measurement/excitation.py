@@ -213,7 +213,8 @@ class Multisine:
     phases : {"random", "schroeder"}
         ``"random"``: the best of ``n_trials`` uniform random phase sets (lowest crest
         factor); ``"schroeder"``: Schroeder's phases phi_j = -2 pi sum_{l<j} (j - l) p_l with
-        p_l the power fractions (deterministic, low crest factor for flat spectra).
+        p_l the power fractions (deterministic; designed for harmonic frequency grids, low
+        crest factor for flat spectra).
     n_trials : int
         Random phase sets tried.
     seed : int or None

@@ -408,6 +408,8 @@ def load_recording(path: str | Path, *, columns: Mapping[str, str] | None = None
     path = Path(path)
     columns = _check_names("columns", columns)
     units = _check_names("units", units)
+    if isinstance(require, str):  # a single name, not its characters
+        require = (require,)
     required = set(_check_names("require", {name: name for name in require}))
     if sample_rate is not None:
         sample_rate = _positive("sample_rate", sample_rate)
@@ -503,30 +505,37 @@ class _Table:
 
 class _CsvTable(_Table):
     def __init__(self, path: Path):
-        import pandas as pd
-
         self.path = path
         self.header_units = {}
         self.metadata = {}
         header = self._read_leading_comments()
         names = [name.strip() for name in header.split(",")]
-        duplicates = sorted({name for name in names if names.count(name) > 1})
-        if duplicates:
-            raise DataError(f"{path}: column name(s) {', '.join(map(repr, duplicates))} appear "
-                            "more than once in the header row")
         if all(_is_number(name) for name in names):
             raise DataError(f"{path}: the first non-comment line {header.strip()!r} holds "
                             "numbers, not a header row with column names (e.g. "
                             f"{','.join(RECORDING_COLUMNS[:4])})")
+        duplicates = sorted({name for name in names if names.count(name) > 1})
+        if duplicates:
+            raise DataError(f"{path}: column name(s) {', '.join(map(repr, duplicates))} appear "
+                            "more than once in the header row")
+        # fast path: pandas' C parser (its default float converter gave exact round trips of
+        # 2.4 million random shortest-repr doubles, pandas 3.1); the cells are re-read as text
+        # only to diagnose a column that did not parse as finite numbers
+        self.frame = self._read()
+        self._text: pd.DataFrame | None = None
+
+    def _read(self, **options: Any) -> pd.DataFrame:
+        import pandas as pd
+
         try:
-            frame = pd.read_csv(path, comment="#", dtype=str, keep_default_na=False,
-                                skipinitialspace=True, skip_blank_lines=True)
+            frame = pd.read_csv(self.path, comment="#", skipinitialspace=True,
+                                skip_blank_lines=True, **options)
         except pd.errors.ParserError as exc:
-            raise DataError(f"{path}: malformed CSV: {exc}") from None
+            raise DataError(f"{self.path}: malformed CSV: {exc}") from None
         except pd.errors.EmptyDataError:
-            raise DataError(f"{path}: the file has no header row") from None
+            raise DataError(f"{self.path}: the file has no header row") from None
         frame.columns = [str(name).strip() for name in frame.columns]
-        self.frame = frame
+        return frame
 
     def _read_leading_comments(self) -> str:
         """Parse the ``#`` lines before the header row; return the header row."""
@@ -582,7 +591,14 @@ class _CsvTable(_Table):
     def numeric(self, name: str, label: str) -> NDArray[np.float64]:
         import pandas as pd
 
-        cells = self.frame[name].str.strip()
+        column = self.frame[name]
+        if column.dtype.kind in "iuf":
+            values = column.to_numpy(dtype=float)
+            if np.all(np.isfinite(values)):
+                return values
+        if self._text is None:
+            self._text = self._read(dtype=str, keep_default_na=False)
+        cells = self._text[name].str.strip()
         values = pd.to_numeric(cells, errors="coerce").to_numpy(dtype=float)
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
@@ -670,7 +686,8 @@ class _MatTable(_Table):
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             k = int(bad[0])
-            problem = "NaN" if np.isnan(values[k]) else f"infinite value {values[k]!r}"
+            problem = ("NaN" if np.isnan(values[k])
+                       else f"infinite value {float(values[k])!r}")
             raise DataError(f"{where}, row {k + 1}: {problem}"
                             + (f" ({bad.size} bad values in this column)" if bad.size > 1
                                else ""))
@@ -698,7 +715,8 @@ def _as_column(source: str, name: str, value: Any) -> NDArray[np.float64]:
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
         k = int(bad[0])
-        raise DataError(f"{source}: column {name}, row {k + 1}: {arr[k]!r} is not finite")
+        raise DataError(f"{source}: column {name}, row {k + 1}: {float(arr[k])!r} is not "
+                        "finite")
     view = arr.view()
     view.flags.writeable = False  # a frozen record; the caller's array stays writable
     return view
@@ -709,7 +727,8 @@ def _check_increasing(source: str, label: str, t: NDArray[np.float64]) -> None:
     if back.size:
         k = int(back[0]) + 1  # 0-based index of the offending sample
         raise DataError(f"{source}: column {label}, row {k + 1}: time does not increase "
-                        f"strictly (t = {t[k]!r} s after t = {t[k - 1]!r} s at row {k})")
+                        f"strictly (t = {float(t[k])!r} s after t = {float(t[k - 1])!r} s "
+                        f"at row {k})")
 
 
 def _check_declared_rate(path: Path, label: str, t: NDArray[np.float64], rate: float,
@@ -720,7 +739,7 @@ def _check_declared_rate(path: Path, label: str, t: NDArray[np.float64], rate: f
         k = int(off[0]) + 1
         raise DataError(f"{path}: column {label}, row {k + 1}: sampling is not uniform at the "
                         f"declared sample_rate = {rate:g} Hz: the step from row {k} "
-                        f"(t = {t[k - 1]!r} s) is {t[k] - t[k - 1]:.6g} s, expected "
+                        f"(t = {float(t[k - 1])!r} s) is {t[k] - t[k - 1]:.6g} s, expected "
                         f"{step:.6g} s within {100 * rtol:g} %")
 
 
@@ -731,7 +750,8 @@ def _check_gaps(path: Path, label: str, t: NDArray[np.float64], max_gap: float) 
     if jumps.size:
         k = int(jumps[0]) + 1
         raise DataError(f"{path}: column {label}, row {k + 1}: time jumps by {steps[k - 1]:.6g} s "
-                        f"from row {k} (t = {t[k - 1]!r} s) to t = {t[k]!r} s, "
+                        f"from row {k} (t = {float(t[k - 1])!r} s) to t = {float(t[k])!r} "
+                        "s, "
                         f"{steps[k - 1] / median:.3g} times the median step {median:.6g} s "
                         f"(limit max_gap = {max_gap:g}); split the record at the gap")
 

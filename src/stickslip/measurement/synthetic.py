@@ -34,7 +34,7 @@ from ..params import Parameters
 from .excitation import Excitation
 from .recording import Recording
 
-#: the largest simulated duration [s] accepted (guards against a duration in ms by mistake)
+#: most samples of one recording (guards against a duration given in ms by mistake)
 MAX_SAMPLES = 50_000_000
 
 
