@@ -18,14 +18,15 @@ fraction), computed from samples instead of from an exact trajectory. The steps,
    which is why the stick threshold has a relative floor (step 4).
 3. **Outliers** (two-sided Hampel filter, :func:`hampel`): a sample is an outlier when it
    lies on the same side of, and more than ``outlier_sigmas`` scaled MADs (1.4826 MAD, the
-   standard deviation for Gaussian data; floored at ``sigma``) away from, both the median
-   of the ``h`` samples before it and that of the ``h`` samples after it. Neighbours of an
-   outlier that deviate by more than half that are added (the flanks of a spike several
-   samples wide). The MAD is also floored at ``outlier_rel`` (0.2 %) of the signal's 1..99
-   percentile range, so that quiet stretches do not turn tiny real wiggles into outliers. Outliers are replaced by linear interpolation between the surrounding
-   good samples and reported (count, indices, times, values). The test is scale-free for
-   features wider than the window (smooth extrema, corners, cusps and peaks about h wide
-   stay below 3.5 MADs, against the default 5; see :func:`hampel`).
+   standard deviation for Gaussian data) away from, both the median of the ``h`` samples
+   before it and that of the ``h`` samples after it. The MAD is floored at ``sigma`` and at
+   ``outlier_rel`` (0.2 %) of the signal's 1..99 percentile range, so that quiet stretches
+   do not turn tiny real wiggles into outliers. Neighbours of an outlier that deviate by
+   more than half the threshold are added (the flanks of a spike several samples wide).
+   Outliers are replaced by linear interpolation between the surrounding good samples and
+   reported (count, indices, times, values). The test is scale-free for features wider than
+   the window (smooth extrema, corners, cusps and peaks about h wide stay below 3.5 MADs,
+   against the default 5; see :func:`hampel`).
 4. **Stick phases.** The disc sticks while ``|omega| <= threshold``; a stick phase ends only
    when ``|omega|`` exceeds ``release_factor * threshold`` (hysteresis, so noise at the edge
    of the band does not split a phase), and its end time is the last crossing of the
@@ -49,14 +50,17 @@ fraction), computed from samples instead of from an exact trajectory. The steps,
    phase is 0 by convention.
 6. **Transient** (``"auto"``): reference values of the cycle statistics (period, local
    maximum, local minimum) are the medians over the last half of the cycles, with tolerances
-   ``max(transient_sigmas * 1.4826 MAD, transient_tol * scale)`` (scale: the period, or the
-   amplitude for the extremes). The transient ends at the first cycle from which
-   ``n_steady`` consecutive cycles all agree with the reference: the statistics of successive
-   cycles have become stationary. Cycles after that which disagree are kept (they are the
+   ``max(transient_sigmas * IQR / 1.349, transient_tol * scale)`` (IQR over the last half,
+   not the MAD, which collapses when cycles alternate between two shapes; scale: the
+   period, or the amplitude for the extremes). The transient ends at the first cycle from
+   which ``n_steady`` consecutive cycles all agree with the reference: the statistics of
+   successive cycles have become stationary. Cycles after that which disagree are kept (they are the
    rig's scatter) and counted in ``irregular_cycles``. Without vibration the transient ends
    when the speed enters, for good, a band of ``max(threshold, 1.5 x the 1..99 percentile
    range)`` around the median of the reference part. No such run, too few cycles (fewer than
-   ``min_cycles``) or less than a quarter of the window left: ``"unsettled"``.
+   ``min_cycles``) or less than a quarter of the window left: ``"unsettled"``; so is a
+   vibration whose analysed cycles drift (the medians of their first and second halves
+   differ by more than four standard errors and ``transient_tol``).
 7. **Classes**: without vibration ``"sticking"`` when the median speed is within the stick
    band or within the residual fluctuation of zero, else ``"equilibrium"``; with vibration
    ``"stick_slip"`` when at least ``stick_cycle_fraction`` (half) of the complete cycles
@@ -95,8 +99,8 @@ VIBRATING = ("stick_slip", "cycle")
 _MAD_TO_SIGMA = 1.4826  # 1 / Phi^-1(3/4): scaled MAD = standard deviation for Gaussian data
 _IQR_TO_SIGMA = 1.349  # interquartile range of a standard Gaussian
 _MIN_SAMPLES = 20
-_CYCLE_COLUMNS = ("t_start", "period", "local_max", "local_min", "stick_duration",
-                  "stick_fraction", "omega_mean", "steady")
+_CYCLE_COLUMNS = ("t_start", "period", "local_max", "t_max", "local_min", "t_min",
+                  "stick_duration", "stick_fraction", "omega_mean", "steady")
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -176,8 +180,9 @@ class RecordOptions:
         for name, value in positive.items():
             if not (math.isfinite(value) and value > 0):
                 raise InputError(f"RecordOptions.{name} = {value!r} must be finite and > 0")
-        fractions = {"outlier_rel": self.outlier_rel, "stick_rel": self.stick_rel, "crossing_band": self.crossing_band,
-                     "extremum_fit": self.extremum_fit, "transient_tol": self.transient_tol}
+        fractions = {"outlier_rel": self.outlier_rel, "stick_rel": self.stick_rel,
+                     "crossing_band": self.crossing_band, "extremum_fit": self.extremum_fit,
+                     "transient_tol": self.transient_tol}
         for name, value in fractions.items():
             if not 0 <= value < 0.5:
                 raise InputError(f"RecordOptions.{name} = {value!r} must be in [0, 0.5)")
@@ -329,7 +334,7 @@ class RecordAnalysis:
     message : str
         How the verdict was reached (or why none was).
     window : (float, float)
-        Time span examined [s].
+        Time span examined: first and last sample of the window [s].
     transient_cut : float
         Time [s] at which the analysed part starts (end of the discarded transient).
     t_end : float
@@ -358,8 +363,10 @@ class RecordAnalysis:
     torque_outliers : OutlierReport or None
     friction : FrictionCurve or None
     cycles : dict of arrays
-        Per-cycle table (:data:`_CYCLE_COLUMNS`), all cycles of the window including the
-        transient (``steady`` marks those analysed).
+        Per complete cycle of the window, the transient included: ``t_start`` (upward
+        mid-level crossing) [s], ``period`` [s], ``local_max``, ``local_min`` [rad/s] and
+        their times ``t_max``, ``t_min`` [s], ``stick_duration`` [s], ``stick_fraction``,
+        ``omega_mean`` [rad/s], ``steady`` (analysed).
     stick_phases : array (n, 2)
         Start and end times [s] of the stick phases in the window.
     t, omega, omega_raw, torque : arrays
@@ -406,19 +413,13 @@ class RecordAnalysis:
         """``(omega [rad/s], torque [N m])`` points (empty without a torque signal)."""
         return self.friction.points if self.friction is not None else []
 
-    @property
-    def cycle_rate(self) -> float:
-        """Complete cycles per second of analysed time [1/s]."""
-        span = self.t_end - self.transient_cut
-        return self.n_cycles / span if span > 0 else math.nan
-
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (NaN as None, arrays as lists)."""
         data: dict[str, Any] = {
             "class": self.klass, "message": self.message, "window": list(self.window),
             "transient_cut": self.transient_cut, "t_end": self.t_end,
             "n_cycles": self.n_cycles, "cycles_with_stick": self.cycles_with_stick,
-            "irregular_cycles": self.irregular_cycles, "cycle_rate": self.cycle_rate,
+            "irregular_cycles": self.irregular_cycles,
             "period": self.period, "period_std": self.period_std,
             "stick_fraction": self.stick_fraction, "stick_fraction_std": self.stick_fraction_std,
             "stick_durations": self.stick_durations, "omega_mean": self.omega_mean,
@@ -434,7 +435,7 @@ class RecordAnalysis:
             data["friction_curve"] = self.friction.to_list()
             data["breakaway_torque"] = self.friction.breakaway
             data["friction_inertia_corrected"] = self.friction.inertia_corrected
-        return to_jsonable(data)  # type: ignore[no-any-return]
+        return dict(to_jsonable(data))
 
     def to_dataframe(self) -> pd.DataFrame:
         """One row per complete cycle of the window (``steady`` marks the analysed ones)."""
@@ -478,9 +479,11 @@ class RecordAnalysis:
         ax.plot(self.t, self.omega, color="tab:blue", lw=0.7, label=r"$\omega$ (cleaned)")
         for i, (a, b) in enumerate(self.stick_phases):
             ax.axvspan(a, b, color="0.8", lw=0, label="stick" if i == 0 else None)
-        if self.transient_cut > self.window[0]:
-            ax.axvspan(self.window[0], self.transient_cut, color="tab:orange", alpha=0.12,
-                       lw=0, label="transient (discarded)")
+        label: str | None = "not analysed (transient, partial cycle)"
+        for a, b in ((self.window[0], self.transient_cut), (self.t_end, self.window[1])):
+            if b > a:
+                ax.axvspan(a, b, color="tab:orange", alpha=0.12, lw=0, label=label)
+                label = None
         cyc = self.cycles
         if cyc["t_start"].size:
             steady = cyc["steady"].astype(bool)
@@ -499,7 +502,8 @@ class RecordAnalysis:
         if with_friction and self.friction is not None and self.torque is not None:
             axf = axes[0, 1]
             fc = self.friction
-            axf.plot(self.omega, self.torque, ",", color="0.7", label="samples")
+            axf.plot(self.omega, self.torque, ",", color="0.7",
+                     label=r"all samples (stick: $\omega \approx 0$)")
             axf.errorbar(fc.omega, fc.torque, yerr=fc.spread, fmt="o-", ms=3, color="k",
                          lw=1, label="slip median $\\pm$ MAD")
             axf.plot(fc.omega, fc.torque_accelerating, "--", color="tab:red", lw=0.8,
@@ -524,9 +528,13 @@ class WindowStability:
         The windows [s].
     analyses : tuple of RecordAnalysis
     classes : tuple of str
-    cycle_rate, period, stick_fraction, peak_speed, mean_local_max : array
-        Per window: complete cycles per analysed second [1/s], period [s], stick fraction,
-        peak speed and mean local maximum [rad/s].
+    cycle_rate : array
+        Per window: complete cycles per second of the window after its transient cut,
+        ``n_cycles / (t1 - transient_cut)`` [1/s]. It differs from 1 / period by the partial
+        cycle at the end of the window, so its scatter shows whether the count, not only
+        the period, is stable.
+    period, stick_fraction, peak_speed, mean_local_max : array
+        Per window: period [s], stick fraction, peak speed and mean local maximum [rad/s].
     """
 
     windows: tuple[tuple[float, float], ...]
@@ -563,7 +571,7 @@ class WindowStability:
         for name in self.QUANTITIES:
             data[name] = {"values": getattr(self, name), "mean": self.mean(name),
                           "std": self.std(name), "relative_scatter": self.relative_scatter(name)}
-        return to_jsonable(data)  # type: ignore[no-any-return]
+        return dict(to_jsonable(data))
 
     def to_dataframe(self) -> pd.DataFrame:
         import pandas as pd
@@ -592,7 +600,8 @@ def analyze_record(t: ArrayLike, omega: ArrayLike, *, torque: ArrayLike | None =
     t : array (n,)
         Sample times [s], strictly increasing, without gaps of more than 10 sample intervals.
     omega : array (n,)
-        Lower-end (bit) angular speed [rad/s] (convert rpm with ``2 pi / 60``).
+        Lower-end (bit) angular speed [rad/s] (convert rpm with ``2 pi / 60``), positive in
+        the driven direction (negate it otherwise: a stick phase is taken as a minimum).
     torque : array (n,), optional
         Torque on bit [N m]; gives the friction curve.
     window : (t0, t1), optional
@@ -686,14 +695,13 @@ def analyze_record(t: ArrayLike, omega: ArrayLike, *, torque: ArrayLike | None =
     min_amp = (options.min_amplitude if options.min_amplitude is not None
                else max(10 * sigma, 0.05 * abs(median_ref)))
     vibrating = hi - lo > min_amp
-    common = dict(t=tw, w=w, w_raw=w_raw, phases=phases, thr=thr, sigma=sigma,
-                  outliers=outliers, options=options)
+    ctx = _Context(t=tw, w=w, w_raw=w_raw, phases=phases, thr=thr, sigma=sigma,
+                   outliers=outliers, options=options, i_ref=i_ref, auto=cut_request is None)
     if vibrating:
-        result = _analyse_vibration(level=0.5 * (lo + hi), band=options.crossing_band * (hi - lo),
-                                    i_ref=i_ref, auto=cut_request is None, **common)
+        result = _analyse_vibration(ctx, level=0.5 * (lo + hi),
+                                    band=options.crossing_band * (hi - lo))
     else:
-        result = _analyse_rest(i_ref=i_ref, auto=cut_request is None, median_ref=median_ref,
-                               **common)
+        result = _analyse_rest(ctx, median_ref=median_ref)
     if q_all is not None:
         result = _with_friction(result, q_all[start:stop], start, h, bit_inertia, options)
     return result
@@ -739,9 +747,11 @@ def stability_over_windows(t: ArrayLike, omega: ArrayLike,
     def column(name: str) -> FloatArray:
         return np.array([getattr(a, name) for a in analyses], dtype=float)
 
+    rate = np.array([a.n_cycles / (a.window[1] - a.transient_cut)
+                     if a.window[1] > a.transient_cut else math.nan for a in analyses])
     return WindowStability(windows=spans, analyses=analyses,
                            classes=tuple(a.klass for a in analyses),
-                           cycle_rate=column("cycle_rate"), period=column("period"),
+                           cycle_rate=rate, period=column("period"),
                            stick_fraction=column("stick_fraction"),
                            peak_speed=column("peak_speed"),
                            mean_local_max=column("mean_local_max"))
@@ -816,7 +826,8 @@ def hampel(x: ArrayLike, half_width: int, n_sigmas: float = 5.0, *,
         m_all[a:b] = m
         s_all[a:b] = _MAD_TO_SIGMA * np.median(np.abs(view - m[:, None]), axis=1)
     # a relative epsilon keeps exactly constant data (scale 0) from flagging rounding errors
-    s_all = np.maximum(s_all, max(floor, 1e-12 * float(np.max(np.abs(arr)))))
+    s_all = np.maximum(s_all, max(floor, 1e-12 * float(np.max(np.abs(arr))),
+                                  np.finfo(float).tiny))
     # sample i sits at padded[i + pad]; its sides, samples i-skip-h .. i-skip-1 and
     # i+skip+1 .. i+skip+h, are the runs starting at padded index i and i + 2 skip + h + 1
     left = slice(0, n)
@@ -873,8 +884,8 @@ def stick_phases(t: ArrayLike, omega: ArrayLike, threshold: float, *,
     out = []
     for i0, i1 in zip(starts, ends, strict=True):
         i1 = i0 + int(np.flatnonzero(inside[i0:i1 + 1])[-1])  # back to the last in-band sample
-        t0 = tt[i0] if i0 == 0 else _cross(tt, a, i0 - 1, threshold)
-        t1 = tt[i1] if i1 == a.size - 1 else _cross(tt, a, i1, threshold)
+        t0 = tt[i0] if i0 == 0 else _cross(tt, a, int(i0) - 1, threshold)
+        t1 = tt[i1] if i1 == a.size - 1 else _cross(tt, a, int(i1), threshold)
         if t1 - t0 >= min_duration and t1 > t0:
             out.append((t0, t1))
     return np.array(out, dtype=float).reshape(-1, 2)
@@ -884,10 +895,26 @@ def stick_phases(t: ArrayLike, omega: ArrayLike, threshold: float, *,
 # the steps
 
 
-def _analyse_vibration(*, t: FloatArray, w: FloatArray, w_raw: FloatArray, phases: FloatArray,
-                       thr: float, sigma: float, outliers: OutlierReport,
-                       options: RecordOptions, level: float, band: float, i_ref: int,
-                       auto: bool) -> RecordAnalysis:
+@dataclass(frozen=True, eq=False)
+class _Context:
+    """What the class-specific steps share: the window's samples and the detections."""
+
+    t: FloatArray
+    w: FloatArray
+    w_raw: FloatArray
+    phases: FloatArray
+    thr: float
+    sigma: float
+    outliers: OutlierReport
+    options: RecordOptions
+    i_ref: int
+    auto: bool
+
+
+def _analyse_vibration(ctx: _Context, *, level: float, band: float) -> RecordAnalysis:
+    t, w, w_raw, phases = ctx.t, ctx.w, ctx.w_raw, ctx.phases
+    thr, sigma, outliers, options = ctx.thr, ctx.sigma, ctx.outliers, ctx.options
+    i_ref, auto = ctx.i_ref, ctx.auto
     cross_t, cross_i = _upward_crossings(t, w, level, band)
     cyc = _cycle_table(t, w, cross_t, cross_i, phases, options)
     n_all = cyc["t_start"].size
@@ -909,15 +936,26 @@ def _analyse_vibration(*, t: FloatArray, w: FloatArray, w_raw: FloatArray, phase
             first = int(after[0])
     if first is not None:
         steady[first:] = True
-    cyc["steady"] = steady
     n = int(steady.sum())
-    if first is None or n < options.min_cycles:
-        why = ("no run of %d consecutive cycles with stationary statistics" % options.n_steady
-               if auto and first is None else
-               f"only {n} complete cycles after the transient (need {options.min_cycles})")
-        cut = float(cyc["t_start"][first]) if first is not None else float(t[i_ref])
-        return _unsettled(t, w, w_raw, phases, thr, sigma, outliers, cyc, window, cut,
-                          f"vibration, but {why}")
+    drift = _drift(cyc, steady, options) if first is not None else None
+    problem = None
+    if drift is not None:
+        problem = drift
+    elif first is None and auto:
+        problem = f"no run of {options.n_steady} consecutive cycles with stationary statistics"
+    elif n < options.min_cycles:
+        problem = f"only {n} complete cycles after the transient (need {options.min_cycles})"
+    if first is None:
+        # no stationary part: the statistics of every complete cycle, for what they are worth
+        # (as the simulator reports maxima and minima of an unsettled run)
+        steady[:] = True
+        first = 0
+        n = n_all
+        irregular = 0
+    cyc["steady"] = steady
+    if n == 0:
+        return _unsettled(t, w, w_raw, phases, thr, sigma, outliers, cyc, window,
+                          float(t[i_ref]), f"vibration, but {problem or 'no complete cycle'}")
     sel = steady
     period = cyc["period"][sel]
     stick = cyc["stick_duration"][sel]
@@ -927,10 +965,15 @@ def _analyse_vibration(*, t: FloatArray, w: FloatArray, w_raw: FloatArray, phase
     t0 = float(cyc["t_start"][first])
     t1 = float(cyc["t_start"][-1] + cyc["period"][-1])
     with_stick = int(np.sum(stick > 0))
-    klass = "stick_slip" if with_stick >= options.stick_cycle_fraction * n else "cycle"
     how = "auto-detected end of transient" if auto else "fixed transient cut"
-    message = (f"{n} complete cycles, {with_stick} with a stick phase ({how} at {t0:.4g} s"
+    summary = (f"{n} complete cycles, {with_stick} with a stick phase ({how} at {t0:.4g} s"
                + (f"; {irregular} irregular cycles kept" if irregular else "") + ")")
+    if problem is None:
+        klass = "stick_slip" if with_stick >= options.stick_cycle_fraction * n else "cycle"
+        message = summary
+    else:
+        klass = "unsettled"
+        message = f"vibration, but {problem}; {summary}"
     return RecordAnalysis(
         klass=klass, message=message, window=window, transient_cut=t0, t_end=t1, n_cycles=n,
         cycles_with_stick=with_stick, irregular_cycles=irregular,
@@ -945,9 +988,10 @@ def _analyse_vibration(*, t: FloatArray, w: FloatArray, w_raw: FloatArray, phase
         omega_raw=w_raw)
 
 
-def _analyse_rest(*, t: FloatArray, w: FloatArray, w_raw: FloatArray, phases: FloatArray,
-                  thr: float, sigma: float, outliers: OutlierReport, options: RecordOptions,
-                  i_ref: int, auto: bool, median_ref: float) -> RecordAnalysis:
+def _analyse_rest(ctx: _Context, *, median_ref: float) -> RecordAnalysis:
+    t, w, w_raw, phases = ctx.t, ctx.w, ctx.w_raw, ctx.phases
+    thr, sigma, outliers, options = ctx.thr, ctx.sigma, ctx.outliers, ctx.options
+    i_ref, auto = ctx.i_ref, ctx.auto
     window = (float(t[0]), float(t[-1]))
     cyc = _cycle_table(t, w, np.zeros(0), np.zeros(0, dtype=np.intp), phases, options)
     cyc["steady"] = np.zeros(0, dtype=bool)
@@ -1014,8 +1058,6 @@ def _cycle_table(t: FloatArray, w: FloatArray, cross_t: FloatArray, cross_i: Int
     stick time, mean speed."""
     n = max(cross_t.size - 1, 0)
     table: dict[str, NDArray[Any]] = {name: np.full(n, math.nan) for name in _CYCLE_COLUMNS}
-    table["t_max"] = np.full(n, math.nan)
-    table["t_min"] = np.full(n, math.nan)
     if n == 0:
         return table
     integral = _cumulative_trapezoid(w, t)
@@ -1070,6 +1112,40 @@ def _stationary_cycles(cyc: dict[str, NDArray[Any]], options: RecordOptions
     return ok
 
 
+def _drift(cyc: dict[str, NDArray[Any]], steady: NDArray[np.bool_],
+           options: RecordOptions) -> str | None:
+    """Why the analysed cycles drift (their first and second halves disagree), or None.
+
+    The medians of the halves must agree within ``max(4 SE, transient_tol * scale)``, SE
+    being the standard error of the difference of two medians (1.2533 sigma sqrt(1/n1 +
+    1/n2) for Gaussian scatter sigma, estimated from the scaled MAD of successive
+    differences over sqrt 2, which a trend does not inflate). A slow sweep of the period
+    passes the stationarity test of the transient (its scatter sets its own tolerance) but
+    not this one. Fewer than 8 cycles: not tested.
+    """
+    idx = np.flatnonzero(steady)
+    n = idx.size
+    if n < 8:
+        return None
+    first, second = idx[: n // 2], idx[n - n // 2:]
+    amplitude = abs(float(np.median(cyc["local_max"][idx]) - np.median(cyc["local_min"][idx])))
+    scales = {"period": float(np.median(cyc["period"][idx])), "local_max": amplitude,
+              "local_min": amplitude}
+    for name, scale in scales.items():
+        x = cyc[name]
+        # cycle-to-cycle scatter from successive differences: a trend does not inflate it
+        sigma = _MAD_TO_SIGMA * float(np.median(np.abs(np.diff(x[idx])))) / math.sqrt(2.0)
+        se = 1.2533 * sigma * math.sqrt(1.0 / first.size + 1.0 / second.size)
+        tol = max(4.0 * se, options.transient_tol * scale)
+        diff = float(np.median(x[second]) - np.median(x[first]))
+        if abs(diff) > tol:
+            label = name.replace("_", " ")
+            return (f"the {label} drifts: median {np.median(x[first]):.4g} over the first "
+                    f"half of the cycles, {np.median(x[second]):.4g} over the second "
+                    f"(tolerance {tol:.3g})")
+    return None
+
+
 def _with_friction(result: RecordAnalysis, q_raw: FloatArray, offset: int, h: int,
                    inertia: float | None, options: RecordOptions) -> RecordAnalysis:
     """Add the torque's outliers and the friction curve from the analysed slip samples."""
@@ -1087,6 +1163,7 @@ def _with_friction(result: RecordAnalysis, q_raw: FloatArray, offset: int, h: in
     dw[h:-h] = (w[2 * h:] - w[:-2 * h]) / (t[2 * h:] - t[:-2 * h])
     dw[:h], dw[-h:] = dw[h], dw[-h - 1]
     corrected = inertia is not None and inertia > 0
+    q_held = q  # during stick omega' = 0: the reading needs no inertia correction there
     if corrected and inertia is not None:
         q = q - inertia * dw
     analysed = (t >= result.transient_cut) & (t <= result.t_end)
@@ -1101,7 +1178,7 @@ def _with_friction(result: RecordAnalysis, q_raw: FloatArray, offset: int, h: in
         if a >= result.transient_cut and b <= result.t_end and b < t[-1]:
             inside = (t >= a) & (t <= b)
             if inside.any():
-                breakaway.append(float(np.max(q[inside])))
+                breakaway.append(float(np.max(q_held[inside])))
     curve = _bin_curve(w[slip], q[slip], dw[slip], options)
     curve = replace(curve, breakaway=np.array(breakaway), inertia_corrected=corrected)
     return replace(result, torque_outliers=report, friction=curve, torque=q)
@@ -1130,7 +1207,8 @@ def _bin_curve(w: FloatArray, q: FloatArray, dw: FloatArray,
                      else math.nan,
                      float(np.median(dec)) if dec.size >= options.friction_min_count
                      else math.nan, edges[k], edges[k + 1]))
-    cols = list(zip(*rows, strict=True)) if rows else [[] for _ in range(8)]
+    cols: list[Sequence[float]] = (list(zip(*rows, strict=True)) if rows
+                                   else [[] for _ in range(8)])
     return FrictionCurve(omega=np.array(cols[0], dtype=float),
                          torque=np.array(cols[1], dtype=float),
                          spread=np.array(cols[2], dtype=float),
