@@ -64,3 +64,17 @@ class IntegrationError(StickslipError, RuntimeError):
 
 class ConvergenceError(StickslipError, RuntimeError):
     """An iterative method (Newton, root finding, continuation) did not converge."""
+
+
+class IdentifiabilityError(InputError):
+    """The data cannot determine some parameter combination (rank-deficient sensitivities).
+
+    Attributes
+    ----------
+    parameters : list of str
+        The parameters involved; fix one of them (or record richer data).
+    """
+
+    def __init__(self, message: str, parameters: list[str]):
+        self.parameters = list(parameters)
+        super().__init__(message)

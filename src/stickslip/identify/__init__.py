@@ -1,0 +1,1 @@
+"""Parameter identification from measurements (least squares on the exact model)."""
