@@ -128,13 +128,20 @@ def test_pulse_train_with_noise_and_spikes_recovers_truth():
     timing = sigma / (5.0 * math.pi / 0.6 * math.cos(math.pi / 6))
     assert abs(r.period - 1.0) < 4 * math.sqrt(2) * timing
     assert r.period_std < 4 * math.sqrt(2) * timing
-    # the stick band |omega| <= threshold also holds the pulse's ends; noise moves the
-    # effective threshold by a few sigma
-    lo = band_fraction_half_sine(r.stick_threshold - 3 * sigma)
-    hi = band_fraction_half_sine(r.stick_threshold + 3 * sigma)
-    assert lo <= r.stick_fraction <= hi
-    assert 0.4 <= r.stick_fraction < 0.42
-    assert np.all((r.stick_durations >= lo - 0.005) & (r.stick_durations <= hi + 0.005))
+    # edges extrapolated to zero speed: the true stick fraction 0.4 (the fit of a straight
+    # line to the concave sine flanks ends each stick a few ms early; where the noise makes
+    # the quadratic model fit better, up to 10 ms)
+    assert abs(r.stick_fraction - 0.4) < 0.01
+    assert np.all(np.abs(r.stick_durations - 0.4) < 0.012)
+    # without the refinement the stick band |omega| <= threshold also holds the pulse's ends;
+    # noise moves the effective threshold by a few sigma
+    band = analyze_record(t, y, options=RecordOptions(edge_fit=0.0))
+    lo = band_fraction_half_sine(band.stick_threshold - 3 * sigma)
+    hi = band_fraction_half_sine(band.stick_threshold + 3 * sigma)
+    assert lo <= band.stick_fraction <= hi
+    assert 0.4 <= band.stick_fraction < 0.42
+    assert np.all((band.stick_durations >= lo - 0.005) & (band.stick_durations <= hi + 0.005))
+    assert abs(r.stick_fraction - 0.4) < abs(band.stick_fraction - 0.4)
     # extremes: the parabola fit averages the noise; the largest of 29 maxima lies within 3 sigma
     assert abs(r.peak_speed - 5.0) < 3 * sigma
     assert abs(r.mean_local_max - 5.0) < sigma
@@ -175,15 +182,20 @@ def test_simulated_stick_slip_against_event_times():
     slope = np.abs(np.gradient(traj.omega_l, traj.t))[np.abs(traj.omega_l - level) < 0.05]
     timing = sigma / float(np.median(slope))
     assert abs(r.period - true_period) < 4 * math.sqrt(2) * timing
-    # the stick band holds the true stick plus the slow departure from zero (omega grows
-    # quadratically after breakaway: friction is continuous there), bounded by the clean
-    # signal's time in the band at threshold -+ 3 sigma
-    analysed = (traj.t >= r.transient_cut) & (traj.t < r.t_end)
+    # edges extrapolated to zero speed (omega grows quadratically after breakaway: friction
+    # is continuous there): the exact stick fraction, and every stick within 1 % (the
+    # extrapolation from quadratic growth that slowly steepens ends them ~15 ms late)
+    assert r.stick_fraction == pytest.approx(true_stick / true_period, abs=0.003)
+    assert np.all(np.abs(r.stick_durations - true_stick) < 0.01 * true_stick)
+    # without the refinement the stick band holds the true stick plus the slow departure
+    # from zero, bounded by the clean signal's time in the band at threshold -+ 3 sigma
+    band = analyze_record(traj.t, y, options=RecordOptions(edge_fit=0.0))
+    analysed = (traj.t >= band.transient_cut) & (traj.t < band.t_end)
     clean = np.abs(traj.omega_l[analysed])
-    lo = float(np.mean(clean <= r.stick_threshold - 3 * sigma))
-    hi = float(np.mean(clean <= r.stick_threshold + 3 * sigma))
-    assert lo <= r.stick_fraction <= hi
-    assert r.stick_fraction >= true_stick / true_period
+    lo = float(np.mean(clean <= band.stick_threshold - 3 * sigma))
+    hi = float(np.mean(clean <= band.stick_threshold + 3 * sigma))
+    assert lo <= band.stick_fraction <= hi
+    assert band.stick_fraction >= true_stick / true_period
     peak = float(traj.omega_l.max())
     assert abs(r.peak_speed - peak) < 3 * sigma
     assert abs(r.mean_local_max - peak) < sigma
@@ -251,7 +263,7 @@ def test_sinusoid_without_stick_is_cycle():
 
 def test_growing_oscillation_transient_is_cut():
     """Peaks 5 (1 - 0.6 / 2^k) in cycle k: the reference spread of the last cycles is zero,
-    so the 5 % amplitude floor (0.25 rad/s) decides: cycle 4 (peak 4.81) is the first of a
+    so the 2 % amplitude floor (0.1 rad/s) decides: cycle 5 (peak 4.906) is the first of a
     steady run."""
     peaks = 5.0 * (1.0 - 0.6 * 0.5 ** np.arange(30))
     t, w, _ = pulse_train(peaks=peaks)
@@ -259,9 +271,9 @@ def test_growing_oscillation_transient_is_cut():
     assert r.klass == "stick_slip"
     # its mid-level crossing (mid level from the last half of the record, as the analysis)
     level = 0.5 * (np.percentile(w[w.size // 2:], 2) + np.percentile(w[w.size // 2:], 98))
-    cycle_4 = 4.0 + 0.4 + 0.6 / math.pi * math.asin(level / peaks[4])
-    assert r.transient_cut == pytest.approx(cycle_4, abs=2e-3)
-    assert r.n_cycles == 25
+    cycle_5 = 5.0 + 0.4 + 0.6 / math.pi * math.asin(level / peaks[5])
+    assert r.transient_cut == pytest.approx(cycle_5, abs=2e-3)
+    assert r.n_cycles == 24  # cycles 5 .. 28 (the 30th is cut off by the record's end)
 
 
 def test_fixed_transient_and_window():

@@ -342,11 +342,11 @@ def test_constant_columns_warn(tmp_path):
     with pytest.warns(MeasurementWarning) as record:
         load_recording(path)
     messages = [str(w.message) for w in record]
-    assert any(m.startswith(f"{path}: column u is constant (1 V in all 20 rows): a constant "
-                            "input cannot excite") for m in messages)
+    # a constant voltage is a steady-state experiment, not a problem of the file
+    assert not any("column u" in m for m in messages)
     assert any(m.startswith(f"{path}: column theta_l is constant (0.25 rad in all 20 rows): "
                             "the disc never moves") for m in messages)
-    assert len(messages) == 2
+    assert len(messages) == 1
 
 
 def test_varying_data_loads_without_warnings(tmp_path):

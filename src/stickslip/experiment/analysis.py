@@ -132,6 +132,10 @@ class RecordOptions:
         Relative floor of the default stick threshold (fraction of the robust peak speed).
     release_factor : float
         A stick phase ends when |omega| exceeds ``release_factor`` times the threshold (> 1).
+    edge_fit : float
+        Stick-phase edges are refined by extrapolating the slip-side samples with
+        ``threshold < |omega| <= edge_fit * threshold`` to zero speed (0: edges at the
+        threshold crossings; see :func:`stick_phases`).
     min_stick : float or None
         Shortest stick phase [s]; None means three sample intervals.
     min_amplitude : float or None
@@ -162,6 +166,7 @@ class RecordOptions:
     stick_sigmas: float = 5.0
     stick_rel: float = 0.02
     release_factor: float = 1.5
+    edge_fit: float = 4.0
     min_stick: float | None = None
     min_amplitude: float | None = None
     crossing_band: float = 0.1
@@ -169,7 +174,7 @@ class RecordOptions:
     min_cycles: int = 3
     n_steady: int = 3
     transient_sigmas: float = 4.0
-    transient_tol: float = 0.05
+    transient_tol: float = 0.02
     stick_cycle_fraction: float = 0.5
     friction_bins: int = 20
     friction_min_count: int = 10
@@ -688,7 +693,7 @@ def analyze_record(t: ArrayLike, omega: ArrayLike, *, torque: ArrayLike | None =
         thr = float(stick_threshold)
     min_stick = options.min_stick if options.min_stick is not None else 3 * dt
     phases = stick_phases(tw, w, thr, release_factor=options.release_factor,
-                          min_duration=min_stick)
+                          min_duration=min_stick, edge_fit=options.edge_fit)
 
     lo, hi = (float(v) for v in np.percentile(ref, [2, 98]))
     median_ref = float(np.median(ref))
@@ -851,8 +856,23 @@ def hampel(x: ArrayLike, half_width: int, n_sigmas: float = 5.0, *,
 
 
 def stick_phases(t: ArrayLike, omega: ArrayLike, threshold: float, *,
-                 release_factor: float = 1.5, min_duration: float = 0.0) -> FloatArray:
+                 release_factor: float = 1.5, min_duration: float = 0.0,
+                 edge_fit: float = 0.0) -> FloatArray:
     """Stick phases ``(t_start, t_end)`` [s] of a speed signal (module docstring, step 4).
+
+    Edges at the threshold crossings overestimate each phase by the time the speed takes to
+    cross the band, which is long where it leaves zero slowly: after break-away the string
+    torque only just exceeds the static friction and the speed grows like (t - t0)^2
+    (measured on the nominal rig at 0.75 V: stick fraction 0.617 at a 0.10 rad/s threshold
+    against 0.571 exactly). With ``edge_fit > 1`` each edge is moved to the zero ``t0`` of the
+    better (least squares in omega) of two local models through the adjacent slip-side
+    samples with ``threshold < |omega| <= edge_fit * threshold``: ``|omega| = b |t - t0|``
+    (a finite slope: the speed runs into the stick, or a friction law that drops at once)
+    and ``|omega| = c (t - t0)^2`` (zero slope: a continuous Stribeck curve at break-away),
+    each a straight-line fit to ``|omega|^(1/p)``, the second only if it lowers the squared
+    error by more than 4 residual variances; used if ``t0`` lies between the crossing
+    and the phase's other edge, at least 4 such samples exist and the refined phase keeps at
+    least half the crossings' duration.
 
     Parameters
     ----------
@@ -864,11 +884,14 @@ def stick_phases(t: ArrayLike, omega: ArrayLike, threshold: float, *,
         A phase ends when ``|omega| > release_factor * threshold``.
     min_duration : float
         Shorter phases are dropped [s].
+    edge_fit : float
+        Refine the edges (see above); 0 keeps the threshold crossings.
 
     Returns
     -------
     array (m, 2)
-        Times interpolated at the threshold (the record's ends where a phase is cut off).
+        Times interpolated at the threshold or refined (the record's ends where a phase is cut
+        off).
     """
     tt = np.asarray(t, dtype=float)
     a = np.abs(np.asarray(omega, dtype=float))
@@ -886,9 +909,53 @@ def stick_phases(t: ArrayLike, omega: ArrayLike, threshold: float, *,
         i1 = i0 + int(np.flatnonzero(inside[i0:i1 + 1])[-1])  # back to the last in-band sample
         t0 = tt[i0] if i0 == 0 else _cross(tt, a, int(i0) - 1, threshold)
         t1 = tt[i1] if i1 == a.size - 1 else _cross(tt, a, int(i1), threshold)
+        if edge_fit > 1 and t1 > t0:
+            f0 = _fitted_edge(tt, a, int(i0) - 1, -1, threshold, edge_fit, t0, t1) \
+                if i0 > 0 else t0
+            f1 = _fitted_edge(tt, a, int(i1) + 1, +1, threshold, edge_fit, t1, t0) \
+                if i1 < a.size - 1 else t1
+            # a short phase of a smoothed signal (a low-pass filtered tachometer approaches
+            # zero tangentially) can extrapolate to nearly nothing: keep its crossings then
+            if f1 - f0 >= 0.5 * (t1 - t0):
+                t0, t1 = f0, f1
         if t1 - t0 >= min_duration and t1 > t0:
             out.append((t0, t1))
     return np.array(out, dtype=float).reshape(-1, 2)
+
+
+def _fitted_edge(t: FloatArray, a: FloatArray, first: int, step: int, threshold: float,
+                 factor: float, crossing: float, other: float) -> float:
+    """Zero of a parabola through the slip-side samples next to a stick edge (see
+    :func:`stick_phases`); ``first`` is the first slip sample, ``step`` the direction away
+    from the phase. Returns ``crossing`` when the fit is not usable."""
+    idx = []
+    i = first
+    while 0 <= i < a.size and threshold < a[i] <= factor * threshold:
+        idx.append(i)
+        i += step
+    if len(idx) < 4:
+        return crossing
+    s = t[idx] - crossing
+    y = a[idx]
+    fits = {}
+    for power in (1.0, 2.0):
+        # |omega| = (beta (s - root))^power: a straight line through |omega|^(1/power)
+        slope, intercept = np.polyfit(s, y ** (1.0 / power), 1)
+        if slope == 0.0:
+            return crossing
+        root = -intercept / slope
+        fits[power] = (root, float(np.sum((y - np.abs(slope * (s - root)) ** power) ** 2)))
+    # the zero-slope model only on evidence: its squared error lower by more than 4 residual
+    # variances (a 2-sigma likelihood-ratio test with one degree of freedom). On a few noisy
+    # samples of a finite-slope edge it sometimes fits slightly better and puts the zero
+    # 10 ms early (half-sine pulses at 1 kHz, 0.4 % noise); a 3-sigma test instead missed
+    # quadratic edges of the rig at 0.75 V (stick fraction 0.589 against 0.571).
+    variance = min(fits[1.0][1], fits[2.0][1]) / max(len(idx) - 2, 1)
+    root = fits[2.0][0] if fits[1.0][1] - fits[2.0][1] > 4.0 * variance else fits[1.0][0]
+    # on the stick side of the crossing, not beyond the phase's other edge
+    if root * step > 0.0 or abs(root) >= abs(other - crossing):
+        return crossing
+    return crossing + root
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1126,7 +1193,7 @@ def _drift(cyc: dict[str, NDArray[Any]], steady: NDArray[np.bool_],
     idx = np.flatnonzero(steady)
     n = idx.size
     if n < 8:
-        return None
+        return _few_cycles_decay(cyc, idx, options)
     first, second = idx[: n // 2], idx[n - n // 2:]
     amplitude = abs(float(np.median(cyc["local_max"][idx]) - np.median(cyc["local_min"][idx])))
     scales = {"period": float(np.median(cyc["period"][idx])), "local_max": amplitude,
@@ -1143,6 +1210,30 @@ def _drift(cyc: dict[str, NDArray[Any]], steady: NDArray[np.bool_],
             return (f"the {label} drifts: median {np.median(x[first]):.4g} over the first "
                     f"half of the cycles, {np.median(x[second]):.4g} over the second "
                     f"(tolerance {tol:.3g})")
+    return None
+
+
+def _few_cycles_decay(cyc: dict[str, NDArray[Any]], idx: NDArray[np.intp],
+                      options: RecordOptions) -> str | None:
+    """Why a handful of cycles (2 to 7) is a decaying (or growing) oscillation, or None.
+
+    With so few cycles the medians of :func:`_drift` mean little, and the transient test's
+    tolerance comes from the cycles' own spread, which a geometric decay towards a stable
+    equilibrium inflates (measured: peak-to-peak 0.99, 0.54, 0.28 rad/s accepted as three
+    stationary cycles near the rig's fold E). Here the peak-to-peak amplitude must not change
+    monotonically by more than ``2 transient_tol`` relative from the first cycle to the last.
+    """
+    if idx.size < 2:
+        return None
+    amplitude = cyc["local_max"][idx] - cyc["local_min"][idx]
+    steps = np.diff(amplitude)
+    monotone = bool(np.all(steps < 0) or np.all(steps > 0))
+    change = float(amplitude[-1] - amplitude[0])
+    if monotone and abs(change) > 2.0 * options.transient_tol * float(np.max(amplitude)):
+        kind = "decays" if change < 0 else "grows"
+        return (f"the oscillation {kind}: peak-to-peak " + ", ".join(
+            f"{a:.3g}" for a in amplitude) + " rad/s over the last cycles (not a steady "
+            "vibration; a longer record would show where it settles)")
     return None
 
 

@@ -17,7 +17,7 @@ from .differentiate import (
     velocity_error_bounds,
     velocity_from_angle,
 )
-from .excitation import Chirp, Excitation, Multisine, RandomSteps
+from .excitation import Chirp, Excitation, Multisine, RandomSteps, Staircase
 from .quality import check_excitation, time_scales
 from .recording import (
     COLUMN_UNITS,
@@ -39,7 +39,8 @@ from .units import (
 
 __all__ = [
     "COLUMN_UNITS", "RECORDING_COLUMNS", "Chirp", "Excitation", "MeasurementWarning",
-    "Multisine", "RandomSteps", "Recording", "angle_factor", "angle_from_rad", "angle_to_rad",
+    "Multisine", "RandomSteps", "Recording", "Staircase", "angle_factor", "angle_from_rad",
+    "angle_to_rad",
     "check_excitation", "column_to_si", "default_window", "estimate_noise_std",
     "estimate_quantum", "load_recording", "speed_factor", "speed_from_rad_s", "speed_to_rad_s",
     "synthetic_recording", "time_scales", "velocity_error_bounds", "velocity_from_angle",

@@ -193,6 +193,67 @@ class RandomSteps:
 
 
 @dataclass(frozen=True)
+class Staircase:
+    """Constant voltage levels held one after the other: the steady-state experiment of the
+    paper's section 5 (each level held until the transients are gone), e.g. up then down.
+
+    Attributes
+    ----------
+    levels : tuple of float
+        The voltages [V], in the order applied.
+    hold : float
+        Time each level is held [s] (a whole number of DAC periods).
+    dac_rate : float
+        DAC update rate [Hz].
+    """
+
+    levels: tuple[float, ...]
+    hold: float
+    dac_rate: float = 1000.0
+
+    def __post_init__(self) -> None:
+        levels = tuple(float(v) for v in np.atleast_1d(np.asarray(self.levels, dtype=float)))
+        if not levels or not all(math.isfinite(v) for v in levels):
+            raise InputError(f"Staircase.levels = {self.levels!r} must be finite voltages")
+        object.__setattr__(self, "levels", levels)
+        _positive(self, "hold", self.hold)
+        _positive(self, "dac_rate", self.dac_rate)
+        if round(self.hold * self.dac_rate) < 1:
+            raise InputError(f"Staircase.hold = {self.hold!r} s is shorter than one DAC period")
+
+    @classmethod
+    def up_down(cls, u_min: float, u_max: float, step: float, hold: float,
+                dac_rate: float = 1000.0) -> Staircase:
+        """Levels u_min, u_min + step, ..., u_max, then back down to u_min."""
+        if not (step > 0 and u_max > u_min):
+            raise InputError(f"up_down needs step > 0 and u_max > u_min (got step {step!r}, "
+                             f"range [{u_min!r}, {u_max!r}])")
+        up = u_min + step * np.arange(int(math.floor((u_max - u_min) / step + 1e-9)) + 1)
+        return cls(tuple(np.round(np.concatenate([up, up[-2::-1]]), 12)), hold, dac_rate)
+
+    @property
+    def duration(self) -> float:
+        """Length of the whole staircase [s]."""
+        return len(self.levels) * self.hold_counts / self.dac_rate
+
+    @property
+    def hold_counts(self) -> int:
+        return int(round(self.hold * self.dac_rate))
+
+    def samples(self, duration: float | None = None) -> Samples:
+        """Switching instants ``t_k`` (a level every ``hold`` seconds) [s] and levels [V];
+        ``duration`` defaults to the whole staircase and truncates it otherwise."""
+        duration = self.duration if duration is None else _check_duration(duration)
+        t_k = np.arange(len(self.levels)) * self.hold_counts / self.dac_rate
+        keep = t_k < duration
+        return t_k[keep], np.asarray(self.levels)[keep]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The specification with ``kind = "Staircase"``."""
+        return _as_dict(self)
+
+
+@dataclass(frozen=True)
 class Multisine:
     """A multisine with crest-factor-minimising phases, scaled to fill [u_min, u_max].
 

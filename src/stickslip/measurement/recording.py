@@ -758,15 +758,14 @@ def _check_gaps(path: Path, label: str, t: NDArray[np.float64], max_gap: float) 
 
 def _warn_constant(path: Path, data: Mapping[str, NDArray[np.float64]],
                    labels: Mapping[str, str]) -> None:
-    for name in ("u",) + MOTION_COLUMNS:
+    # a constant input u is not suspicious here: it is what a steady-state experiment
+    # records (the identification refuses it itself, see stickslip.identify.fit)
+    for name in MOTION_COLUMNS:
         values = data.get(name)
         if values is None or np.ptp(values) > 0:
             continue
         unit = COLUMN_UNITS[name]
-        if name == "u":
-            why = "a constant input cannot excite the dynamics for an identification"
-        else:
-            why = "the disc never moves, or the sensor is not connected"
+        why = "the disc never moves, or the sensor is not connected"
         warnings.warn(f"{path}: column {labels[name]} is constant ({values[0]:g} {unit} in all "
                       f"{values.size} rows): {why}", MeasurementWarning, stacklevel=3)
 

@@ -34,6 +34,16 @@ def draw_cycle_branch(ax: Any, branch: CycleBranch, *, color: str | None = None,
         ax.plot(u[seg], branch.omega_l_min[seg], color=c, lw=lw, ls=ls)
 
 
+def draw_model_diagram(ax: Any, diagram: Diagram, *, color: str = "0.55",
+                       label: str | None = None) -> None:
+    """The continuation diagram in one colour, as the background of measured or swept
+    points (stable solid, unstable dashed; special points marked)."""
+    draw_equilibrium_branch(ax, diagram.equilibria, color=color, label=label)
+    for branch in diagram.cycles:
+        draw_cycle_branch(ax, branch, color=color, lw=1.0)
+    draw_special_points(ax, diagram.special_points)
+
+
 def _legend(ax: Any) -> None:
     ax.plot([], [], color="k", lw=1.4, label="equilibria (stable / - - unstable)")
     ax.plot([], [], color=STICK_SLIP_COLOR, lw=1.3,

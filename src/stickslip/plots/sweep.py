@@ -50,13 +50,9 @@ def plot_sweep(result: SweepResult, path: str | Path | None = None, *,
     """The sweep's steady states; over the continuation diagram when ``diagram`` is given."""
     fig, ax = new_figure(figsize=(8, 5))
     if diagram is not None:
-        from .diagram import draw_cycle_branch
-        from .equilibria import draw_equilibrium_branch, draw_special_points
+        from .diagram import draw_model_diagram
 
-        draw_equilibrium_branch(ax, diagram.equilibria, color="0.55", label=None)
-        for branch in diagram.cycles:
-            draw_cycle_branch(ax, branch, color="0.55", lw=1.0)
-        draw_special_points(ax, diagram.special_points)
+        draw_model_diagram(ax, diagram)
     draw_sweep(ax, result)
     unit = "V" if result.parameter == "u" else ""
     ax.set_xlabel(f"{'input voltage u' if result.parameter == 'u' else result.parameter}"
