@@ -438,6 +438,168 @@ def _cmd_excite(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- experiment ----------------------------------------------------------------------------
+def _add_experiment(sub: Any) -> None:
+    p = sub.add_parser("experiment", help="experimental bifurcation analysis of recordings",
+                       description="Steady states of measured recordings: the experimental "
+                       "bifurcation diagram (paper's Figure 11), measured against simulated "
+                       "time series (Figure 12), single-record statistics, and the diagrams "
+                       "of several physical conditions (Figures 13-14).")
+    esub = p.add_subparsers(dest="experiment_command", required=True, parser_class=_Parser)
+
+    d = esub.add_parser("diagram", help="experimental bifurcation diagram of recordings",
+                        description="Each CSV/MAT file in DIR is one constant-voltage "
+                        "recording (columns t, u and theta_l or omega_l), or a longer record "
+                        "whose voltage steps between levels (split automatically).")
+    d.add_argument("--data", required=True, metavar="DIR", help="folder (or one file)")
+    d.add_argument("--params", metavar="FILE.toml",
+                   help="overlay the model's continuation diagram for these parameters")
+    d.add_argument("--u-max", type=_finite_float, default=None,
+                   help="highest voltage of the overlaid diagram [V] (default: the data's)")
+    d.add_argument("--json", metavar="FILE", help="points {u, class, omega_l_mean, ...}")
+    d.add_argument("--csv", metavar="FILE", help="points as a table")
+    d.add_argument("--plot", metavar="FILE", help="figure (.png, .svg, .pdf)")
+    d.add_argument("--quiet", action="store_true", help="no progress display or summary")
+    d.set_defaults(handler=_cmd_experiment_diagram)
+
+    c = esub.add_parser("compare", help="measured vs simulated steady state at one voltage",
+                        description="Simulate the model at the recording's constant voltage "
+                        "from the measured state after the transient, align it in phase and "
+                        "report the distance.")
+    c.add_argument("--data", required=True, metavar="FILE",
+                   help="constant-voltage recording (a stepped record: use --segment)")
+    c.add_argument("--params", required=True, metavar="FILE.toml")
+    c.add_argument("--segment", type=int, default=None, metavar="K",
+                   help="compare the K-th constant-voltage segment (0-based) of a stepped "
+                   "record")
+    c.add_argument("--span", type=_finite_float, default=None,
+                   help="compared time [s] (default: 4 periods, 10 s without vibration)")
+    c.add_argument("--start", choices=("measured", "rest"), default="measured",
+                   help="initial state of the simulation (default: the measured one)")
+    c.add_argument("--json", metavar="FILE")
+    c.add_argument("--plot", metavar="FILE", help="figure (.png, .svg, .pdf)")
+    c.add_argument("--quiet", action="store_true", help="print nothing on success")
+    c.set_defaults(handler=_cmd_experiment_compare)
+
+    a = esub.add_parser("analyze", help="stick-slip statistics of one speed recording",
+                        description="Classify one recording of a lower-end speed (and "
+                        "optionally torque): cycles, period, stick fraction, peak speed, "
+                        "outliers, friction curve from the slip phases.")
+    a.add_argument("--data", required=True, metavar="FILE", help="CSV or MAT file")
+    a.add_argument("--time", metavar="NAME", help="name of the time column [s] (default t)")
+    a.add_argument("--speed", metavar="NAME",
+                   help="name of the lower-end speed column (default omega_l, or the "
+                   "derivative of theta_l)")
+    a.add_argument("--speed-unit", metavar="UNIT", default=None,
+                   help="unit of the speed column (rad/s, rpm, deg/s, ...)")
+    a.add_argument("--torque", metavar="NAME", help="name of the torque column [N m]")
+    a.add_argument("--window", type=_finite_float, nargs=2, metavar=("T0", "T1"),
+                   help="analyse only T0 <= t <= T1 [s]")
+    a.add_argument("--json", metavar="FILE",
+                   help="n_cycles, period, stick_fraction, peak_speed, friction_curve, ...")
+    a.add_argument("--plot", metavar="FILE", help="figure (.png, .svg, .pdf)")
+    a.add_argument("--quiet", action="store_true", help="print nothing on success")
+    a.set_defaults(handler=_cmd_experiment_analyze)
+
+    k = esub.add_parser("conditions", help="diagrams of several physical conditions",
+                        description="Compute and overlay the bifurcation diagrams (and "
+                        "experimental diagrams, where recordings are registered) of the "
+                        "conditions in a registry TOML file (see stickslip.experiment."
+                        "conditions).")
+    k.add_argument("--registry", required=True, metavar="FILE.toml")
+    k.add_argument("--u-max", type=_finite_float, default=5.0, help="highest voltage [V]")
+    k.add_argument("--json", metavar="FILE")
+    k.add_argument("--plot", metavar="FILE", help="friction curves and diagrams")
+    k.add_argument("--quiet", action="store_true", help="no progress display or summary")
+    k.set_defaults(handler=_cmd_experiment_conditions)
+
+
+def _cmd_experiment_diagram(args: argparse.Namespace) -> int:
+    from .experiment.diagram import experimental_diagram
+
+    result = experimental_diagram(args.data, quiet=args.quiet)
+    model = None
+    if args.params:
+        from .analysis.diagram import bifurcation_diagram
+
+        u_max = args.u_max if args.u_max is not None else \
+            max(max(p.u for p in result.points) * 1.05, 0.5)
+        model = bifurcation_diagram(_load_params(args.params), 0.0, u_max, quiet=args.quiet)
+    if args.json:
+        result.to_json(args.json)
+    if args.csv:
+        result.to_csv(args.csv)
+    if args.plot:
+        result.plot(args.plot, diagram=model)
+    if not args.quiet:
+        print(result.summary())
+    return 0
+
+
+def _cmd_experiment_compare(args: argparse.Namespace) -> int:
+    from .errors import InputError
+    from .experiment.compare import compare_steady_state
+    from .experiment.diagram import constant_voltage_segments
+    from .measurement import load_recording
+
+    rec = load_recording(args.data)
+    if args.segment is not None:
+        pieces = constant_voltage_segments(rec)
+        if not 0 <= args.segment < len(pieces):
+            raise InputError(f"--segment {args.segment}: {args.data} has {len(pieces)} "
+                             "constant-voltage segment(s)")
+        rec = pieces[args.segment][0]
+    result = compare_steady_state(rec, _load_params(args.params), span=args.span,
+                                  start=args.start)
+    if args.json:
+        result.to_json(args.json)
+    if args.plot:
+        result.plot(args.plot)
+    if not args.quiet:
+        print(result.summary())
+    return 0
+
+
+def _cmd_experiment_analyze(args: argparse.Namespace) -> int:
+    from ._io import atomic_write_json
+    from .experiment import analyze_record
+    from .experiment.diagram import lower_speed
+    from .measurement import load_recording
+
+    columns = {key: name for key, name in (("t", args.time), ("omega_l", args.speed),
+                                          ("torque", args.torque)) if name}
+    units = {"omega_l": args.speed_unit} if args.speed_unit else None
+    rec = load_recording(args.data, columns=columns, units=units)
+    omega, how = lower_speed(rec)
+    result = analyze_record(rec.t, omega, torque=rec.torque,
+                            window=tuple(args.window) if args.window else None)
+    if args.json:
+        data = result.to_dict()
+        data["speed"] = how
+        data["source"] = rec.source
+        atomic_write_json(Path(args.json), data)
+    if args.plot:
+        result.plot(args.plot)
+    if not args.quiet:
+        print(f"{rec.source}: omega_l from {how}")
+        print(result.summary())
+    return 0
+
+
+def _cmd_experiment_conditions(args: argparse.Namespace) -> int:
+    from .experiment.conditions import compare_conditions, load_conditions
+
+    results = compare_conditions(load_conditions(args.registry), u_max=args.u_max,
+                                 quiet=args.quiet)
+    if args.json:
+        results.to_json(args.json)
+    if args.plot:
+        results.plot(args.plot)
+    if not args.quiet:
+        print(results.summary())
+    return 0
+
+
 # -- entry point ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
@@ -454,6 +616,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_study(sub)
     _add_identify(sub)
     _add_excite(sub)
+    _add_experiment(sub)
     return parser
 
 

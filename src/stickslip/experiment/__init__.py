@@ -2,7 +2,10 @@
 
 :func:`analyze_record` classifies one recording at constant input with the classes of the
 simulator's sweeps and computes the paper's experimental statistics; see
-:mod:`stickslip.experiment.analysis`. Functions take arrays in SI units (t [s], omega
+:mod:`stickslip.experiment.analysis`. :func:`experimental_diagram` does it for every
+constant-voltage recording of an experiment (Figure 11), :func:`compare_steady_state` sets a
+recording against the model's steady state (Figure 12), and :mod:`.conditions` holds the
+registry of physical conditions (Figures 13-14). Functions take arrays in SI units (t [s], omega
 [rad/s], torque [N m]); reading files and converting units is :mod:`stickslip.measurement`'s
 job.
 """
@@ -20,7 +23,20 @@ from .analysis import (
     stability_over_windows,
     stick_phases,
 )
+from .compare import SteadyStateComparison, compare_steady_state
+from .conditions import Condition, ConditionResults, compare_conditions, load_conditions
+from .diagram import (
+    ExperimentalDiagram,
+    ExperimentalPoint,
+    constant_voltage_segments,
+    experimental_diagram,
+    load_recordings,
+    lower_speed,
+)
 
-__all__ = ["CLASSES", "FrictionCurve", "OutlierReport", "RecordAnalysis", "RecordOptions",
-           "WindowStability", "analyze_record", "hampel", "noise_level",
-           "stability_over_windows", "stick_phases"]
+__all__ = ["CLASSES", "Condition", "ConditionResults", "ExperimentalDiagram",
+           "ExperimentalPoint", "FrictionCurve", "OutlierReport", "RecordAnalysis",
+           "RecordOptions", "SteadyStateComparison", "WindowStability", "analyze_record",
+           "compare_conditions", "compare_steady_state", "constant_voltage_segments",
+           "experimental_diagram", "hampel", "load_conditions", "load_recordings",
+           "lower_speed", "noise_level", "stability_over_windows", "stick_phases"]

@@ -101,10 +101,10 @@ def plot_conditions(results: ConditionResults, path: str | Path | None = None, *
     """(a) the lower-disc friction curves of the conditions; (b) their diagrams overlaid, with
     each condition's experimental points where it has recordings (Figures 13 and 14)."""
     from .diagram import draw_model_diagram
-    from .friction import draw_friction_curves
+    from .friction import COLORS, draw_friction_curves
 
     fig, (ax_f, ax_d) = new_figure(1, 2, figsize=(13, 4.8))
-    colors = [f"C{k}" for k in range(10)]
+    colors = list(COLORS) * 4  # the friction curves' colours, so that panels match
     laws = {c.label: c.params.lower_friction() for c in results.conditions}
     draw_friction_curves(ax_f, laws, omega_max=omega_max)
     ax_f.set_title("(a) lower-disc friction of each condition", fontsize=10)
