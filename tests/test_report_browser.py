@@ -16,27 +16,11 @@ from pathlib import Path
 
 import pytest
 
+from conftest import require_chromium
 from stickslip.report import Report
 from stickslip.report.browser import BrowserError, check_rendering, find_chromium, parse_dom
 
 TITLE = "Browser check – stick-slip"
-
-
-def _require_chromium() -> str:
-    """The browser, or skip; with STICKSLIP_REQUIRE_BROWSER=1 fail instead.
-
-    Called in the test body, not a fixture, so a missing browser is a FAILED test rather
-    than a setup ERROR.
-    """
-    path = find_chromium()
-    if path is None:
-        message = "Chromium not installed (apt-get install chromium); .ci/run installs it"
-        if os.environ.get("STICKSLIP_REQUIRE_BROWSER") == "1":
-            pytest.fail(f"STICKSLIP_REQUIRE_BROWSER=1 but no browser found: {message}. "
-                        "Set STICKSLIP_CHROMIUM to its path if it is installed elsewhere.",
-                        pytrace=False)
-        pytest.skip(message)
-    return path
 
 
 def _write_report(directory: Path) -> Path:
@@ -70,7 +54,7 @@ def _write_report(directory: Path) -> Path:
 
 
 def test_report_renders_with_all_images(tmp_path):
-    chromium = _require_chromium()
+    chromium = require_chromium()
     index = _write_report(tmp_path)
     check = check_rendering(index, chromium=chromium)
     assert check.status == "ok", check
@@ -81,7 +65,7 @@ def test_report_renders_with_all_images(tmp_path):
 
 
 def test_missing_image_is_detected(tmp_path):
-    chromium = _require_chromium()
+    chromium = require_chromium()
     index = _write_report(tmp_path)
     (tmp_path / "fig" / "diagram.png").unlink()
     check = check_rendering(index, chromium=chromium)
@@ -92,7 +76,7 @@ def test_missing_image_is_detected(tmp_path):
 
 
 def test_corrupt_image_is_detected(tmp_path):
-    chromium = _require_chromium()
+    chromium = require_chromium()
     # the file exists (write() is satisfied) but is no image: only a browser can tell
     index = _write_report(tmp_path)
     (tmp_path / "fig" / "cycle.png").write_bytes(b"not a png")

@@ -600,6 +600,30 @@ def _cmd_experiment_conditions(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- reproduce -----------------------------------------------------------------------------
+def _add_reproduce(sub: Any) -> None:
+    p = sub.add_parser("reproduce", help="the paper's model-based results as an HTML report",
+                       description="Regenerate Table 1, the friction curves, the nominal "
+                       "bifurcation diagram with its special points, the three friction "
+                       "studies, a brute-force sweep and a synthetic experiment over the "
+                       "diagram, and time series in each regime; writes DIR/index.html with "
+                       "figures (PNG/SVG) and raw results (JSON/CSV).")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--quick", action="store_true",
+                   help="coarse version (well under a minute)")
+    p.add_argument("--quiet", action="store_true", help="no progress display or summary")
+    p.set_defaults(handler=_cmd_reproduce)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce
+
+    result = reproduce(args.out, quick=args.quick, quiet=args.quiet)
+    if not args.quiet:
+        print(result.summary())
+    return 0
+
+
 # -- entry point ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
@@ -617,6 +641,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_identify(sub)
     _add_excite(sub)
     _add_experiment(sub)
+    _add_reproduce(sub)
     return parser
 
 

@@ -8,7 +8,9 @@ same :func:`~stickslip.experiment.analyze_record`; the simulated signal is then 
 time to the phase that best matches the measured one (least squares over the compared span,
 by FFT cross-correlation on the sample grid, refined by a parabola through the three best
 lags), and the distance is the RMS of the difference normalised by the measured signal's
-2..98 percentile range (or by its mean magnitude without vibration).
+2..98 percentile range (or by its mean magnitude without vibration). Without vibration there
+is no phase to align: the simulation from the measured state is compared over the same span
+directly, so what is left of a slowly decaying transient is compared too.
 
 Units: u [V], times [s], speeds [rad/s].
 """
@@ -198,9 +200,12 @@ def compare_steady_state(recording: Recording, params: Parameters, *,
         sim_period = simulated.period
         shift = _best_shift(meas, tail_w, max_lag=int(round(sim_period / dt)) + 1)
         shift_time = shift * dt
+        sim_aligned = np.interp(grid + shift_time, tail_t, tail_w)
     else:
+        # no phase to align: compare with the simulation from the measured state itself,
+        # so that what is left of a slowly decaying transient is compared too
         shift_time = 0.0
-    sim_aligned = np.interp(grid + shift_time, tail_t, tail_w)
+        sim_aligned = np.interp(grid, sim_t, sim_w)
     rms = float(np.sqrt(np.mean((meas - sim_aligned) ** 2)))
     lo, hi = np.percentile(meas, [2, 98])
     scale = float(hi - lo) if measured.vibrating else float(abs(np.mean(meas)))
