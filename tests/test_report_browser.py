@@ -8,7 +8,6 @@ and always run.
 
 from __future__ import annotations
 
-import os
 import stat
 import sys
 import time

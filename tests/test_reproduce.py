@@ -13,8 +13,8 @@ import json
 from pathlib import Path
 
 import pytest
-from conftest import require_chromium
 
+from conftest import require_chromium
 from stickslip.report import referenced_files
 
 

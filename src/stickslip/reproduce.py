@@ -344,7 +344,6 @@ def _write_report(ctx: dict[str, Any], w: _Writer) -> None:
     from .sweep.sweep import SweepOptions
 
     settings: ReproduceSettings = ctx["settings"]
-    diagram = ctx["diagram"]
     report = Report("stickslip: the drill-string rig of the reference paper, reproduced",
                     subtitle=("quick run (coarse sweeps, short synthetic records)"
                               if ctx["quick"] else "full run"))
