@@ -58,6 +58,29 @@ _EXPORTS: dict[str, str] = {
     "bifurcation_diagram": "stickslip.analysis.diagram",
     "Diagram": "stickslip.analysis.diagram",
     "DiagramOptions": "stickslip.analysis.diagram",
+    "IdentifiabilityError": "stickslip.errors",
+    "ExtendedStribeckFriction": "stickslip.friction",
+    "TabulatedFriction": "stickslip.friction",
+    "CustomFriction": "stickslip.friction",
+    # sweeps and friction studies
+    "sweep": "stickslip.sweep",
+    "sweep_map": "stickslip.sweep",
+    "run_study": "stickslip.studies",
+    # measurements, identification, experiments
+    "Recording": "stickslip.measurement",
+    "load_recording": "stickslip.measurement",
+    "synthetic_recording": "stickslip.measurement",
+    "identify": "stickslip.identify",
+    "FitOptions": "stickslip.identify",
+    "FitResult": "stickslip.identify",
+    "analyze_record": "stickslip.experiment",
+    "experimental_diagram": "stickslip.experiment",
+    "ExperimentalDiagram": "stickslip.experiment",
+    "compare_steady_state": "stickslip.experiment",
+    "load_conditions": "stickslip.experiment",
+    "compare_conditions": "stickslip.experiment",
+    # the paper in one call
+    "reproduce": "stickslip.reproduce",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
@@ -82,19 +105,36 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
     from .errors import (
         ConvergenceError,
         DataError,
+        IdentifiabilityError,
         InputError,
         IntegrationError,
         ParameterError,
         StickslipError,
     )
+    from .experiment import (
+        ExperimentalDiagram,
+        analyze_record,
+        compare_conditions,
+        compare_steady_state,
+        experimental_diagram,
+        load_conditions,
+    )
     from .friction import (
         AsymmetricCoulombViscousFriction,
         CoulombFriction,
+        CustomFriction,
+        ExtendedStribeckFriction,
         FrictionLaw,
         StribeckFriction,
+        TabulatedFriction,
     )
+    from .identify import FitOptions, FitResult, identify
+    from .measurement import Recording, load_recording, synthetic_recording
     from .params import Parameters
+    from .reproduce import reproduce
     from .simulation import Event, SolverOptions, Trajectory, simulate
+    from .studies import run_study
+    from .sweep import sweep, sweep_map
 
 
 def __getattr__(name: str) -> Any:

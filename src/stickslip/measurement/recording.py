@@ -19,7 +19,7 @@ units to SI with radians (``units``, ``counts_per_rev``, see :mod:`.units`), bui
 column from a declared ``sample_rate`` when the file has none, and validates the data. Every
 problem raises :class:`~stickslip.errors.DataError` naming the file, the column and the
 1-based data row (comment lines and the header row are not counted). Suspicious but usable
-data (a constant input or a constant angle) give a :class:`MeasurementWarning`.
+data (a motion column that never changes) give a :class:`MeasurementWarning`.
 """
 
 from __future__ import annotations
