@@ -42,6 +42,18 @@ def _load_params(path: str | None) -> Any:
     return Parameters.nominal() if path is None else Parameters.from_toml(path)
 
 
+def _emit(result: Any, args: argparse.Namespace) -> int:
+    """The common tail of a command: write ``--json`` and ``--plot`` if asked, print the
+    summary unless ``--quiet``; exit code 0."""
+    if args.json:
+        result.to_json(args.json)
+    if args.plot:
+        result.plot(args.plot)
+    if not args.quiet:
+        print(result.summary())
+    return 0
+
+
 # -- simulate ------------------------------------------------------------------------------
 def _add_simulate(sub: Any) -> None:
     p = sub.add_parser("simulate", help="simulate the set-up at a constant voltage",
@@ -170,13 +182,7 @@ def _cmd_diagram(args: argparse.Namespace) -> int:
     diagram = bifurcation_diagram(_load_params(args.params), args.u_min, args.u_max,
                                   options=DiagramOptions(seeds=tuple(args.seed)),
                                   quiet=args.quiet)
-    if args.json:
-        diagram.to_json(args.json)
-    if args.plot:
-        diagram.plot(args.plot)
-    if not args.quiet:
-        print(diagram.summary())
-    return 0
+    return _emit(diagram, args)
 
 
 # -- sweep ---------------------------------------------------------------------------------
@@ -323,13 +329,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
     result = run_study(_load_params(args.params), args.study, args.u_min, args.u_max,
                        quiet=args.quiet)
-    if args.json:
-        result.to_json(args.json)
-    if args.plot:
-        result.plot(args.plot)
-    if not args.quiet:
-        print(result.summary())
-    return 0
+    return _emit(result, args)
 
 
 # -- identification ------------------------------------------------------------------------
@@ -551,13 +551,7 @@ def _cmd_experiment_compare(args: argparse.Namespace) -> int:
         rec = pieces[args.segment][0]
     result = compare_steady_state(rec, _load_params(args.params), span=args.span,
                                   start=args.start)
-    if args.json:
-        result.to_json(args.json)
-    if args.plot:
-        result.plot(args.plot)
-    if not args.quiet:
-        print(result.summary())
-    return 0
+    return _emit(result, args)
 
 
 def _cmd_experiment_analyze(args: argparse.Namespace) -> int:
@@ -570,9 +564,12 @@ def _cmd_experiment_analyze(args: argparse.Namespace) -> int:
                                           ("torque", args.torque)) if name}
     units = {"omega_l": args.speed_unit} if args.speed_unit else None
     rec = load_recording(args.data, columns=columns, units=units)
-    omega, how = lower_speed(rec)
+    from .experiment import RecordOptions
+
+    omega, how, noise = lower_speed(rec)
     result = analyze_record(rec.t, omega, torque=rec.torque,
-                            window=tuple(args.window) if args.window else None)
+                            window=tuple(args.window) if args.window else None,
+                            options=RecordOptions(noise=noise))
     if args.json:
         data = result.to_dict()
         data["speed"] = how
@@ -591,13 +588,7 @@ def _cmd_experiment_conditions(args: argparse.Namespace) -> int:
 
     results = compare_conditions(load_conditions(args.registry), u_max=args.u_max,
                                  quiet=args.quiet)
-    if args.json:
-        results.to_json(args.json)
-    if args.plot:
-        results.plot(args.plot)
-    if not args.quiet:
-        print(results.summary())
-    return 0
+    return _emit(results, args)
 
 
 # -- reproduce -----------------------------------------------------------------------------

@@ -99,6 +99,8 @@ VIBRATING = ("stick_slip", "cycle")
 _MAD_TO_SIGMA = 1.4826  # 1 / Phi^-1(3/4): scaled MAD = standard deviation for Gaussian data
 _IQR_TO_SIGMA = 1.349  # interquartile range of a standard Gaussian
 _MIN_SAMPLES = 20
+#: smallest stick threshold [rad/s] (see analyze_record)
+STICK_FLOOR = 1e-8
 _CYCLE_COLUMNS = ("t_start", "period", "local_max", "t_max", "local_min", "t_min",
                   "stick_duration", "stick_fraction", "omega_mean", "steady")
 
@@ -687,8 +689,10 @@ def analyze_record(t: ArrayLike, omega: ArrayLike, *, torque: ArrayLike | None =
     if stick_threshold is None:
         thr = max(options.stick_sigmas * sigma,
                   options.stick_rel * float(np.percentile(np.abs(ref), 99.5)))
-        if thr == 0:  # noiseless record at exact rest
-            thr = np.finfo(float).eps
+        # an absolute floor: a noiseless record at rest still carries the round-off of a
+        # derivative of large angles (1e-10 rad/s measured at 2000 rad); nothing that turns
+        # slower than 1e-8 rad/s is moving for this analysis
+        thr = max(thr, STICK_FLOOR)
     else:
         thr = float(stick_threshold)
     min_stick = options.min_stick if options.min_stick is not None else 3 * dt

@@ -17,6 +17,7 @@ Units: u [V], times [s], speeds [rad/s].
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -162,8 +163,9 @@ def compare_steady_state(recording: Recording, params: Parameters, *,
                         "stickslip.experiment.constant_voltage_segments)")
     u = float(np.mean(recording.u))
     t = recording.t - recording.t[0]
-    omega, _ = lower_speed(recording)
-    measured = analyze_record(t, omega, options=options)
+    omega, _, noise = lower_speed(recording)
+    measured = analyze_record(t, omega, options=options if options.noise is not None
+                              or noise is None else dataclasses.replace(options, noise=noise))
     dt = float(np.median(np.diff(t)))
     i0 = int(np.searchsorted(t, measured.transient_cut))
     x0 = np.zeros(3)

@@ -14,7 +14,8 @@ the local maxima and the mean of the local minima. Here:
   Savitzky-Golay derivative of the encoder angle ``theta_l``
   (:func:`~stickslip.measurement.velocity_from_angle`: a local quadratic fit over a window
   chosen from the quantisation step and the sampling rate, so that one count of the encoder
-  moves the velocity by much less than the stick band);
+  moves the velocity by much less than the stick band), computed over the whole record
+  before it is split, with its noise level measured from the data (:func:`lower_speed`);
 * each segment is analysed by :func:`~stickslip.experiment.analyze_record`: the transient is
   detected and cut (the cut is reported), the steady state classified with the classes of the
   simulated sweeps (``sticking``, ``equilibrium``, ``stick_slip``, ``cycle``, ``unsettled``)
@@ -25,6 +26,7 @@ Units: u [V], speeds [rad/s], times [s].
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -53,8 +55,17 @@ POINT_KEYS = ("u", "class", "omega_l_mean", "mean_local_max", "mean_local_min", 
               "message")
 
 
-def lower_speed(recording: Recording) -> tuple[NDArray[np.float64], str]:
-    """The lower-disc speed of a recording [rad/s] and how it was obtained.
+def lower_speed(recording: Recording) -> tuple[NDArray[np.float64], str, float | None]:
+    """The lower-disc speed of a recording [rad/s], how it was obtained, and its noise level
+    [rad/s] (None for a recorded speed: the analysis estimates it).
+
+    For a speed differentiated from encoder angles the noise is the robust standard deviation
+    of the difference between the Savitzky-Golay derivative and one over a three times longer
+    window. The analysis' own estimate (second differences of the speed) assumes white noise
+    and misses most of this filtered, quantised error: measured on synthetic 4000-count
+    recordings at 200 Hz, 0.006-0.008 rad/s from the second differences, 0.010-0.018 from the
+    two windows, 0.011-0.021 actual (against the exact speed); too small a noise level made a
+    disc at rest "unsettled" and a decayed transient a "cycle".
 
     Raises
     ------
@@ -64,11 +75,18 @@ def lower_speed(recording: Recording) -> tuple[NDArray[np.float64], str]:
     from ..measurement import default_window, velocity_from_angle
 
     if recording.omega_l is not None:
-        return np.asarray(recording.omega_l, dtype=float), "recorded omega_l"
+        return np.asarray(recording.omega_l, dtype=float), "recorded omega_l", None
     if recording.theta_l is not None:
         window = default_window(recording.t, recording.theta_l)
-        return (velocity_from_angle(recording.t, recording.theta_l, window=window),
-                f"Savitzky-Golay derivative of theta_l (quadratic, {window} samples)")
+        omega = velocity_from_angle(recording.t, recording.theta_l, window=window)
+        wide = 3 * window if (3 * window) % 2 else 3 * window + 1
+        noise = None
+        if recording.t.size > 2 * wide:
+            smoother = velocity_from_angle(recording.t, recording.theta_l, window=wide)
+            diff = omega - smoother
+            noise = 1.4826 * float(np.median(np.abs(diff - np.median(diff))))
+        return (omega, f"Savitzky-Golay derivative of theta_l (quadratic, {window} samples)",
+                noise if noise else None)
     raise DataError(f"{recording.source}: an experimental diagram needs the lower-disc speed "
                     "omega_l or angle theta_l")
 
@@ -304,20 +322,23 @@ def experimental_diagram(recordings: Any, *, voltage_tol: float = 0.02,
     for rec in records:
         # the speed of the whole record first: a derivative per segment would be one-sided
         # (and noisier) at every voltage step, where the speed itself is continuous
-        omega, method = lower_speed(rec)
+        omega, method, noise = lower_speed(rec)
         methods.add(method.split(" (")[0])
         with_speed = rec.replace(omega_l=omega)
-        pieces += [(piece, direction, rec) for piece, direction in constant_voltage_segments(
-            with_speed, voltage_tol=voltage_tol, min_duration=min_duration)]
+        own = options if options.noise is not None or noise is None else \
+            dataclasses.replace(options, noise=noise)
+        pieces += [(piece, direction, rec, own) for piece, direction in
+                   constant_voltage_segments(with_speed, voltage_tol=voltage_tol,
+                                             min_duration=min_duration)]
     points = []
     with Progress("experimental diagram", len(pieces), quiet=quiet) as bar:
-        for piece, direction, rec in pieces:
+        for piece, direction, rec, piece_options in pieces:
             assert piece.omega_l is not None
             omega = np.asarray(piece.omega_l)
             t = piece.t - piece.t[0]
             span = None if window is None else (float(window[0]), float(window[1]))
             try:
-                result = analyze_record(t, omega, window=span, options=options)
+                result = analyze_record(t, omega, window=span, options=piece_options)
             except DataError as exc:
                 raise DataError(f"{_name(piece, rec)}: {exc}") from None
             u = float(piece.metadata.get("u_mean", np.mean(piece.u))) \

@@ -35,13 +35,14 @@ def draw_cycle_branch(ax: Any, branch: CycleBranch, *, color: str | None = None,
 
 
 def draw_model_diagram(ax: Any, diagram: Diagram, *, color: str = "0.55",
-                       label: str | None = None) -> None:
+                       label: str | None = None, point_color: str = "tab:red",
+                       point_labels: bool = True) -> None:
     """The continuation diagram in one colour, as the background of measured or swept
     points (stable solid, unstable dashed; special points marked)."""
     draw_equilibrium_branch(ax, diagram.equilibria, color=color, label=label)
     for branch in diagram.cycles:
         draw_cycle_branch(ax, branch, color=color, lw=1.0)
-    draw_special_points(ax, diagram.special_points)
+    draw_special_points(ax, diagram.special_points, color=point_color, labels=point_labels)
 
 
 def _legend(ax: Any) -> None:

@@ -40,15 +40,16 @@ def draw_equilibrium_branch(ax: Any, branch: EquilibriumBranch, *, color: str = 
         ax.plot([], [], color=color, lw=1.4, ls="--", label=f"{label}: unstable")
 
 
-def draw_special_points(ax: Any, points: tuple[SpecialPoint, ...] | list[SpecialPoint]) -> None:
-    """Markers and labels for special points."""
+def draw_special_points(ax: Any, points: tuple[SpecialPoint, ...] | list[SpecialPoint], *,
+                        color: str = "tab:red", labels: bool = True) -> None:
+    """Markers and (unless ``labels`` is False) labels for special points."""
     for sp in points:
-        ax.plot(sp.u, sp.omega_l, marker=MARKERS.get(sp.kind, "o"), color="tab:red", ms=6,
+        ax.plot(sp.u, sp.omega_l, marker=MARKERS.get(sp.kind, "o"), color=color, ms=6,
                 mfc="white", mew=1.5, zorder=5)
-        if sp.label:
+        if sp.label and labels:
             offset = (-4, -14) if sp.kind == "sticking_threshold" else (5, 5)
             ax.annotate(sp.label, (sp.u, sp.omega_l), textcoords="offset points",
-                        xytext=offset, fontsize=10, color="tab:red", fontweight="bold",
+                        xytext=offset, fontsize=10, color=color, fontweight="bold",
                         ha="right" if sp.kind == "sticking_threshold" else "left")
 
 

@@ -96,6 +96,18 @@ def plot_comparisons(comparisons: list[SteadyStateComparison], path: str | Path 
     return save_figure(fig, path)
 
 
+def _draw_points_quietly(ax: Any, result: ExperimentalDiagram, color: str) -> None:
+    """The experimental symbols in one colour without legend entries (one per condition is
+    enough in an overlay of several)."""
+    start = len(ax.get_lines())
+    containers = len(ax.containers)
+    draw_experimental_diagram(ax, result, color=color)
+    for line in ax.get_lines()[start:]:
+        line.set_label("_nolegend_")
+    for container in ax.containers[containers:]:
+        container.set_label("_nolegend_")
+
+
 def plot_conditions(results: ConditionResults, path: str | Path | None = None, *,
                     omega_max: float = 8.0) -> Any:
     """(a) the lower-disc friction curves of the conditions; (b) their diagrams overlaid, with
@@ -112,11 +124,16 @@ def plot_conditions(results: ConditionResults, path: str | Path | None = None, *
         color = colors[k % len(colors)]
         diagram = results.diagrams.get(condition.name)
         if diagram is not None:
-            draw_model_diagram(ax_d, diagram, color=color)
-            ax_d.plot([], [], color=color, label=f"{condition.label}: model")
+            # special points in the condition's colour, labelled once (for the first
+            # condition): with three conditions three red "E"s could not be told apart
+            draw_model_diagram(ax_d, diagram, color=color, point_color=color,
+                               point_labels=k == 0)
         measured = results.experiments.get(condition.name)
         if measured is not None:
-            draw_experimental_diagram(ax_d, measured, label=condition.label, color=color)
+            _draw_points_quietly(ax_d, measured, color)
+        ax_d.plot([], [], color=color, marker="o" if measured is not None else None,
+                  mfc="none", label=condition.name + (": model and points" if measured
+                                                      is not None else ": model"))
     synthetic = any(e.synthetic for e in results.experiments.values())
     ax_d.set_title("(b) bifurcation diagrams" + (" (points: SYNTHETIC recordings)"
                                                  if synthetic else ""), fontsize=10)
