@@ -17,7 +17,12 @@ from stickslip import Parameters
 from stickslip.errors import IdentifiabilityError, InputError
 from stickslip.identify.fit import FitOptions, identify
 from stickslip.identify.steady_friction import lower_friction_points
-from stickslip.measurement import RandomSteps, Recording, synthetic_recording
+from stickslip.measurement import (
+    MeasurementWarning,
+    RandomSteps,
+    Recording,
+    synthetic_recording,
+)
 from stickslip.params import TABLE_FIELDS
 
 #: a rig about 10 % off Table 1 in every parameter that the tests free
@@ -237,7 +242,8 @@ def test_cli_identify_errors(tmp_path, capsys):
 
     bad = tmp_path / "bad.csv"
     bad.write_text("t,u,theta_u\n" + "".join(f"{0.01 * i},1,0\n" for i in range(20)))
-    code = main(["identify", "--data", str(bad), "--out", str(tmp_path / "x.toml")])
+    with pytest.warns(MeasurementWarning, match="theta_u is constant"):
+        code = main(["identify", "--data", str(bad), "--out", str(tmp_path / "x.toml")])
     err = capsys.readouterr().err
     assert code == 2 and "theta_l" in err and "Traceback" not in err
     good = tmp_path / "good.csv"
