@@ -68,6 +68,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from .units import positive_number
 
 #: default worst-case velocity error of the default window [rad/s] (see the module docstring)
 DEFAULT_RESOLUTION = 0.05
@@ -156,7 +157,7 @@ def velocity_error_bounds(window: int, dt: float, *, order: int = 2, quantum: fl
     """
     order = _check_order(order)
     window = _check_window(window, order, None)
-    dt = _positive("dt", dt)
+    dt = positive_number("dt", dt)
     weights = _interior_weights(window, order, dt)
     return (0.5 * float(quantum) * float(np.sum(np.abs(weights))),
             float(noise_std) * float(np.sqrt(np.sum(weights ** 2))))
@@ -190,7 +191,7 @@ def default_window(t: ArrayLike, theta: ArrayLike, *, order: int = 2,
     """
     t_arr, th = _check_signal(t, theta)
     order = _check_order(order)
-    resolution = _positive("resolution", resolution)
+    resolution = positive_number("resolution", resolution)
     n = t_arr.size
     n_max = n if n % 2 else n - 1
     n_min = max(order + 2, 5)
@@ -199,7 +200,7 @@ def default_window(t: ArrayLike, theta: ArrayLike, *, order: int = 2,
         raise InputError(f"{n} samples are too few for a velocity estimate of order {order}; "
                          f"at least {order + 2 + (order + 1) % 2} are needed")
     h = float(np.median(np.diff(t_arr)))
-    q = estimate_quantum(th) if quantum is None else _positive("quantum", quantum)
+    q = estimate_quantum(th) if quantum is None else positive_number("quantum", quantum)
     if q is not None:
         def error(window: int) -> float:
             return 0.5 * q * float(np.sum(np.abs(_interior_weights(window, order, h))))
@@ -338,13 +339,3 @@ def _check_window(window: Any, order: int, n: int | None) -> int:
     if n is not None and window > n:
         raise InputError(f"window = {window} is longer than the {n} samples")
     return window
-
-
-def _positive(name: str, value: Any) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} must be a positive number") from None
-    if not (math.isfinite(out) and out > 0):
-        raise InputError(f"{name} = {value!r} must be a positive finite number")
-    return out

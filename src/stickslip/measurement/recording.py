@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 
 from .._io import atomic_write, to_jsonable
 from ..errors import DataError, InputError
-from .units import COLUMN_QUANTITIES, SI_UNITS, column_to_si
+from .units import COLUMN_QUANTITIES, SI_UNITS, column_to_si, positive_number
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -412,12 +412,12 @@ def load_recording(path: str | Path, *, columns: Mapping[str, str] | None = None
         require = (require,)
     required = set(_check_names("require", {name: name for name in require}))
     if sample_rate is not None:
-        sample_rate = _positive("sample_rate", sample_rate)
+        sample_rate = positive_number("sample_rate", sample_rate)
     if isinstance(min_samples, bool) or not isinstance(min_samples, int) or min_samples < 2:
         raise InputError(f"min_samples = {min_samples!r} must be an integer >= 2")
     if max_gap is not None:
-        max_gap = _positive("max_gap", max_gap)
-    sampling_rtol = _positive("sampling_rtol", sampling_rtol)
+        max_gap = positive_number("max_gap", max_gap)
+    sampling_rtol = positive_number("sampling_rtol", sampling_rtol)
     if not path.is_file():
         raise DataError(f"cannot read {path}: no such file")
 
@@ -786,22 +786,9 @@ def _check_names(what: str, mapping: Mapping[str, str] | None) -> dict[str, str]
     return out
 
 
-def _positive(name: str, value: Any) -> float:
-    if isinstance(value, bool):
-        raise InputError(f"{name} = {value!r} must be a positive number")
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} must be a positive number") from None
-    if not (math.isfinite(out) and out > 0):
-        raise InputError(f"{name} = {value!r} must be a positive finite number")
-    return out
-
-
 def _is_number(text: str) -> bool:
     try:
         float(text)
     except ValueError:
         return False
     return True
-

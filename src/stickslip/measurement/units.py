@@ -105,19 +105,25 @@ def canonical_unit(unit: Any, quantity: str) -> str:
     return name
 
 
+def positive_number(name: str, value: Any) -> float:
+    """``value`` as a positive finite float; :class:`InputError` naming ``name`` otherwise
+    (booleans are not numbers here). The one check of the measurement layer's arguments."""
+    if isinstance(value, bool):
+        raise InputError(f"{name} = {value!r} must be a positive number")
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r} must be a positive number") from None
+    if not (math.isfinite(out) and out > 0):
+        raise InputError(f"{name} = {value!r} must be a positive finite number")
+    return out
+
+
 def _counts_quantum(counts_per_rev: Any, unit: str) -> float:
     if counts_per_rev is None:
         raise InputError(f"unit {unit!r} needs counts_per_rev (encoder counts per revolution, "
                          "as counted: 4 x lines for a quadrature decoder)")
-    if isinstance(counts_per_rev, bool):
-        raise InputError(f"counts_per_rev = {counts_per_rev!r} must be a positive number")
-    try:
-        cpr = float(counts_per_rev)
-    except (TypeError, ValueError):
-        raise InputError(f"counts_per_rev = {counts_per_rev!r} must be a positive number"
-                         ) from None
-    if not (math.isfinite(cpr) and cpr > 0):
-        raise InputError(f"counts_per_rev = {counts_per_rev!r} must be a positive finite number")
+    cpr = positive_number("counts_per_rev", counts_per_rev)
     return TWO_PI / cpr
 
 
