@@ -116,19 +116,11 @@ class _Writer:
         self.files: list[str] = []
 
     def figure(self, fig: Any, name: str) -> tuple[str, str]:
-        import io
-
-        import matplotlib.pyplot as plt
-
-        from ._io import atomic_write_bytes
+        from .plots._common import save_figure
 
         paths = (f"figures/{name}.png", f"figures/{name}.svg")
-        for rel, fmt in zip(paths, ("png", "svg"), strict=True):
-            buffer = io.BytesIO()
-            fig.savefig(buffer, format=fmt, dpi=130, bbox_inches="tight")
-            atomic_write_bytes(self.out / rel, buffer.getvalue())
-            self.files.append(rel)
-        plt.close(fig)
+        save_figure(fig, self.out / paths[0], self.out / paths[1])
+        self.files += paths
         return paths
 
     def json(self, name: str, data: Any) -> str:

@@ -22,17 +22,19 @@ def new_figure(*args: Any, **kwargs: Any) -> tuple[Any, Any]:
     return plt.subplots(*args, **kwargs)
 
 
-def save_figure(fig: Any, path: str | Path | None) -> Any:
-    """Save ``fig`` to ``path`` (format from the suffix: .png, .svg, .pdf) atomically."""
+def save_figure(fig: Any, path: str | Path | None, *also: str | Path) -> Any:
+    """Save ``fig`` to ``path`` and to every path in ``also`` (format from each suffix: .png,
+    .svg, .pdf) atomically, then close it; with ``path`` None just return it."""
     if path is None:
         return fig
-    path = Path(path)
-    fmt = _FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise InputError(f"cannot save a figure as {path}: use a .png, .svg or .pdf name")
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format=fmt, dpi=150, bbox_inches="tight")
-    atomic_write_bytes(path, buffer.getvalue())
+    for target in (Path(path), *map(Path, also)):
+        fmt = _FORMATS.get(target.suffix.lower())
+        if fmt is None:
+            raise InputError(f"cannot save a figure as {target}: use a .png, .svg or .pdf "
+                             "name")
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format=fmt, dpi=150, bbox_inches="tight")
+        atomic_write_bytes(target, buffer.getvalue())
     import matplotlib.pyplot as plt
 
     plt.close(fig)
