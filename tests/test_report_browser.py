@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import require_chromium
+from helpers import require_chromium
 from stickslip.report import Report
 from stickslip.report.browser import BrowserError, check_rendering, find_chromium, parse_dom
 

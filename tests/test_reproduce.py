@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import require_chromium
+from helpers import require_chromium
 from stickslip.report import referenced_files
 
 

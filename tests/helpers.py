@@ -1,0 +1,51 @@
+"""Helpers shared by the test modules (imported as ``from helpers import ...``).
+
+Fixtures live in ``conftest.py``; plain functions and constants that tests call live here, so
+that no test imports ``conftest`` as a module.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+#: the shared measured data (outside the repository); STICKSLIP_UFRJ_DATA overrides the folder
+UFRJ_DIR = Path(os.environ.get("STICKSLIP_UFRJ_DATA",
+                               Path(__file__).resolve().parents[2] / "shared" / "data"
+                               / "ufrj-rig"))
+UFRJ_FILE = UFRJ_DIR / "175_completo.mat" if UFRJ_DIR.is_dir() else UFRJ_DIR
+
+
+def require_chromium() -> str:
+    """The browser for the rendering tests, or skip; with STICKSLIP_REQUIRE_BROWSER=1 (set by
+    .ci/run) fail instead, so that CI cannot pass by skipping.
+
+    Called in the test body, not a fixture, so a missing browser is a FAILED test rather
+    than a setup ERROR.
+    """
+    from stickslip.report.browser import find_chromium
+
+    path = find_chromium()
+    if path is None:
+        message = "Chromium not installed (apt-get install chromium); .ci/run installs it"
+        if os.environ.get("STICKSLIP_REQUIRE_BROWSER") == "1":
+            pytest.fail(f"STICKSLIP_REQUIRE_BROWSER=1 but no browser found: {message}. "
+                        "Set STICKSLIP_CHROMIUM to its path if it is installed elsewhere.",
+                        pytrace=False)
+        pytest.skip(message)
+    return path
+
+
+def require_ufrj_data() -> Path:
+    """The UFRJ recording (``../shared/data/ufrj-rig/175_completo.mat``), or skip with the
+    reason; with STICKSLIP_REQUIRE_DATA=1 (set by .ci/run) fail instead."""
+    if not UFRJ_FILE.is_file():
+        message = (f"the UFRJ recording is not at {UFRJ_FILE} (it lives outside the "
+                   "repository, in ../shared/data/ufrj-rig; STICKSLIP_UFRJ_DATA points "
+                   "elsewhere)")
+        if os.environ.get("STICKSLIP_REQUIRE_DATA") == "1":
+            pytest.fail(f"STICKSLIP_REQUIRE_DATA=1 but {message}", pytrace=False)
+        pytest.skip(message)
+    return UFRJ_FILE
