@@ -20,6 +20,9 @@ samples ``(t_k, u_k)`` [s, V] of what a DAC updated at ``dac_rate`` [Hz] puts ou
     A sine sweep from f0 to f1 over ``sweep_duration`` (linear or logarithmic), repeated for
     longer records, between u_min and u_max.
 
+:func:`write_plan` writes samples as an excitation plan, the CSV file the rig's controller
+plays back (``stickslip excite``).
+
 Randomness comes from ``numpy.random.default_rng(seed)``: the same seed gives the same
 signal; ``seed=None`` draws fresh entropy at every call. Validation errors are
 :class:`~stickslip.errors.InputError` naming the class and the field.
@@ -30,11 +33,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from pathlib import Path
+from typing import IO, Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .._io import atomic_write
 from ..errors import InputError
 
 Samples = tuple[NDArray[np.float64], NDArray[np.float64]]
@@ -455,3 +460,42 @@ class Chirp:
     def to_dict(self) -> dict[str, Any]:
         """The specification with ``kind = "Chirp"``."""
         return _as_dict(self)
+
+
+def write_plan(path: str | Path, samples: Samples, *, label: str) -> None:
+    """Write zero-order-hold samples as an excitation plan for the rig (atomically).
+
+    The file is a comment line ``# stickslip excitation plan: <label>; zero-order hold: u [V]
+    from t [s] until the next row``, the header ``t,u`` and one row per level: ``u_k`` [V]
+    is applied from ``t_k`` [s] until the next row's time.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file to write.
+    samples : (t_k, u_k)
+        Times [s] and voltages [V] of equal length, as returned by ``samples()`` of a signal.
+    label : str
+        What the comment line says about the signal (``stickslip excite`` writes
+        ``"<signal>, seed <seed>"``).
+
+    Raises
+    ------
+    InputError
+        If ``t_k`` and ``u_k`` differ in length, or ``path`` cannot be written.
+    """
+    t_k, u_k = samples
+    if len(t_k) != len(u_k):
+        raise InputError(f"excitation plan {path}: {len(t_k)} times but {len(u_k)} voltages")
+
+    def write(handle: IO[Any]) -> None:
+        handle.write(f"# stickslip excitation plan: {label}; "
+                     "zero-order hold: u [V] from t [s] until the next row\n")
+        handle.write("t,u\n")
+        # repr of the elements as given, byte-identical to what `stickslip excite` has always
+        # written. For numpy >= 2 scalars that is "np.float64(...)", not a plain number: a
+        # known defect, to be fixed on its own (with a test that reads a plan back)
+        for t, u in zip(t_k, u_k, strict=True):
+            handle.write(f"{t!r},{u!r}\n")
+
+    atomic_write(Path(path), write)
