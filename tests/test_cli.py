@@ -2,13 +2,76 @@
 
 from __future__ import annotations
 
+import argparse
+import struct
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
-from stickslip.cli import main
+from stickslip.cli import build_parser, main
+
+#: the subcommands of ``stickslip``, in the order of the README's command list
+DOCUMENTED = ("simulate", "params", "equilibria", "diagram", "sweep", "study", "identify",
+              "excite", "experiment", "reproduce")
+#: the commands that have subcommands of their own
+NESTED = {"params": ("show", "write"),
+          "experiment": ("diagram", "compare", "analyze", "conditions")}
+
+
+def assert_png(path: Path, min_side: int = 200) -> None:
+    """A complete PNG (signature, IHDR first, IEND last) of at least ``min_side`` pixels a
+    side whose pixels are not all one colour (a figure, not an empty canvas)."""
+    import matplotlib.image
+
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
+    width, height = struct.unpack(">II", data[16:24])
+    assert min(width, height) >= min_side
+    assert data[-12:-4] == b"\x00\x00\x00\x00IEND"  # the empty IEND chunk: not truncated
+    assert np.ptp(matplotlib.image.imread(path)[..., :3]) > 0.5
+
+
+def assert_svg(path: Path) -> None:
+    """Well-formed SVG (an <svg> root) that draws something (paths)."""
+    root = ET.parse(path).getroot()
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+    assert len(root.findall(".//{http://www.w3.org/2000/svg}path")) > 5
+
+
+def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    """The subcommands of ``parser`` by name, in order ({} for a leaf command)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return dict(action.choices)
+    return {}
+
+
+def test_the_documented_commands_and_each_help_exits_0(capsys):
+    top = _subcommands(build_parser())
+    assert tuple(top) == DOCUMENTED
+    assert {name: tuple(_subcommands(p)) for name, p in top.items() if _subcommands(p)} == NESTED
+    paths = [[name] for name in DOCUMENTED] + [[name, sub] for name, subs in NESTED.items()
+                                               for sub in subs]
+    for path in paths:
+        with pytest.raises(SystemExit) as exc:
+            main([*path, "--help"])
+        assert exc.value.code == 0, path
+        assert capsys.readouterr().out.startswith(f"usage: stickslip {' '.join(path)}")
+
+
+def test_module_and_console_script_list_the_commands():
+    from importlib.metadata import entry_points
+
+    proc = subprocess.run([sys.executable, "-m", "stickslip.cli", "--help"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and "{" + ",".join(DOCUMENTED) + "}" in proc.stdout
+    (script,) = [e for e in entry_points(group="console_scripts") if e.name == "stickslip"]
+    assert script.value == "stickslip.cli:main" and script.load() is main
 
 
 def test_simulate_writes_csv_and_plot(tmp_path, capsys):
@@ -20,6 +83,7 @@ def test_simulate_writes_csv_and_plot(tmp_path, capsys):
     assert "integration reached t_end" in capsys.readouterr().out
     frame = pd.read_csv(out, comment="#")
     assert frame["t"].iloc[-1] == 30.0 and plot.stat().st_size > 0
+    assert_png(plot)
 
 
 def test_params_write_and_show(tmp_path, capsys):
@@ -81,6 +145,7 @@ def test_equilibria_table_json_and_plot(tmp_path, capsys):
     data = json.loads(path.read_text())
     assert {"sticking_threshold_u", "unstable_omega_interval", "hopf", "branch"} <= set(data)
     assert plot.read_text().lstrip().startswith("<?xml")
+    assert_svg(plot)
 
 
 def test_equilibria_bad_range_exit_2(capsys):
@@ -98,6 +163,7 @@ def test_diagram_json_and_plot(tmp_path, capsys):
     data = json.loads(path.read_text())
     assert [sp["label"] for sp in data["special_points"]] == ["A", "D", "B", "C", "E"]
     assert plot.stat().st_size > 10_000
+    assert_png(plot)
 
 
 def test_sweep_outputs_and_resume(tmp_path, capsys):
@@ -113,6 +179,7 @@ def test_sweep_outputs_and_resume(tmp_path, capsys):
     assert point_keys <= set(data["points"][0])
     assert {"direction", "u", "from", "to"} <= set(data["transitions"][0])
     assert (tmp_path / "s.csv.store.jsonl").exists() and plot.stat().st_size > 0
+    assert_png(plot)
     capsys.readouterr()
     assert main(argv + ["--resume"]) == 0
     assert "0 computed" in capsys.readouterr().out
@@ -127,6 +194,85 @@ def test_sweep_map_cli(tmp_path):
                  "--json", str(js), "--quiet"]) == 0
     data = json.loads(js.read_text())
     assert len(data["classes"]) == 2 and len(data["classes"][0]) == 5
+
+
+def test_sweep_map_cli_writes_csv_json_plot_and_summary(tmp_path, capsys):
+    import json
+
+    out, js, plot = tmp_path / "m.csv", tmp_path / "m.json", tmp_path / "m.svg"
+    assert main(["sweep", "--u-min", "2", "--u-max", "3", "--step", "0.5", "--param", "b_l",
+                 "--values", "0.0105", "0.02", "--workers", "1", "--refine", "0",
+                 "--out", str(out), "--json", str(js), "--plot", str(plot)]) == 0
+    assert capsys.readouterr().out.startswith("map over u x b_l: 6 steady states, ")
+    data, frame = json.loads(js.read_text()), pd.read_csv(out)
+    assert list(frame.columns) == list(data["points"][0]) and len(frame) == 6
+    assert list(frame["class"]) == [c for row in data["classes"] for c in row]
+    assert_svg(plot)
+
+
+def _made_up_map():
+    """A 2 x 3 SweepMap of made-up steady states (no simulation): statistic k of the cell
+    (i, j) is 100 i + 10 j + k, NaN period at rest; the points of row 1 stored in reverse."""
+    from stickslip.sweep import SteadyState, SweepMap, SweepPoint, Transition
+
+    regimes = [["sticking", "stick_slip", "equilibrium"], ["stick_slip", "stick_slip", "cycle"]]
+    values, u = np.array([0.0105, 0.02]), np.array([1.0, 2.0, 3.0])
+    rows = []
+    for i in range(2):
+        row = []
+        for j in range(3):
+            stats = {name: 100.0 * i + 10 * j + k for k, name in enumerate(STATISTICS)}
+            stats["converged"] = True
+            if regimes[i][j] in ("sticking", "equilibrium"):
+                stats["period"] = None
+            state = SteadyState.from_dict({"u": u[j], "class": regimes[i][j], "x": [0.0] * 3,
+                                           "modes": [1, 1], **stats})
+            row.append(SweepPoint(float(u[j]), "up", j, state))
+        rows.append(tuple(row if i == 0 else row[::-1]))
+    transitions = ((0.0105, Transition("up", 1.5, "sticking", "stick_slip", (1.0, 2.0))),)
+    return SweepMap("b_l", values, u, "up", np.array(regimes), tuple(rows), transitions,
+                    {"computed": 6, "reused": 0, "elapsed": 0.25, "executor": "serial"})
+
+
+STATISTICS = ("omega_l_min", "omega_l_max", "omega_l_mean", "mean_local_max", "mean_local_min",
+              "std_local_max", "std_local_min", "omega_u_min", "omega_u_max", "omega_u_mean",
+              "period", "stick_fraction", "converged", "t_simulated")
+
+
+def test_sweep_map_result_interface(tmp_path):
+    """The map the sweep command writes: CSV byte-identical to the frame the CLI built inline
+    before SweepMap.to_csv (the JSON points as rows), a frame of one row per cell, the JSON,
+    the summary line the CLI printed, and a figure."""
+    import json
+
+    from stickslip._result import Result
+    from stickslip.sweep.grid import CLASS_CODES
+    from stickslip.vocabulary import REGIME_CODES
+
+    m = _made_up_map()
+    assert isinstance(m, Result) and CLASS_CODES is REGIME_CODES
+    m.to_csv(tmp_path / "m.csv")
+    inline = pd.DataFrame([dict(p.to_dict("u"), b_l=v)
+                           for v, row in zip(m.values, m.rows, strict=True) for p in row])
+    assert (tmp_path / "m.csv").read_text() == inline.to_csv(index=False)
+
+    frame = m.to_dataframe()
+    assert list(frame.columns) == ["b_l", "u", "regime", "regime_code", *STATISTICS]
+    assert list(frame["b_l"]) == [0.0105] * 3 + [0.02] * 3
+    assert list(frame["u"]) == [1.0, 2.0, 3.0] * 2
+    assert list(frame["regime"]) == list(m.classes.ravel())
+    assert list(frame["regime_code"]) == [REGIME_CODES[r] for r in m.classes.ravel()]
+    assert frame["omega_u_max"].tolist() == [100.0 * i + 10 * j + 8 for i in range(2)
+                                             for j in range(3)]
+    assert frame["period"].isna().tolist() == [True, False, True, False, False, False]
+
+    m.to_json(tmp_path / "m.json")
+    data = json.loads((tmp_path / "m.json").read_text())
+    assert data == m.to_dict() and data["classes"] == m.classes.tolist()
+    assert data["points"][0]["period"] is None and data["transitions"][0]["b_l"] == 0.0105
+    assert m.summary() == "map over u x b_l: 6 steady states, 1 transitions, 0.25 s"
+    assert m.plot(tmp_path / "m.svg") is not None
+    assert_svg(tmp_path / "m.svg")
 
 
 @pytest.mark.parametrize("argv,match", [
@@ -153,6 +299,27 @@ def test_study_json(tmp_path, capsys):
             "low_velocity_slope", "viscous_slope", "special_points"} <= set(member)
     assert {"kind", "u", "omega_l"} <= set(member["special_points"][0])
     assert plot.stat().st_size > 10_000
+    assert_png(plot)
+
+
+def test_excite_plan_file_format(tmp_path, capsys):
+    """The plan is the comment line, ``t,u`` and one repr'd row per level, exactly as the CLI
+    wrote it inline before measurement.excitation.write_plan (a chirp: one row per DAC tick)."""
+    from stickslip.errors import InputError
+    from stickslip.measurement import Chirp
+    from stickslip.measurement.excitation import write_plan
+
+    plan = tmp_path / "plan.csv"
+    assert main(["excite", "--out", str(plan), "--signal", "chirp", "--duration", "2"]) == 0
+    assert capsys.readouterr().out == f"wrote excitation plan {plan} (200 levels over 2 s)\n"
+    t_k, u_k = Chirp(f0=0.02, f1=2.0, sweep_duration=2.0, u_min=0.0, u_max=3.0,
+                     dac_rate=100.0).samples(2.0)
+    assert plan.read_text() == (
+        "# stickslip excitation plan: chirp, seed 0; zero-order hold: u [V] from t [s] until "
+        "the next row\nt,u\n" + "".join(f"{t!r},{u!r}\n" for t, u in
+                                        zip(t_k, u_k, strict=True)))
+    with pytest.raises(InputError, match="2 times but 1 voltages"):
+        write_plan(tmp_path / "bad.csv", (t_k[:2], u_k[:1]), label="x")
 
 
 def test_study_unknown_name_exit_2(capsys):

@@ -1,0 +1,144 @@
+"""What the command modules share: option types, the common options, parameter loading, and
+the output tail through which every command that produces a result ends.
+
+Nothing here imports numpy, numba or matplotlib at module level, so that ``stickslip --help``
+stays fast; the commands import what they compute with inside their handlers.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
+
+from ..errors import InputError
+
+if TYPE_CHECKING:
+    from ..params import Parameters
+
+#: a command's handler: the parsed arguments in, the exit code out
+Handler = Callable[[argparse.Namespace], int]
+
+
+class Presentable(Protocol):
+    """The part of the result interface (:class:`stickslip._result.Result`) that
+    :func:`emit` calls; figures with options go through its ``draw`` argument."""
+
+    def to_dict(self) -> dict[str, Any]: ...
+
+    def to_json(self, path: str | Path) -> None: ...
+
+    def summary(self) -> str: ...
+
+    def plot(self, path: str | Path | None = None) -> Any: ...
+
+
+PARAMS_HELP = "parameter file (default: Table 1)"
+FIGURE_HELP = "figure (.png, .svg, .pdf)"
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite float (NaN and infinities are rejected with a one-line error)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def add_command(sub: Any, name: str, handler: Handler, *, help: str,
+                description: str | None = None) -> argparse.ArgumentParser:
+    """A subcommand ``name`` of ``sub`` (argparse's subparsers) run by ``handler``.
+
+    It inherits the parser class of its parent (one-line errors), also for its own
+    subcommands, because argparse's ``add_subparsers`` defaults to the parent's class.
+    """
+    parser: argparse.ArgumentParser = sub.add_parser(name, help=help, description=description)
+    parser.set_defaults(handler=handler)
+    return parser
+
+
+def add_params(parser: argparse.ArgumentParser, help: str = PARAMS_HELP) -> None:
+    """``--params FILE.toml``: the parameter file (read by :func:`load_params`)."""
+    parser.add_argument("--params", metavar="FILE.toml", help=help)
+
+
+def add_voltage_range(parser: argparse.ArgumentParser, *, u_max: float = 5.0) -> None:
+    """``--u-min`` (default 0 V) and ``--u-max`` [V]."""
+    parser.add_argument("--u-min", type=finite_float, default=0.0, help="lowest voltage [V]")
+    parser.add_argument("--u-max", type=finite_float, default=u_max, help="highest voltage [V]")
+
+
+def load_params(path: str | None) -> Parameters:
+    """Table 1 (nominal) without a path, else the validated TOML file at ``path``."""
+    from ..params import Parameters
+
+    return Parameters.nominal() if path is None else Parameters.from_toml(path)
+
+
+def values(text: list[str]) -> list[float]:
+    """Numbers, or one ``start:stop:step`` range (stop included when on the grid).
+
+    Raises
+    ------
+    InputError
+        Naming ``--values`` for text that is not numbers or a valid range.
+    """
+    if len(text) == 1 and ":" in text[0]:
+        try:
+            start, stop, step = (float(v) for v in text[0].split(":"))
+        except ValueError:
+            raise InputError(f"--values {text[0]!r}: expected start:stop:step") from None
+        if not step > 0 or stop < start:
+            raise InputError(f"--values {text[0]!r}: need step > 0 and stop >= start")
+        return grid(start, stop, step)
+    try:
+        return [float(v) for v in text]
+    except ValueError as exc:
+        raise InputError(f"--values: {exc}") from None
+
+
+def grid(start: float, stop: float, step: float) -> list[float]:
+    """``start, start + step, ...`` up to ``stop`` (included when it lies on the grid, to a
+    relative 1e-9 of a step); rounded to 12 decimals so that ``0.1 * 3`` prints as 0.3."""
+    import math
+
+    n = math.floor((stop - start) / step + 1e-9) + 1
+    return [round(start + i * step, 12) for i in range(n)]
+
+
+def emit(result: Presentable, *, files: Sequence[tuple[str | None, Callable[[str], object]]] = (),
+         json: str | None = None, extra: Mapping[str, Any] | None = None,
+         plot: str | None = None, draw: Callable[[str], object] | None = None,
+         quiet: bool = False, before: Sequence[str] = (), after: Sequence[str] = ()) -> int:
+    """The tail of every command that produces a result; returns the exit code 0.
+
+    In this order: each ``(path, write)`` of ``files`` whose path is given, in the order given
+    (the command's own outputs: ``--out``, ``--csv``); ``json`` (``result.to_json``, or
+    ``to_dict()`` with the keys of ``extra`` added); ``plot``, the figure output (``--plot``,
+    or ``--report DIR`` of identify), by ``result.plot(path)`` or ``draw(path)`` when given
+    (figures with options, or several files); then, unless ``quiet``, the lines ``before``,
+    ``result.summary()`` and the lines ``after`` on stdout.
+    """
+    for path, write in files:
+        if path:
+            write(path)
+    if json:
+        if extra:
+            from .._io import atomic_write_json
+
+            atomic_write_json(Path(json), {**result.to_dict(), **extra})
+        else:
+            result.to_json(json)
+    if plot:
+        (draw or result.plot)(plot)
+    if not quiet:
+        for line in before:
+            print(line)
+        print(result.summary())
+        for line in after:
+            print(line)
+    return 0

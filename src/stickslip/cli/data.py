@@ -1,0 +1,106 @@
+"""Commands for identification experiments: ``identify`` (fit parameters to a recording) and
+``excite`` (an excitation plan for the rig, or a synthetic recording of it)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ._common import add_command, add_params, add_voltage_range, emit, finite_float, load_params
+
+
+def add_commands(sub: Any) -> None:
+    """Add identify and excite to the subparsers ``sub``."""
+    _add_identify(sub)
+    _add_excite(sub)
+
+
+# -- identification ------------------------------------------------------------------------
+def _add_identify(sub: Any) -> None:
+    p = add_command(sub, "identify", _cmd_identify, help="fit parameters to measured angles",
+                    description="Least-squares fit of the exact model to a recording "
+                    "(CSV with t, u, theta_u, theta_l; or MAT), with standard errors, "
+                    "correlations and a validation fit.")
+    p.add_argument("--data", required=True, metavar="FILE", help="identification recording")
+    p.add_argument("--validate", metavar="FILE", help="separate validation recording")
+    p.add_argument("--free", metavar="NAMES", default="J_l,k_theta,T_sl,T_cl,omega_sl,b_l",
+                   help="comma-separated parameters to estimate (default: the lower-disc "
+                   "friction, J_l and k_theta); the others stay at --initial")
+    p.add_argument("--initial", metavar="FILE.toml", help="initial and fixed values "
+                   "(default: Table 1)")
+    p.add_argument("--steady", nargs="+", metavar="FILE", help="constant-velocity steady-state "
+                   "recordings: fit the lower-disc friction to them first (two-stage)")
+    p.add_argument("--starts", type=int, default=1, help="number of starts (default 1)")
+    p.add_argument("--fit-to", choices=("velocities", "angles", "both"),
+                   default="velocities", help="residuals on velocities from the angles "
+                   "(default), on the angles, or both in turn")
+    p.add_argument("--out", required=True, metavar="FITTED.toml", help="fitted parameters")
+    p.add_argument("--json", metavar="FILE", help="estimates, standard errors and statistics")
+    p.add_argument("--report", metavar="DIR", help="write figures into DIR")
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+
+
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from ..identify.fit import FitOptions, identify
+    from ..measurement import load_recording
+
+    initial = load_params(args.initial)
+    free = [n.strip() for n in args.free.split(",") if n.strip()]
+    data = load_recording(args.data)
+    validate = load_recording(args.validate) if args.validate else None
+    steady = [load_recording(f) for f in args.steady] if args.steady else None
+    result = identify(data, free=free, initial=initial, validate=validate, steady_states=steady,
+                      options=FitOptions(starts=args.starts, fit_to=args.fit_to))
+    return emit(result, files=[(args.out, result.params.to_toml)], json=args.json,
+                plot=args.report, draw=result.save_figures, quiet=args.quiet,
+                after=[f"  wrote {args.out}"])
+
+
+# -- excitation ----------------------------------------------------------------------------
+def _add_excite(sub: Any) -> None:
+    p = add_command(sub, "excite", _cmd_excite,
+                    help="generate an excitation experiment (plan or synthetic)",
+                    description="Write a persistently exciting input signal as CSV "
+                    "(t, u) for the rig, or with --synthetic a simulated recording of it "
+                    "(angles quantised by an encoder, with noise).")
+    add_params(p, help="parameters (default: Table 1)")
+    p.add_argument("--out", required=True, metavar="FILE.csv")
+    p.add_argument("--signal", choices=("steps", "multisine", "chirp"), default="steps")
+    p.add_argument("--duration", type=finite_float, default=60.0, help="length [s]")
+    add_voltage_range(p, u_max=3.0)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--synthetic", action="store_true", help="simulate and measure it")
+    p.add_argument("--rate", type=finite_float, default=200.0, help="sample rate [Hz]")
+    p.add_argument("--counts-per-rev", type=finite_float, default=4000.0,
+                   help="encoder resolution for --synthetic (0: none)")
+    p.add_argument("--noise", type=finite_float, default=1e-4, help="angle noise [rad]")
+
+
+def _cmd_excite(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..measurement import Chirp, Multisine, RandomSteps, synthetic_recording
+    from ..measurement.excitation import write_plan
+
+    if args.signal == "steps":
+        spec: Any = RandomSteps(u_min=args.u_min, u_max=args.u_max, hold_min=2.0, hold_max=6.0,
+                                dac_rate=100.0, seed=args.seed)
+    elif args.signal == "multisine":
+        spec = Multisine(frequencies=tuple(np.geomspace(0.02, 2.0, 12)), u_min=args.u_min,
+                         u_max=args.u_max, dac_rate=100.0, seed=args.seed)
+    else:
+        spec = Chirp(f0=0.02, f1=2.0, sweep_duration=args.duration, u_min=args.u_min,
+                     u_max=args.u_max, dac_rate=100.0)
+    if args.synthetic:
+        rec = synthetic_recording(load_params(args.params), spec, args.duration,
+                                  sample_rate=args.rate,
+                                  counts_per_rev=args.counts_per_rev or None,
+                                  noise_std=args.noise, seed=args.seed)
+        rec.to_csv(args.out)
+        print(f"wrote synthetic recording {args.out} ({rec.n_samples} samples, "
+              f"{args.signal} excitation; SYNTHETIC data, not measured)")
+    else:
+        t_k, u_k = spec.samples(args.duration)
+        write_plan(args.out, (t_k, u_k), label=f"{args.signal}, seed {args.seed}")
+        print(f"wrote excitation plan {args.out} ({len(t_k)} levels over {args.duration:g} s)")
+    return 0

@@ -1,0 +1,135 @@
+"""Commands over many steady states or diagrams: ``sweep`` (1-D sweeps and 2-D maps) and
+``study`` (the paper's friction studies)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..errors import InputError
+from ._common import (
+    add_command,
+    add_params,
+    add_voltage_range,
+    emit,
+    finite_float,
+    grid,
+    load_params,
+    values,
+)
+
+if TYPE_CHECKING:
+    from ..sweep.chained import SweepResult
+    from ..sweep.grid import SweepMap
+
+
+def add_commands(sub: Any) -> None:
+    """Add sweep and study to the subparsers ``sub``."""
+    _add_sweep(sub)
+    _add_study(sub)
+
+
+# -- sweep ---------------------------------------------------------------------------------
+def _add_sweep(sub: Any) -> None:
+    p = add_command(sub, "sweep", _cmd_sweep,
+                    help="brute-force sweep of steady states (up/down, maps)",
+                    description="Apply each voltage (or parameter value), wait for the "
+                    "steady state, classify it and step on, as on the rig; transitions are "
+                    "refined. With --param and a voltage range: a 2-D behaviour map.")
+    add_params(p)
+    add_voltage_range(p)
+    p.add_argument("--step", type=finite_float, default=0.05, help="voltage step [V]")
+    p.add_argument("--direction", choices=("up", "down", "both"), default="both",
+                   help="sweep direction(s) (default both: reveals coexistence)")
+    p.add_argument("--param", metavar="NAME", help="also sweep this parameter (2-D map), or "
+                   "only it at the fixed voltage --u")
+    p.add_argument("--values", nargs="+", metavar="V", help="values of --param: numbers or "
+                   "one start:stop:step")
+    p.add_argument("--u", type=finite_float, help="fixed voltage [V] for a 1-D sweep of --param")
+    p.add_argument("--refine", type=finite_float, default=1e-3, metavar="TOL",
+                   help="refine transitions to this width (0: off; default 1e-3)")
+    p.add_argument("--t-max", type=finite_float, default=3000.0,
+                   help="longest simulation per steady state [s]")
+    p.add_argument("--scheduler", metavar="local|ADDRESS", help="run on Dask: 'local' starts a "
+                   "LocalCluster, else the address of a scheduler (tcp://host:8786)")
+    p.add_argument("--workers", type=int, help="worker processes (default: all cores; 1: "
+                   "in-process)")
+    p.add_argument("--out", metavar="FILE.csv", help="write the steady states as CSV; results "
+                   "are stored incrementally in FILE.csv.store.jsonl for --resume")
+    p.add_argument("--json", metavar="FILE", help="write points and transitions as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write a figure (.png, .svg, .pdf)")
+    p.add_argument("--overlay", action="store_true",
+                   help="draw the continuation diagram under the sweep")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted sweep from "
+                   "the store of --out (nothing finished is recomputed)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from ..sweep.chained import SweepOptions, sweep
+    from ..sweep.executors import make_executor
+    from ..sweep.grid import sweep_map
+    from ..sweep.steady_state import SteadyStateOptions
+
+    params = load_params(args.params)
+    if args.resume and not args.out:
+        raise InputError("--resume needs --out (the store lives beside the output file)")
+    if (args.param is None) != (args.values is None):
+        raise InputError("--param and --values go together")
+    if not (args.step > 0 and args.u_max > args.u_min):
+        raise InputError("need --step > 0 and --u-max > --u-min")
+    store = Path(args.out + ".store.jsonl") if args.out else None
+    options = SweepOptions(steady_state=SteadyStateOptions(t_max=args.t_max),
+                           refine_tol=args.refine)
+    executor = make_executor(args.scheduler, args.workers)
+    common: dict[str, Any] = dict(options=options, executor=executor, store_path=store,
+                                  resume=args.resume, quiet=args.quiet)
+    try:
+        result: SweepResult | SweepMap
+        if args.param and args.u is None:
+            # a map holds one direction per cell: the default "both" runs the up sweeps only
+            result = sweep_map(params, grid(args.u_min, args.u_max, args.step), args.param,
+                               values(args.values),
+                               direction="up" if args.direction == "both" else args.direction,
+                               **common)
+        elif args.param:
+            result = sweep(params, values(args.values), parameter=args.param, u=args.u,
+                           direction=args.direction, **common)
+        else:
+            result = sweep(params, grid(args.u_min, args.u_max, args.step),
+                           direction=args.direction, **common)
+    finally:
+        executor.close()
+
+    def overlaid(path: str) -> None:
+        """The sweep over the continuation diagram, computed only when drawn."""
+        from ..analysis.diagram import bifurcation_diagram
+
+        diagram = bifurcation_diagram(params, args.u_min, args.u_max, quiet=True)
+        result.plot(path, diagram=diagram)
+
+    return emit(result, files=[(args.out, result.to_csv)], json=args.json, plot=args.plot,
+                draw=overlaid if args.overlay and not args.param else None, quiet=args.quiet)
+
+
+# -- friction studies ----------------------------------------------------------------------
+def _add_study(sub: Any) -> None:
+    p = add_command(sub, "study", _cmd_study, help="the paper's friction studies (section 4.2)",
+                    description="Vary one characteristic of the lower-disc friction curve "
+                    "(very-low-velocity part, negative damping, viscous level) and compare "
+                    "the bifurcation diagrams (Figures 8-10).")
+    p.add_argument("study", choices=("low-velocity", "negative-damping", "viscous"))
+    add_params(p)
+    add_voltage_range(p)
+    p.add_argument("--json", metavar="FILE", help="write members and special points as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write the figure (.png, .svg, .pdf)")
+    p.add_argument("--quiet", action="store_true", help="no progress display or summary")
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from ..studies.friction_study import run_study
+
+    result = run_study(load_params(args.params), args.study, args.u_min, args.u_max,
+                       quiet=args.quiet)
+    return emit(result, json=args.json, plot=args.plot, quiet=args.quiet)
