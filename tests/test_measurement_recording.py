@@ -177,6 +177,24 @@ def test_csv_round_trip_of_a_speed_only_record_without_input(tmp_path):
     np.testing.assert_array_equal(back.omega_l, rec.omega_l)
 
 
+def test_files_module_owns_the_format_and_old_paths_still_import(tmp_path):
+    from stickslip.measurement import files, write_csv
+    from stickslip.measurement.recording import MAX_GAP, MIN_SAMPLES, SAMPLING_RTOL
+    from stickslip.measurement.recording import load_recording as old_load
+
+    assert old_load is files.load_recording is load_recording
+    assert (MIN_SAMPLES, MAX_GAP, SAMPLING_RTOL) == (files.MIN_SAMPLES, files.MAX_GAP,
+                                                     files.SAMPLING_RTOL)
+    rec = make_recording()
+    rec.to_csv(tmp_path / "method.csv")
+    write_csv(rec, tmp_path / "function.csv")
+    assert (tmp_path / "method.csv").read_bytes() == (tmp_path / "function.csv").read_bytes()
+    import stickslip.measurement.recording as recording_module
+
+    with pytest.raises(AttributeError, match="no attribute 'read_recording'"):
+        recording_module.read_recording  # noqa: B018
+
+
 def test_to_csv_errors(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         make_recording().to_csv(tmp_path / "missing" / "rec.csv")

@@ -4,8 +4,9 @@ excitation signals for identification experiments, and synthetic recordings.
 Everything is in SI units with radians (s, V, rad, rad/s, N m); :mod:`.units` converts from
 what rigs log (degrees, revolutions, encoder counts, rpm, ...).
 
-Modules: :mod:`.units` (unit conversion), :mod:`.recording` (:class:`Recording`, CSV/MAT
-files, validation), :mod:`.quality` (:func:`check_excitation`), :mod:`.differentiate`
+Modules: :mod:`.units` (unit conversion), :mod:`.recording` (:class:`Recording`),
+:mod:`.files` (CSV/MAT files, validation), :mod:`.quality` (:func:`check_excitation`),
+:mod:`.differentiate`
 (Savitzky-Golay velocities), :mod:`.excitation` (random steps, multisine, chirp) and
 :mod:`.synthetic` (the measurement model). None of them loads numba or matplotlib on import.
 """
@@ -18,13 +19,13 @@ from .differentiate import (
     velocity_from_angle,
 )
 from .excitation import Chirp, Excitation, Multisine, RandomSteps, Staircase
+from .files import load_recording, write_csv
 from .quality import check_excitation, time_scales
 from .recording import (
     COLUMN_UNITS,
     RECORDING_COLUMNS,
     MeasurementWarning,
     Recording,
-    load_recording,
 )
 from .synthetic import synthetic_recording
 from .units import (
@@ -44,4 +45,5 @@ __all__ = [
     "check_excitation", "column_to_si", "default_window", "estimate_noise_std",
     "estimate_quantum", "load_recording", "speed_factor", "speed_from_rad_s", "speed_to_rad_s",
     "synthetic_recording", "time_scales", "velocity_error_bounds", "velocity_from_angle",
+    "write_csv",
 ]
