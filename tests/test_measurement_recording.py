@@ -519,6 +519,40 @@ def test_check_excitation_direction_motion_duration_rate(nominal):
     assert check_excitation(rest_recording(lambda t: np.sin(t), rate=110.0), nominal) == []
 
 
+def test_excitation_problems_are_typed_and_read_as_check_excitation(nominal):
+    from stickslip.measurement import ExcitationIssue, excitation_problems
+    from stickslip.vocabulary import Problem, Severity
+
+    # each record with the problem it provokes (the cases of the two tests above)
+    cases = [
+        (rest_recording(1.0), None, ExcitationIssue.CONSTANT_INPUT, True),
+        (rest_recording(lambda t: 0.01 * np.sin(t)), nominal, ExcitationIssue.NO_BREAKAWAY,
+         True),
+        (rest_recording(lambda t: 1 + 0.5 * np.sin(t)), None, ExcitationIssue.NO_SIGN_CHANGE,
+         False),
+        (rest_recording(lambda t: 1 + 0.5 * np.sin(t)), nominal, ExcitationIssue.NO_BACKWARD,
+         False),
+        (rest_recording(lambda t: -1 + 0.5 * np.sin(t)), nominal, ExcitationIssue.NO_FORWARD,
+         False),
+        (rest_recording(lambda t: np.sin(t), moving=False), None, ExcitationIssue.UPPER_STILL,
+         True),
+        (rest_recording(lambda t: np.sin(t), moving=False), None, ExcitationIssue.LOWER_STILL,
+         True),
+        (rest_recording(lambda t: np.sin(t), duration=20.0), nominal,
+         ExcitationIssue.SHORT_RECORD, False),
+        (rest_recording(lambda t: np.sin(t), rate=90.0), nominal,
+         ExcitationIssue.LOW_SAMPLE_RATE, False),
+        (rest_recording(1.0).replace(u=None), None, ExcitationIssue.NO_INPUT, True),
+    ]
+    for rec, params, code, fatal in cases:
+        problems = excitation_problems(rec, params)
+        assert all(isinstance(p, Problem) for p in problems)
+        assert [p.message for p in problems] == check_excitation(rec, params)
+        (found,) = [p for p in problems if p.code == code]
+        assert found.fatal is fatal, code
+        assert found.severity is (Severity.FATAL if fatal else Severity.WARNING)
+
+
 def test_check_excitation_of_a_good_synthetic_experiment(nominal):
     steps = RandomSteps(u_min=-3.0, u_max=3.0, hold_min=2.0, hold_max=5.0, min_jump=1.0, seed=4)
     rec = synthetic_recording(nominal, steps, 30.0, sample_rate=500.0, counts_per_rev=4000)

@@ -5,8 +5,8 @@ Everything is in SI units with radians (s, V, rad, rad/s, N m); :mod:`.units` co
 what rigs log (degrees, revolutions, encoder counts, rpm, ...).
 
 Modules: :mod:`.units` (unit conversion), :mod:`.recording` (:class:`Recording`),
-:mod:`.files` (CSV/MAT files, validation), :mod:`.quality` (:func:`check_excitation`),
-:mod:`.differentiate`
+:mod:`.files` (CSV/MAT files, validation), :mod:`.quality` (:func:`check_excitation`,
+:func:`excitation_problems`), :mod:`.differentiate`
 (Savitzky-Golay velocities), :mod:`.excitation` (random steps, multisine, chirp) and
 :mod:`.synthetic` (the measurement model). None of them loads numba or matplotlib on import.
 """
@@ -20,7 +20,7 @@ from .differentiate import (
 )
 from .excitation import Chirp, Excitation, Multisine, RandomSteps, Staircase
 from .files import load_recording, write_csv
-from .quality import check_excitation, time_scales
+from .quality import ExcitationIssue, check_excitation, excitation_problems, time_scales
 from .recording import (
     COLUMN_UNITS,
     RECORDING_COLUMNS,
@@ -39,11 +39,12 @@ from .units import (
 )
 
 __all__ = [
-    "COLUMN_UNITS", "RECORDING_COLUMNS", "Chirp", "Excitation", "MeasurementWarning",
+    "COLUMN_UNITS", "RECORDING_COLUMNS", "Chirp", "Excitation", "ExcitationIssue",
+    "MeasurementWarning",
     "Multisine", "RandomSteps", "Recording", "Staircase", "angle_factor", "angle_from_rad",
     "angle_to_rad",
     "check_excitation", "column_to_si", "default_window", "estimate_noise_std",
     "estimate_quantum", "load_recording", "speed_factor", "speed_from_rad_s", "speed_to_rad_s",
-    "synthetic_recording", "time_scales", "velocity_error_bounds", "velocity_from_angle",
-    "write_csv",
+    "excitation_problems", "synthetic_recording", "time_scales", "velocity_error_bounds",
+    "velocity_from_angle", "write_csv",
 ]
