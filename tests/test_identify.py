@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from stickslip import Parameters
-from stickslip.errors import IdentifiabilityError, InputError
-from stickslip.identify.fit import FitOptions, identify
+from stickslip.errors import IdentifiabilityError, InputError, IntegrationError
+from stickslip.identify import FitOptions, FitProblem, FitResponse, identify
 from stickslip.identify.steady_friction import lower_friction_points
 from stickslip.measurement import (
     MeasurementWarning,
@@ -81,6 +81,17 @@ def test_round_trip_subset_and_validation(quantised_record):
     assert np.all(np.abs(_z(fit, TRUE)) < 3.0)
     assert fit.validation is not None
     assert min(fit.validation["fit_percent"].values()) > 98.0
+    # the responses were stored once, for the fitted and the validation recording
+    assert [r.role for r in fit.responses] == ["fit", "validation"]
+    checked = fit.responses[1]
+    assert checked.measured.shape == (2, validation.t.size)
+    for disc in ("upper", "lower"):  # one recording per role: its fit is the role's fit
+        assert checked.fit_percent[disc] == pytest.approx(fit.validation["fit_percent"][disc],
+                                                          rel=1e-12)
+    # one figure: a column per role, rows upper disc, lower disc, residuals
+    fig = fit.plot()
+    assert len(fig.axes) == 6
+    assert fig.axes[1].get_title().startswith("validation data: fit upper")
     # parameters outside the free set are untouched
     for name in set(TABLE_FIELDS) - set(LOWER):
         assert getattr(fit.params, name) == getattr(initial, name)
@@ -208,8 +219,102 @@ def test_fit_result_json_and_plots(quantised_record, tmp_path):
     data = json.loads((tmp_path / "fit.json").read_text())
     assert set(data["estimates"]) == {"J_l"} and set(data["standard_errors"]) == {"J_l"}
     assert data["estimates"]["J_l"] == pytest.approx(TRUE.J_l, rel=1e-2)
-    files = fit.plot(tmp_path / "report")
+    files = fit.save_figures(tmp_path / "report")
     assert files and all(f.exists() and f.stat().st_size > 1000 for f in files)
+    # the file names of the report figures, as `identify --report DIR` has written them
+    assert [f.name for f in files] == ["response.png", "residuals.png", "friction.png"]
+    # the old call with a directory still works, deprecated
+    with pytest.warns(DeprecationWarning, match="save_figures"):
+        old = fit.plot(tmp_path / "old")
+    assert [f.name for f in old] == [f.name for f in files]
+    assert all(f.exists() and f.stat().st_size > 1000 for f in old)
+    # plot() draws one figure from the stored responses: no validation data, so one column
+    # of three axes (upper disc, lower disc, residuals of both), measured and simulated
+    fig = fit.plot()
+    assert len(fig.axes) == 3
+    upper, lower, residuals = fig.axes
+    assert [line.get_label() for line in upper.get_lines()] == ["measured",
+                                                                "simulated, fitted model"]
+    assert len(lower.get_lines()) == 2 and len(residuals.get_lines()) == 2
+    assert upper.get_ylabel() == r"$\omega_u$ [rad/s]"
+    assert lower.get_ylabel() == r"$\omega_l$ [rad/s]"
+    assert residuals.get_ylabel() == "residual [rad/s]"
+    assert residuals.get_xlabel() == "time [s]"
+    assert upper.get_title().startswith("fit data: fit upper")
+    response = fit.responses[0]
+    np.testing.assert_array_equal(upper.get_lines()[0].get_ydata(), response.measured[0])
+    np.testing.assert_array_equal(lower.get_lines()[1].get_ydata(), response.simulated[1])
+    assert fit.plot(tmp_path / "fit.png") is not None
+    assert (tmp_path / "fit.png").stat().st_size > 1000
+
+
+def test_fit_result_interface(quantised_record):
+    fit = identify(quantised_record, free=["J_l", "b_l"], initial=TRUE.replace(J_l=0.05),
+                   bounds={"b_l": (0.0, 1.0)})
+    # the result records the residuals it used (the default of FitOptions: velocities)
+    assert fit.fit_to == FitOptions().fit_to == "velocities"
+    (response,) = fit.responses
+    assert isinstance(response, FitResponse)
+    assert (response.role, response.quantity, response.unit) == ("fit", "velocities", "rad/s")
+    n = quantised_record.t.size
+    for name in ("measured", "simulated", "angles_measured", "angles_simulated",
+                 "speeds_measured", "speeds_simulated", "residuals", "angle_residuals"):
+        assert getattr(response, name).shape == (2, n), name
+    np.testing.assert_array_equal(response.angles_measured[1], quantised_record.theta_l)
+    # one recording: its fit and rms are the result's
+    for j, disc in enumerate(("upper", "lower")):
+        assert response.fit_percent[disc] == pytest.approx(fit.fit_percent[disc], rel=1e-12)
+        rms = np.sqrt(np.mean(response.residuals[j] ** 2))
+        assert rms == pytest.approx(fit.residual_rms[disc], rel=1e-12)
+    frame = fit.to_dataframe()
+    assert list(frame.columns) == ["parameter", "unit", "estimate", "standard_error",
+                                   "initial", "lower", "upper"]
+    assert list(frame["parameter"]) == ["J_l", "b_l"]
+    row = frame.set_index("parameter").loc["b_l"]
+    assert (row["lower"], row["upper"]) == (0.0, 1.0)
+    assert row["estimate"] == fit.estimates["b_l"]
+    assert row["standard_error"] == fit.standard_errors["b_l"]
+    assert frame.set_index("parameter").loc["J_l", "initial"] == 0.05
+    assert frame.set_index("parameter").loc["J_l", "upper"] == np.inf
+    data = fit.to_dict()
+    assert data["fit_to"] == "velocities" and data["initial"] == {"J_l": 0.05, "b_l": TRUE.b_l}
+    assert data["responses"][0]["role"] == "fit"
+    assert fit.summary().startswith("identification (velocities): ")
+    # the figure's friction marks are stored, of the fitted laws (Stribeck minimum > 0)
+    lower = fit.friction_characteristics["lower"]
+    assert lower.minimum_omega > 0 and lower.static == fit.params.T_sl
+    assert data["friction_characteristics"]["lower"]["minimum_omega"] == lower.minimum_omega
+
+
+def test_failed_simulation_is_an_integration_error(quantised_record, monkeypatch):
+    # the real integrator with a budget of 10 steps fails (MAX_STEPS) long before t_end: the
+    # simulation raises IntegrationError, and inside the residual the failure is the same flat
+    # penalty as parameters outside the valid set
+    import dataclasses
+
+    from stickslip.simulation import engine
+    from stickslip.vocabulary import Status
+
+    real = engine.run_kernel
+
+    def starved(*args, options, **kwargs):
+        return real(*args, options=dataclasses.replace(options, max_steps=10), **kwargs)
+
+    monkeypatch.setattr(engine, "run_kernel", starved)
+    problem = FitProblem([quantised_record], TRUE, ("J_l",), FitOptions())
+    with pytest.raises(IntegrationError) as info:
+        problem.simulate(TRUE, quantised_record)
+    assert "parameter simulation" not in str(info.value)
+    assert str(info.value).startswith(f"{quantised_record.source}: the simulation")
+    assert str(info.value).endswith(Status.MAX_STEPS.message)
+    assert info.value.status == Status.MAX_STEPS and info.value.t < quantised_record.t[-1]
+    np.testing.assert_array_equal(problem.residual(np.array([1.0])),
+                                  np.full(2 * quantised_record.t.size, 1e3))
+    monkeypatch.undo()
+    outside = FitProblem([quantised_record], TRUE, ("T_cl",), FitOptions())
+    too_large = 2.0 * TRUE.T_sl / TRUE.T_cl  # T_cl > T_sl is refused by Parameters
+    np.testing.assert_array_equal(outside.residual(np.array([too_large])),
+                                  np.full(2 * quantised_record.t.size, 1e3))
 
 
 def test_cli_excite_and_identify(tmp_path, capsys):

@@ -1,0 +1,87 @@
+"""Standard errors of least-squares estimates when the residuals are autocorrelated.
+
+Encoder quantisation is not white noise: while a disc sticks or turns slowly its angle stays
+on one count for many samples, and the classical covariance s^2 (J^T J)^-1 comes out too
+small. :func:`hac_covariance` is the Newey-West heteroscedasticity- and
+autocorrelation-consistent sandwich (Newey and West, Econometrica 55, 1987)::
+
+    (J^T J)^-1 S (J^T J)^-1,
+    S = sum_{l=0..L} w_l sum_t r_t r_(t-l) (J_t J_(t-l)^T + J_(t-l) J_t^T),  w_l = 1 - l/(L+1)
+
+(the l = 0 term counted once), with L the lag at which the residual autocorrelation has fallen
+below 0.05 (:func:`correlation_lag`). For white errors it reduces to the classical estimate.
+How it performs on velocity and angle residuals is in ``docs/identification.md``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+#: autocorrelation below which residuals count as uncorrelated (sets the lag L)
+CORRELATION_FLOOR = 0.05
+
+
+def correlation_lag(series: NDArray[np.float64], limit: int) -> int:
+    """First lag (in samples, at most ``limit``) at which the autocorrelation of ``series``
+    falls below :data:`CORRELATION_FLOOR`; 0 for a constant series."""
+    x = series - series.mean()
+    n = x.size
+    # autocorrelation by FFT, zero-padded to 2n so that it is not circular
+    spectrum = np.fft.rfft(x, 2 * n)
+    acf = np.fft.irfft(spectrum * np.conj(spectrum))[:n]
+    if acf[0] <= 0:
+        return 0
+    acf /= acf[0]
+    below = np.flatnonzero(acf[1:limit + 1] < CORRELATION_FLOOR)
+    return int(below[0]) + 1 if below.size else limit
+
+
+def hac_covariance(jac: NDArray[np.float64], residual: NDArray[np.float64],
+                   segment_sizes: list[int], dof: int) -> tuple[NDArray[np.float64], int]:
+    """Newey-West covariance of least-squares estimates for autocorrelated residuals.
+
+    Parameters
+    ----------
+    jac : array (n, p)
+        Jacobian of the residuals in the optimiser's variables.
+    residual : array (n,)
+        Residuals at the optimum; they stack time series, each recording's upper-disc then
+        lower-disc channel (``segment_sizes`` entries per recording, two equal halves). Lags
+        never cross a channel boundary.
+    segment_sizes : list of int
+        Residual entries per recording.
+    dof : int
+        Residual degrees of freedom n - p (the small-sample factor n / dof).
+
+    Returns
+    -------
+    (array (p, p), int)
+        The covariance (in the optimiser's variables) and the lag L used.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If J^T J is singular.
+    """
+    n, p = jac.shape
+    bread = np.linalg.inv(jac.T @ jac)
+    channels: list[slice] = []
+    start = 0
+    for size in segment_sizes:
+        half = size // 2
+        channels += [slice(start, start + half), slice(start + half, start + size)]
+        start += size
+    lag = max(correlation_lag(residual[c], max((c.stop - c.start) // 4, 1)) for c in channels)
+    scores = jac * residual[:, None]
+    meat = scores.T @ scores
+    for ell in range(1, lag + 1):
+        weight = 1.0 - ell / (lag + 1.0)
+        cross = np.zeros((p, p))
+        for c in channels:
+            a = scores[c]
+            if a.shape[0] > ell:
+                cross += a[ell:].T @ a[:-ell]
+        meat += weight * (cross + cross.T)
+    scale = n / dof  # small-sample correction, as s^2 uses n - p
+    return scale * bread @ meat @ bread, lag
