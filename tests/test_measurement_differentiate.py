@@ -72,7 +72,7 @@ def test_quadratic_is_exact_on_a_jittered_grid():
 
 def test_cubic_bias_matches_the_docstring_formula():
     # theta = c t^3: omega_hat - omega = c h^2 sum k^4 / S_2 = c h^2 (3 m^2 + 3 m - 1) / 5,
-    # i.e. theta''' h^2 (3 m^2 + 3 m - 1) / 30 with theta''' = 6 c (module docstring)
+    # i.e. theta''' h^2 (3 m^2 + 3 m - 1) / 30 with theta''' = 6 c (docs/measurement.md)
     h, c, window = 1e-3, 7.0, 41
     m = window // 2
     t = np.arange(0, 1.0, h)
@@ -84,7 +84,7 @@ def test_cubic_bias_matches_the_docstring_formula():
 
 def test_quantised_noisy_angle_error_is_bounded():
     """The measured error of a quantised, noisy angle of known velocity obeys the bound of the
-    module docstring at every sample, and a plain difference does not come close."""
+    method (docs/measurement.md) at every sample, and a plain difference does not come close."""
     h = 1e-3                              # 1 kHz
     q = 2 * math.pi / 2000                # 2000 counts/rev encoder
     sigma = q / 4                         # noise after quantisation
@@ -127,7 +127,7 @@ def test_default_window_meets_its_resolution_on_quantised_data():
     t = np.arange(0, 5.0, h)
     theta = np.floor((2.0 * t + 0.2 * np.sin(3 * t)) / q) * q
     window = default_window(t, theta)
-    # 3 q / (2 N h) <= 0.05 rad/s: N >= 94.25, the smallest odd is 95 (module docstring)
+    # 3 q / (2 N h) <= 0.05 rad/s: N >= 94.25, the smallest odd is 95 (docs/measurement.md)
     assert window == 95
     assert default_window(t, np.floor(2.0 * t / (q / 4)) * (q / 4)) == 25  # 8000 counts/rev
     quant, _ = velocity_error_bounds(window, h, quantum=q)
@@ -231,3 +231,41 @@ def test_invalid_signals():
         velocity_from_angle(t_back, t)
     with pytest.raises(InputError, match="too few"):
         velocity_from_angle(t[:3], t[:3])
+
+
+# -- noise levels (stickslip.measurement.noise) ----------------------------------------------
+def test_noise_estimators_have_one_home():
+    from stickslip import experiment, measurement
+    from stickslip.measurement import differentiate, noise
+
+    assert estimate_noise_std is noise.second_difference_noise
+    assert differentiate.estimate_noise_std is noise.second_difference_noise
+    assert experiment.noise_level is noise.second_difference_noise
+    assert measurement.two_window_noise is noise.two_window_noise
+
+
+def test_two_window_noise_measures_the_error_of_a_quantised_derivative():
+    """A 4000-count encoder at 200 Hz with 2e-4 rad noise on a slow motion (theta''' <= 0.5
+    rad/s^3, so the bias of either window, theta''' T_w^2 / 40 <= 3.4e-4 rad/s, is negligible):
+    the error of the derivative is filtered quantisation, not white noise. Its spread (the
+    reference: against the exact speed) is met by the two-window estimate to 15 %, while the
+    second differences of the velocity miss more than half of it (measured: 0.0035 against
+    0.0096 rad/s)."""
+    from stickslip.measurement.noise import robust_std, second_difference_noise, two_window_noise
+
+    h, q = 1 / 200, 2 * math.pi / 4000
+    rng = np.random.default_rng(4)
+    t = np.arange(0, 60.0, h)
+    theta = np.floor((2.0 * t + 0.5 * np.sin(t) + rng.normal(0.0, 2e-4, t.size)) / q) * q
+    window = default_window(t, theta)
+    omega = velocity_from_angle(t, theta, window=window)
+    m = window // 2
+    actual = robust_std((omega - (2.0 + 0.5 * np.cos(t)))[m:-m])
+    estimate = two_window_noise(t, theta, window, omega=omega)
+    assert estimate == pytest.approx(actual, rel=0.15)
+    assert two_window_noise(t, theta, window) == estimate  # computing omega itself
+    assert second_difference_noise(omega) < 0.5 * actual
+    # no estimate from a record of no more than two long windows (2 x 33 samples), nor from
+    # a noiseless encoder at rest (both derivatives exactly 0)
+    assert two_window_noise(t[:66], theta[:66], window) is None
+    assert two_window_noise(t, np.zeros_like(t), window) is None

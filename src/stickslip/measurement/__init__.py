@@ -20,6 +20,7 @@ from .differentiate import (
 )
 from .excitation import Chirp, Excitation, Multisine, RandomSteps, Staircase
 from .files import load_recording, write_csv
+from .noise import robust_std, second_difference_noise, two_window_noise
 from .quality import ExcitationIssue, check_excitation, excitation_problems, time_scales
 from .recording import (
     COLUMN_UNITS,
@@ -47,4 +48,5 @@ __all__ = [
     "estimate_quantum", "load_recording", "speed_factor", "speed_from_rad_s", "speed_to_rad_s",
     "excitation_problems", "synthetic_recording", "time_scales", "velocity_error_bounds",
     "velocity_from_angle", "write_csv",
+    "robust_std", "second_difference_noise", "two_window_noise",
 ]

@@ -1,62 +1,16 @@
-r"""Angular velocities from sampled, quantised encoder angles.
+"""Angular velocities from sampled, quantised encoder angles: Savitzky-Golay differentiation.
 
-Method: Savitzky-Golay differentiation
---------------------------------------
 At every sample a polynomial of degree ``order`` (default 2) is fitted by least squares to the
-``window`` = N = 2m + 1 samples centred on it, and its derivative at the sample is the
-velocity estimate. On a uniform grid (step h) this is a linear, non-causal FIR filter
-``omega_i = sum_k w_k theta_{i+k}``, k = -m..m; for order 1 or 2 the weights are
+``window`` = N = 2m + 1 samples centred on it; its derivative there is the velocity. On a
+uniform grid this is a zero-lag FIR filter whose error from a bounded quantisation error (one
+count q) is at most ``(q/2) sum|w_k|`` = ``3q / (2 N h)`` for order <= 2, also at low speed where
+that error is far from white. The default window is the smallest odd N whose worst-case
+quantisation error (or, without quantisation, 3 noise standard deviations) is at most
+``resolution`` (0.05 rad/s). Non-uniform grids use the same local fit at the actual times.
 
-.. math:: w_k = \frac{k}{h S_2}, \qquad S_2 = \sum_{k=-m}^{m} k^2 = \frac{m(m+1)(2m+1)}{3}.
-
-Why this method
-    An encoder reports ``floor(theta / q) q`` with one count q = 2 pi / counts_per_rev: a
-    *bounded*, not a white, error. A plain difference amplifies it to q/h (3.1 rad/s for 2000
-    counts/rev at 1 kHz, the size of the signal). The fitted derivative has an explicit,
-    deterministic error bound for any bounded error e_k in an interval of width q (the constant
-    part of the floor offset cancels, because sum w_k = 0):
-
-    .. math:: |\hat\omega - \omega|_{\mathrm{quant}} \le \frac{q}{2}\sum|w_k|
-              = \frac{3q}{2Nh}\quad(\text{order} \le 2),
-
-    which holds also at low speed, where the quantisation error is a slow staircase and far from
-    white. White sensor noise of standard deviation sigma gives an error of standard deviation
-    ``sigma * sqrt(sum w_k^2) = sigma / (h sqrt(S_2))``. The fit is exact for polynomials of
-    degree <= order (for the symmetric window even degree <= 3 when order = 2), so unlike a
-    low-pass filter on differences it has no bias at constant acceleration, and the centred
-    window has **zero phase lag** (the price: it is non-causal, fine for offline
-    identification). A smoothing spline was the alternative; its effective window depends on a
-    smoothing parameter tied to the (unknown) noise and varies along the record, and it has no
-    comparably simple bound. A Kalman filter needs a model of the dynamics, which is what the
-    identification is to find. Pulse-timing (1/T) methods are better at very low speeds on
-    noise-free encoders but need the count transition times, which a sampled record does not
-    hold more finely than h, and break down with additive noise.
-
-Bias and lag
-    Lag: none in the interior. Bias (order 1 or 2): with the local Taylor expansion,
-    ``omega_hat - omega = theta''' h^2 (3 m^2 + 3 m - 1) / 30 + O(h^4 theta^(5))``, about
-    ``theta''' T_w^2 / 40`` for a window of duration T_w = N h. Orders 3 and 4 remove this term
-    at about 2.6 times the noise and quantisation gain (see :func:`velocity_error_bounds`). At a
-    stick-slip event, where the acceleration jumps by Delta a, the estimate is smeared over
-    +/- m samples, with an error of ``Delta a h 3 m (m + 1) / (8 (2m + 1))``, about
-    ``0.09 |Delta a| T_w``, at the event. In the first and last m samples the polynomial fitted
-    to the first/last full window is differentiated at the sample (still exact for degree <=
-    order, no lag, but about 3.9 times the interior error gain at the very ends for order 2).
-
-Default window
-    The smallest odd N >= max(order + 2, 5) whose worst-case quantisation error (q/2) sum|w_k|
-    is at most ``resolution`` (default 0.05 rad/s, 1 % of the lower disc's peak speed of about
-    6 rad/s in the nominal rig's stick-slip cycles at 1 V, and 3.5 % of the Stribeck velocity
-    omega_sl = 1.43 rad/s of Table 1). The count q is given or detected from the data
-    (:func:`estimate_quantum`); when the data are not quantised (or carry noise on top of the
-    counts), the noise level sigma is estimated from second differences
-    (:func:`estimate_noise_std`) and N is the smallest with 3 sigma sqrt(sum w_k^2) <=
-    ``resolution``. For 2000 counts/rev at 1 kHz this gives N = 95 (95 ms); for 8000
-    counts/rev, N = 25.
-
-Non-uniform sampling
-    If the steps differ by more than :data:`UNIFORM_RTOL` (relative), the same local fit is done
-    on the N neighbouring samples (by index) at their actual times: same properties, slower.
+``docs/measurement.md`` gives the weights, the error bounds, the bias and the smearing at a
+stick-slip event, why this method rather than a spline, a Kalman filter or pulse timing, and
+the default windows it gives.
 """
 
 from __future__ import annotations
@@ -68,9 +22,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from .noise import second_difference_noise
 from .units import positive_number
 
-#: default worst-case velocity error of the default window [rad/s] (see the module docstring)
+#: the second-difference noise estimator, kept under its old name (it lives in .noise)
+estimate_noise_std = second_difference_noise
+
+#: default worst-case velocity error of the default window [rad/s] (docs/measurement.md)
 DEFAULT_RESOLUTION = 0.05
 #: steps equal to this relative tolerance count as uniform sampling (the fast FIR path)
 UNIFORM_RTOL = 1e-6
@@ -106,7 +64,7 @@ def velocity_from_angle(t: ArrayLike, theta: ArrayLike, *, window: int | None = 
     Returns
     -------
     array (n,)
-        omega [rad/s] at the sample times (zero lag; see the module docstring for the bias).
+        omega [rad/s] at the sample times (zero lag; the bias: docs/measurement.md).
 
     Raises
     ------
@@ -207,7 +165,7 @@ def default_window(t: ArrayLike, theta: ArrayLike, *, order: int = 2,
         # closed form for order <= 2 (3q / (2Nh)); a start for higher orders
         start = int(math.ceil(1.5 * q / (h * resolution)))
     else:
-        sigma = estimate_noise_std(th)
+        sigma = second_difference_noise(th)
 
         def error(window: int) -> float:
             return 3.0 * sigma * float(np.sqrt(np.sum(_interior_weights(window, order, h) ** 2)))
@@ -247,22 +205,6 @@ def estimate_quantum(theta: ArrayLike) -> float | None:
         if float(np.max(np.abs(ratio - np.round(ratio)))) <= 1e-6:
             return q
     return None
-
-
-def estimate_noise_std(theta: ArrayLike) -> float:
-    """Robust estimate of white noise [rad] on sampled angles from second differences.
-
-    For white noise of standard deviation sigma the second difference theta_{k+1} - 2 theta_k +
-    theta_{k-1} has standard deviation sigma sqrt(6); the median absolute deviation (times
-    1.4826 for a Gaussian) makes the estimate insensitive to the few large values at events.
-    Smooth motion contributes h^2 theta'' per sample, negligible at kHz rates.
-    """
-    th = np.asarray(theta, dtype=float).ravel()
-    if th.size < 3:
-        return 0.0
-    d2 = np.diff(th, 2)
-    mad = float(np.median(np.abs(d2 - np.median(d2))))
-    return 1.4826 * mad / math.sqrt(6.0)
 
 
 # -- internals ------------------------------------------------------------------------------
