@@ -1,4 +1,5 @@
-"""Analysis of one experimental steady-state recording (stickslip.experiment.analysis).
+"""Analysis of one experimental steady-state recording (stickslip.experiment.record and the
+steps it is built from: outliers, stick_phases, cycles, friction_curve; windows).
 
 Reference values come from three independent sources, named at each use:
 
@@ -16,16 +17,17 @@ Noise and spikes are added with fixed seeds.
 from __future__ import annotations
 
 import doctest
+import functools
 import json
 import math
-import os
 import subprocess
 import sys
-from pathlib import Path
+import warnings
 
 import numpy as np
 import pytest
 
+from helpers import require_ufrj_data
 from stickslip.errors import DataError, InputError
 from stickslip.experiment import (
     CLASSES,
@@ -34,13 +36,12 @@ from stickslip.experiment import (
     hampel,
     stability_over_windows,
 )
-from stickslip.experiment import analysis as analysis_module
+from stickslip.experiment import record as record_module
 
-#: the UFRJ rig data (not part of the repository); STICKSLIP_UFRJ_DATA overrides the folder
-UFRJ_DIR = Path(os.environ.get("STICKSLIP_UFRJ_DATA",
-                               Path(__file__).resolve().parents[2] / "shared" / "data"
-                               / "ufrj-rig"))
-UFRJ_FILE = UFRJ_DIR / "175_completo.mat" if UFRJ_DIR.is_dir() else UFRJ_DIR
+# the assertions below read the deprecated ``klass`` on purpose (it must keep working);
+# test_klass_is_a_deprecated_alias_of_regime checks the warning itself
+pytestmark = pytest.mark.filterwarnings("ignore:.*klass is deprecated:DeprecationWarning")
+
 RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
 
 
@@ -88,10 +89,12 @@ def add_spikes(y, rng, n=10, lo=100, hi=None):
 # package conventions
 
 
-def test_classes_are_the_simulators():
-    from stickslip.sweep.steady_state import CLASSES as SIMULATOR_CLASSES
+def test_classes_are_the_vocabulary_regimes():
+    """One definition of the regimes for simulated and measured steady states."""
+    from stickslip.vocabulary import REGIMES
 
-    assert CLASSES == SIMULATOR_CLASSES
+    assert CLASSES is REGIMES
+    assert CLASSES == ("sticking", "equilibrium", "stick_slip", "cycle", "unsettled")
 
 
 def test_import_loads_neither_numba_nor_matplotlib():
@@ -103,8 +106,23 @@ def test_import_loads_neither_numba_nor_matplotlib():
 
 
 def test_docstring_example():
-    result = doctest.testmod(analysis_module, optionflags=doctest.ELLIPSIS)
+    result = doctest.testmod(record_module, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_klass_is_a_deprecated_alias_of_regime():
+    from stickslip.vocabulary import Regime
+
+    t, w, _ = pulse_train(n_cycles=6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the analysis itself uses no deprecated name
+        r = analyze_record(t, w)
+    assert r.regime is Regime.STICK_SLIP
+    with pytest.warns(DeprecationWarning, match="klass is deprecated; use regime"):
+        assert r.klass is r.regime
+    data = r.to_dict()
+    assert data["class"] == data["regime"] == "stick_slip"
+    assert type(data["class"]) is str  # plain strings in files, not enum members
 
 
 # ---------------------------------------------------------------------------------------------
@@ -307,6 +325,31 @@ def test_stability_over_windows_on_a_periodic_signal():
     data = json.loads(json.dumps(s.to_dict()))
     assert set(data["period"]) == {"values", "mean", "std", "relative_scatter"}
     assert len(s.to_dataframe()) == 3
+    assert data["regimes"] == data["classes"] == ["stick_slip"] * 3
+    assert list(s.to_dataframe()["regime"]) == ["stick_slip"] * 3
+
+
+def test_window_stability_offers_the_result_interface(tmp_path):
+    from stickslip._result import Result
+
+    t, w, _ = pulse_train()
+    s = stability_over_windows(t, w, 3)
+    assert isinstance(s, Result)
+    s.to_json(tmp_path / "windows.json")
+    assert json.loads((tmp_path / "windows.json").read_text()) == \
+        json.loads(json.dumps(s.to_dict()))
+    text = s.summary()
+    assert text.startswith("3 windows: all stick_slip")
+    assert all(name in text for name in s.QUANTITIES)
+    fig = s.plot()
+    assert len(fig.axes) == len(s.QUANTITIES)
+    for ax, name in zip(fig.axes, s.QUANTITIES, strict=True):
+        points = ax.get_lines()[0]
+        np.testing.assert_array_equal(points.get_ydata(), getattr(s, name))
+        assert ax.get_title().startswith(name.replace("_", " "))
+    assert fig.axes[-1].get_xlabel() == "analysis window [s]"
+    assert [tick.get_text() for tick in fig.axes[-1].get_xticklabels()] == \
+        [f"{a:g}-{b:g}" for a, b in s.windows]
 
 
 def test_friction_curve_from_slip_phases():
@@ -368,10 +411,31 @@ def test_to_dict_is_json_and_plot_writes_a_figure(tmp_path):
     path = tmp_path / "record.png"
     fig = r.plot(path)
     assert fig is not None and path.stat().st_size > 10_000
+    # speed panel and friction panel, drawing the result's own fields
+    assert len(fig.axes) == 2
+    speed, friction = fig.axes
+    assert (speed.get_xlabel(), speed.get_ylabel()) == ("t [s]", r"$\omega$ [rad/s]")
+    assert speed.get_title().startswith(f"stick_slip: {r.n_cycles} cycles")
+    labels = [line.get_label() for line in speed.get_lines()]
+    assert labels == [r"$\omega$ (cleaned)", "local max", "local min (stick: 0)",
+                      f"outliers ({r.outliers.count})"]
+    np.testing.assert_array_equal(speed.get_lines()[0].get_ydata(), r.omega)
+    steady = r.cycles["steady"].astype(bool)
+    np.testing.assert_array_equal(speed.get_lines()[1].get_ydata(),
+                                  r.cycles["local_max"][steady])
+    assert len(speed.patches) >= len(r.stick_phases)  # one shaded span per stick phase
+    assert friction.get_title() == "friction curve (slip phases)"
+    assert (friction.get_xlabel(), friction.get_ylabel()) == (r"$\omega$ [rad/s]",
+                                                              "torque [N m]")
+    assert len(friction.containers) == 1  # the binned medians with their MAD
     rest = analyze_record(t, np.zeros_like(t))
     assert rest.klass == "sticking"
-    rest.plot(tmp_path / "rest.svg")
+    fig = rest.plot(tmp_path / "rest.svg")
+    assert len(fig.axes) == 1 and fig.axes[0].get_title().startswith("sticking: 0 cycles")
     assert json.loads(json.dumps(rest.to_dict()))["period"] is None
+    rest.to_json(tmp_path / "rest.json")
+    assert json.loads((tmp_path / "rest.json").read_text()) == \
+        json.loads(json.dumps(rest.to_dict()))
 
 
 def test_hampel_keeps_real_features_and_flags_narrow_spikes():
@@ -434,14 +498,18 @@ def test_bad_torque_and_options_raise():
 # the measured UFRJ recording
 
 
-@pytest.fixture(scope="module")
-def ufrj():
-    if not UFRJ_FILE.is_file():
-        pytest.skip(f"UFRJ rig data not found at {UFRJ_FILE} (set STICKSLIP_UFRJ_DATA to the "
-                    "folder holding 175_completo.mat)")
+def ufrj_data() -> dict[str, np.ndarray]:
+    """The UFRJ channels in SI units; skips (fails under STICKSLIP_REQUIRE_DATA=1) without
+    the file. Called in each test body, so that a missing file is a failed test, not a setup
+    error."""
+    return _load_ufrj(require_ufrj_data())
+
+
+@functools.cache
+def _load_ufrj(path) -> dict[str, np.ndarray]:
     from scipy.io import loadmat
 
-    data = loadmat(UFRJ_FILE)
+    data = loadmat(path)
     return {"t": data["Time_Sample_175_complete"].ravel(),
             "bit": data["Bit_Speed_Sample_175_complete"].ravel() * RPM,
             "top": data["Top_Speed_Sample_175_complete"].ravel() * RPM,
@@ -456,9 +524,10 @@ def _mean_level_up_crossings(t, w, t0, t1):
     return up.size, float(np.mean(np.diff(t[s][up])))
 
 
-def test_ufrj_calibration_window_is_sustained_stick_slip(ufrj):
+def test_ufrj_calibration_window_is_sustained_stick_slip():
     """README: the bit sticks near 0 rpm and peaks near 200 rpm; the original authors
     calibrate on t = 37 .. 41 s."""
+    ufrj = ufrj_data()
     r = analyze_record(ufrj["t"], ufrj["bit"], window=(37.0, 41.0))
     assert r.klass == "stick_slip"
     assert r.cycles_with_stick == r.n_cycles >= 9  # 4 s at about 0.37 s per cycle
@@ -480,12 +549,13 @@ UFRJ_WINDOWS = [(30.0, 38.0), (32.0, 40.0), (34.0, 42.0), (36.0, 44.0), (38.0, 4
                 (40.0, 48.0), (37.0, 41.0), (30.0, 48.0)]
 
 
-def test_ufrj_statistics_are_stable_across_windows(ufrj):
+def test_ufrj_statistics_are_stable_across_windows():
     """Within the sustained stick-slip of 30 .. 48 s (between the long stick episodes at
     28 and 50 s) the window changes period and stick fraction by no more than twice the
     standard error that the cycle-to-cycle scatter alone gives a window's mean, and the
     cycle count per second by no more than that plus the partial cycle lost at a window's
     end (1 / n_cycles)."""
+    ufrj = ufrj_data()
     s = stability_over_windows(ufrj["t"], ufrj["bit"], UFRJ_WINDOWS)
     assert s.consistent_class and s.classes[0] == "stick_slip"
     n = np.array([a.n_cycles for a in s.analyses], dtype=float)
@@ -495,16 +565,17 @@ def test_ufrj_statistics_are_stable_across_windows(ufrj):
     assert s.relative_scatter("period") < 2 * se_period
     assert s.relative_scatter("cycle_rate") < 2 * se_period + 1.0 / np.median(n)
     assert s.relative_scatter("stick_fraction") < 2 * se_stick
-    # and in absolute terms (measured: period 2.2 %, stick fraction 3.8 %, rate 3.6 %)
+    # and in absolute terms (measured: period 2.2 %, stick fraction 3.2 %, rate 3.5 %)
     assert s.relative_scatter("period") < 0.05
     assert s.relative_scatter("stick_fraction") < 0.1
     assert s.relative_scatter("cycle_rate") < 0.1
 
 
-def test_ufrj_top_speed_spikes_are_outliers(ufrj):
+def test_ufrj_top_speed_spikes_are_outliers():
     """The top-speed channel has spikes to about -200 rpm (README, sensor artefacts): every
     isolated one (30 .. 48 s) and nearly all (>= 95 %) of the record's runs below -100 rpm
     are flagged; the bit channel has none."""
+    ufrj = ufrj_data()
     t, top = ufrj["t"], ufrj["top"]
     below = np.flatnonzero(np.diff(np.r_[0, (top < -100 * RPM).astype(int), 0]))
     runs = below.reshape(-1, 2)  # [first, one past last] of each run below -100 rpm
@@ -521,10 +592,11 @@ def test_ufrj_top_speed_spikes_are_outliers(ufrj):
     assert analyze_record(t, ufrj["bit"]).outliers.count == 0
 
 
-def test_ufrj_friction_curve_from_bit_torque(ufrj):
+def test_ufrj_friction_curve_from_bit_torque():
     """Bit torque against bit speed in the slip phases of 30 .. 48 s. A self-excited
     stick-slip needs a torque that falls with speed over part of the range; the curve shows
     it (rank correlation of the bin medians with speed below -0.8)."""
+    ufrj = ufrj_data()
     from scipy.stats import spearmanr
 
     r = analyze_record(ufrj["t"], ufrj["bit"], torque=ufrj["torque"], window=(30.0, 48.0))
@@ -538,11 +610,12 @@ def test_ufrj_friction_curve_from_bit_torque(ufrj):
     assert len(r.to_dict()["friction_curve"]) == fc.omega.size
 
 
-def test_ufrj_whole_record_is_not_stationary(ufrj):
+def test_ufrj_whole_record_is_not_stationary():
     """Over the whole minute the peaks change level (about 16.7 rad/s in the first half of
     the cycles, 18.9 in the second) and three stick phases last over a second (at about 28,
     50 and 56 s, where the torque sits at its maximum): the verdict is unsettled, with the
     cycle statistics still reported."""
+    ufrj = ufrj_data()
     r = analyze_record(ufrj["t"], ufrj["bit"])
     assert r.klass == "unsettled" and "drifts" in r.message
     long = r.stick_phases[r.stick_phases[:, 1] - r.stick_phases[:, 0] > 1.0]

@@ -9,7 +9,9 @@ pipeline sees only 4000-count encoder angles with noise at 200 Hz.
 from __future__ import annotations
 
 import json
+import warnings
 
+import numpy as np
 import pytest
 
 from stickslip import Parameters, simulate
@@ -17,6 +19,10 @@ from stickslip.errors import DataError
 from stickslip.experiment.diagram import experimental_diagram
 from stickslip.measurement import Staircase, synthetic_recording
 from stickslip.sweep.steady_state import settle
+
+# the assertions below read the deprecated ``klass`` on purpose (it must keep working);
+# test_points_carry_the_regime checks the warning itself
+pytestmark = pytest.mark.filterwarnings("ignore:.*klass is deprecated:DeprecationWarning")
 
 NOMINAL = Parameters.nominal()
 #: transitions of the nominal diagram (continuation, test_cycles / test_equilibria): A, B/D,
@@ -110,6 +116,49 @@ def test_folder_of_constant_voltage_files(tmp_path):
     assert list(frame["class"]) == ["sticking", "stick_slip", "equilibrium"]
     fig = diagram.plot(tmp_path / "diagram.png")
     assert fig is not None and (tmp_path / "diagram.png").stat().st_size > 5000
+    # one panel: o for the two points at rest, error bars for the maxima and minima of the
+    # stick-slip point, in the orange of single-voltage recordings
+    assert len(fig.axes) == 1
+    ax = fig.axes[0]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("input voltage u [V]", r"$\omega_l$ [rad/s]")
+    assert "SYNTHETIC" in ax.get_title()
+    rest = ax.get_lines()[0]
+    assert rest.get_label() == "synthetic: mean $\\omega_l$"
+    still = [diagram.points[0], diagram.points[2]]
+    np.testing.assert_allclose(rest.get_xdata(), [p.u for p in still])
+    np.testing.assert_allclose(rest.get_ydata(), [p.omega_l_mean for p in still])
+    assert len(ax.containers) == 2
+    maxima, minima = (c.lines[0] for c in ax.containers)
+    np.testing.assert_allclose(np.asarray(maxima.get_ydata(), dtype=float),
+                               [diagram.points[1].mean_local_max])
+    np.testing.assert_allclose(np.asarray(minima.get_ydata(), dtype=float),
+                               [diagram.points[1].mean_local_min])
+    legend = [text.get_text() for text in ax.get_legend().get_texts()]
+    assert legend == ["synthetic: mean $\\omega_l$", "synthetic: mean local max",
+                      "synthetic: mean local min"]
+
+
+def test_points_carry_the_regime(tmp_path):
+    from stickslip.vocabulary import Regime
+
+    rec = synthetic_recording(NOMINAL, 1.0, 60.0, sample_rate=200.0, counts_per_rev=4000,
+                              noise_std=2e-4, seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # building the diagram uses no deprecated name
+        diagram = experimental_diagram(rec, quiet=True)
+        text = diagram.summary()
+    point = diagram.points[0]
+    assert point.regime is Regime.STICK_SLIP and point.vibrating and not point.at_rest
+    assert point.regime is point.analysis.regime
+    assert "stick_slip" in text
+    with pytest.warns(DeprecationWarning, match="klass is deprecated; use regime"):
+        assert point.klass is point.regime
+    data = point.to_dict()
+    assert data["class"] == data["regime"] == "stick_slip"
+    assert list(data)[-1] == "regime"  # appended: the CSV columns before it keep their places
+    diagram.to_csv(tmp_path / "d.csv")
+    header = (tmp_path / "d.csv").read_text().splitlines()[1].split(",")
+    assert header[:2] == ["u", "class"] and header[-1] == "regime"
 
 
 def test_unusable_recordings_are_named(tmp_path):

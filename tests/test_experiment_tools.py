@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from helpers import require_ufrj_data
 from stickslip import Parameters
 from stickslip.errors import DataError, InputError
 from stickslip.experiment import (
@@ -24,6 +24,9 @@ from stickslip.experiment import (
     load_conditions,
 )
 from stickslip.measurement import Staircase, synthetic_recording
+
+# the assertions below read the deprecated ``klass`` on purpose (it must keep working)
+pytestmark = pytest.mark.filterwarnings("ignore:.*klass is deprecated:DeprecationWarning")
 
 NOMINAL = Parameters.nominal()
 #: 3 V after 1 V (stick-slip branch) and after 4.5 V (constant-speed branch): coexistence
@@ -52,6 +55,31 @@ def test_comparison_follows_the_measured_attractor(stepped):
     assert stick.simulated_analysis.period == pytest.approx(stick.measured_analysis.period,
                                                             rel=2e-3)
     assert 0.0 <= stick.shift < stick.simulated_analysis.period + 0.01
+
+
+def test_comparison_offers_the_result_interface(stepped, tmp_path):
+    from stickslip._result import Result
+
+    piece = constant_voltage_segments(stepped)[0][0]
+    r = compare_steady_state(piece, NOMINAL)
+    assert isinstance(r, Result)
+    frame = r.to_dataframe()
+    assert list(frame.index) == ["measured", "simulated"]
+    assert list(frame["class"]) == list(frame["regime"]) == ["stick_slip", "stick_slip"]
+    assert frame.loc["measured", "period"] == r.measured_analysis.period
+    assert frame.loc["simulated", "mean_local_max"] == r.simulated_analysis.mean_local_max
+    r.to_json(tmp_path / "c.json")
+    data = json.loads((tmp_path / "c.json").read_text())
+    assert data["measured"]["class"] == data["measured"]["regime"] == "stick_slip"
+    fig = r.plot()
+    assert len(fig.axes) == 1
+    ax = fig.axes[0]
+    assert [line.get_label() for line in ax.get_lines()] == ["measured (synthetic)",
+                                                           "model, aligned in phase"]
+    np.testing.assert_array_equal(ax.get_lines()[0].get_ydata(), r.measured)
+    np.testing.assert_array_equal(ax.get_lines()[1].get_ydata(), r.simulated)
+    assert ax.get_title().startswith(f"u = {r.u:.3g} V: measured stick_slip, model stick_slip")
+    assert ax.get_xlabel() == "time in the analysed part [s]"
 
 
 def test_comparison_tells_a_wrong_model(stepped):
@@ -108,8 +136,25 @@ def test_conditions_registry_and_overlay(tmp_path):
     data = results.to_dict()
     assert {sp["label"] for sp in data["conditions"][0]["special_points"]} >= {"A", "C", "E"}
     assert "experiment" in data["conditions"][1] and "experiment" not in data["conditions"][0]
-    results.plot(tmp_path / "conditions.png")
+    fig = results.plot(tmp_path / "conditions.png")
     assert (tmp_path / "conditions.png").stat().st_size > 10_000
+    # (a) one friction curve per condition, (b) the overlaid diagrams with one legend entry
+    # per condition
+    assert len(fig.axes) == 2
+    ax_f, ax_d = fig.axes
+    assert ax_f.get_title() == "(a) lower-disc friction of each condition"
+    assert ax_d.get_title() == "(b) bifurcation diagrams (points: SYNTHETIC recordings)"
+    assert (ax_d.get_xlabel(), ax_d.get_ylabel()) == ("input voltage u [V]",
+                                                      r"$\omega_l$ [rad/s]")
+    legend = [text.get_text() for text in ax_d.get_legend().get_texts()]
+    assert [t for t in legend if t.startswith(("nominal", "low_force"))] == \
+        ["nominal: model", "low_force: model and points"]
+    frame = results.to_dataframe()
+    assert set(frame["condition"]) == {"nominal", "low_force"}
+    e_rows = frame[frame["label"] == "E"].set_index("condition")
+    assert e_rows.loc["low_force", "u"] == low_e and e_rows.loc["nominal", "u"] == nominal_e
+    assert e_rows.loc["low_force", "experimental_points"] == 2
+    assert e_rows.loc["nominal", "normal_force"] == 20.5
 
 
 def test_registry_errors_are_named(tmp_path):
@@ -129,8 +174,19 @@ def test_registry_errors_are_named(tmp_path):
 
 
 # -- CLI ------------------------------------------------------------------------------------
-def test_cli_experiment_diagram_and_compare(tmp_path, stepped, capsys):
+def test_cli_experiment_diagram_and_compare(tmp_path, stepped, capsys, monkeypatch):
     from stickslip.cli import main
+    from stickslip.plots import experiment as experiment_plots
+
+    # keep the figure the CLI draws, to check what is in it, not only that a file exists
+    figures = []
+    draw = experiment_plots.plot_experimental_diagram
+
+    def keep(*args, **kwargs):
+        figures.append(draw(*args, **kwargs))
+        return figures[-1]
+
+    monkeypatch.setattr(experiment_plots, "plot_experimental_diagram", keep)
 
     folder = tmp_path / "rec"
     folder.mkdir()
@@ -150,6 +206,13 @@ def test_cli_experiment_diagram_and_compare(tmp_path, stepped, capsys):
     assert all(set(p) >= {"u", "class", "omega_l_mean", "mean_local_max", "mean_local_min",
                           "period", "stick_fraction"} for p in points)
     assert png.stat().st_size > 10_000
+    assert len(figures) == 1 and len(figures[0].axes) == 1
+    ax = figures[0].axes[0]
+    assert ax.get_xlabel() == "input voltage u [V]" and "SYNTHETIC" in ax.get_title()
+    legend = [text.get_text() for text in ax.get_legend().get_texts()]
+    # the model's continuation (--params) under the points of both sweep directions
+    assert any(text.startswith("model: continuation") for text in legend)
+    assert {"synthetic, up: mean local max", "synthetic, down: mean $\\omega_l$"} <= set(legend)
     cj = tmp_path / "c.json"
     assert main(["experiment", "compare", "--data", str(folder / "stairs.csv"), "--params",
                  str(table1), "--segment", "3", "--json", str(cj), "--quiet"]) == 0
@@ -192,18 +255,12 @@ def test_cli_experiment_analyze_with_column_names_and_rpm(tmp_path, capsys):
     assert "nope" in capsys.readouterr().err
 
 
-UFRJ = Path(os.environ.get("STICKSLIP_UFRJ_DATA",
-                           Path(__file__).resolve().parents[2] / "shared" / "data" / "ufrj-rig"))
-UFRJ_FILE = UFRJ / "175_completo.mat" if UFRJ.is_dir() else UFRJ
-
-
-@pytest.mark.skipif(not UFRJ_FILE.is_file(),
-                    reason=f"UFRJ recording not found at {UFRJ_FILE} (set STICKSLIP_UFRJ_DATA)")
 def test_cli_analyze_on_the_ufrj_recording(tmp_path):
     from stickslip.cli import main
 
+    ufrj_file = require_ufrj_data()
     js = tmp_path / "ufrj.json"
-    assert main(["experiment", "analyze", "--data", str(UFRJ_FILE),
+    assert main(["experiment", "analyze", "--data", str(ufrj_file),
                  "--time", "Time_Sample_175_complete", "--speed",
                  "Bit_Speed_Sample_175_complete", "--speed-unit", "rpm", "--torque",
                  "Bit_Torque_Sample_175_complete", "--window", "37", "41", "--json", str(js),

@@ -1,28 +1,19 @@
 """Experimental bifurcation analysis: statistics of measured steady-state recordings.
 
-:func:`analyze_record` classifies one recording at constant input with the classes of the
-simulator's sweeps and computes the paper's experimental statistics; see
-:mod:`stickslip.experiment.analysis`. :func:`experimental_diagram` does it for every
-constant-voltage recording of an experiment (Figure 11), :func:`compare_steady_state` sets a
-recording against the model's steady state (Figure 12), and :mod:`.conditions` holds the
-registry of physical conditions (Figures 13-14). Functions take arrays in SI units (t [s], omega
-[rad/s], torque [N m]); reading files and converting units is :mod:`stickslip.measurement`'s
-job.
+:func:`analyze_record` classifies one recording at constant input with the regimes of the
+simulator's sweeps (:class:`~stickslip.vocabulary.Regime`) and computes the paper's
+experimental statistics (:mod:`.record`, built from :mod:`.outliers`, :mod:`.stick_phases`,
+:mod:`.cycles` and :mod:`.friction_curve`; the method is in ``docs/experiment.md``);
+:func:`stability_over_windows` (:mod:`.windows`) repeats it over several windows.
+:func:`experimental_diagram` does it for every constant-voltage recording of an experiment
+(Figure 11), :func:`compare_steady_state` sets a recording against the model's steady state
+(Figure 12), and :mod:`.conditions` holds the registry of physical conditions (Figures 13-14).
+Functions take arrays in SI units (t [s], omega [rad/s], torque [N m]); reading files and
+converting units is :mod:`stickslip.measurement`'s job.
 """
 
-from .analysis import (
-    CLASSES,
-    FrictionCurve,
-    OutlierReport,
-    RecordAnalysis,
-    RecordOptions,
-    WindowStability,
-    analyze_record,
-    hampel,
-    noise_level,
-    stability_over_windows,
-    stick_phases,
-)
+from ..measurement.noise import second_difference_noise as noise_level
+from ..vocabulary import REGIMES as CLASSES
 from .compare import SteadyStateComparison, compare_steady_state
 from .conditions import Condition, ConditionResults, compare_conditions, load_conditions
 from .diagram import (
@@ -33,6 +24,11 @@ from .diagram import (
     load_recordings,
     lower_speed,
 )
+from .friction_curve import FrictionCurve
+from .outliers import OutlierReport, hampel
+from .record import RecordAnalysis, RecordOptions, analyze_record
+from .stick_phases import stick_phases
+from .windows import WindowStability, stability_over_windows
 
 __all__ = ["CLASSES", "Condition", "ConditionResults", "ExperimentalDiagram",
            "ExperimentalPoint", "FrictionCurve", "OutlierReport", "RecordAnalysis",

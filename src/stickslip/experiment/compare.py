@@ -26,12 +26,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._io import atomic_write_json, to_jsonable
+from .._io import to_jsonable
+from .._result import ResultBase
 from ..errors import DataError, InputError
-from .analysis import RecordAnalysis, RecordOptions, analyze_record
+from ..vocabulary import Regime
 from .diagram import lower_speed
+from .record import RecordAnalysis, RecordOptions, analyze_record
 
 if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
+
     from ..measurement import Recording
     from ..params import Parameters
 
@@ -39,7 +44,7 @@ FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
-class SteadyStateComparison:
+class SteadyStateComparison(ResultBase):
     """One measured and one simulated steady state, aligned in phase.
 
     Attributes
@@ -75,37 +80,39 @@ class SteadyStateComparison:
     source: str
 
     @property
-    def measured_class(self) -> str:
-        return self.measured_analysis.klass
+    def measured_class(self) -> Regime:
+        """Regime of the recording."""
+        return self.measured_analysis.regime
 
     @property
-    def simulated_class(self) -> str:
-        return self.simulated_analysis.klass
+    def simulated_class(self) -> Regime:
+        """Regime of the model's steady state."""
+        return self.simulated_analysis.regime
 
     @property
     def same_class(self) -> bool:
         return self.measured_class == self.simulated_class
 
     def to_dict(self) -> dict[str, Any]:
-        def stats(r: RecordAnalysis) -> dict[str, Any]:
-            return {"class": r.klass, "omega_l_mean": r.omega_mean,
-                    "mean_local_max": r.mean_local_max, "mean_local_min": r.mean_local_min,
-                    "period": r.period, "stick_fraction": r.stick_fraction,
-                    "n_cycles": r.n_cycles}
-
         return dict(to_jsonable({
             "u": self.u, "source": self.source, "synthetic": self.synthetic,
             "same_class": self.same_class, "shift": self.shift, "rms": self.rms,
-            "distance": self.distance, "measured": stats(self.measured_analysis),
-            "simulated": stats(self.simulated_analysis),
+            "distance": self.distance, "measured": _statistics(self.measured_analysis),
+            "simulated": _statistics(self.simulated_analysis),
             "units": {"u": "V", "shift": "s", "rms": "rad/s", "distance": "1"}}))
 
-    def to_json(self, path: str | Path) -> None:
-        atomic_write_json(Path(path), self.to_dict())
+    def to_dataframe(self) -> pd.DataFrame:
+        """The statistics of both steady states, one row each (index ``measured`` and
+        ``simulated``; speeds [rad/s], period [s])."""
+        import pandas as pd
+
+        return pd.DataFrame([_statistics(self.measured_analysis),
+                             _statistics(self.simulated_analysis)],
+                            index=pd.Index(["measured", "simulated"], name="signal"))
 
     def summary(self) -> str:
         m, s = self.measured_analysis, self.simulated_analysis
-        line = (f"u = {self.u:.4g} V ({self.source}): measured {m.klass}, model {s.klass}; "
+        line = (f"u = {self.u:.4g} V ({self.source}): measured {m.regime}, model {s.regime}; "
                 f"distance {100 * self.distance:.3g} % (rms {self.rms:.3g} rad/s, shift "
                 f"{self.shift:.3g} s)")
         if m.vibrating and s.vibrating:
@@ -116,10 +123,19 @@ class SteadyStateComparison:
             line += f"\n  mean omega_l {m.omega_mean:.4g} vs {s.omega_mean:.4g} rad/s"
         return line
 
-    def plot(self, path: str | Path | None = None) -> Any:
+    def plot(self, path: str | Path | None = None) -> Figure:
+        """Measured and aligned simulated omega_l (see
+        :func:`stickslip.plots.experiment.plot_comparisons`)."""
         from ..plots.experiment import plot_comparisons
 
         return plot_comparisons([self], path)
+
+
+def _statistics(r: RecordAnalysis) -> dict[str, Any]:
+    """The compared statistics of one steady state (the keys of the JSON file)."""
+    return {"class": r.regime.value, "regime": r.regime.value, "omega_l_mean": r.omega_mean,
+            "mean_local_max": r.mean_local_max, "mean_local_min": r.mean_local_min,
+            "period": r.period, "stick_fraction": r.stick_fraction, "n_cycles": r.n_cycles}
 
 
 def compare_steady_state(recording: Recording, params: Parameters, *,

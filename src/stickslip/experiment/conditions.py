@@ -37,12 +37,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .._io import atomic_write_json, to_jsonable
+from .._io import to_jsonable
+from .._result import ResultBase
 from ..errors import InputError, ParameterError
 from ..params import Parameters
 
 if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
+
     from ..analysis.diagram import Diagram, DiagramOptions
+    from ..friction import FrictionLaw
     from .diagram import ExperimentalDiagram
 
 #: descriptive keys of a condition besides ``params``, ``recordings`` and ``description``
@@ -177,7 +182,7 @@ def load_conditions(path: str | Path) -> list[Condition]:
 
 
 @dataclass(frozen=True, eq=False)
-class ConditionResults:
+class ConditionResults(ResultBase):
     """Diagrams (and experimental diagrams) of several conditions.
 
     Attributes
@@ -207,10 +212,34 @@ class ConditionResults:
             out.append(entry)
         return dict(to_jsonable({"conditions": out}))
 
-    def to_json(self, path: str | Path) -> None:
-        atomic_write_json(Path(path), self.to_dict())
+    @property
+    def friction_laws(self) -> dict[str, FrictionLaw]:
+        """Condition label -> its lower-disc friction law (what the plot draws)."""
+        return {c.label: c.params.lower_friction() for c in self.conditions}
 
-    def plot(self, path: str | Path | None = None) -> Any:
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per special point of each condition's diagram: the condition and its
+        descriptors (normal force [N], temperature [degC], ...), the point's label, kind,
+        u [V] and omega_l [rad/s], and the number of experimental points of the condition."""
+        import pandas as pd
+
+        rows = []
+        for c in self.conditions:
+            described = {"condition": c.name, "normal_force": c.normal_force,
+                         "temperature": c.temperature, "lubricant": c.lubricant,
+                         "pad_material": c.pad_material}
+            measured = self.experiments.get(c.name)
+            n_points = len(measured.points) if measured is not None else 0
+            for sp in self.diagrams[c.name].special_points:
+                rows.append({**described, "label": sp.label, "kind": sp.kind, "u": sp.u,
+                             "omega_l": sp.omega_l, "experimental_points": n_points})
+        columns = ["condition", *DESCRIPTORS, "label", "kind", "u", "omega_l",
+                   "experimental_points"]
+        return pd.DataFrame(rows, columns=columns)
+
+    def plot(self, path: str | Path | None = None) -> Figure:
+        """Friction curves and overlaid diagrams of the conditions (see
+        :func:`stickslip.plots.experiment.plot_conditions`)."""
         from ..plots.experiment import plot_conditions
 
         return plot_conditions(self, path)

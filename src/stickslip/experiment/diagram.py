@@ -17,9 +17,9 @@ the local maxima and the mean of the local minima. Here:
   moves the velocity by much less than the stick band), computed over the whole record
   before it is split, with its noise level measured from the data (:func:`lower_speed`);
 * each segment is analysed by :func:`~stickslip.experiment.analyze_record`: the transient is
-  detected and cut (the cut is reported), the steady state classified with the classes of the
-  simulated sweeps (``sticking``, ``equilibrium``, ``stick_slip``, ``cycle``, ``unsettled``)
-  and summarised by the paper's statistics with their spread.
+  detected and cut (the cut is reported), the steady state classified with the regimes of the
+  simulated sweeps (:class:`~stickslip.vocabulary.Regime`) and summarised by the paper's
+  statistics with their spread.
 
 Units: u [V], speeds [rad/s], times [s].
 """
@@ -36,36 +36,49 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._io import atomic_write_json, atomic_write_text, to_jsonable
+from .._io import atomic_write_text, to_jsonable
+from .._result import ResultBase
 from ..errors import DataError, InputError
-from .analysis import VIBRATING, RecordAnalysis, RecordOptions, analyze_record
+from ..vocabulary import Regime
+from ._regime import RegimeMixin
+from .record import RecordAnalysis, RecordOptions, analyze_record
 
 if TYPE_CHECKING:
     import pandas as pd
+    from matplotlib.figure import Figure
 
     from ..measurement import Recording
 
 #: file types read from a folder of recordings
 RECORDING_SUFFIXES = (".csv", ".mat")
 
-#: keys of one point in :meth:`ExperimentalDiagram.to_json` (the public interface first)
+#: keys of one point in :meth:`ExperimentalDiagram.to_json` (the public interface first;
+#: ``regime``, equal to ``class``, last, so that the CSV columns before it keep their places)
 POINT_KEYS = ("u", "class", "omega_l_mean", "mean_local_max", "mean_local_min", "period",
               "stick_fraction", "std_local_max", "std_local_min", "period_std",
               "stick_fraction_std", "n_cycles", "transient_cut", "direction", "source",
-              "message")
+              "message", "regime")
 
 
 def lower_speed(recording: Recording) -> tuple[NDArray[np.float64], str, float | None]:
-    """The lower-disc speed of a recording [rad/s], how it was obtained, and its noise level
-    [rad/s] (None for a recorded speed: the analysis estimates it).
+    """The lower-disc speed of a recording, how it was obtained, and its noise level.
 
-    For a speed differentiated from encoder angles the noise is the robust standard deviation
-    of the difference between the Savitzky-Golay derivative and one over a three times longer
-    window. The analysis' own estimate (second differences of the speed) assumes white noise
-    and misses most of this filtered, quantised error: measured on synthetic 4000-count
-    recordings at 200 Hz, 0.006-0.008 rad/s from the second differences, 0.010-0.018 from the
-    two windows, 0.011-0.021 actual (against the exact speed); too small a noise level made a
-    disc at rest "unsettled" and a decayed transient a "cycle".
+    A speed differentiated from encoder angles carries a filtered, quantised error, not white
+    noise, so its noise level comes from two Savitzky-Golay windows
+    (:func:`~stickslip.measurement.noise.two_window_noise`) rather than from the analysis'
+    second differences, which miss most of it (measurements: ``docs/experiment.md``, "Speed
+    from encoder angles").
+
+    Parameters
+    ----------
+    recording : Recording
+        With ``omega_l`` [rad/s] or ``theta_l`` [rad].
+
+    Returns
+    -------
+    (array (n,), str, float or None)
+        omega_l [rad/s], how it was obtained, and its noise level [rad/s] (None for a
+        recorded speed, or when it cannot be estimated: the analysis estimates it then).
 
     Raises
     ------
@@ -73,34 +86,31 @@ def lower_speed(recording: Recording) -> tuple[NDArray[np.float64], str, float |
         If the recording has neither ``omega_l`` nor ``theta_l``.
     """
     from ..measurement import default_window, velocity_from_angle
+    from ..measurement.noise import two_window_noise
 
     if recording.omega_l is not None:
         return np.asarray(recording.omega_l, dtype=float), "recorded omega_l", None
     if recording.theta_l is not None:
         window = default_window(recording.t, recording.theta_l)
         omega = velocity_from_angle(recording.t, recording.theta_l, window=window)
-        wide = 3 * window if (3 * window) % 2 else 3 * window + 1
-        noise = None
-        if recording.t.size > 2 * wide:
-            smoother = velocity_from_angle(recording.t, recording.theta_l, window=wide)
-            diff = omega - smoother
-            noise = 1.4826 * float(np.median(np.abs(diff - np.median(diff))))
+        noise = two_window_noise(recording.t, recording.theta_l, window, omega=omega)
         return (omega, f"Savitzky-Golay derivative of theta_l (quadratic, {window} samples)",
-                noise if noise else None)
+                noise)
     raise DataError(f"{recording.source}: an experimental diagram needs the lower-disc speed "
                     "omega_l or angle theta_l")
 
 
 @dataclass(frozen=True, eq=False)
-class ExperimentalPoint:
+class ExperimentalPoint(RegimeMixin):
     """The steady state of one constant-voltage segment.
 
     Attributes
     ----------
     u : float
         Mean input voltage of the segment [V].
-    klass : str
-        Steady-state class (``class`` in :meth:`to_dict`).
+    regime : Regime
+        Steady-state regime (``class`` and ``regime`` in :meth:`to_dict`; the deprecated
+        ``klass`` reads it too).
     omega_l_mean : float
         Mean lower-disc speed over the analysed part [rad/s] (the plotted value without
         vibration).
@@ -122,7 +132,7 @@ class ExperimentalPoint:
     """
 
     u: float
-    klass: str
+    regime: Regime
     omega_l_mean: float
     mean_local_max: float
     std_local_max: float
@@ -138,12 +148,9 @@ class ExperimentalPoint:
     source: str
     analysis: RecordAnalysis = field(repr=False)
 
-    @property
-    def vibrating(self) -> bool:
-        return self.klass in VIBRATING
-
     def to_dict(self) -> dict[str, Any]:
-        values = {"u": self.u, "class": self.klass, "omega_l_mean": self.omega_l_mean,
+        values = {"u": self.u, "class": self.regime.value, "regime": self.regime.value,
+                  "omega_l_mean": self.omega_l_mean,
                   "mean_local_max": self.mean_local_max, "mean_local_min": self.mean_local_min,
                   "period": self.period, "stick_fraction": self.stick_fraction,
                   "std_local_max": self.std_local_max, "std_local_min": self.std_local_min,
@@ -155,7 +162,7 @@ class ExperimentalPoint:
 
 
 @dataclass(frozen=True, eq=False)
-class ExperimentalDiagram:
+class ExperimentalDiagram(ResultBase):
     """Steady states of a set of constant-voltage recordings (the paper's Figure 11 symbols).
 
     Attributes
@@ -186,10 +193,6 @@ class ExperimentalDiagram:
                       "mean_local_min": "rad/s", "period": "s", "stick_fraction": "1",
                       "transient_cut": "s"}}))
 
-    def to_json(self, path: str | Path) -> None:
-        """Write :meth:`to_dict` (NaN as null) atomically."""
-        atomic_write_json(Path(path), self.to_dict())
-
     def to_dataframe(self) -> pd.DataFrame:
         """One row per point, columns as in :data:`POINT_KEYS`."""
         import pandas as pd
@@ -202,9 +205,10 @@ class ExperimentalDiagram:
                   + "; units: u V, speeds rad/s, period s, transient_cut s\n")
         atomic_write_text(Path(path), header + self.to_dataframe().to_csv(index=False))
 
-    def plot(self, path: str | Path | None = None, *, diagram: Any = None) -> Any:
+    def plot(self, path: str | Path | None = None, *, diagram: Any = None) -> Figure:
         """The points with the paper's symbols, over the continuation ``diagram`` (a
-        :class:`~stickslip.analysis.diagram.Diagram`) if given. Returns the figure."""
+        :class:`~stickslip.analysis.diagram.Diagram`) if given (see
+        :func:`stickslip.plots.experiment.plot_experimental_diagram`). Returns the figure."""
         from ..plots.experiment import plot_experimental_diagram
 
         return plot_experimental_diagram(self, path, diagram=diagram)
@@ -220,7 +224,7 @@ class ExperimentalDiagram:
                          f"{p.period:.4g} s, stick {p.stick_fraction:.3f}")
             else:
                 stats = f"mean {p.omega_l_mean:.4g} rad/s"
-            lines.append(f"  u = {p.u:7.4g} V {p.direction:<6} {p.klass:<11} {stats}  "
+            lines.append(f"  u = {p.u:7.4g} V {p.direction:<6} {p.regime:<11} {stats}  "
                          f"(cut {p.transient_cut:.3g} s)")
         return "\n".join(lines)
 
@@ -344,7 +348,7 @@ def experimental_diagram(recordings: Any, *, voltage_tol: float = 0.02,
             u = float(piece.metadata.get("u_mean", np.mean(piece.u))) \
                 if piece.u is not None else math.nan
             points.append(ExperimentalPoint(
-                u=u, klass=result.klass, omega_l_mean=result.omega_mean,
+                u=u, regime=result.regime, omega_l_mean=result.omega_mean,
                 mean_local_max=result.mean_local_max, std_local_max=result.std_local_max,
                 mean_local_min=result.mean_local_min, std_local_min=result.std_local_min,
                 period=result.period, period_std=result.period_std,

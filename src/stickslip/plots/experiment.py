@@ -1,6 +1,10 @@
-"""Figures of the experimental analysis: the experimental bifurcation diagram over the model's
-(the paper's Figure 11), measured against simulated steady-state time series (Figure 12), and
-diagrams and friction curves of several physical conditions (Figures 13 and 14)."""
+"""Figures of the experimental analysis: one recording's analysis and its stability across
+windows, the experimental bifurcation diagram over the model's (the paper's Figure 11),
+measured against simulated steady-state time series (Figure 12), and diagrams and friction
+curves of several physical conditions (Figures 13 and 14).
+
+Every figure draws fields of its result only; nothing here computes.
+"""
 
 from __future__ import annotations
 
@@ -12,13 +16,99 @@ import numpy as np
 from ._common import new_figure, save_figure
 
 if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
     from ..experiment.compare import SteadyStateComparison
     from ..experiment.conditions import ConditionResults
     from ..experiment.diagram import ExperimentalDiagram
+    from ..experiment.record import RecordAnalysis
+    from ..experiment.windows import WindowStability
 
 #: marker styles per sweep direction (filled up, open down, grey for single recordings)
 DIRECTION_STYLE = {"up": dict(mfc="k", color="k"), "down": dict(mfc="none", color="tab:purple"),
                    "single": dict(mfc="tab:orange", color="tab:orange")}
+
+
+def plot_record_analysis(result: RecordAnalysis, path: str | Path | None = None) -> Figure:
+    """Speed against time (stick phases shaded, maxima and minima, outliers, the parts not
+    analysed) and, with a torque, the friction curve beside it; saved to ``path`` if given."""
+    with_friction = result.friction is not None and result.torque is not None
+    fig, axes = new_figure(1, 2 if with_friction else 1,
+                           figsize=(13, 4.5) if with_friction else (9, 4.5),
+                           gridspec_kw={"width_ratios": [2, 1]} if with_friction else None,
+                           squeeze=False)
+    ax = axes[0, 0]
+    ax.plot(result.t, result.omega, color="tab:blue", lw=0.7, label=r"$\omega$ (cleaned)")
+    for i, (a, b) in enumerate(result.stick_phases):
+        ax.axvspan(a, b, color="0.8", lw=0, label="stick" if i == 0 else None)
+    label: str | None = "not analysed (transient, partial cycle)"
+    for a, b in ((result.window[0], result.transient_cut), (result.t_end, result.window[1])):
+        if b > a:
+            ax.axvspan(a, b, color="tab:orange", alpha=0.12, lw=0, label=label)
+            label = None
+    cyc = result.cycles
+    if cyc["t_start"].size:
+        steady = cyc["steady"].astype(bool)
+        ax.plot(cyc["t_max"][steady], cyc["local_max"][steady], "^", color="k", ms=4,
+                ls="none", label="local max")
+        ax.plot(cyc["t_min"][steady], cyc["local_min"][steady], "v", color="k", ms=4,
+                mfc="none", ls="none", label="local min (stick: 0)")
+    if result.outliers.count:
+        ax.plot(result.outliers.times, result.outliers.values, "x", color="tab:red", ms=4,
+                ls="none", label=f"outliers ({result.outliers.count})")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$\omega$ [rad/s]")
+    ax.set_title(f"{result.regime}: {result.n_cycles} cycles, period {result.period:.3g} s, "
+                 f"stick fraction {result.stick_fraction:.2f}", fontsize=10)
+    ax.legend(fontsize=7, loc="upper right")
+    if with_friction and result.friction is not None and result.torque is not None:
+        axf = axes[0, 1]
+        fc = result.friction
+        axf.plot(result.omega, result.torque, ",", color="0.7",
+                 label=r"all samples (stick: $\omega \approx 0$)")
+        axf.errorbar(fc.omega, fc.torque, yerr=fc.spread, fmt="o-", ms=3, color="k",
+                     lw=1, label="slip median $\\pm$ MAD")
+        axf.plot(fc.omega, fc.torque_accelerating, "--", color="tab:red", lw=0.8,
+                 label=r"$\dot\omega > 0$")
+        axf.plot(fc.omega, fc.torque_decelerating, "--", color="tab:green", lw=0.8,
+                 label=r"$\dot\omega < 0$")
+        axf.set_xlabel(r"$\omega$ [rad/s]")
+        axf.set_ylabel("torque [N m]")
+        axf.set_title("friction curve (slip phases)", fontsize=10)
+        axf.legend(fontsize=7)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def plot_window_stability(result: WindowStability, path: str | Path | None = None) -> Figure:
+    """One panel per quantity of :attr:`WindowStability.QUANTITIES`: its value in each window
+    (markers), the mean over the windows (line) and mean +- one standard deviation (band);
+    saved to ``path`` if given."""
+    names = result.QUANTITIES
+    fig, axes = new_figure(len(names), 1, figsize=(8, 1.7 * len(names)), sharex=True,
+                           squeeze=False)
+    index = np.arange(len(result.windows))
+    for ax, name in zip(axes[:, 0], names, strict=True):
+        mean, std = result.mean(name), result.std(name)
+        ax.plot(index, getattr(result, name), "o", color="k", ms=4, ls="none",
+                label="per window")
+        if np.isfinite(mean):  # NaN for a quantity without vibration (a period at rest)
+            ax.axhline(mean, color="tab:blue", lw=1, label="mean")
+        if np.isfinite(mean) and np.isfinite(std):
+            ax.axhspan(mean - std, mean + std, color="tab:blue", alpha=0.15, lw=0,
+                       label="mean $\\pm$ std")
+        unit = result.UNITS[name]
+        ax.set_ylabel(name.replace("_", " ") + (f"\n[{unit}]" if unit else ""), fontsize=8)
+        ax.set_title(f"{name.replace('_', ' ')}: relative scatter "
+                     f"{100 * result.relative_scatter(name):.2g} %", fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    last = axes[-1, 0]
+    last.set_xticks(index)
+    last.set_xticklabels([f"{a:g}-{b:g}" for a, b in result.windows], rotation=30, fontsize=7)
+    last.set_xlabel("analysis window [s]")
+    fig.tight_layout()
+    return save_figure(fig, path)
 
 
 def draw_experimental_diagram(ax: Any, result: ExperimentalDiagram, *, label: str = "",
@@ -35,9 +125,9 @@ def draw_experimental_diagram(ax: Any, result: ExperimentalDiagram, *, label: st
         if not pts:
             continue
         name = tag if direction == "single" else f"{tag}, {direction}"
-        still = [p for p in pts if p.klass in ("sticking", "equilibrium")]
+        still = [p for p in pts if p.at_rest]
         vib = [p for p in pts if p.vibrating]
-        odd = [p for p in pts if p.klass == "unsettled"]
+        odd = [p for p in pts if not (p.at_rest or p.vibrating)]  # unsettled
         if still:
             ax.plot([p.u for p in still], [p.omega_l_mean for p in still], "o", ms=4.5,
                     ls="none", label=f"{name}: mean $\\omega_l$", **style)
@@ -53,7 +143,7 @@ def draw_experimental_diagram(ax: Any, result: ExperimentalDiagram, *, label: st
 
 
 def plot_experimental_diagram(result: ExperimentalDiagram, path: str | Path | None = None, *,
-                              diagram: Any = None) -> Any:
+                              diagram: Any = None) -> Figure:
     """The experimental diagram, over the continuation ``diagram`` (grey) if given."""
     fig, ax = new_figure(figsize=(8, 5))
     if diagram is not None:
@@ -75,7 +165,7 @@ def plot_experimental_diagram(result: ExperimentalDiagram, path: str | Path | No
 
 
 def plot_comparisons(comparisons: list[SteadyStateComparison], path: str | Path | None = None
-                     ) -> Any:
+                     ) -> Figure:
     """One panel per comparison: measured omega_l (solid black) and the simulated steady state
     aligned in phase (dashed grey), as in the paper's Figure 12."""
     n = len(comparisons)
@@ -109,7 +199,7 @@ def _draw_points_quietly(ax: Any, result: ExperimentalDiagram, color: str) -> No
 
 
 def plot_conditions(results: ConditionResults, path: str | Path | None = None, *,
-                    omega_max: float = 8.0) -> Any:
+                    omega_max: float = 8.0) -> Figure:
     """(a) the lower-disc friction curves of the conditions; (b) their diagrams overlaid, with
     each condition's experimental points where it has recordings (Figures 13 and 14)."""
     from .diagram import draw_model_diagram
@@ -117,8 +207,7 @@ def plot_conditions(results: ConditionResults, path: str | Path | None = None, *
 
     fig, (ax_f, ax_d) = new_figure(1, 2, figsize=(13, 4.8))
     colors = list(COLORS) * 4  # the friction curves' colours, so that panels match
-    laws = {c.label: c.params.lower_friction() for c in results.conditions}
-    draw_friction_curves(ax_f, laws, omega_max=omega_max)
+    draw_friction_curves(ax_f, results.friction_laws, omega_max=omega_max)
     ax_f.set_title("(a) lower-disc friction of each condition", fontsize=10)
     for k, condition in enumerate(results.conditions):
         color = colors[k % len(colors)]
