@@ -49,6 +49,7 @@ from stickslip import Parameters
 from stickslip.errors import StickslipError
 from stickslip.experiment.conditions import compare_conditions, load_conditions
 from stickslip.measurement import Staircase, synthetic_recording
+from stickslip.vocabulary import Regime
 
 U_MAX = 5.0  # highest voltage of the staircases and the diagrams [V]
 SAMPLE_RATE = 200.0  # [Hz]
@@ -202,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
         cells = []
         for direction in ("up", "down"):
             volts = sorted(p.u for p in points
-                           if p.direction == direction and p.klass == "stick_slip")
+                           if p.direction == direction and p.regime == Regime.STICK_SLIP)
             cells.append(f"{direction} " + (", ".join(f"{v:g}" for v in volts) or "none"))
         print(f"  {condition.name:<10} " + "; ".join(cells))
     print(f"\nwritten to {args.out}/: registry {registry.name}, conditions.json, "

@@ -78,10 +78,9 @@ def main(argv: list[str] | None = None) -> int:
     print("  stick phases longer than 1 s: "
           + ", ".join(f"{a:.2f} .. {b:.2f} s" for a, b in long))
     print("\nstability across windows")
-    print(stability.to_dataframe().to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-    for name in ("cycle_rate", "period", "stick_fraction", "peak_speed"):
-        print(f"  {name:15s} {stability.mean(name):.4g} +- {stability.std(name):.2g} "
-              f"({100 * stability.relative_scatter(name):.1f} %)")
+    print(stability.to_dataframe().drop(columns="regime")
+          .to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    print(stability.summary())
     events = top_speed.outliers.events()
     print(f"\ntop speed, whole record: {top_speed.outliers.count} outlier samples in "
           f"{len(events)} events, lowest reading {np.min(top) / RPM:.0f} rpm, lowest after "
