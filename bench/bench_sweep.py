@@ -26,9 +26,9 @@ import numpy as np
 import stickslip.sweep.steady_state as steady_state
 from stickslip import Parameters
 from stickslip._io import to_jsonable
+from stickslip.sweep.chained import SweepOptions, sweep
 from stickslip.sweep.executors import ProcessExecutor, SerialExecutor
 from stickslip.sweep.grid import sweep_map
-from stickslip.sweep.sweep import SweepOptions, sweep
 
 sys.path.insert(0, str(Path(__file__).parent))
 from scipy_baseline import ScipyFlow  # noqa: E402
@@ -89,12 +89,12 @@ def main() -> None:
                                               options=opts))
     finally:
         steady_state.Flow = original
-    agree = sum(a.state.klass == b.state.klass for a, b in zip(ours.points, theirs.points,
+    agree = sum(a.state.regime == b.state.regime for a, b in zip(ours.points, theirs.points,
                                                                strict=True))
     for a, b in zip(ours.points, theirs.points, strict=True):
-        if a.state.klass != b.state.klass:
-            print(f"    differs at {a.direction} u = {a.value:g} V: stickslip {a.state.klass}"
-                  f", scipy {b.state.klass}")
+        if a.state.regime != b.state.regime:
+            print(f"    differs at {a.direction} u = {a.value:g} V: stickslip {a.state.regime}"
+                  f", scipy {b.state.regime}")
     label = "full sweep" if args.full_baseline else "reduced sweep 0.5-4.5 V at 0.25 V"
     print(f"{label}, both directions ({len(ours.points)} points):")
     print(f"  stickslip compiled flow : {t_ours:8.2f} s")

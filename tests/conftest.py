@@ -11,3 +11,12 @@ from stickslip import Parameters
 def nominal() -> Parameters:
     """Table 1 of the paper (Mihajlovic et al.; values in ``Parameters.nominal``)."""
     return Parameters.nominal()
+
+
+@pytest.fixture(scope="session")
+def diagram(nominal):
+    """The nominal bifurcation diagram over 0-5 V (the paper's Figure 7), computed once per
+    test run for every module that inspects it."""
+    from stickslip import bifurcation_diagram
+
+    return bifurcation_diagram(nominal, 0.0, 5.0, quiet=True)

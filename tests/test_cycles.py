@@ -9,16 +9,13 @@ import pytest
 from stickslip import (
     Flow,
     SolverOptions,
-    bifurcation_diagram,
     find_periodic_orbit,
     periodic_orbit_from_simulation,
     simulate,
 )
 
-
-@pytest.fixture(scope="module")
-def diagram(nominal):
-    return bifurcation_diagram(nominal, 0.0, 5.0, quiet=True)
+#: the nominal diagram, long sweeps or whole reports: part of CI, skipped by -m "not slow"
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")

@@ -13,6 +13,9 @@ from stickslip.studies.characteristics import characteristics
 from stickslip.studies.friction_families import invariant_errors, study_family
 from stickslip.studies.friction_study import run_study
 
+#: the nominal diagram, long sweeps or whole reports: part of CI, skipped by -m "not slow"
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def studies(nominal):
@@ -99,7 +102,7 @@ def test_negative_low_velocity_damping_starts_stick_slip_at_the_sticking_thresho
     assert not eq.stable
     lowest = min(o.u for c_ in d.cycles for o in c_.orbits if o.sticks)
     assert lowest - u_s < 2e-3
-    from stickslip.sweep.sweep import sweep
+    from stickslip.sweep.chained import sweep
 
     up = sweep(member.params, np.round(np.arange(0.1, 0.3, 0.05), 10), quiet=True)
     first = [t for t in up.transitions if t.from_class == "sticking"]
@@ -166,5 +169,5 @@ def test_sweep_finds_cycles_without_stick_for_a_supercritical_b(nominal):
     grazing = min(sp.u for sp in d.special_points if sp.kind == "grazing")
     u = 0.5 * (b.u + grazing)
     state = settle(member.params, u)
-    assert state.klass == "cycle"
+    assert state.regime == "cycle"
     assert state.omega_l_min > 0 and math.isfinite(state.period)

@@ -8,9 +8,9 @@ and always run.
 
 from __future__ import annotations
 
+import os
 import stat
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -104,11 +104,33 @@ posix_only = pytest.mark.skipif(sys.platform == "win32", reason="POSIX shell scr
 @posix_only
 def test_timeout_kills_the_browser_and_its_children(tmp_path, page):
     # the child keeps the output pipe open: without killing the whole group this would hang
-    fake = _fake_browser(tmp_path, "echo starting >&2\nsleep 60 &\nsleep 60")
-    start = time.monotonic()
+    # (a hang is left to the test runner's timeout; no wall-clock assertion here)
+    pids = tmp_path / "pids"
+    fake = _fake_browser(tmp_path, f"echo starting >&2\nsleep 60 &\necho $$ $! > {pids}\n"
+                                   "sleep 60")
     with pytest.raises(BrowserError, match=r"(?s)within 1 s and was killed.*starting"):
         check_rendering(page, timeout=1, chromium=fake)
-    assert time.monotonic() - start < 15
+    for pid in map(int, pids.read_text().split()):  # the browser and its child are gone
+        _assert_gone(pid)
+
+
+def _assert_gone(pid: int) -> None:
+    """The process ``pid`` no longer runs (reaped, or a zombie of a killed group); SIGKILL is
+    delivered asynchronously, so the check is repeated for a moment before it fails."""
+    import time
+
+    state = ""
+    for _ in range(100):
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return
+        status = Path(f"/proc/{pid}/status")
+        state = status.read_text() if status.exists() else ""
+        if "State:\tZ" in state:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"process {pid} still runs after the timeout: {state[:80]!r}")
 
 
 @posix_only

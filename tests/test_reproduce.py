@@ -17,6 +17,9 @@ import pytest
 from helpers import require_chromium
 from stickslip.report import referenced_files
 
+#: the nominal diagram, long sweeps or whole reports: part of CI, skipped by -m "not slow"
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):

@@ -9,12 +9,15 @@ import math
 import numpy as np
 import pytest
 
-from stickslip import InputError, bifurcation_diagram, equilibria, periodic_orbit_from_simulation
+from stickslip import InputError, equilibria, periodic_orbit_from_simulation
 from stickslip._io import to_jsonable
+from stickslip.sweep.chained import SweepOptions, sweep
 from stickslip.sweep.executors import DaskExecutor, ProcessExecutor, SerialExecutor
 from stickslip.sweep.grid import sweep_map
 from stickslip.sweep.steady_state import settle
-from stickslip.sweep.sweep import SweepOptions, sweep
+
+#: the nominal diagram, long sweeps or whole reports: part of CI, skipped by -m "not slow"
+pytestmark = pytest.mark.slow
 
 U_GRID = np.round(np.arange(0.0, 5.0 + 1e-9, 0.05), 10)
 
@@ -22,11 +25,6 @@ U_GRID = np.round(np.arange(0.0, 5.0 + 1e-9, 0.05), 10)
 @pytest.fixture(scope="module")
 def nominal_sweep(nominal):
     return sweep(nominal, U_GRID, direction="both", quiet=True)
-
-
-@pytest.fixture(scope="module")
-def diagram(nominal):
-    return bifurcation_diagram(nominal, 0.0, 5.0, quiet=True)
 
 
 def _runs(classes):
@@ -40,10 +38,10 @@ def _runs(classes):
 
 def test_steady_states_against_independent_references(nominal):
     rest = settle(nominal, 0.05)
-    assert rest.klass == "sticking" and rest.converged
+    assert rest.regime == "sticking" and rest.converged
     cycle = settle(nominal, 1.0)
     orbit = periodic_orbit_from_simulation(nominal, 1.0)  # shooting: an independent method
-    assert cycle.klass == "stick_slip"
+    assert cycle.regime == "stick_slip"
     assert cycle.period == pytest.approx(orbit.period, rel=1e-6)
     assert cycle.omega_l_max == pytest.approx(orbit.omega_l_max, rel=1e-6)
     assert cycle.mean_local_max == pytest.approx(orbit.omega_l_max, rel=1e-6)
@@ -53,7 +51,7 @@ def test_steady_states_against_independent_references(nominal):
     # the mean velocity over whole periods equals that of the upper disc (no net twist)
     assert cycle.omega_l_mean == pytest.approx(cycle.omega_u_mean, rel=1e-8)
     eq = settle(nominal, 4.5)
-    assert eq.klass == "equilibrium"
+    assert eq.regime == "equilibrium"
     # settled to atol = 1e-7 rad/s^2, i.e. about 1e-6 rad/s (atol / |Re lambda|)
     assert eq.omega_l_mean == pytest.approx(equilibria(nominal, 4.5).points[0].omega, rel=2e-6)
     assert math.isnan(eq.mean_local_max) and math.isnan(eq.period)
@@ -65,7 +63,7 @@ def _regimes(result, direction):
     collapsed."""
     trans = sorted((t for t in result.transitions if t.direction == direction),
                    key=lambda t: t.value, reverse=direction == "down")
-    first = (result.select(direction)[0].state.klass)
+    first = (result.select(direction)[0].state.regime)
     return _runs([first] + [t.to_class for t in trans])
 
 
@@ -77,7 +75,7 @@ def test_nominal_sweep_regimes_in_order(nominal_sweep):
                                              "equilibrium"]
     assert _regimes(nominal_sweep, "down") == ["equilibrium", "stick_slip", "equilibrium",
                                                "sticking"]
-    up = [p.state.klass for p in nominal_sweep.select("up")]
+    up = [p.state.regime for p in nominal_sweep.select("up")]
     assert _runs(up) == ["sticking", "stick_slip", "equilibrium"]  # on the 0.05 V grid
     assert all(p.state.converged for p in nominal_sweep.points)
     assert len(nominal_sweep.coexistence) == 1
@@ -99,14 +97,14 @@ def test_sweep_agrees_with_continuation(nominal, nominal_sweep, diagram):
     assert stick and abs(stick[0].value - a.u) < 2e-3
     # consistent with equilibrium stability: stable equilibria wherever the sweeps settle on one
     for p in nominal_sweep.points:
-        if p.state.klass == "equilibrium" and p.value > 0.2:
+        if p.state.regime == "equilibrium" and p.value > 0.2:
             assert equilibria(nominal, p.value).points[0].stable
 
 
 def test_statistics_match_the_diagram(nominal_sweep, diagram):
     branch = diagram.cycles[0]
     for p in nominal_sweep.select("up"):
-        if p.state.klass == "stick_slip" and 0.5 < p.value < 3.5:
+        if p.state.regime == "stick_slip" and 0.5 < p.value < 3.5:
             near = min((o for o in branch.orbits if o.stable and o.sticks),
                        key=lambda o: abs(o.u - p.value))
             if abs(near.u - p.value) < 0.03:
@@ -176,8 +174,8 @@ def test_fixed_starts_map_coexisting_attractors(nominal):
     result = sweep(nominal, [2.0, 2.5, 3.0], mode="fixed",
                    initial_states=[(0.0, 0.0, 0.0), tuple(eq.x + [0.0, 0.0, 1e-3])],
                    options=SweepOptions(refine_tol=0), quiet=True)
-    from_rest = [p.state.klass for p in result.points if p.start == 0]
-    near_eq = [p.state.klass for p in result.points if p.start == 1]
+    from_rest = [p.state.regime for p in result.points if p.start == 0]
+    near_eq = [p.state.regime for p in result.points if p.start == 1]
     assert from_rest == ["stick_slip"] * 3
     assert near_eq == ["equilibrium"] * 3
 

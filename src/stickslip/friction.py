@@ -44,15 +44,14 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._codes import LAW_PYTHON, LAW_STRIBECK, LAW_TABULATED
 from .errors import InputError, ParameterError
 
-#: kind codes of the compiled kernels (see ``_compiled/friction.py``)
-KIND_STRIBECK = 1
-KIND_TABULATED = 2
-KIND_PYTHON = 99
-
-#: Python laws known to the Python-mode integrator, by ``id``
-PYTHON_LAWS: dict[int, CustomFriction] = {}
+#: kind codes of the compiled kernels (defined once in ``stickslip._codes``; layouts in
+#: ``_compiled/friction.py``)
+KIND_STRIBECK = LAW_STRIBECK
+KIND_TABULATED = LAW_TABULATED
+KIND_PYTHON = LAW_PYTHON
 
 
 @dataclass(frozen=True)
@@ -552,8 +551,9 @@ class CustomFriction(FrictionLaw):
         """Magnitudes (negative, positive) [N m] of the static interval."""
 
     def compiled(self) -> tuple[int, NDArray[np.float64]]:
-        PYTHON_LAWS[id(self)] = self
-        return KIND_PYTHON, np.array([float(id(self))])
+        from ._compiled.python_mode import register_python_law
+
+        return KIND_PYTHON, np.array([float(register_python_law(self))])
 
     def to_dict(self) -> dict[str, Any]:
         raise InputError(f"{type(self).__name__} is a Python law and cannot be written to a "
@@ -569,26 +569,6 @@ class CustomFriction(FrictionLaw):
     def static_interval(self) -> tuple[float, float]:
         neg, pos = self.static_limits()
         return -float(neg), float(pos)
-
-
-def python_branch_torque(kind: int, coef: NDArray[np.float64], v: float, side: int
-                         ) -> tuple[float, float]:
-    """``branch_torque`` for the Python-mode integrator: Python laws by registry, others
-    through the compiled kernel."""
-    if kind == KIND_PYTHON:
-        return PYTHON_LAWS[int(coef[0])].branch(float(v), int(side))
-    from ._compiled.friction import branch_torque
-
-    return branch_torque(kind, coef, v, side)
-
-
-def python_static_limits(kind: int, coef: NDArray[np.float64]) -> tuple[float, float]:
-    """``static_limits`` for the Python-mode integrator."""
-    if kind == KIND_PYTHON:
-        return PYTHON_LAWS[int(coef[0])].static_limits()
-    from ._compiled.friction import static_limits
-
-    return static_limits(kind, coef)
 
 
 _LAWS: dict[str, type[FrictionLaw]] = {

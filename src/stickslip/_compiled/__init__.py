@@ -40,7 +40,7 @@ def _invalidate_stale_cache() -> None:
     """
     here = Path(__file__).parent
     digest = hashlib.sha256(numba.__version__.encode())
-    for source in sorted(here.glob("*.py")):
+    for source in [*sorted(here.glob("*.py")), here.parent / "_codes.py"]:
         digest.update(source.read_bytes())
     cache = here / "__pycache__"
     stamp = cache / _STAMP

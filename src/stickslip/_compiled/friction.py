@@ -37,12 +37,13 @@ import math
 
 import numpy as np
 
+from .._codes import LAW_PYTHON, LAW_STRIBECK, LAW_TABULATED, STRIBECK_BLOCK
 from . import inlined, kernel
 
-KIND_STRIBECK = 1
-KIND_TABULATED = 2
-KIND_PYTHON = 99
-STRIBECK_BLOCK = 11
+# the kind codes under their historical names here (one definition, in stickslip._codes)
+KIND_STRIBECK = LAW_STRIBECK
+KIND_TABULATED = LAW_TABULATED
+KIND_PYTHON = LAW_PYTHON
 
 
 @inlined

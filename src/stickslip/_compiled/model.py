@@ -1,4 +1,5 @@
-"""Compiled vector fields, guards and transition rules of the drill-string model.
+"""Compiled vector fields, guards and transition rules of the drill-string model: the single
+source of the dynamics, used by simulation and every analysis.
 
 State ``y = (alpha, omega_u, omega_l, theta_u)`` [rad, rad/s, rad/s, rad], optionally followed
 by the 3 x 4 sensitivity matrix ``X = d(alpha, omega_u, omega_l) / d(alpha_0, omega_u0,
@@ -12,24 +13,24 @@ the disc's velocity is held at exactly zero and the friction torque is whatever 
 System constants ``sysp = (J_u, J_l, k_m, k_theta)``; friction laws as kind code + coefficients
 (see :mod:`stickslip._compiled.friction`).
 
-Method codes: ``EVENT`` (exact set-valued model, modes given), ``SWITCH`` (Leine's switch
-model with velocity band ``width``), ``SMOOTH`` (sign replaced by tanh(v / width)).
+Method codes (:mod:`stickslip._codes`): ``EVENT`` (exact set-valued model, modes given),
+``SWITCH`` (Leine's switch model with velocity band ``width``), ``SMOOTH`` (sign replaced by
+tanh(v / width)).
+
+Transition rules: a slipping disc whose velocity reaches zero sticks if the static interval
+holds the applied torque, else it reverses (:func:`mode_at_rest`); a stuck disc breaks away in
+the direction of the guard it crossed (:func:`apply_transition`, with the saltation jump of the
+sensitivities); a jump of the input may free a stuck disc at once
+(:func:`release_on_input_jump`).
 """
 
 from __future__ import annotations
 
 import math
 
+from .._codes import EVENT, INFER_MODE, SLIP_NEG, SLIP_POS, STICK, SWITCH
 from . import inlined, kernel, leaf
 from .friction import branch_torque, static_limits
-
-EVENT = 0
-SWITCH = 1
-SMOOTH = 2
-
-STICK = 0
-SLIP_POS = 1
-SLIP_NEG = -1
 
 N_STATE = 4  # alpha, omega_u, omega_l, theta_u
 N_VAR = 12  # 3 x 4 sensitivity matrix
@@ -199,3 +200,86 @@ def guard_values(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, out):
 
 
 _guard_value_inlined = inlined(guard_value.py_func)
+
+
+@kernel
+def apply_transition(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var,
+                     f_minus, f_plus, grad):
+    """Mode change through guard k at state y; returns the new (mode_u, mode_l).
+
+    Updates y in place (a disc arriving at rest gets velocity exactly 0) and, with
+    ``with_var``, applies the saltation jump to the sensitivities.
+    """
+    disc = k // 2
+    old = mode_u if disc == 0 else mode_l
+    if old != STICK:
+        y[1 + disc] = 0.0
+        t_u, t_l = applied_torques(sysp, y[0], u)
+        if disc == 0:
+            new = mode_at_rest(t_u, ku, cu)
+        else:
+            new = mode_at_rest(t_l, kl, cl)
+    else:
+        new = SLIP_POS if k % 2 == 0 else SLIP_NEG
+    new_u = new if disc == 0 else mode_u
+    new_l = new if disc == 1 else mode_l
+    if with_var:
+        rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, False, f_minus)
+        rhs(y, new_u, new_l, sysp, ku, cu, kl, cl, u, method, width, False, f_plus)
+        dg_du = guard_gradient(k, mode_u, mode_l, sysp, grad)
+        den = grad[0] * f_minus[0] + grad[1] * f_minus[1] + grad[2] * f_minus[2]
+        for j in range(4):
+            gx = grad[0] * y[4 + j] + grad[1] * y[8 + j] + grad[2] * y[12 + j]
+            if j == 3:
+                gx += dg_du
+            if den != 0.0 and math.isfinite(den):
+                dt_dz = -gx / den
+            else:
+                dt_dz = math.nan  # grazing: the flow is not differentiable here
+            for i in range(3):
+                y[4 + 4 * i + j] += (f_minus[i] - f_plus[i]) * dt_dz
+        if new == STICK:
+            for j in range(4):
+                y[4 + 4 * (1 + disc) + j] = 0.0
+    return new_u, new_l
+
+
+@inlined
+def _inferred_mode(given, omega, t_applied, kind, coef):
+    """A given mode, or (given == INFER_MODE) slip in the direction of omega, or the rest rule."""
+    if given != INFER_MODE:
+        return given
+    if omega != 0.0:
+        return SLIP_POS if omega > 0.0 else SLIP_NEG
+    return mode_at_rest(t_applied, kind, coef)
+
+
+@kernel
+def initial_modes(y, u, mode0_u, mode0_l, sysp, ku, cu, kl, cl):
+    """Modes at the start: given ones, or inferred (``INFER_MODE``) from the velocities and the
+    stick rule."""
+    t_u, t_l = applied_torques(sysp, y[0], u)
+    return (_inferred_mode(mode0_u, y[1], t_u, ku, cu),
+            _inferred_mode(mode0_l, y[2], t_l, kl, cl))
+
+
+@kernel
+def zero_stuck_rows(y, mode_u, mode_l, with_var):
+    """Hold a stuck disc's velocity (and its sensitivity row) at exactly zero."""
+    for disc in range(2):
+        if (mode_u if disc == 0 else mode_l) == STICK:
+            y[1 + disc] = 0.0
+            if with_var:
+                for j in range(4):
+                    y[4 + 4 * (1 + disc) + j] = 0.0
+
+@kernel
+def release_on_input_jump(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u):
+    """Modes after a jump of the input to u: a stuck disc whose applied torque now leaves its
+    static interval breaks free at once (a time event). Returns the new (mode_u, mode_l)."""
+    t_u, t_l = applied_torques(sysp, y[0], u)
+    if mode_u == STICK:
+        mode_u = mode_at_rest(t_u, ku, cu)
+    if mode_l == STICK:
+        mode_l = mode_at_rest(t_l, kl, cl)
+    return mode_u, mode_l

@@ -8,15 +8,68 @@ rebuilt; everything else stays compiled, so the slow part is the integrator's ow
 
 This keeps a single source for the algorithm: the compiled and the Python paths run the same
 code, and a test checks that they give the same trajectory.
+
+Python friction laws (:class:`stickslip.friction.CustomFriction`) reach the kernels as the kind
+code ``LAW_PYTHON`` with a registry key as their only coefficient; :func:`python_branch_torque`
+and :func:`python_static_limits` replace the compiled ``branch_torque`` and ``static_limits``
+in the Python copy, look the law up and call it.
 """
 
 from __future__ import annotations
 
 import types
+import weakref
 from collections.abc import Callable, Mapping
 from typing import Any
 
+import numpy as np
 from numba.core.registry import CPUDispatcher
+from numpy.typing import NDArray
+
+from .._codes import LAW_PYTHON
+
+#: Python laws known to the Python-mode integrator, by ``id``; held weakly where the law allows
+#: it (an id is reused only after its law is gone, and then its entry is gone too)
+_PYTHON_LAWS: weakref.WeakValueDictionary[int, Any] = weakref.WeakValueDictionary()
+_STRONG_LAWS: dict[int, Any] = {}
+
+
+def register_python_law(law: Any) -> int:
+    """The registry key of a Python friction law (registered on first use)."""
+    key = id(law)
+    try:
+        _PYTHON_LAWS[key] = law
+    except TypeError:  # not weakly referenceable (__slots__ without __weakref__)
+        _STRONG_LAWS[key] = law
+    return key
+
+
+def _python_law(coef: NDArray[np.float64]) -> Any:
+    key = int(coef[0])
+    law = _PYTHON_LAWS.get(key)
+    return law if law is not None else _STRONG_LAWS[key]
+
+
+def python_branch_torque(kind: int, coef: NDArray[np.float64], v: float, side: int
+                         ) -> tuple[float, float]:
+    """``branch_torque`` for the Python-mode integrator: Python laws by registry, others
+    through the compiled kernel."""
+    if kind == LAW_PYTHON:
+        torque, slope = _python_law(coef).branch(float(v), int(side))
+        return float(torque), float(slope)
+    from .friction import branch_torque
+
+    return branch_torque(kind, coef, v, side)
+
+
+def python_static_limits(kind: int, coef: NDArray[np.float64]) -> tuple[float, float]:
+    """``static_limits`` for the Python-mode integrator."""
+    if kind == LAW_PYTHON:
+        neg, pos = _python_law(coef).static_limits()
+        return float(neg), float(pos)
+    from .friction import static_limits
+
+    return static_limits(kind, coef)
 
 
 def python_version(kernel: Any, overrides: Mapping[str, Callable[..., Any]]

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConvergenceError, InputError, IntegrationError
+from ..vocabulary import Ending, EndReason
 
 
 class ZeroProblem(Protocol):
@@ -151,16 +152,16 @@ def correct(problem: ZeroProblem, y_pred: NDArray[np.float64], anchor: NDArray[n
 
 def continue_branch(problem: ZeroProblem, start: BranchPoint, *,
                     options: ContinuationOptions = ContinuationOptions(),
-                    stop: Callable[[list[BranchPoint]], str | None] = lambda points: None,
+                    stop: Callable[[list[BranchPoint]], Ending | None] = lambda points: None,
                     on_point: Callable[[BranchPoint], None] = lambda point: None,
                     accept: Callable[[BranchPoint, BranchPoint], bool] = lambda last, new: True,
-                    ) -> tuple[list[BranchPoint], str]:
-    """Follow the branch from ``start`` along its tangent until ``stop`` returns a reason.
+                    ) -> tuple[list[BranchPoint], Ending]:
+    """Follow the branch from ``start`` along its tangent until ``stop`` returns an ending.
 
     ``accept(last, new)`` may reject a corrected point (it is then treated like a failed
     corrector: the step is halved), e.g. a jump onto another solution family.
-    Returns the points and the reason the branch ended (from ``stop``, or the step-size or
-    point limit).
+    Returns the points and how the branch ended (from ``stop``, or
+    :attr:`EndReason.STEP_TOO_SMALL` / :attr:`EndReason.MAX_POINTS`).
     """
     w = _weights(options, start.y.size)
     points = [start]
@@ -181,21 +182,22 @@ def continue_branch(problem: ZeroProblem, start: BranchPoint, *,
             failure = str(exc)
             ds *= 0.5
             if ds < options.ds_min:
-                return points, (f"step size fell below ds_min = {options.ds_min:g} at "
-                                f"y = {np.array2string(last.y, precision=6)} (last failure: "
-                                f"{failure})")
+                return points, Ending(
+                    EndReason.STEP_TOO_SMALL,
+                    f"step size fell below ds_min = {options.ds_min:g} at "
+                    f"y = {np.array2string(last.y, precision=6)} (last failure: {failure})")
             continue
         point = BranchPoint(y, t, ev.data, last.s + ds, iterations)
         points.append(point)
         on_point(point)
-        reason = stop(points)
-        if reason:
-            return points, reason
+        ending = stop(points)
+        if ending is not None:
+            return points, ending
         if iterations <= 2:
             ds = min(ds * 1.5, options.ds_max)
         elif iterations >= 5:
             ds = max(ds * 0.6, options.ds_min)
-    return points, f"reached max_points = {options.max_points}"
+    return points, Ending(EndReason.MAX_POINTS, f"reached max_points = {options.max_points}")
 
 
 def locate_on_step(problem: ZeroProblem, a: BranchPoint, b: BranchPoint,

@@ -26,35 +26,41 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .._compat import deprecated_function, warn_renamed
+from .._result import ResultBase
 from ..errors import ConvergenceError, InputError
-from ..params import TABLE_FIELDS, Parameters
+from ..params import Parameters
+from ..paths import ParameterPath
+from ..simulation.flow import Flow
+from ..vocabulary import Ending, EndReason, PointKind
 from .continuation import (
     BranchPoint,
     ContinuationOptions,
     Evaluation,
     continue_branch,
-    correct,
     locate_on_step,
     tangent_of,
 )
-from .flow import Flow
+from .equilibria import equilibrium_velocity_near, equilibrium_velocity_slope
+from .hopf import HopfPoint, hopf_start_guess
 from .periodic import (
     PeriodicOrbit,
     ShootingOptions,
-    equilibrium_velocity_near,
-    equilibrium_velocity_slope,
-    hopf_start_guess,
     orbit_from_flow,
     scaled_residual,
     section_value,
     shooting_system,
 )
 from .special_points import SpecialPoint
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 class CycleProblem:
@@ -63,29 +69,26 @@ class CycleProblem:
     Parameters
     ----------
     params : Parameters
-    parameter : str
-        ``"u"`` (input voltage [V]) or a Table-1 field name.
+    parameter : str or ParameterPath
+        The continuation parameter: ``"u"`` (input voltage [V]) or a Table-1 field name.
     u : float
-        Input voltage [V] when ``parameter`` is not ``"u"``.
+        Input voltage [V] when the parameter is not the input.
     options : ShootingOptions
     """
 
-    def __init__(self, params: Parameters, parameter: str = "u", u: float | None = None,
-                 options: ShootingOptions = ShootingOptions()) -> None:
-        if parameter != "u" and parameter not in TABLE_FIELDS:
-            raise InputError(f"continuation parameter {parameter!r} is neither 'u' nor a "
-                             f"parameter name ({', '.join(TABLE_FIELDS)})")
-        if parameter != "u" and u is None:
-            raise InputError(f"continuation in {parameter} needs a fixed input voltage u")
+    def __init__(self, params: Parameters, parameter: str | ParameterPath = "u",
+                 u: float | None = None, options: ShootingOptions = ShootingOptions()) -> None:
+        self.path = ParameterPath.of(parameter)
+        if not self.path.is_input and u is None:
+            raise InputError(f"continuation in {self.path.name} needs a fixed input voltage u")
         self.params = params
-        self.parameter = parameter
+        self.parameter = self.path.name
         self.u = u
         self.options = options
 
     def flow_at(self, p: float) -> Flow:
-        if self.parameter == "u":
-            return Flow(self.params, p, self.options.flow)
-        return Flow(self.params.replace(**{self.parameter: p}), self.u, self.options.flow)
+        params, u = self.path.set(self.params, self.u, p)
+        return Flow(params, u, self.options.solver)
 
     def evaluate(self, y: NDArray[np.float64]) -> Evaluation:
         x0, period, p = y[:3], float(y[3]), float(y[4])
@@ -95,7 +98,7 @@ class CycleProblem:
         g, jac, dg_du, result, curvature = shooting_system(flow, x0, period)
         full = np.zeros((4, 5))
         full[:, :4] = jac
-        if self.parameter == "u":
+        if self.path.is_input:
             full[:, 4] = dg_du
         else:
             full[:, 4] = self._parameter_derivative(x0, period, p)
@@ -105,7 +108,7 @@ class CycleProblem:
 
     def _parameter_derivative(self, x0: NDArray[np.float64], period: float, p: float
                               ) -> NDArray[np.float64]:
-        """dG/dp by central differences (parameters other than u)."""
+        """dG/dp by central differences (parameters other than the input)."""
         h = 1e-6 * max(abs(p), 1e-3)
         values = []
         for q in (p + h, p - h):
@@ -119,7 +122,7 @@ class CycleProblem:
 
 
 @dataclass(frozen=True, eq=False)
-class CycleBranch:
+class CycleBranch(ResultBase):
     """A branch of periodic orbits.
 
     Attributes
@@ -131,7 +134,9 @@ class CycleBranch:
     special_points : tuple of SpecialPoint
         Located on the branch (their ``omega_l`` is the orbit's maximum of omega_l).
     start, end : str
-        How the branch started and why it ended.
+        How the branch started and why it ended (in words).
+    end_reason : EndReason
+        Why it ended, as data (code compares this, never the words).
     """
 
     parameter: str
@@ -140,10 +145,17 @@ class CycleBranch:
     start: str
     end: str
     arclength: NDArray[np.float64] = field(repr=False, default_factory=lambda: np.empty(0))
+    end_reason: EndReason = EndReason.MAX_POINTS
+
+    @property
+    def values(self) -> NDArray[np.float64]:
+        """The parameter's value at every orbit."""
+        return np.array([o.value for o in self.orbits])
 
     @property
     def u(self) -> NDArray[np.float64]:
-        return np.array([o.u for o in self.orbits])
+        """Deprecated alias of :attr:`values`."""
+        return self.values
 
     @property
     def omega_l_max(self) -> NDArray[np.float64]:
@@ -163,8 +175,35 @@ class CycleBranch:
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": "cycle", "parameter": self.parameter, "start": self.start,
-                "end": self.end, "points": [o.to_dict() for o in self.orbits],
+                "end": self.end, "end_reason": self.end_reason.value,
+                "points": [o.to_dict() for o in self.orbits],
                 "special_points": [sp.to_dict() for sp in self.special_points]}
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per orbit: parameter value, omega_l min/max [rad/s], period [s], stick
+        duration [s], stable, sticks, largest non-trivial multiplier modulus."""
+        import pandas as pd
+
+        return pd.DataFrame([{
+            self.parameter: o.value, "omega_l_min": o.omega_l_min,
+            "omega_l_max": o.omega_l_max, "period": o.period,
+            "stick_duration": o.stick_duration_lower, "stable": o.stable, "sticks": o.sticks,
+            "max_multiplier": float(np.max(np.abs(o.nontrivial_multipliers)))}
+            for o in self.orbits])
+
+    def summary(self) -> str:
+        lines = [f"cycle branch in {self.parameter}: {len(self.orbits)} orbits, from "
+                 f"{self.start or 'a given orbit'}; ended: {self.end}"]
+        for sp in self.special_points:
+            lines.append(f"  {sp.label or '-':<4}{sp.kind:<20}{sp.value:>14.8g}"
+                         f"{sp.omega:>14.6g}  {sp.stability_change}")
+        return "\n".join(lines)
+
+    def plot(self, path: str | Path | None = None) -> Any:
+        """Max and min of omega_l along the branch (stable solid, unstable dashed)."""
+        from ..plots.bifurcation import plot_cycle_branch
+
+        return plot_cycle_branch(self, path)
 
 
 # -- test functions -------------------------------------------------------------------------
@@ -209,7 +248,8 @@ def _special_point(kind: str, at: BranchPoint, before: BranchPoint, after: Branc
             "multipliers_before": [[m.real, m.imag] for m in before.data.multipliers],
             "multipliers_after": [[m.real, m.imag] for m in after.data.multipliers],
             "parameter": orbit.parameter}
-    return SpecialPoint(kind, orbit.u, orbit.omega_l_max, "", change, info)
+    return SpecialPoint(kind, orbit.value, orbit.omega_l_max, "", change, info,
+                        parameter=orbit.parameter)
 
 
 def detect_special_points(problem: CycleProblem, a: BranchPoint, b: BranchPoint,
@@ -220,13 +260,13 @@ def detect_special_points(problem: CycleProblem, a: BranchPoint, b: BranchPoint,
     turns = _changes_sign(_du_ds, a, b)
     if _changes_sign(_grazing, a, b):
         at = locate_on_step(problem, a, b, _grazing, options=options)
-        found.append((_special_point("discontinuous_fold" if turns else "grazing", at, a, b),
-                      at))
+        kind = PointKind.DISCONTINUOUS_FOLD if turns else PointKind.GRAZING
+        found.append((_special_point(kind, at, a, b), at))
     elif turns:
         at = locate_on_step(problem, a, b, _du_ds, options=options)
-        found.append((_special_point("fold", at, a, b), at))
-    for kind, test in (("period_doubling", _period_doubling),
-                       ("neimark_sacker", _neimark_sacker)):
+        found.append((_special_point(PointKind.FOLD, at, a, b), at))
+    for kind, test in ((PointKind.PERIOD_DOUBLING, _period_doubling),
+                       (PointKind.NEIMARK_SACKER, _neimark_sacker)):
         if _changes_sign(test, a, b):
             at = locate_on_step(problem, a, b, test, options=options)
             found.append((_special_point(kind, at, a, b), at))
@@ -240,8 +280,8 @@ def start_point(problem: CycleProblem, orbit: PeriodicOrbit, direction: NDArray[
 
     The orbit's continuation parameter is its ``u`` when the problem continues in u, else
     the problem's current value of the parameter."""
-    p0 = orbit.u if problem.parameter == orbit.parameter else float(
-        getattr(problem.params, problem.parameter))
+    p0 = orbit.value if problem.parameter == orbit.parameter else problem.path.get(
+        problem.params, problem.u)
     y = np.concatenate([orbit.x0, [orbit.period, p0]])
     ev = problem.evaluate(y)
     w = np.ones(5) if options.weights is None else np.asarray(options.weights)
@@ -249,7 +289,7 @@ def start_point(problem: CycleProblem, orbit: PeriodicOrbit, direction: NDArray[
     return BranchPoint(y, t, ev.data, 0.0, orbit.newton_iterations)
 
 
-def hopf_cycle(params: Parameters, hopf: Any, *, amplitude: float = 1e-3,
+def hopf_cycle(params: Parameters, hopf: HopfPoint, *, amplitude: float = 1e-3,
                options: ShootingOptions = ShootingOptions()) -> tuple[PeriodicOrbit,
                                                                       NDArray[np.float64]]:
     """The small cycle born at a Hopf point, with omega_l amplitude ``amplitude`` [rad/s]
@@ -361,30 +401,38 @@ def cross_grazing_corner(problem: CycleProblem, last: BranchPoint, previous: Bra
                      last.s + float(np.linalg.norm(w * (y_g - last.y))), 0)
     u_g = y_g[4]
     turns = (last.y[4] - u_g) * (points[0].y[4] - u_g) > 0
-    special = _special_point("discontinuous_fold" if turns else "grazing", at, last, points[-1])
+    special = _special_point(PointKind.DISCONTINUOUS_FOLD if turns else PointKind.GRAZING, at,
+                             last, points[-1])
     return [at, *points], special
 
 
-def follow_cycles(params: Parameters, orbit: PeriodicOrbit, direction: NDArray[np.float64], *,
-                  parameter: str = "u", u: float | None = None, p_range: tuple[float, float],
-                  start: str = "", min_amplitude: float = 0.0,
-                  options: ContinuationOptions = ContinuationOptions(),
-                  shooting: ShootingOptions = ShootingOptions(),
-                  on_orbit: Callable[[PeriodicOrbit], None] = lambda orbit: None,
-                  max_corners: int = 8, relative_amplitude: float = 1e-4) -> CycleBranch:
+def continue_cycles(params: Parameters, orbit: PeriodicOrbit, direction: NDArray[np.float64],
+                    *, parameter: str = "u", u: float | None = None,
+                    p_range: tuple[float, float], start: str = "", min_amplitude: float = 0.0,
+                    continuation: ContinuationOptions = ContinuationOptions(),
+                    shooting: ShootingOptions = ShootingOptions(),
+                    on_orbit: Callable[[PeriodicOrbit], None] = lambda orbit: None,
+                    max_corners: int = 8, relative_amplitude: float = 1e-4,
+                    options: ContinuationOptions | None = None) -> CycleBranch:
     """Follow the branch of cycles through ``orbit`` in ``direction`` until it leaves
     ``p_range``, shrinks to an equilibrium (passes through a Hopf point, or its amplitude
     falls below ``min_amplitude`` [rad/s] or ``relative_amplitude`` times its largest), or
     ends.
 
     Where pseudo-arclength stalls at a grazing (a sharp corner of the non-smooth branch), the
-    branch is carried through by :func:`cross_grazing_corner` and followed on.
+    branch is carried through by :func:`cross_grazing_corner` and followed on. ``parameter``
+    is a parameter path (``"u"`` or a Table 1 name, then at the fixed input ``u``);
+    ``options`` is the deprecated name of ``continuation``.
 
     Raises
     ------
     InputError
         If the range is not finite and increasing.
     """
+    if options is not None:
+        warn_renamed("continue_cycles(options=...)", "continuation=")
+        continuation = options
+    options = continuation
     lo, hi = p_range
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise InputError(f"parameter range {p_range!r} must be finite and increasing")
@@ -393,63 +441,67 @@ def follow_cycles(params: Parameters, orbit: PeriodicOrbit, direction: NDArray[n
     special: list[SpecialPoint] = []
     peak = [first.data.amplitude]
 
-    def stop(points: list[BranchPoint]) -> str | None:
+    def left_range(value: float) -> Ending:
+        return Ending(EndReason.LEFT_RANGE,
+                      f"left the range [{lo:g}, {hi:g}] at {parameter} = {value:.6g}")
+
+    def stop(points: list[BranchPoint]) -> Ending | None:
         a, b = points[-2], points[-1]
         o: PeriodicOrbit = b.data
         if not o.section_is_far_extremum:
             # x0 turned into the other extremum of omega_l: the branch passed through zero
             # amplitude, i.e. it reached a Hopf point; drop that point
             points.pop()
-            return (f"shrank to an equilibrium (Hopf point) near {parameter} = "
-                    f"{points[-1].data.u:.6g}")
+            return Ending(EndReason.HOPF, f"shrank to an equilibrium (Hopf point) near "
+                                          f"{parameter} = {points[-1].data.value:.6g}")
         floor = max(min_amplitude, relative_amplitude * peak[0])
         if o.amplitude < floor and peak[0] > 10 * floor:
             # orbits this small are below what the tolerances resolve: the branch ends at
             # the equilibrium it shrinks to (a Hopf point, or the sticking threshold where
             # stick-slip is born with zero amplitude)
-            return (f"amplitude shrank below {floor:.2g} rad/s (to an equilibrium) near "
-                    f"{parameter} = {o.u:.6g}")
+            return Ending(EndReason.AMPLITUDE,
+                          f"amplitude shrank below {floor:.2g} rad/s (to an equilibrium) near "
+                          f"{parameter} = {o.value:.6g}")
         for sp, at in detect_special_points(problem, a, b, options):
             special.append(sp)
             if a.s < at.s < b.s:
                 points.insert(len(points) - 1, at)  # the curve passes through the point
         peak[0] = max(peak[0], o.amplitude)
-        if not lo <= o.u <= hi:
-            return f"left the range [{lo:g}, {hi:g}] at {parameter} = {o.u:.6g}"
+        if not lo <= o.value <= hi:
+            return left_range(o.value)
         return None
 
     branch_points: list[BranchPoint] = []
     segment_start = first
-    reason = ""
+    ending = Ending(EndReason.MAX_POINTS, "")
     for _ in range(max_corners + 1):
-        points, reason = continue_branch(problem, segment_start, options=options, stop=stop,
+        points, ending = continue_branch(problem, segment_start, options=options, stop=stop,
                                          on_point=lambda point: on_orbit(point.data),
                                          accept=_no_collapse)
         branch_points += points if not branch_points else points[1:]
-        stalled = reason.startswith("step size")
+        stalled = ending.reason is EndReason.STEP_TOO_SMALL
         if not (stalled and len(branch_points) >= 2 and _near_grazing(branch_points[-1].data)):
             break
         try:
             corner, sp = cross_grazing_corner(problem, branch_points[-1], branch_points[-2],
                                               options)
         except ConvergenceError as exc:
-            reason = f"{reason}; could not cross the grazing there: {exc}"
+            ending = Ending(EndReason.GRAZING_FAILED,
+                            f"{ending.message}; could not cross the grazing there: {exc}")
             break
         special.append(sp)
         for point in corner:
             on_orbit(point.data)
         branch_points += corner
         segment_start = corner[-1]
-        if not lo <= corner[-1].data.u <= hi:
-            reason = f"left the range [{lo:g}, {hi:g}] at {parameter} = {corner[-1].data.u:.6g}"
+        if not lo <= corner[-1].data.value <= hi:
+            ending = left_range(corner[-1].data.value)
             break
     return CycleBranch(parameter=parameter, orbits=tuple(p.data for p in branch_points),
-                       special_points=tuple(special), start=start, end=reason,
-                       arclength=np.array([p.s for p in branch_points]))
+                       special_points=tuple(special), start=start, end=ending.message,
+                       arclength=np.array([p.s for p in branch_points]),
+                       end_reason=ending.reason)
 
 
-def refine_orbit(problem: CycleProblem, point: BranchPoint,
-                 options: ContinuationOptions) -> PeriodicOrbit:
-    """Re-correct a branch point (a zero step) and return its orbit record."""
-    _, ev, _ = correct(problem, point.y, point.y, point.tangent, 0.0, options)
-    return ev.data
+#: deprecated name of :func:`continue_cycles`
+follow_cycles = deprecated_function(continue_cycles, "follow_cycles")

@@ -18,12 +18,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._io import atomic_write_json
 from .._progress import Progress
+from .._result import ResultBase
 from ..errors import ConvergenceError, IntegrationError
 from ..params import Parameters
+from ..vocabulary import PointKind
 from .continuation import ContinuationOptions
-from .cycle_branch import CycleBranch, follow_cycles, hopf_cycle
+from .cycle_branch import CycleBranch, continue_cycles, hopf_cycle
 from .equilibrium_branch import EquilibriumBranch, equilibrium_branch
 from .periodic import PeriodicOrbit, ShootingOptions, periodic_orbit_from_simulation
 from .special_points import SpecialPoint
@@ -57,7 +58,7 @@ class DiagramOptions:
 
 
 @dataclass(frozen=True, eq=False)
-class Diagram:
+class BifurcationDiagram(ResultBase):
     """A bifurcation diagram in u [V].
 
     Attributes
@@ -68,6 +69,9 @@ class Diagram:
         All special points, labelled, sorted by u.
     elapsed : float
         Computation time [s].
+    failures : tuple of str
+        Cycle branches that could not be started or followed, with the reason (the diagram
+        is then incomplete there; empty when every branch was computed).
     """
 
     params: Parameters
@@ -77,6 +81,7 @@ class Diagram:
     cycles: tuple[CycleBranch, ...]
     special_points: tuple[SpecialPoint, ...]
     elapsed: float = 0.0
+    failures: tuple[str, ...] = ()
 
     def point(self, label: str) -> SpecialPoint:
         """The special point with this label (e.g. ``"E"``)."""
@@ -97,10 +102,7 @@ class Diagram:
                 "special_points": [sp.to_dict() for sp in self.special_points],
                 "sticking_threshold_u": eq["sticking_threshold_u"],
                 "hopf": eq["hopf"], "parameters": self.params.to_dict(),
-                "elapsed_seconds": self.elapsed}
-
-    def to_json(self, path: str | Path) -> None:
-        atomic_write_json(Path(path), self.to_dict())
+                "elapsed_seconds": self.elapsed, "failures": list(self.failures)}
 
     def to_dataframe(self) -> pd.DataFrame:
         """Long table: one row per branch point (branch index, kind, u, omega_l min/max,
@@ -113,7 +115,7 @@ class Diagram:
              "stable": s, "sticks": bool(z), "period": np.nan}
             for u, w, s, z in zip(eq.u, eq.omega, eq.stable, eq.is_set, strict=True)]
         for i, c in enumerate(self.cycles, start=1):
-            rows += [{"branch": i, "kind": "cycle", "u": o.u, "omega_l_min": o.omega_l_min,
+            rows += [{"branch": i, "kind": "cycle", "u": o.value, "omega_l_min": o.omega_l_min,
                       "omega_l_max": o.omega_l_max, "stable": o.stable, "sticks": o.sticks,
                       "period": o.period} for o in c.orbits]
         return pd.DataFrame(rows)
@@ -121,13 +123,13 @@ class Diagram:
     def special_points_dataframe(self) -> pd.DataFrame:
         import pandas as pd
 
-        return pd.DataFrame([{"label": sp.label, "kind": sp.kind, "u": sp.u,
+        return pd.DataFrame([{"label": sp.label, "kind": sp.kind, "u": sp.value,
                               "omega_l": sp.omega_l, "stability_change": sp.stability_change}
                              for sp in self.special_points])
 
     def plot(self, path: str | Path | None = None) -> Any:
         """The paper's Figure 7: (a) the full range, (b) a zoom on small u."""
-        from ..plots.diagram import plot_diagram
+        from ..plots.bifurcation import plot_diagram
 
         return plot_diagram(self, path)
 
@@ -137,17 +139,19 @@ class Diagram:
         for i, c in enumerate(self.cycles, start=1):
             lines.append(f"  cycle branch {i}: {len(c.orbits)} orbits, from {c.start}; "
                          f"ended: {c.end}")
+        for failure in self.failures:
+            lines.append(f"  not computed: {failure}")
         lines.append(f"  {'label':<6}{'kind':<20}{'u [V]':>14}{'omega_l [rad/s]':>17}  "
                      "stability change")
         for sp in self.special_points:
-            lines.append(f"  {sp.label:<6}{sp.kind:<20}{sp.u:>14.8g}{sp.omega_l:>17.8g}  "
+            lines.append(f"  {sp.label:<6}{sp.kind:<20}{sp.value:>14.8g}{sp.omega:>17.8g}  "
                          f"{sp.stability_change}")
         return "\n".join(lines)
 
 
 def bifurcation_diagram(params: Parameters, u_min: float = 0.0, u_max: float = 5.0, *,
                         options: DiagramOptions = DiagramOptions(),
-                        quiet: bool = False) -> Diagram:
+                        quiet: bool = False) -> BifurcationDiagram:
     """Equilibria and limit cycles of ``params`` for u in [u_min, u_max] [V].
 
     Raises
@@ -159,10 +163,12 @@ def bifurcation_diagram(params: Parameters, u_min: float = 0.0, u_max: float = 5
     eq = equilibrium_branch(params, u_min, u_max, n_points=options.equilibrium_points)
     branches: list[CycleBranch] = []
     visited: set[int] = set()
-    hopf_labels = {round(sp.u, 12): sp.label for sp in eq.special_points if sp.kind == "hopf"}
+    hopf_labels = {round(sp.value, 12): sp.label for sp in eq.special_points
+                   if sp.kind == PointKind.HOPF}
+    failures: list[str] = []
     with Progress("bifurcation diagram", quiet=quiet, unit="orbits") as progress:
         def on_orbit(orbit: PeriodicOrbit) -> None:
-            progress.update(1, f"u = {orbit.u:.4f} V, max omega_l = {orbit.omega_l_max:.3f}"
+            progress.update(1, f"u = {orbit.value:.4f} V, max omega_l = {orbit.omega_l_max:.3f}"
                             f"{' stick-slip' if orbit.sticks else ''}")
 
         for index, hopf in enumerate(eq.hopf):
@@ -173,53 +179,58 @@ def bifurcation_diagram(params: Parameters, u_min: float = 0.0, u_max: float = 5
             try:
                 orbit, direction = hopf_cycle(params, hopf, amplitude=options.hopf_amplitude,
                                               options=options.shooting)
-                branch = follow_cycles(params, orbit, direction, p_range=(u_min, u_max),
-                                       start=f"Hopf point {label} (u = {hopf.u:.6g} V)",
-                                       options=options.continuation, shooting=options.shooting,
-                                       on_orbit=on_orbit)
+                branch = continue_cycles(params, orbit, direction, p_range=(u_min, u_max),
+                                         start=f"Hopf point {label} (u = {hopf.u:.6g} V)",
+                                         continuation=options.continuation,
+                                         shooting=options.shooting, on_orbit=on_orbit)
             except (ConvergenceError, IntegrationError) as exc:
+                failures.append(f"cycle branch from Hopf point {label} (u = {hopf.u:.6g} V): "
+                                f"{exc}")
                 progress.write(f"cycle branch from Hopf point {label} failed: {exc}")
                 continue
             branches.append(branch)
-            if branch.end.startswith(("shrank", "amplitude shrank")):
-                end_u = branch.orbits[-1].u
+            if branch.end_reason.at_equilibrium:
+                end_u = branch.orbits[-1].value
                 nearest = int(np.argmin([abs(h.u - end_u) for h in eq.hopf]))
                 visited.add(nearest)
         for u_seed in options.seeds:
             try:
                 orbit = periodic_orbit_from_simulation(params, u_seed, options=options.shooting)
-            except (ConvergenceError, IntegrationError):
+            except (ConvergenceError, IntegrationError) as exc:
+                failures.append(f"no cycle seeded at u = {u_seed:g} V: {exc}")
                 continue
             if any(_on_branch(orbit, b) for b in branches):
                 continue
             for sign in (1.0, -1.0):
-                branches.append(follow_cycles(
+                branches.append(continue_cycles(
                     params, orbit, sign * np.eye(5)[4], p_range=(u_min, u_max),
                     start=f"simulated steady state at u = {u_seed:g} V",
-                    options=options.continuation, shooting=options.shooting,
+                    continuation=options.continuation, shooting=options.shooting,
                     on_orbit=on_orbit))
     special = label_special_points(list(eq.special_points)
                                    + [sp for b in branches for sp in b.special_points])
-    labelled = {(sp.kind, sp.u): sp for sp in special}
+    labelled = {(sp.kind, sp.value): sp for sp in special}
     branches = [dataclasses.replace(b, special_points=tuple(
-        labelled[(sp.kind, sp.u)] for sp in b.special_points)) for b in branches]
-    return Diagram(params, float(u_min), float(u_max), eq, tuple(branches), tuple(special),
-                   elapsed=time.perf_counter() - started)
+        labelled[(sp.kind, sp.value)] for sp in b.special_points)) for b in branches]
+    return BifurcationDiagram(params, float(u_min), float(u_max), eq, tuple(branches),
+                              tuple(special), elapsed=time.perf_counter() - started,
+                              failures=tuple(failures))
 
 
 def label_special_points(points: list[SpecialPoint]) -> list[SpecialPoint]:
     """Labels in the paper's style (see the module docstring), sorted by u."""
-    points = sorted(points, key=lambda sp: sp.u)
+    points = sorted(points, key=lambda sp: sp.value)
     used = {sp.label for sp in points if sp.label}
     letters = [c for c in "DEFGHIJKLMNOPQRSTUVWXYZ" if c not in used]
     counters: dict[str, int] = {}
-    prefixes = {"fold": "F", "grazing": "G", "period_doubling": "PD", "neimark_sacker": "NS"}
+    prefixes: dict[str, str] = {PointKind.FOLD: "F", PointKind.GRAZING: "G",
+                                PointKind.PERIOD_DOUBLING: "PD", PointKind.NEIMARK_SACKER: "NS"}
     out = []
     for sp in points:
         if sp.label:
             out.append(sp)
             continue
-        if sp.kind == "discontinuous_fold" and letters:
+        if sp.kind == PointKind.DISCONTINUOUS_FOLD and letters:
             label = letters.pop(0)
         else:
             prefix = prefixes.get(sp.kind, "X")
@@ -236,11 +247,15 @@ def _on_branch(orbit: PeriodicOrbit, branch: CycleBranch, tol: float = 1e-3) -> 
     for a, b in zip(orbits[:-1], orbits[1:], strict=True):
         if a.sticks != orbit.sticks or b.sticks != orbit.sticks:
             continue
-        lo, hi = sorted((a.u, b.u))
-        if not lo <= orbit.u <= hi:
+        lo, hi = sorted((a.value, b.value))
+        if not lo <= orbit.value <= hi:
             continue
-        frac = 0.0 if hi == lo else (orbit.u - a.u) / (b.u - a.u)
+        frac = 0.0 if hi == lo else (orbit.value - a.value) / (b.value - a.value)
         peak = a.omega_l_max + frac * (b.omega_l_max - a.omega_l_max)
         if abs(peak - orbit.omega_l_max) < tol * max(1.0, abs(orbit.omega_l_max)):
             return True
     return False
+
+
+#: deprecated name of :class:`BifurcationDiagram` (kept for one release)
+Diagram = BifurcationDiagram

@@ -36,14 +36,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
+from .._result import ResultBase
 from ..errors import InputError
+from ..model import jacobian
 from ..params import Parameters
+
+__all__ = ["jacobian"]  # the model Jacobian, re-exported here for compatibility
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -111,7 +116,7 @@ class Equilibrium:
 
 
 @dataclass(frozen=True)
-class EquilibriumResult:
+class Equilibria(ResultBase):
     """All equilibria at one input voltage ``u`` [V]: the set (or None) and isolated points."""
 
     u: float
@@ -133,6 +138,38 @@ class EquilibriumResult:
                          "slope_lower": eq.slope_lower, "threshold": eq.threshold,
                          "max_real_eigenvalue": float(eq.eigenvalues[0].real)})
         return pd.DataFrame(rows)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: ``u``, ``set`` (twist bounds or null) and ``points`` (omega, alpha,
+        stability, eigenvalues as [re, im])."""
+        eq_set = None if self.set is None else {"alpha_min": self.set.alpha_min,
+                                                "alpha_max": self.set.alpha_max}
+        return {"u": self.u, "set": eq_set,
+                "points": [{"omega": e.omega, "alpha": e.alpha, "stable": e.stable,
+                            "closed_form_stable": e.closed_form_stable,
+                            "slope_upper": e.slope_upper, "slope_lower": e.slope_lower,
+                            "threshold": e.threshold,
+                            "eigenvalues": [[ev.real, ev.imag] for ev in e.eigenvalues]}
+                           for e in self.points]}
+
+    def summary(self) -> str:
+        lines = [f"equilibria at u = {self.u:g} V"]
+        if self.set is not None:
+            lines.append(f"  equilibrium set: both discs at rest for alpha in "
+                         f"[{self.set.alpha_min:.6g}, {self.set.alpha_max:.6g}] rad")
+        for e in self.points:
+            lines.append(f"  omega = {e.omega:.8g} rad/s, alpha = {e.alpha:.6g} rad, "
+                         f"{'stable' if e.stable else 'unstable'} (max Re lambda = "
+                         f"{e.eigenvalues[0].real:.4g} 1/s)")
+        if self.set is None and not self.points:
+            lines.append("  none")
+        return "\n".join(lines)
+
+    def plot(self, path: str | Path | None = None) -> Any:
+        """Eigenvalues of every isolated equilibrium in the complex plane."""
+        from ..plots.equilibria import plot_equilibria
+
+        return plot_equilibria(self, path)
 
 
 # -- the equilibrium set --------------------------------------------------------------------
@@ -261,20 +298,6 @@ def routh_hurwitz_stable(params: Parameters, slope_upper: float, slope_lower: fl
     return a2 > 0.0 and a0 > 0.0 and a2 * a1 > a0
 
 
-def jacobian(params: Parameters, x: Any, u: float) -> NDArray[np.float64]:
-    """Jacobian (3 x 3) of the vector field at a state where both discs slip [1/s, ...].
-
-    Evaluated by the compiled variational equations, the same code the simulator integrates.
-    """
-    from ..model import CompiledModel
-
-    x = np.asarray(x, dtype=float)
-    if 0.0 in (x[1], x[2]):
-        raise InputError("the Jacobian is defined where both discs slip (omega_u, omega_l != 0)")
-    modes = (1 if x[1] > 0 else -1, 1 if x[2] > 0 else -1)
-    return CompiledModel.from_params(params).jacobian(x, u, modes)
-
-
 def isolated_equilibrium(params: Parameters, u: float, omega: float) -> Equilibrium:
     """The isolated equilibrium at velocity omega [rad/s] (assumed to solve the balance at u)."""
     alpha = -float(params.lower_friction().slip_torque(omega)) / params.k_theta
@@ -289,7 +312,7 @@ def isolated_equilibrium(params: Parameters, u: float, omega: float) -> Equilibr
         closed_form_stable=routh_hurwitz_stable(params, slope_upper, slope_lower))
 
 
-def equilibria(params: Parameters, u: float) -> EquilibriumResult:
+def equilibria(params: Parameters, u: float) -> Equilibria:
     """All equilibria at input voltage u [V]: the equilibrium set and isolated equilibria.
 
     Examples
@@ -300,4 +323,22 @@ def equilibria(params: Parameters, u: float) -> EquilibriumResult:
     ([6.9521], True)
     """
     points = tuple(isolated_equilibrium(params, u, w) for w in equilibrium_velocities(params, u))
-    return EquilibriumResult(float(u), equilibrium_set(params, u), points)
+    return Equilibria(float(u), equilibrium_set(params, u), points)
+
+
+def equilibrium_velocity_near(params: Parameters, u: float, omega_guess: float) -> float:
+    """The isolated equilibrium velocity at u [V] closest to omega_guess [rad/s] (NaN if
+    there is none)."""
+    roots = equilibrium_velocities(params, u)
+    if not roots:
+        return math.nan
+    return min(roots, key=lambda w: abs(w - omega_guess))
+
+
+def equilibrium_velocity_slope(params: Parameters, omega: float) -> float:
+    """d omega_eq / d u = k_m / F'(omega_eq) [rad/s per V] along the equilibrium branch."""
+    return params.k_m / float(balance_slope(params, omega))
+
+
+#: earlier name of :class:`Equilibria` (kept for one release)
+EquilibriumResult = Equilibria

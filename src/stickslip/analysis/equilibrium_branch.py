@@ -19,10 +19,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._io import atomic_write_json
+from .._result import ResultBase
 from ..errors import InputError
 from ..params import Parameters
+from ..paths import ParameterPath
+from ..vocabulary import PointKind
 from .equilibria import (
+    Equilibrium,
     balance_torque,
     equilibrium_set,
     equilibrium_velocities,
@@ -38,13 +41,21 @@ if TYPE_CHECKING:
 
 
 @dataclass(frozen=True, eq=False)
-class EquilibriumBranch:
-    """Sampled equilibria for u in [u_min, u_max] [V] and their special points.
+class EquilibriumBranch(ResultBase):
+    """A branch of equilibria along one parameter and its special points.
+
+    The one result of both ways of computing equilibria: sampled explicitly in u
+    (:func:`equilibrium_branch`, the set and the isolated points) or continued in any parameter
+    path (:func:`~stickslip.analysis.equilibrium_continuation.continue_equilibria`, isolated
+    points only).
 
     Attributes
     ----------
-    u, omega, alpha : arrays (n,)
-        Voltage [V], velocity [rad/s] (0 on the set) and twist [rad] (NaN on the set).
+    u_min, u_max : float
+        The range of the parameter.
+    values, omega, alpha : arrays (n,)
+        Parameter value (the voltage [V] for ``parameter == "u"``; ``u`` is its alias),
+        velocity [rad/s] (0 on the set) and twist [rad] (NaN on the set).
     alpha_min, alpha_max : arrays (n,)
         Bounds of the twist interval on the set [rad] (equal to alpha on isolated points).
     is_set : bool array (n,)
@@ -55,18 +66,25 @@ class EquilibriumBranch:
         Local stability (the attracting equilibrium set counts as stable).
     hopf : tuple of HopfPoint
     special_points : tuple of SpecialPoint
-        Sticking threshold(s), Hopf points and folds within the range, sorted by u.
+        Sticking threshold(s), Hopf points and folds within the range, sorted by value.
     sticking_thresholds : (float, float)
-        ``(u_neg, u_pos)`` [V] between which the equilibrium set exists.
+        ``(u_neg, u_pos)`` [V] between which the equilibrium set exists (NaN for a branch
+        continued in another parameter).
     unstable_omega_intervals, unstable_u_intervals : tuple of (float, float)
-        Where isolated equilibria are unstable (within the range), as omega [rad/s] and u [V]
-        intervals.
+        Where isolated equilibria are unstable (within the range), as omega [rad/s] and
+        parameter intervals.
+    parameter : str
+        The parameter path of ``values``.
+    equilibria : tuple of Equilibrium
+        The equilibrium records of a continued branch (empty for the sampled one).
+    end : str
+        Why a continued branch ended in each direction ("" for the sampled one).
     """
 
     params: Parameters
     u_min: float
     u_max: float
-    u: NDArray[np.float64]
+    values: NDArray[np.float64]
     omega: NDArray[np.float64]
     alpha: NDArray[np.float64]
     alpha_min: NDArray[np.float64]
@@ -79,6 +97,14 @@ class EquilibriumBranch:
     sticking_thresholds: tuple[float, float]
     unstable_omega_intervals: tuple[tuple[float, float], ...]
     unstable_u_intervals: tuple[tuple[float, float], ...]
+    parameter: str = "u"
+    equilibria: tuple[Equilibrium, ...] = ()
+    end: str = ""
+
+    @property
+    def u(self) -> NDArray[np.float64]:
+        """Alias of :attr:`values` (the voltage for a branch in u)."""
+        return self.values
 
     @property
     def sticking_threshold_u(self) -> float:
@@ -113,11 +139,11 @@ class EquilibriumBranch:
             "special_points": [sp.to_dict() for sp in self.special_points],
             "branch": rows,
             "parameters": self.params.to_dict(),
+            "kind": "equilibrium", "parameter": self.parameter, "end": self.end,
+            "points": [{self.parameter: p, "omega": w, "alpha": a, "stable": s}
+                       for p, w, a, s in zip(self.values, self.omega, self.alpha, self.stable,
+                                             strict=True)],
         }
-
-    def to_json(self, path: str | Path) -> None:
-        """Write :meth:`to_dict` as JSON (atomically)."""
-        atomic_write_json(Path(path), self.to_dict())
 
     def to_dataframe(self) -> pd.DataFrame:
         """One row per sample (u, omega, alpha, alpha_min, alpha_max, kind, stable, eig)."""
@@ -138,26 +164,32 @@ class EquilibriumBranch:
 
     def summary(self) -> str:
         """A readable table of the special points."""
-        lines = [f"equilibria for u in [{self.u_min:g}, {self.u_max:g}] V "
-                 f"({self.u.size} samples)",
-                 f"  equilibrium set for u in [{self.sticking_thresholds[0]:.10g}, "
-                 f"{self.sticking_thresholds[1]:.10g}] V (sticking threshold "
-                 f"u_s = {self.sticking_threshold_u:.10g} V)"]
+        path = ParameterPath.of(self.parameter)
+        name, unit = ("u", "V") if path.is_input else (path.name, path.unit)
+        lines = [f"equilibria for {name} in [{self.u_min:g}, {self.u_max:g}] {unit} "
+                 f"({self.values.size} samples)"]
+        if path.is_input:
+            lines.append(f"  equilibrium set for u in [{self.sticking_thresholds[0]:.10g}, "
+                         f"{self.sticking_thresholds[1]:.10g}] V (sticking threshold "
+                         f"u_s = {self.sticking_threshold_u:.10g} V)")
+        if self.end:
+            lines.append(f"  continued until: {self.end}")
         if self.unstable_omega_intervals:
             for (w0, w1), (u0, u1) in zip(self.unstable_omega_intervals,
                                           self.unstable_u_intervals, strict=True):
                 lines.append(f"  unstable equilibria for omega in [{w0:.6g}, {w1:.6g}] rad/s, "
-                             f"u in [{u0:.6g}, {u1:.6g}] V")
-        else:
+                             f"{name} in [{u0:.6g}, {u1:.6g}] {unit}")
+        elif not self.end:
             lines.append("  all isolated equilibria in range are stable")
         lines.append("  special points:")
-        lines.append(f"    {'label':<6}{'kind':<20}{'u [V]':>16}{'omega_l [rad/s]':>18}  details")
+        head = f"{name} [{unit}]"
+        lines.append(f"    {'label':<6}{'kind':<20}{head:>16}{'omega_l [rad/s]':>18}  details")
         for sp in self.special_points:
             extra = ""
-            if sp.kind == "hopf":
+            if sp.kind == PointKind.HOPF:
                 extra = (f"{sp.info['criticality']}, frequency {sp.info['frequency']:.6g} rad/s,"
                          f" l1 = {sp.info['lyapunov_coefficient']:.4g}")
-            lines.append(f"    {sp.label:<6}{sp.kind:<20}{sp.u:>16.10g}{sp.omega_l:>18.10g}  "
+            lines.append(f"    {sp.label:<6}{sp.kind:<20}{sp.value:>16.10g}{sp.omega:>18.10g}  "
                          f"{extra}")
         return "\n".join(lines)
 
@@ -210,13 +242,13 @@ def equilibrium_branch(params: Parameters, u_min: float = 0.0, u_max: float = 5.
         unstable_u += u_intervals
 
     rows.sort(key=lambda r: (r["omega"], r["u"]))
-    special.sort(key=lambda sp: sp.u)
+    special.sort(key=lambda sp: sp.value)
     if not rows:
         raise InputError(f"no equilibria for u in [{u_min:g}, {u_max:g}] V")
     eig = np.array([r["eig"] for r in rows])
     return EquilibriumBranch(
         params=params, u_min=u_min, u_max=u_max,
-        u=np.array([r["u"] for r in rows]), omega=np.array([r["omega"] for r in rows]),
+        values=np.array([r["u"] for r in rows]), omega=np.array([r["omega"] for r in rows]),
         alpha=np.array([r["alpha"] for r in rows]),
         alpha_min=np.array([r["alpha_min"] for r in rows]),
         alpha_max=np.array([r["alpha_max"] for r in rows]),

@@ -10,14 +10,14 @@ a2 a1 - a0 = 0) and folds (dp/ds = 0) are located by bisection on the arclength.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
-from ..params import TABLE_FIELDS, Parameters
+from ..params import Parameters
+from ..paths import ParameterPath
+from ..vocabulary import Ending, EndReason, PointKind
 from .continuation import (
     BranchPoint,
     ContinuationOptions,
@@ -27,12 +27,12 @@ from .continuation import (
     tangent_of,
 )
 from .equilibria import (
-    Equilibrium,
     balance_slope,
     balance_torque,
     equilibrium_velocities,
     isolated_equilibrium,
 )
+from .equilibrium_branch import EquilibriumBranch
 from .hopf import first_lyapunov_coefficient, routh_hurwitz_margin
 from .special_points import SpecialPoint
 
@@ -40,19 +40,16 @@ from .special_points import SpecialPoint
 class EquilibriumProblem:
     """Zero problem of isolated equilibria in y = (omega [rad/s], p)."""
 
-    def __init__(self, params: Parameters, parameter: str, u: float) -> None:
-        if parameter != "u" and parameter not in TABLE_FIELDS:
-            raise InputError(f"continuation parameter {parameter!r} is neither 'u' nor a "
-                             f"parameter name ({', '.join(TABLE_FIELDS)})")
+    def __init__(self, params: Parameters, parameter: str | ParameterPath, u: float) -> None:
+        self.path = ParameterPath.of(parameter)
         self.params = params
-        self.parameter = parameter
+        self.parameter = self.path.name
         self.u = float(u)
 
     def at(self, p: float) -> tuple[Parameters, float]:
         """Parameters and voltage for parameter value p."""
-        if self.parameter == "u":
-            return self.params, float(p)
-        return self.params.replace(**{self.parameter: float(p)}), self.u
+        params, u = self.path.set(self.params, self.u, p)
+        return params, float(u)
 
     def _residual(self, omega: float, p: float) -> float:
         params, u = self.at(p)
@@ -74,39 +71,8 @@ class EquilibriumProblem:
         return float(abs(residual[0])) / (abs(params.k_m * u) + params.T_su + params.T_sl)
 
 
-@dataclass(frozen=True, eq=False)
-class EquilibriumContinuation:
-    """Isolated equilibria along a parameter.
-
-    Attributes
-    ----------
-    parameter : str
-    values, omega, alpha : arrays
-        Parameter value, equilibrium velocity [rad/s] and twist [rad].
-    stable : bool array
-    equilibria : tuple of Equilibrium
-    special_points : tuple of SpecialPoint
-        Hopf points (with ``lyapunov_coefficient`` and ``criticality``) and folds; their ``u``
-        field holds the parameter value.
-    end : str
-        Why each direction ended.
-    """
-
-    parameter: str
-    values: NDArray[np.float64]
-    omega: NDArray[np.float64]
-    alpha: NDArray[np.float64]
-    stable: NDArray[np.bool_]
-    equilibria: tuple[Equilibrium, ...]
-    special_points: tuple[SpecialPoint, ...]
-    end: str
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"kind": "equilibrium", "parameter": self.parameter, "end": self.end,
-                "points": [{self.parameter: p, "omega": w, "alpha": a, "stable": s}
-                           for p, w, a, s in zip(self.values, self.omega, self.alpha,
-                                                 self.stable, strict=True)],
-                "special_points": [sp.to_dict() for sp in self.special_points]}
+#: the result of :func:`continue_equilibria` (one branch type for both algorithms)
+EquilibriumContinuation = EquilibriumBranch
 
 
 def _margin(problem: EquilibriumProblem, point: BranchPoint) -> float:
@@ -131,7 +97,7 @@ def continue_equilibria(params: Parameters, parameter: str, p_range: tuple[float
     lo, hi = map(float, p_range)
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise InputError(f"parameter range {p_range!r} must be finite and increasing")
-    p0 = float(u) if parameter == "u" else float(getattr(params, parameter))
+    p0 = problem.path.get(params, u)
     if not lo <= p0 <= hi:
         raise InputError(f"the start value {parameter} = {p0:g} lies outside {p_range}")
     roots = equilibrium_velocities(*(problem.at(p0)[0], problem.at(p0)[1]))
@@ -147,7 +113,7 @@ def continue_equilibria(params: Parameters, parameter: str, p_range: tuple[float
         t0 = tangent_of(ev0.jacobian, np.array([0.0, direction]), np.ones(2))
         start = BranchPoint(y0, t0, ev0.data, 0.0, 0)
 
-        def stop(points: list[BranchPoint]) -> str | None:
+        def stop(points: list[BranchPoint]) -> Ending | None:
             a, b = points[-2], points[-1]
             if _margin(problem, a) * _margin(problem, b) < 0:
                 at = locate_on_step(problem, a, b, lambda pt: _margin(problem, pt),
@@ -156,24 +122,51 @@ def continue_equilibria(params: Parameters, parameter: str, p_range: tuple[float
             if a.tangent[1] * b.tangent[1] < 0:
                 at = locate_on_step(problem, a, b, lambda pt: float(pt.tangent[1]),
                                     options=options, xtol=1e-13)
-                special.append(SpecialPoint("fold", float(at.y[1]), float(at.y[0]), "",
-                                            _change(a, b), {"parameter": parameter}))
+                special.append(SpecialPoint(PointKind.FOLD, float(at.y[1]), float(at.y[0]), "",
+                                            _change(a, b), {"parameter": problem.parameter},
+                                            parameter=problem.parameter))
             if not lo <= b.y[1] <= hi:
-                return f"left [{lo:g}, {hi:g}] at {parameter} = {b.y[1]:.6g}"
+                return Ending(EndReason.LEFT_RANGE,
+                              f"left [{lo:g}, {hi:g}] at {parameter} = {b.y[1]:.6g}")
             return None
 
-        points, reason = continue_branch(problem, start, options=options, stop=stop)
+        points, ending = continue_branch(problem, start, options=options, stop=stop)
         halves.append(points)
-        reasons.append(reason)
+        reasons.append(ending.message)
     ordered = halves[1][::-1] + halves[0][1:]
     ordered = [pt for pt in ordered if lo <= pt.y[1] <= hi]
     eqs = tuple(pt.data for pt in ordered)
-    special.sort(key=lambda sp: sp.u)
-    return EquilibriumContinuation(
-        parameter=parameter, values=np.array([pt.y[1] for pt in ordered]),
-        omega=np.array([pt.y[0] for pt in ordered]), alpha=np.array([e.alpha for e in eqs]),
-        stable=np.array([e.stable for e in eqs]), equilibria=eqs,
-        special_points=tuple(special), end="; ".join(reasons))
+    special.sort(key=lambda sp: sp.value)
+    values = np.array([pt.y[1] for pt in ordered])
+    omega_values = np.array([pt.y[0] for pt in ordered])
+    alpha = np.array([e.alpha for e in eqs])
+    stable = np.array([e.stable for e in eqs], dtype=bool)
+    return EquilibriumBranch(
+        params=params, u_min=lo, u_max=hi, values=values, omega=omega_values, alpha=alpha,
+        alpha_min=alpha.copy(),
+        alpha_max=alpha.copy(), is_set=np.zeros(len(eqs), dtype=bool),
+        eigenvalues=np.array([e.eigenvalues for e in eqs]).reshape(len(eqs), 3),
+        stable=stable, hopf=(), special_points=tuple(special),
+        sticking_thresholds=(math.nan, math.nan),
+        unstable_omega_intervals=_unstable_intervals(omega_values, stable),
+        unstable_u_intervals=_unstable_intervals(values, stable), parameter=problem.parameter,
+        equilibria=eqs, end="; ".join(reasons))
+
+
+def _unstable_intervals(values: NDArray[np.float64], stable: NDArray[np.bool_]
+                        ) -> tuple[tuple[float, float], ...]:
+    """Parameter intervals (between samples) where the continued equilibria are unstable."""
+    intervals: list[tuple[float, float]] = []
+    start: float | None = None
+    for value, ok in zip(values, stable, strict=True):
+        if not ok and start is None:
+            start = float(value)
+        elif ok and start is not None:
+            intervals.append((start, float(value)))
+            start = None
+    if start is not None:
+        intervals.append((start, float(values[-1])))
+    return tuple(tuple(sorted(iv)) for iv in intervals)  # type: ignore[misc]
 
 
 def _change(a: BranchPoint, b: BranchPoint) -> str:
@@ -190,6 +183,7 @@ def _hopf(problem: EquilibriumProblem, at: BranchPoint, a: BranchPoint, b: Branc
           ) -> SpecialPoint:
     params, _ = problem.at(float(at.y[1]))
     l1, w0 = first_lyapunov_coefficient(params, float(at.y[0]))
-    return SpecialPoint("hopf", float(at.y[1]), float(at.y[0]), "", _change(a, b), {
+    return SpecialPoint(PointKind.HOPF, float(at.y[1]), float(at.y[0]), "", _change(a, b), {
         "parameter": problem.parameter, "frequency": w0, "lyapunov_coefficient": l1,
-        "criticality": "subcritical" if l1 > 0 else "supercritical"})
+        "criticality": "subcritical" if l1 > 0 else "supercritical"},
+        parameter=problem.parameter)

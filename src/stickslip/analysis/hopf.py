@@ -175,3 +175,21 @@ def _crossing_speed(params: Parameters, omega: float) -> float:
     re_plus, u_plus = re_and_u(omega + h)
     re_minus, u_minus = re_and_u(omega - h)
     return (re_plus - re_minus) / (u_plus - u_minus)
+
+
+def hopf_start_guess(params: Parameters, hopf: HopfPoint, amplitude: float
+                     ) -> tuple[float, NDArray[np.float64], float]:
+    """First-order guess ``(u, x0, T)`` of the cycle born at a Hopf point, with omega_l
+    amplitude ``amplitude`` [rad/s] about the equilibrium, from the critical eigenvector and
+    the normal form r^2 = -mu / (l1 w0), mu = crossing_speed (u - u_H)."""
+    xs = np.array([hopf.alpha, hopf.omega, hopf.omega])
+    a = jacobian(params, xs, hopf.u)
+    vals, right = np.linalg.eig(a)
+    i = int(np.argmax(vals.imag))
+    q = right[:, i]
+    # omega_l component real, pointing away from zero: the extremum farthest from zero
+    q = q * np.exp(-1j * np.angle(q[2])) * (1.0 if hopf.omega > 0 else -1.0)
+    r = amplitude / (2.0 * abs(q[2]))
+    mu = -hopf.lyapunov_coefficient * hopf.frequency * r * r
+    u = hopf.u + mu / hopf.crossing_speed
+    return u, xs + 2.0 * r * q.real, 2.0 * math.pi / hopf.frequency

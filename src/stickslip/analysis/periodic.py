@@ -31,13 +31,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._compat import renamed_fields
 from ..errors import ConvergenceError, InputError
+from ..model import jacobian, slip_modes
 from ..params import Parameters
-from ..simulation.engine import SolverOptions
-from .equilibria import balance_slope, equilibrium_velocities, jacobian
-from .flow import Flow, FlowResult
+from ..simulation.flow import Flow, FlowResult
+from ..simulation.options import SolverOptions
+
+LOWER = 1  # disc index of the lower disc in flow records
 
 
+@renamed_fields(flow="solver")
 @dataclass(frozen=True)
 class ShootingOptions:
     """Newton settings of the shooting method.
@@ -48,13 +52,13 @@ class ShootingOptions:
         Convergence when the periodicity error (scaled by 1 + |x0|) and the phase condition
         (scaled by the acceleration scale) are below ``tol``.
     max_iterations : int
-    flow : SolverOptions
-        Integrator tolerances for the flow and its monodromy.
+    solver : SolverOptions
+        Integrator tolerances for the flow and its monodromy (``flow`` in earlier versions).
     """
 
     tol: float = 1e-9
     max_iterations: int = 15
-    flow: SolverOptions = field(default_factory=lambda: SolverOptions(rtol=1e-10, atol=1e-12))
+    solver: SolverOptions = field(default_factory=lambda: SolverOptions(rtol=1e-10, atol=1e-12))
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,8 +67,8 @@ class PeriodicOrbit:
 
     Attributes
     ----------
-    u : float
-        Input voltage [V] (or the value of the continuation parameter ``parameter``).
+    value : float
+        Value of the parameter ``parameter`` at the orbit (the input voltage [V] for ``"u"``).
     x0 : array (3,)
         State at the extremum of omega_l farthest from zero (the section) [rad, rad/s, rad/s].
     period : float
@@ -87,14 +91,14 @@ class PeriodicOrbit:
     residual_history : tuple of float
         Scaled residual at every Newton iterate (for :func:`find_periodic_orbit`).
     parameter : str
-        Name of the parameter ``u`` holds (``"u"`` for the input voltage).
+        The parameter path ``value`` belongs to (``"u"`` for the input voltage).
     section_curvature : float
         d^2 omega_l / dt^2 at x0 [rad/s^3]: of the sign opposite to omega_l0 where x0 is the
         extremum the phase condition intends. A branch followed through a Hopf point comes
         back with x0 at the other extremum; continuation stops there.
     """
 
-    u: float
+    value: float
     x0: NDArray[np.float64]
     period: float
     multipliers: NDArray[np.complex128]
@@ -112,6 +116,11 @@ class PeriodicOrbit:
     parameter: str = "u"
     section_curvature: float = math.nan
     residual_history: tuple[float, ...] = ()
+
+    @property
+    def u(self) -> float:
+        """Deprecated alias of :attr:`value`."""
+        return self.value
 
     @property
     def side(self) -> int:
@@ -161,7 +170,7 @@ class PeriodicOrbit:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            self.parameter: self.u, "period": self.period, "omega_l_min": self.omega_l_min,
+            self.parameter: self.value, "period": self.period, "omega_l_min": self.omega_l_min,
             "omega_l_max": self.omega_l_max, "omega_u_min": self.omega_u_min,
             "omega_u_max": self.omega_u_max, "sticks": self.sticks,
             "stick_duration": self.stick_duration_lower,
@@ -186,16 +195,12 @@ def floquet_multipliers(monodromy: NDArray[np.float64]) -> NDArray[np.complex128
 
 def section_value(flow: Flow, x: NDArray[np.float64]) -> float:
     """The phase condition s(x) = d omega_l / dt in slip [rad/s^2] (zero at the maximum)."""
-    return float(flow.vector_field(x, (_slip(x[1]), _slip(x[2])))[2])
+    return float(flow.vector_field(x, slip_modes(x))[2])
 
 
 def section_gradient(flow: Flow, x: NDArray[np.float64]) -> NDArray[np.float64]:
     """d s / d x (the lower-disc row of the Jacobian)."""
-    return jacobian(flow.params, x, float(flow.signal.values[0]))[2].copy()
-
-
-def _slip(omega: float) -> int:
-    return 1 if omega >= 0.0 else -1
+    return jacobian(flow.params, x, flow.u)[2].copy()
 
 
 def orbit_from_flow(u: float, x0: NDArray[np.float64], period: float, result: FlowResult, *,
@@ -216,7 +221,7 @@ def orbit_from_flow(u: float, x0: NDArray[np.float64], period: float, result: Fl
     if stick_l > 0:
         extremes[1].append(0.0)
     return PeriodicOrbit(
-        u=float(u), x0=np.array(x0, dtype=float), period=float(period), multipliers=mult,
+        value=float(u), x0=np.array(x0, dtype=float), period=float(period), multipliers=mult,
         trivial_error=trivial_error, stable=bool(np.all(np.abs(_nontrivial(mult)) < 1.0)),
         omega_l_min=min(extremes[1]), omega_l_max=max(extremes[1]),
         omega_u_min=min(extremes[0]), omega_u_max=max(extremes[0]),
@@ -241,7 +246,7 @@ def shooting_system(flow: Flow, x0: NDArray[np.float64], period: float
     jac[3, :3] = section_gradient(flow, x0)
     dg_du = np.zeros(4)
     dg_du[:3] = result.dx_du
-    curvature = float(jac[3, :3] @ flow.vector_field(x0, (_slip(x0[1]), _slip(x0[2]))))
+    curvature = float(jac[3, :3] @ flow.vector_field(x0, slip_modes(x0)))
     return g, jac, dg_du, result, curvature
 
 
@@ -260,7 +265,7 @@ def find_periodic_orbit(params: Parameters, u: float, x0: Any, period: float, *,
         If Newton does not converge in ``options.max_iterations`` (the message gives the
         residual history), or the iterates leave the region where the section is defined.
     """
-    flow = Flow(params, u, options.flow)
+    flow = Flow(params, u, options.solver)
     x = np.asarray(x0, dtype=float).copy()
     T = float(period)
     history: list[float] = []
@@ -294,9 +299,9 @@ def periodic_orbit_from_simulation(params: Parameters, u: float, *, t_transient:
     ConvergenceError
         If the steady state is not oscillating (no maxima of omega_l after the transient).
     """
-    flow = Flow(params, u, options.flow)
+    flow = Flow(params, u, options.solver)
     run = flow.evolve(np.zeros(3), t_transient, record_extrema=True)
-    maxima = run.extrema_times[(run.extrema_info[:, 0] == 1) & (run.extrema_info[:, 1] == 1)]
+    maxima = run.maxima(LOWER)[0]
     late = maxima[maxima > 0.5 * t_transient]
     if late.size < 3:
         raise ConvergenceError(f"no sustained oscillation of omega_l at u = {u:g} V after "
@@ -304,34 +309,3 @@ def periodic_orbit_from_simulation(params: Parameters, u: float, *, t_transient:
     t_peak = float(late[-2])
     guess = flow.evolve(np.zeros(3), t_peak).x
     return find_periodic_orbit(params, u, guess, float(late[-1] - late[-2]), options=options)
-
-
-def equilibrium_velocity_near(params: Parameters, u: float, omega_guess: float) -> float:
-    """The isolated equilibrium velocity at u [V] closest to omega_guess [rad/s]."""
-    roots = equilibrium_velocities(params, u)
-    if not roots:
-        return math.nan
-    return min(roots, key=lambda w: abs(w - omega_guess))
-
-
-def hopf_start_guess(params: Parameters, hopf: Any, amplitude: float
-                     ) -> tuple[float, NDArray[np.float64], float]:
-    """First-order guess ``(u, x0, T)`` of the cycle born at a Hopf point, with omega_l
-    amplitude ``amplitude`` [rad/s] about the equilibrium, from the critical eigenvector and
-    the normal form r^2 = -mu / (l1 w0), mu = crossing_speed (u - u_H)."""
-    xs = np.array([hopf.alpha, hopf.omega, hopf.omega])
-    a = jacobian(params, xs, hopf.u)
-    vals, right = np.linalg.eig(a)
-    i = int(np.argmax(vals.imag))
-    q = right[:, i]
-    # omega_l component real, pointing away from zero: the extremum farthest from zero
-    q = q * np.exp(-1j * np.angle(q[2])) * (1.0 if hopf.omega > 0 else -1.0)
-    r = amplitude / (2.0 * abs(q[2]))
-    mu = -hopf.lyapunov_coefficient * hopf.frequency * r * r
-    u = hopf.u + mu / hopf.crossing_speed
-    return u, xs + 2.0 * r * q.real, 2.0 * math.pi / hopf.frequency
-
-
-def equilibrium_velocity_slope(params: Parameters, omega: float) -> float:
-    """d omega_eq / d u = k_m / F'(omega_eq) [rad/s per V] along the equilibrium branch."""
-    return params.k_m / float(balance_slope(params, omega))

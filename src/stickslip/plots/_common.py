@@ -1,10 +1,16 @@
-"""Shared figure handling: a non-interactive backend and atomic saving."""
+"""Shared figure handling: a non-interactive backend, atomic saving, drawing helpers.
+
+matplotlib is imported here only (lazily, in :func:`new_figure` and :func:`save_figure`), so
+that importing any plots module stays cheap."""
 
 from __future__ import annotations
 
 import io
 from pathlib import Path
 from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from .._io import atomic_write_bytes
 from ..errors import InputError
@@ -39,3 +45,14 @@ def save_figure(fig: Any, path: str | Path | None, *also: str | Path) -> Any:
 
     plt.close(fig)
     return fig
+
+
+def runs(values: NDArray[np.generic]) -> list[tuple[int, int]]:
+    """Index ranges [start, stop) of constant value in a 1-D array (for drawing a branch in
+    segments of one style)."""
+    if values.size == 0:
+        return []
+    change = np.flatnonzero(values[1:] != values[:-1]) + 1
+    starts = np.concatenate([[0], change])
+    stops = np.concatenate([change, [values.size]])
+    return list(zip(starts.tolist(), stops.tolist(), strict=True))

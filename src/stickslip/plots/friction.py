@@ -9,20 +9,24 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ._common import new_figure, save_figure
+from .bifurcation import draw_cycle_branch
+from .equilibria import draw_equilibrium_branch
 
 if TYPE_CHECKING:
     from ..friction import FrictionLaw
+    from ..studies.characteristics import FrictionCharacteristics
     from ..studies.friction_study import StudyResult
 
 COLORS = ("k", "tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple")
 
 
 def draw_friction_curves(ax: Any, laws: dict[str, FrictionLaw], *, omega_max: float = 8.0,
-                         both_sides: bool = False, mark: bool = True) -> None:
+                         both_sides: bool = False,
+                         marks: dict[str, FrictionCharacteristics] | None = None) -> None:
     """Slip torque against speed for each law; the static interval as a vertical bar at 0;
-    the minimum and the point of steepest negative slope marked."""
-    from ..studies.characteristics import characteristics
-
+    for the laws in ``marks`` (computed by :func:`stickslip.studies.characteristics`), the
+    minimum and the point of steepest negative slope marked."""
+    marks = marks or {}
     for (name, law), color in zip(laws.items(), COLORS * 4, strict=False):
         w = np.linspace(1e-6, omega_max, 800)
         ax.plot(w, law.branch_torque(w, 1), color=color, lw=1.4, label=name)
@@ -30,8 +34,8 @@ def draw_friction_curves(ax: Any, laws: dict[str, FrictionLaw], *, omega_max: fl
             ax.plot(-w, law.branch_torque(-w, -1), color=color, lw=1.4)
         lo, hi = law.static_interval()
         ax.plot([0, 0], [lo if both_sides else 0.0, hi], color=color, lw=3, alpha=0.6)
-        if mark:
-            c = characteristics(law)
+        c = marks.get(name)
+        if c is not None:
             if 0 < c.minimum_omega <= omega_max:
                 ax.plot(c.minimum_omega, c.minimum_torque, "o", color=color, mfc="white")
             if c.max_negative_slope < 0 and c.max_negative_slope_omega <= omega_max:
@@ -45,13 +49,19 @@ def draw_friction_curves(ax: Any, laws: dict[str, FrictionLaw], *, omega_max: fl
     ax.legend(fontsize=7)
 
 
-def plot_friction_laws(laws: dict[str, FrictionLaw], path: str | Path | None = None, *,
-                       omega_max: float = 8.0, both_sides: bool = True,
-                       title: str = "Friction laws") -> Any:
-    """A figure of friction curves (o: minimum, v: steepest negative slope)."""
-    fig, ax = new_figure(figsize=(7, 4.5))
-    draw_friction_curves(ax, laws, omega_max=omega_max, both_sides=both_sides)
-    ax.set_title(title + " (o minimum, v steepest negative slope)", fontsize=10)
+def plot_disc_friction(upper: FrictionLaw, lower: FrictionLaw,
+                       lower_marks: FrictionCharacteristics | None = None,
+                       path: str | Path | None = None) -> Any:
+    """The paper's Figure 5: (a) the upper disc's law, (b) the lower disc's law with its
+    minimum and steepest negative slope marked (if ``lower_marks`` is given)."""
+    fig, (ax_u, ax_l) = new_figure(1, 2, figsize=(11, 4))
+    draw_friction_curves(ax_u, {"upper disc T_fu": upper}, omega_max=3.0, both_sides=True)
+    name = "lower disc T_fl"
+    draw_friction_curves(ax_l, {name: lower}, omega_max=8.0, both_sides=True,
+                         marks={name: lower_marks} if lower_marks is not None else None)
+    ax_u.set_title("(a) upper disc friction", fontsize=10)
+    ax_l.set_title("(b) lower disc friction (o minimum, v steepest negative slope)",
+                   fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)
 
@@ -63,8 +73,9 @@ def plot_study(result: StudyResult, path: str | Path | None = None) -> Any:
     low = result.study == "low-velocity"
     fig, axes = new_figure(1, 3 if low else 2, figsize=(20 if low else 14, 4.8))
     laws = {m.name: m.law for m in result.members}
+    marks = {m.name: c for m, c in zip(result.members, result.characteristics, strict=True)}
     top = 0.6 if low else max(max(c.minimum_omega for c in result.characteristics) * 2.0, 4.0)
-    draw_friction_curves(axes[0], laws, omega_max=top)
+    draw_friction_curves(axes[0], laws, omega_max=top, marks=marks)
     axes[0].set_title(f"(a) friction curves: {result.study} study", fontsize=10)
     _draw_diagrams(axes[1], result)
     axes[1].set_title("(b) bifurcation diagrams (stable solid, unstable dashed)", fontsize=10)
@@ -79,24 +90,16 @@ def plot_study(result: StudyResult, path: str | Path | None = None) -> Any:
 
 
 def _draw_diagrams(ax: Any, result: StudyResult) -> None:
-    from .equilibria import _runs
-
+    """The members' diagrams overlaid, one colour each."""
     for (m, d), color in zip(zip(result.members, result.diagrams, strict=True), COLORS * 4,
                              strict=False):
-        eq = d.equilibria
-        pts = ~eq.is_set
-        ax.plot(eq.u[pts], eq.omega[pts], color=color, lw=0.6, alpha=0.6)
-        ax.plot(eq.u[eq.is_set], eq.omega[eq.is_set], color=color, lw=2.5, alpha=0.6)
+        draw_equilibrium_branch(ax, d.equilibria, color=color, label=None, lw=0.6,
+                                set_lw=2.5, alpha=0.6)
         for branch in d.cycles:
-            u, stable = branch.u, branch.stable
-            for start, stop in _runs(stable):
-                seg = slice(start, min(stop + 1, u.size))
-                ls = "-" if stable[start] else "--"
-                ax.plot(u[seg], branch.omega_l_max[seg], color=color, lw=1.2, ls=ls)
-                ax.plot(u[seg], branch.omega_l_min[seg], color=color, lw=1.2, ls=ls)
+            draw_cycle_branch(ax, branch, color=color, lw=1.2)
         ax.plot([], [], color=color, label=m.name)
         for sp in d.special_points:
-            ax.plot(sp.u, sp.omega_l, "o", ms=4, color=color, mfc="white")
+            ax.plot(sp.value, sp.omega, "o", ms=4, color=color, mfc="white")
     ax.set_xlabel("input voltage u [V]")
     ax.set_ylabel(r"$\omega_l$ [rad/s]")
     ax.grid(alpha=0.3)

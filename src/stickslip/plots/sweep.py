@@ -9,15 +9,18 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..vocabulary import NOT_AT_REST, REGIME_CODES, Regime
 from ._common import new_figure, save_figure
 
 if TYPE_CHECKING:
+    from ..sweep.chained import SweepResult
     from ..sweep.grid import SweepMap
-    from ..sweep.sweep import SweepResult
 
-VIBRATING = ("stick_slip", "cycle", "unsettled")
-CLASS_COLORS = {"sticking": "#7f7f7f", "equilibrium": "#1f77b4", "stick_slip": "#d62728",
-                "cycle": "#2ca02c", "unsettled": "#ffbf00"}
+#: colour of each regime in maps and legends
+REGIME_COLORS = {Regime.STICKING: "#7f7f7f", Regime.EQUILIBRIUM: "#1f77b4",
+                 Regime.STICK_SLIP: "#d62728", Regime.CYCLE: "#2ca02c",
+                 Regime.UNSETTLED: "#ffbf00"}
+CLASS_COLORS = REGIME_COLORS  # earlier name
 DIRECTION_STYLE = {"up": dict(mfc="k", color="k"), "down": dict(mfc="none", color="tab:purple"),
                    "fixed": dict(mfc="tab:green", color="tab:green")}
 
@@ -29,8 +32,8 @@ def draw_sweep(ax: Any, result: SweepResult, *, label_prefix: str = "") -> None:
         if not pts:
             continue
         style = DIRECTION_STYLE[direction]
-        still = [p for p in pts if p.state.klass not in VIBRATING]
-        vib = [p for p in pts if p.state.klass in VIBRATING]
+        still = [p for p in pts if p.state.regime not in NOT_AT_REST]
+        vib = [p for p in pts if p.state.regime in NOT_AT_REST]
         name = f"{label_prefix}{direction} sweep"
         if still:
             ax.plot([p.value for p in still], [p.state.omega_l_mean for p in still], "o", ms=4,
@@ -50,7 +53,7 @@ def plot_sweep(result: SweepResult, path: str | Path | None = None, *,
     """The sweep's steady states; over the continuation diagram when ``diagram`` is given."""
     fig, ax = new_figure(figsize=(8, 5))
     if diagram is not None:
-        from .diagram import draw_model_diagram
+        from .bifurcation import draw_model_diagram
 
         draw_model_diagram(ax, diagram)
     draw_sweep(ax, result)
@@ -72,10 +75,8 @@ def plot_sweep_map(result: SweepMap, path: str | Path | None = None) -> Any:
     """Classification image over (u, parameter) with the refined transitions as markers."""
     from matplotlib.colors import ListedColormap
 
-    from ..sweep.grid import CLASS_CODES
-
-    names = list(CLASS_CODES)
-    cmap = ListedColormap([CLASS_COLORS[n] for n in names])
+    names = list(REGIME_CODES)
+    cmap = ListedColormap([REGIME_COLORS[Regime(n)] for n in names])
     fig, ax = new_figure(figsize=(8, 5))
     u, v = result.u_values, result.values
     du = np.diff(u).mean() if u.size > 1 else 1.0
@@ -85,7 +86,8 @@ def plot_sweep_map(result: SweepMap, path: str | Path | None = None) -> Any:
               extent=(u[0] - du / 2, u[-1] + du / 2, v[0] - dv / 2, v[-1] + dv / 2))
     for value, t in result.transitions:
         ax.plot(t.value, value, "k|", ms=10, mew=1.5)
-    handles = [ax.plot([], [], "s", color=CLASS_COLORS[n], ms=9, label=n)[0] for n in names
+    handles = [ax.plot([], [], "s", color=REGIME_COLORS[Regime(n)], ms=9, label=n)[0]
+               for n in names
                if (result.classes == n).any()]
     handles.append(ax.plot([], [], "k|", ms=10, mew=1.5, label="refined transition")[0])
     ax.legend(handles=handles, fontsize=7, loc="upper right")

@@ -1,7 +1,7 @@
 """Simulation of the drill-string model: options, the kernel call, and :func:`simulate`.
 
 Three model variants share one compiled Dormand-Prince 5(4) integrator
-(:mod:`stickslip._compiled.hybrid`):
+(:mod:`stickslip._compiled.hybrid`), reached through :class:`~stickslip.simulation.flow.Flow`:
 
 ``"event"`` (default)
     The exact set-valued model: each disc is in slip+, slip- or stick; mode changes are
@@ -21,114 +21,34 @@ Three model variants share one compiled Dormand-Prince 5(4) integrator
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .._codes import OK
 from ..errors import InputError, IntegrationError
-from ..model import CompiledModel
 from ..params import Parameters
-from .inputs import InputSignal, as_input
-from .trajectory import STATUS_MESSAGES, Trajectory, make_events
+from ..vocabulary import METHOD_CODES, Status
+from ._kernel import KernelResult, run_kernel
+from .flow import Flow
+from .inputs import as_input
+from .options import SolverOptions
+from .trajectory import Trajectory, make_events
 
-METHODS: dict[str, int] = {"event": 0, "switch": 1, "smooth": 2}
-COUNTER_NAMES = ("steps", "rejected", "rhs_evaluations", "events", "event_iterations",
-                 "zero_duration_events")
+__all__ = ["METHODS", "KernelResult", "SolverOptions", "initial_state", "output_times",
+           "run_kernel", "simulate"]
 
-
-@dataclass(frozen=True)
-class SolverOptions:
-    """Integrator settings (validated).
-
-    Attributes
-    ----------
-    rtol, atol : float
-        Relative and absolute tolerances of the local error (RMS norm over the states).
-    h_max : float
-        Largest step [s].
-    max_steps : int
-        Limit on accepted + rejected steps.
-    """
-
-    rtol: float = 1e-8
-    atol: float = 1e-10
-    h_max: float = math.inf
-    max_steps: int = 50_000_000
-
-    def __post_init__(self) -> None:
-        if not (isinstance(self.rtol, (int, float)) and 1e-15 <= self.rtol < 1):
-            raise InputError(f"rtol = {self.rtol!r} must lie in [1e-15, 1)")
-        if not (isinstance(self.atol, (int, float)) and 0 < self.atol < math.inf):
-            raise InputError(f"atol = {self.atol!r} must be > 0 and finite")
-        if not (isinstance(self.h_max, (int, float)) and self.h_max > 0):
-            raise InputError(f"h_max = {self.h_max!r} must be > 0")
-        if not (isinstance(self.max_steps, int) and self.max_steps > 0):
-            raise InputError(f"max_steps = {self.max_steps!r} must be a positive integer")
-
-
-class KernelResult(NamedTuple):
-    """Raw output of one integrator run (see :func:`run_kernel`)."""
-
-    status: int
-    t: float
-    y: NDArray[np.float64]
-    modes: tuple[int, int]
-    y_out: NDArray[np.float64]
-    modes_out: NDArray[np.int8]
-    ev_t: NDArray[np.float64]
-    ev_info: NDArray[np.int8]
-    counters: dict[str, int]
-    ex_t: NDArray[np.float64]
-    ex_value: NDArray[np.float64]
-    ex_info: NDArray[np.int8]
-
-
-def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: float,
-               signal: InputSignal, t_out: NDArray[np.float64], *, method: str = "event",
-               eps: float = 0.0, options: SolverOptions = SolverOptions(),
-               modes0: tuple[int, int] = (2, 2), with_var: bool = False,
-               record_extrema: bool = False) -> KernelResult:
-    """Run the compiled integrator (or its Python copy for a callable input).
-
-    ``y0`` is ``(alpha, omega_u, omega_l, theta_u)``; ``modes0`` entries of 2 mean "infer";
-    ``with_var`` adds the sensitivities to ``y`` (row-major 3 x 4 after the 4 states);
-    ``record_extrema`` records the local extrema of both velocities.
-    """
-    from .._compiled.hybrid import integrate
-
-    kernel: Any = integrate
-    overrides: dict[str, Any] = {}
-    if signal.is_callable:
-        overrides["input_at"] = signal.checked_func()
-    if model.has_python_law:
-        from ..friction import python_branch_torque, python_static_limits
-
-        overrides["branch_torque"] = python_branch_torque
-        overrides["static_limits"] = python_static_limits
-    if overrides:  # the same algorithm, run as Python (see _compiled/python_mode.py)
-        from .._compiled.python_mode import python_version
-
-        kernel = python_version(integrate, overrides)
-    out = kernel(np.ascontiguousarray(y0, dtype=np.float64), float(t0), float(t_end),
-                 int(modes0[0]), int(modes0[1]), *model.kernel_args(), signal.times,
-                 signal.values, np.ascontiguousarray(t_out, dtype=np.float64),
-                 float(options.rtol), float(options.atol), float(options.h_max),
-                 int(options.max_steps), METHODS[method], float(eps), bool(with_var),
-                 bool(record_extrema))
-    (status, t, y, mode_u, mode_l, y_out, modes_out, n_out, ev_t, ev_info, _, counters, ex_t,
-     ex_v, ex_info) = out
-    return KernelResult(int(status), float(t), y, (int(mode_u), int(mode_l)), y_out[:n_out],
-                        modes_out[:n_out], ev_t, ev_info,
-                        dict(zip(COUNTER_NAMES, (int(c) for c in counters), strict=True)),
-                        ex_t, ex_v, ex_info)
+#: method name -> kernel code (kept for compatibility; the vocabulary is
+#: :class:`stickslip.vocabulary.Method`)
+METHODS: dict[str, int] = METHOD_CODES
 
 
 def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: float = 0.0,
-             method: str = "event", rtol: float = 1e-8, atol: float = 1e-10,
-             rate: float | None = 100.0, eps: float = 1e-3, h_max: float = math.inf,
-             max_steps: int = 50_000_000, raise_on_failure: bool = True) -> Trajectory:
+             method: str = "event", rate: float | None = 100.0, eps: float = 1e-3,
+             options: SolverOptions | None = None, rtol: float | None = None,
+             atol: float | None = None, h_max: float | None = None,
+             max_steps: int | None = None, raise_on_failure: bool = True) -> Trajectory:
     """Simulate the drill-string set-up driven by the input voltage ``u``.
 
     Parameters
@@ -149,16 +69,15 @@ def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: fl
     method : {"event", "switch", "smooth"}
         Exact event-driven set-valued model (default), Leine's switch model, or the smoothed
         model; see :mod:`stickslip.simulation.engine`.
-    rtol, atol : float
-        Local error tolerances.
     rate : float or None
         Output sampling rate [Hz] (dense output); None for t0 and t_end only.
     eps : float
         Velocity band of the switch model / smoothing width [rad/s] (ignored by "event").
-    h_max : float
-        Largest step [s].
-    max_steps : int
-        Step limit.
+    options : SolverOptions, optional
+        Integrator settings (default ``SolverOptions()``: rtol 1e-8, atol 1e-10).
+    rtol, atol, h_max, max_steps : optional
+        Shorthand for the fields of ``options`` (local error tolerances, largest step [s],
+        step limit); given ones replace those of ``options``.
     raise_on_failure : bool
         Raise :class:`IntegrationError` if the integrator stops early (default); otherwise
         return the partial trajectory with its ``status`` and ``message``.
@@ -176,8 +95,8 @@ def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: fl
     """
     if not isinstance(params, Parameters):
         raise InputError(f"params must be a stickslip.Parameters, not {type(params).__name__}")
-    if method not in METHODS:
-        raise InputError(f"method = {method!r} is not one of {', '.join(METHODS)}")
+    if method not in METHOD_CODES:
+        raise InputError(f"method = {method!r} is not one of {', '.join(METHOD_CODES)}")
     t0 = _finite("t0", t0)
     t_end = _finite("t_end", t_end)
     if not t_end > t0:
@@ -186,37 +105,46 @@ def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: fl
         eps = _finite("eps", eps)
         if not eps > 0:
             raise InputError(f"eps = {eps!r} rad/s must be > 0 for method {method!r}")
-    options = SolverOptions(rtol=rtol, atol=atol, h_max=h_max, max_steps=max_steps)
+    options = _solver_options(options, rtol=rtol, atol=atol, h_max=h_max, max_steps=max_steps)
     signal = as_input(u, t0)
     x = initial_state(x0)
     t_out = output_times(t0, t_end, rate)
-    y0 = np.array([x[0], x[1], x[2], 0.0])
 
-    res = run_kernel(CompiledModel.from_params(params), y0, t0, t_end, signal, t_out,
-                     method=method, eps=eps, options=options)
-    message = STATUS_MESSAGES.get(res.status, f"integrator status {res.status}")
-    if res.status != 0 and raise_on_failure:
-        raise IntegrationError(f"simulation stopped at t = {res.t:.9g} s of {t_end:g} s: "
-                               f"{message}", status=res.status, t=res.t)
-    n = res.y_out.shape[0]
-    t_samples = t_out[:n]
-    alpha = res.y_out[:, 0]
-    omega_u = res.y_out[:, 1]
-    omega_l = res.y_out[:, 2]
-    theta_u = res.y_out[:, 3]
+    flow = Flow(params, signal, options, method=method, eps=eps)
+    run = flow.evolve(x, t_end - t0, t0=t0, t_out=t_out, raise_on_failure=False)
+    message = Status.describe(run.status)
+    if run.status != OK and raise_on_failure:
+        raise IntegrationError(f"simulation stopped at t = {run.t_final:.9g} s of {t_end:g} s: "
+                               f"{message}", status=run.status, t=run.t_final)
+    t_samples = run.t_out
+    alpha = run.states_out[:, 0]
+    omega_u = run.states_out[:, 1]
+    omega_l = run.states_out[:, 2]
+    theta_u = run.states_out[:, 3]
     if method == "event":
-        mode_u = res.modes_out[:, 0].copy()
-        mode_l = res.modes_out[:, 1].copy()
+        mode_u = run.modes_out[:, 0].copy()
+        mode_l = run.modes_out[:, 1].copy()
     else:
         mode_u = _band_modes(omega_u, eps)
         mode_l = _band_modes(omega_l, eps)
     return Trajectory(
         t=t_samples, alpha=alpha, theta_u=theta_u, theta_l=alpha + theta_u,
         omega_u=omega_u, omega_l=omega_l, mode_u=mode_u, mode_l=mode_l,
-        u=signal.value(t_samples), events=make_events(res.ev_t, res.ev_info),
-        x_final=res.y[:3].copy(), modes_final=res.modes, t_final=res.t, method=method,
-        counters=res.counters, status=res.status, message=message,
+        u=signal.value(t_samples), events=make_events(run.event_times, run.event_info),
+        x_final=run.x, modes_final=run.modes, t_final=run.t_final, method=method,
+        counters=run.counters, status=run.status, message=message,
     )
+
+
+def _solver_options(options: SolverOptions | None, **fields: Any) -> SolverOptions:
+    """``options`` (default ``SolverOptions()``) with the given shorthand fields replaced."""
+    import dataclasses
+
+    base = SolverOptions() if options is None else options
+    if not isinstance(base, SolverOptions):
+        raise InputError(f"options must be a SolverOptions, not {type(base).__name__}")
+    given = {name: value for name, value in fields.items() if value is not None}
+    return dataclasses.replace(base, **given) if given else base
 
 
 def initial_state(x0: Any) -> NDArray[np.float64]:

@@ -13,28 +13,25 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from .._codes import OK, STICK
 from .._io import atomic_write
-from ..model import DISC_NAMES, MODE_NAMES
+from .._result import ResultBase
+from ..model import DISC_NAMES
+from ..vocabulary import MODE_NAMES, Status
 
 if TYPE_CHECKING:
     import pandas as pd
 
-# integrator status codes (see stickslip._compiled.hybrid)
-STATUS_MESSAGES: dict[int, str] = {
-    0: "integration reached t_end",
-    1: "maximum number of steps reached",
-    2: "step size underflow (the solution may be non-smooth beyond the model's events, or "
-       "the tolerances are too tight for double precision)",
-    3: "the state became NaN or infinite",
-    4: "chattering: more than 50 zero-duration mode changes in a row (Zeno behaviour)",
-}
+#: readable messages of the integrator's status codes (see :class:`stickslip.vocabulary.Status`)
+STATUS_MESSAGES: dict[int, str] = {int(status): status.message for status in Status}
 
 CSV_COLUMNS = ("t", "alpha", "theta_u", "theta_l", "omega_u", "omega_l", "mode_u", "mode_l", "u")
 CSV_UNITS = ("s", "rad", "rad", "rad", "rad/s", "rad/s", "-", "-", "V")
 
 
-class Event(NamedTuple):
-    """A mode change of one disc at ``time`` [s]."""
+class ModeChange(NamedTuple):
+    """The record of a mode change of one disc at ``time`` [s] (what the integrator located
+    when a guard was crossed)."""
 
     time: float
     disc: str  # "upper" or "lower"
@@ -42,8 +39,12 @@ class Event(NamedTuple):
     to_mode: str
 
 
+#: deprecated name of :class:`ModeChange` (kept for one release)
+Event = ModeChange
+
+
 @dataclass(frozen=True, eq=False)
-class Trajectory:
+class Trajectory(ResultBase):
     """A simulated trajectory of the drill-string model.
 
     Attributes
@@ -59,7 +60,7 @@ class Trajectory:
         models, stick means |omega| <= eps (a diagnostic, not a constraint).
     u : array (n,)
         Input voltage at the samples [V].
-    events : tuple of Event
+    events : tuple of ModeChange
         Mode changes in time order (event-driven method only).
     x_final : array (3,)
         ``(alpha, omega_u, omega_l)`` at ``t_final``.
@@ -73,7 +74,7 @@ class Trajectory:
         ``steps``, ``rejected``, ``rhs_evaluations``, ``events``, ``event_iterations``,
         ``zero_duration_events``.
     status : int
-        0 on success, see :data:`STATUS_MESSAGES`.
+        0 on success, see :class:`stickslip.vocabulary.Status`.
     message : str
         Readable status.
     """
@@ -87,19 +88,19 @@ class Trajectory:
     mode_u: NDArray[np.int8]
     mode_l: NDArray[np.int8]
     u: NDArray[np.float64]
-    events: tuple[Event, ...]
+    events: tuple[ModeChange, ...]
     x_final: NDArray[np.float64]
     modes_final: tuple[int, int]
     t_final: float
     method: str
     counters: dict[str, int] = field(default_factory=dict)
-    status: int = 0
-    message: str = STATUS_MESSAGES[0]
+    status: int = OK
+    message: str = Status.OK.message
 
     @property
     def success(self) -> bool:
         """True if integration reached t_end."""
-        return self.status == 0
+        return self.status == OK
 
     @property
     def states(self) -> NDArray[np.float64]:
@@ -127,7 +128,22 @@ class Trajectory:
         """The events as a DataFrame (time [s], disc, from_mode, to_mode)."""
         import pandas as pd
 
-        return pd.DataFrame(list(self.events), columns=list(Event._fields))
+        return pd.DataFrame(list(self.events), columns=list(ModeChange._fields))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: run metadata, the samples by CSV column (modes as names) and the
+        mode changes."""
+        return {
+            "method": self.method, "status": self.status, "message": self.message,
+            "t_final": self.t_final, "counters": dict(self.counters),
+            "x_final": self.x_final, "modes_final": [MODE_NAMES[m] for m in self.modes_final],
+            "units": dict(zip(CSV_COLUMNS, CSV_UNITS, strict=True)),
+            "samples": {"t": self.t, "alpha": self.alpha, "theta_u": self.theta_u,
+                        "theta_l": self.theta_l, "omega_u": self.omega_u,
+                        "omega_l": self.omega_l, "mode_u": _mode_names(self.mode_u),
+                        "mode_l": _mode_names(self.mode_l), "u": self.u},
+            "events": [e._asdict() for e in self.events],
+        }
 
     def to_csv(self, path: str | Path) -> None:
         """Write the samples as CSV (atomically) with a units header comment.
@@ -162,7 +178,7 @@ class Trajectory:
     def summary(self) -> str:
         """A few lines describing the run."""
         c = self.counters
-        stick_l = float(np.mean(self.mode_l == 0)) if self.t.size else float("nan")
+        stick_l = float(np.mean(self.mode_l == STICK)) if self.t.size else float("nan")
         return (f"{self.method} simulation to t = {self.t_final:g} s: {self.message}\n"
                 f"  steps {c.get('steps', 0)} (rejected {c.get('rejected', 0)}), events "
                 f"{len(self.events)}, lower disc stuck in {100 * stick_l:.1f}% of samples\n"
@@ -174,7 +190,9 @@ def _mode_names(codes: NDArray[np.int8]) -> list[str]:
     return [MODE_NAMES[int(c)] for c in codes]
 
 
-def make_events(ev_t: NDArray[np.float64], ev_info: NDArray[np.int8]) -> tuple[Event, ...]:
-    """Events from the kernel's arrays (rows ``(disc, from, to)``)."""
-    return tuple(Event(float(t), DISC_NAMES[int(info[0])], MODE_NAMES[int(info[1])],
-                       MODE_NAMES[int(info[2])]) for t, info in zip(ev_t, ev_info, strict=True))
+def make_events(ev_t: NDArray[np.float64], ev_info: NDArray[np.int8]
+                ) -> tuple[ModeChange, ...]:
+    """Mode-change records from the kernel's arrays (rows ``(disc, from, to)``)."""
+    return tuple(ModeChange(float(t), DISC_NAMES[int(info[0])], MODE_NAMES[int(info[1])],
+                            MODE_NAMES[int(info[2])])
+                 for t, info in zip(ev_t, ev_info, strict=True))

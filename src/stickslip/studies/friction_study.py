@@ -6,24 +6,27 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .._io import atomic_write_json
 from .._progress import Progress
-from ..analysis.diagram import Diagram, DiagramOptions, bifurcation_diagram
+from .._result import ResultBase
+from ..analysis.diagram import BifurcationDiagram, DiagramOptions, bifurcation_diagram
 from ..params import Parameters
 from .characteristics import FrictionCharacteristics
 from .friction_families import StudyMember, invariant_errors, study_family
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 
 @dataclass(frozen=True, eq=False)
-class StudyResult:
+class StudyResult(ResultBase):
     """A friction study: members (curve, characteristics, diagram) and the invariants."""
 
     study: str
     members: tuple[StudyMember, ...]
     characteristics: tuple[FrictionCharacteristics, ...]
-    diagrams: tuple[Diagram, ...]
+    diagrams: tuple[BifurcationDiagram, ...]
     invariants: dict[str, float]
     elapsed: float
 
@@ -36,8 +39,18 @@ class StudyResult:
         return {"study": self.study, "members": members, "invariants": self.invariants,
                 "elapsed_seconds": self.elapsed}
 
-    def to_json(self, path: str | Path) -> None:
-        atomic_write_json(Path(path), self.to_dict())
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per member and special point: member, its characteristic numbers, the
+        point's label, kind, value [V] and omega_l [rad/s]."""
+        import pandas as pd
+
+        rows = []
+        for m, c, d in zip(self.members, self.characteristics, self.diagrams, strict=True):
+            numbers = c.to_dict()
+            for sp in d.special_points:
+                rows.append({"member": m.name, **numbers, "label": sp.label, "kind": sp.kind,
+                             "u": sp.value, "omega_l": sp.omega})
+        return pd.DataFrame(rows)
 
     def plot(self, path: str | Path | None = None) -> Any:
         from ..plots.friction import plot_study
@@ -49,7 +62,7 @@ class StudyResult:
                  f"{self.elapsed:.1f} s); invariants kept to "
                  + ", ".join(f"{k} {v:.1e}" for k, v in self.invariants.items())]
         for m, c, d in zip(self.members, self.characteristics, self.diagrams, strict=True):
-            points = ", ".join(f"{sp.label} {sp.kind} {sp.u:.4f} V"
+            points = ", ".join(f"{sp.label} {sp.kind} {sp.value:.4f} V"
                                + (f" ({sp.info['criticality']})" if sp.kind == "hopf" else "")
                                for sp in d.special_points)
             lines.append(f"  {m.name}: min {c.minimum_torque:.4f} N m at {c.minimum_omega:.3f}"

@@ -4,15 +4,16 @@ out, then record statistics of the last part of the motion.
 The integration runs in chunks (compiled); after each chunk the recorded local maxima of
 omega_l decide convergence:
 
-* **cycle**: the last ``n_check`` maxima and the time between them agree to ``rtol``, allowing
+* **cycle**: the last ``n_check`` maxima and the time between them agree to ``cycle_rtol``,
+  allowing
   orbits with up to four maxima per period (the maxima repeat with lag k, the period is the
   time over k maxima);
-* **rest / constant velocity**: no extrema in the chunk (or their spread below ``atol``) and the
-  vector field at the end below ``atol`` in every component (both discs stuck: the
+* **rest / constant velocity**: no extrema in the chunk (or their spread below ``rest_speed``)
+  and the vector field at the end below ``rest_speed`` in every component (both discs stuck: the
   equilibrium set; both slipping at the same speed: an isolated equilibrium). The lower disc
   stuck while the upper one creeps to rest (it approaches the equilibrium set only
   asymptotically when static and kinetic levels coincide) counts as sticking once its
-  velocity is below ``atol``. An isolated equilibrium reached exactly but unstable (a chain
+  velocity is below ``rest_speed``. An isolated equilibrium reached exactly but unstable (a chain
   that arrives from a neighbouring equilibrium) is nudged by ``nudge`` [rad/s], as the rig's
   noise would, and integration goes on;
 * **decay to an equilibrium**: near a Hopf point the oscillation decays so slowly that it
@@ -20,7 +21,8 @@ omega_l decide convergence:
   geometrically (constant ratio < 1, Aitken-extrapolated limit near zero), the state is
   classified as the equilibrium it converges to.
 
-Classes (the experimentalist's): ``"sticking"`` (equilibrium set), ``"equilibrium"`` (both
+Regimes (:class:`stickslip.vocabulary.Regime`, the experimentalist's classes): ``"sticking"``
+(equilibrium set), ``"equilibrium"`` (both
 discs at one constant speed), ``"stick_slip"`` (cycle in which the lower disc sticks for a
 finite time), ``"cycle"`` (vibration without stick), ``"unsettled"`` (no convergence within
 ``t_max``). Statistics are those of the paper's experiments: mean omega_l without vibration;
@@ -38,14 +40,21 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..analysis.flow import Flow, FlowResult
+from .._codes import INFER_MODE, STICK
+from .._compat import renamed_fields, warn_renamed
 from ..errors import InputError
+from ..model import jacobian
 from ..params import Parameters
-from ..simulation.engine import SolverOptions
+from ..simulation.flow import Flow, FlowResult
+from ..simulation.options import SolverOptions
+from ..vocabulary import REGIMES, VIBRATING, Regime
 
-CLASSES = ("sticking", "equilibrium", "stick_slip", "cycle", "unsettled")
+#: the regime names (an earlier name of :data:`stickslip.vocabulary.REGIMES`)
+CLASSES = REGIMES
+UPPER, LOWER = 0, 1  # disc indices in flow records
 
 
+@renamed_fields(rtol="cycle_rtol", atol="rest_speed")
 @dataclass(frozen=True)
 class SteadyStateOptions:
     """Settings of :func:`settle`.
@@ -56,10 +65,12 @@ class SteadyStateOptions:
         Length of each integration chunk [s].
     t_min, t_max : float
         Shortest and longest simulated time before a verdict [s].
-    rtol : float
-        Relative agreement of successive maxima and periods for a converged cycle.
-    atol : float
-        Velocity [rad/s] (and acceleration [rad/s^2]) below which motion has settled. The
+    cycle_rtol : float
+        Relative agreement of successive maxima and periods for a converged cycle (``rtol``
+        in earlier versions).
+    rest_speed : float
+        Velocity [rad/s] (and acceleration [rad/s^2]) below which motion has settled
+        (``atol`` in earlier versions). The
         remaining error of a settled velocity is about atol / |Re lambda| (about 1e-6 rad/s
         for the nominal equilibria); much smaller values sit below what the integrator
         resolves at its tolerance (the numerical solution hovers ~rtol |omega| away from an
@@ -79,8 +90,8 @@ class SteadyStateOptions:
     t_chunk: float = 40.0
     t_min: float = 40.0
     t_max: float = 3000.0
-    rtol: float = 1e-6
-    atol: float = 1e-7
+    cycle_rtol: float = 1e-6
+    rest_speed: float = 1e-7
     n_check: int = 3
     stat_periods: int = 5
     t_stat: float = 20.0
@@ -92,7 +103,7 @@ class SteadyStateOptions:
         if not (0 < self.t_chunk and 0 <= self.t_min <= self.t_max and self.t_stat > 0):
             raise InputError("steady-state times must satisfy t_chunk > 0, 0 <= t_min <= "
                              "t_max, t_stat > 0")
-        if not (0 < self.rtol < 1 and self.atol > 0 and self.n_check >= 2
+        if not (0 < self.cycle_rtol < 1 and self.rest_speed > 0 and self.n_check >= 2
                 and self.stat_periods >= 1):
             raise InputError("steady-state tolerances must be positive, n_check >= 2, "
                              "stat_periods >= 1")
@@ -106,8 +117,9 @@ class SteadyState:
     ----------
     u : float
         Input voltage [V].
-    klass : str
-        One of :data:`CLASSES` (``class`` in tables and JSON).
+    regime : str
+        A :class:`~stickslip.vocabulary.Regime` value (``class`` and ``regime`` in tables and
+        JSON).
     converged : bool
     t_simulated : float
         Time simulated until the verdict [s] (the statistics window included).
@@ -124,7 +136,7 @@ class SteadyState:
     """
 
     u: float
-    klass: str
+    regime: str
     converged: bool
     t_simulated: float
     x: tuple[float, float, float]
@@ -142,9 +154,20 @@ class SteadyState:
     period: float
     stick_fraction: float
 
+    @property
+    def klass(self) -> str:
+        """Deprecated alias of :attr:`regime`."""
+        warn_renamed("SteadyState.klass", "regime")
+        return self.regime
+
+    @property
+    def vibrating(self) -> bool:
+        """A settled limit cycle (stick-slip or without stick)."""
+        return self.regime in VIBRATING
+
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)
-        data["class"] = data.pop("klass")
+        data["class"] = data.pop("regime")  # the public key (tables, JSON, stores)
         data["x"] = list(self.x)
         data["modes"] = list(self.modes)
         return data
@@ -152,7 +175,7 @@ class SteadyState:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> SteadyState:
         data = dict(data)
-        data["klass"] = data.pop("class")
+        data["regime"] = data.pop("class")
         data["x"] = tuple(float(v) for v in data["x"])
         data["modes"] = tuple(int(v) for v in data["modes"])
         values: dict[str, Any] = {k: (math.nan if v is None else v) for k, v in data.items()}
@@ -169,16 +192,16 @@ class _Record:
     min_v: list[float] = field(default_factory=list)
 
     def add(self, run: FlowResult, t0: float) -> None:
-        lower = run.extrema_info[:, 0] == 1
-        lower_max = lower & (run.extrema_info[:, 1] == 1)
-        self.max_t += (run.extrema_times[lower_max] + t0).tolist()
-        self.max_v += run.extrema_values[lower_max].tolist()
-        self.min_v += run.extrema_values[lower & (run.extrema_info[:, 1] == -1)].tolist()
+        max_t, max_v = run.maxima(LOWER)
+        self.max_t += (max_t + t0).tolist()
+        self.max_v += max_v.tolist()
+        self.min_v += run.minima(LOWER)[1].tolist()
 
 
 def _decays_too_slowly(record: _Record, opts: SteadyStateOptions) -> bool:
     """The last oscillation amplitudes fall geometrically towards zero (without stick), but
-    too slowly to reach ``atol`` within ``t_max``: classify by the limit instead of waiting."""
+    too slowly to reach ``rest_speed`` within ``t_max``: classify by the limit instead of
+    waiting."""
     n = min(len(record.max_v), len(record.min_v))
     if n < 6:
         return False
@@ -194,13 +217,13 @@ def _decays_too_slowly(record: _Record, opts: SteadyStateOptions) -> bool:
         return False
     period = (record.max_t[-1] - record.max_t[-6]) / 5.0
     ratio = float(np.mean(ratios))
-    t_needed = period * math.log(opts.atol / amp[-1]) / math.log(ratio)
+    t_needed = period * math.log(opts.rest_speed / amp[-1]) / math.log(ratio)
     return bool(record.t + t_needed > opts.t_max)
 
 
 def _cycle_lag(times: list[float], values: list[float], minima: list[float],
                opts: SteadyStateOptions) -> tuple[int, float] | None:
-    """(lag k, period) if the last maxima repeat with lag k <= 4 to rtol, else None.
+    """(lag k, period) if the last maxima repeat with lag k <= 4 to cycle_rtol, else None.
 
     Agreement is measured relative to the oscillation's amplitude (maxima minus the recent
     minima, or minus 0 when the disc sticks instead of reaching a minimum), so that a tiny,
@@ -215,10 +238,10 @@ def _cycle_lag(times: list[float], values: list[float], minima: list[float],
         tail_v = v[-need:]
         tail_t = t[-need:]
         floor = min(minima[-need:]) if len(minima) >= need else 0.0
-        scale = max(float(np.max(tail_v)) - min(floor, float(np.min(tail_v))), opts.atol)
-        same_v = np.all(np.abs(tail_v[k:] - tail_v[:-k]) <= opts.rtol * scale)
+        scale = max(float(np.max(tail_v)) - min(floor, float(np.min(tail_v))), opts.rest_speed)
+        same_v = np.all(np.abs(tail_v[k:] - tail_v[:-k]) <= opts.cycle_rtol * scale)
         periods = tail_t[k:] - tail_t[:-k]
-        same_p = np.ptp(periods) <= opts.rtol * max(1.0, float(np.mean(periods)))
+        same_p = np.ptp(periods) <= opts.cycle_rtol * max(1.0, float(np.mean(periods)))
         if same_v and same_p:
             return k, float(np.mean(periods))
     return None
@@ -226,22 +249,23 @@ def _cycle_lag(times: list[float], values: list[float], minima: list[float],
 
 def _settled(flow: Flow, run: FlowResult, opts: SteadyStateOptions) -> bool:
     """Rest or constant speed: no oscillation left and the vector field (nearly) zero."""
-    if run.extrema_values.size:
-        lower = run.extrema_info[:, 0] == 1
-        if lower.any() and np.ptp(run.extrema_values[lower]) > opts.atol:
-            return False
+    extrema = np.concatenate([run.maxima(LOWER)[1], run.minima(LOWER)[1]])
+    if extrema.size and np.ptp(extrema) > opts.rest_speed:
+        return False
     f = flow.vector_field(run.x, run.modes)
-    if np.all(np.abs(f) <= opts.atol):
+    if np.all(np.abs(f) <= opts.rest_speed):
         return True
     # lower disc stuck, upper disc creeping towards rest: the equilibrium set, asymptotically
-    return run.modes[1] == 0 and abs(run.x[1]) <= opts.atol and abs(f[1]) <= opts.atol
+    return (run.modes[LOWER] == STICK and abs(run.x[1]) <= opts.rest_speed
+            and abs(f[1]) <= opts.rest_speed)
 
 
-def settle(params: Parameters, u: float, x0: Any = None, modes0: tuple[int, int] = (2, 2), *,
+def settle(params: Parameters, u: float, x0: Any = None,
+           modes0: tuple[int, int] = (INFER_MODE, INFER_MODE), *,
            options: SteadyStateOptions = SteadyStateOptions()) -> SteadyState:
     """Simulate at constant input u [V] from x0 (default rest) until a steady state.
 
-    Returns a :class:`SteadyState`; ``klass == "unsettled"`` (``converged`` False) if no
+    Returns a :class:`SteadyState`; its regime is ``"unsettled"`` (``converged`` False) if no
     verdict within ``options.t_max``.
     """
     flow = Flow(params, u, options.solver)
@@ -259,7 +283,7 @@ def settle(params: Parameters, u: float, x0: Any = None, modes0: tuple[int, int]
         if record.t < options.t_min:
             continue
         if _settled(flow, run, options):
-            if modes == (1, 1) or modes == (-1, -1):
+            if modes[UPPER] == modes[LOWER] != STICK:  # both slip one way: an isolated point
                 if _unstable_equilibrium(params, x, float(u)):
                     x = x + np.array([0.0, 0.0, options.nudge])  # what the rig's noise does
                     continue
@@ -269,15 +293,14 @@ def settle(params: Parameters, u: float, x0: Any = None, modes0: tuple[int, int]
         if lag_period is not None:
             verdict = "cycle"
             break
-        if modes[1] != 0 and run.event_times.size == 0 and _decays_too_slowly(record, options):
+        if (modes[LOWER] != STICK and run.event_times.size == 0
+                and _decays_too_slowly(record, options)):
             verdict = "rest"
             break
     return _statistics(flow, float(u), x, modes, record, verdict, lag_period, options)
 
 
 def _unstable_equilibrium(params: Parameters, x: NDArray[np.float64], u: float) -> bool:
-    from ..analysis.equilibria import jacobian
-
     eig = np.linalg.eigvals(jacobian(params, x, u))
     return bool(np.max(eig.real) > 0.0)
 
@@ -295,28 +318,26 @@ def _statistics(flow: Flow, u: float, x: NDArray[np.float64], modes: tuple[int, 
     run = flow.evolve(x, window, record_extrema=True, modes0=modes)
     alpha0 = x[0]
     theta_l = run.theta_u + run.x[0] - alpha0
-    stick_l = run.stick_duration(1, window, stuck_at_start=modes[1] == 0)
-    info = run.extrema_info
-    lower = info[:, 0] == 1
-    upper = info[:, 0] == 0
-    maxima = run.extrema_values[lower & (info[:, 1] == 1)]
-    minima = run.extrema_values[lower & (info[:, 1] == -1)]
-    stick_phases = int(np.sum((run.event_info[:, 0] == 1) & (run.event_info[:, 2] == 0))) \
-        if run.event_info.size else 0
+    stick_l = run.stick_duration(LOWER, window, stuck_at_start=modes[LOWER] == STICK)
+    maxima = run.maxima(LOWER)[1]
+    minima = run.minima(LOWER)[1]
+    stick_phases = run.mode_changes(LOWER, to_mode=STICK).size
     if stick_phases:
         minima = np.concatenate([minima, np.zeros(stick_phases)])
-    lower_values = np.concatenate([run.extrema_values[lower], [x[2], run.x[2]],
+    lower_values = np.concatenate([maxima, run.minima(LOWER)[1], [x[2], run.x[2]],
                                    [0.0] if stick_l > 0 else []])
-    upper_values = np.concatenate([run.extrema_values[upper], [x[1], run.x[1]]])
+    upper_values = np.concatenate([run.maxima(UPPER)[1], run.minima(UPPER)[1],
+                                   [x[1], run.x[1]]])
     if verdict == "rest":
-        klass = "sticking" if modes[1] == 0 else "equilibrium"
+        regime = Regime.STICKING if modes[LOWER] == STICK else Regime.EQUILIBRIUM
     elif verdict == "cycle":
-        klass = "stick_slip" if stick_l > 0 else "cycle"
+        regime = Regime.STICK_SLIP if stick_l > 0 else Regime.CYCLE
     else:
-        klass = "unsettled"
-    vibrating = klass in ("stick_slip", "cycle", "unsettled") and maxima.size > 0
+        regime = Regime.UNSETTLED
+    vibrating = regime != Regime.STICKING and regime != Regime.EQUILIBRIUM and maxima.size > 0
     return SteadyState(
-        u=u, klass=klass, converged=verdict != "unsettled", t_simulated=record.t + window,
+        u=u, regime=regime.value, converged=verdict != "unsettled",
+        t_simulated=record.t + window,
         x=(float(run.x[0]), float(run.x[1]), float(run.x[2])),
         modes=(int(run.modes[0]), int(run.modes[1])),
         omega_l_min=float(lower_values.min()), omega_l_max=float(lower_values.max()),

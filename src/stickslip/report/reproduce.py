@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ._io import atomic_write_json, atomic_write_text, to_jsonable
-from .errors import InputError
-from .params import Parameters
+from .._io import atomic_write_json, atomic_write_text, to_jsonable
+from ..errors import InputError
+from ..params import Parameters
 
 #: what the paper states about the special points of the nominal diagram (section 4.1; see
 #: ../shared/reference/model.md): label -> (statement, stated value, quantity compared)
@@ -92,6 +92,20 @@ class ReproduceResult:
     timings: dict[str, float] = field(default_factory=dict)
     elapsed: float = 0.0
 
+    def to_dict(self) -> dict[str, Any]:
+        return {"out": str(self.out), "files": list(self.files),
+                "special_points": list(self.special_points), "timings": dict(self.timings),
+                "elapsed_seconds": self.elapsed}
+
+    def to_json(self, path: str | Path) -> None:
+        atomic_write_json(Path(path), self.to_dict())
+
+    def to_dataframe(self) -> Any:
+        """The special points against the paper's statements, one row each."""
+        import pandas as pd
+
+        return pd.DataFrame(self.special_points)
+
     def summary(self) -> str:
         lines = [f"reproduced the paper's model-based results in {self.elapsed:.1f} s: "
                  f"{self.out / 'index.html'}"]
@@ -116,7 +130,7 @@ class _Writer:
         self.files: list[str] = []
 
     def figure(self, fig: Any, name: str) -> tuple[str, str]:
-        from .plots._common import save_figure
+        from ..plots import save_figure
 
         paths = (f"figures/{name}.png", f"figures/{name}.svg")
         save_figure(fig, self.out / paths[0], self.out / paths[1])
@@ -151,7 +165,7 @@ def reproduce(out: str | Path, *, quick: bool = False, quiet: bool = False,
     params : Parameters, optional
         Default: Table 1 (the paper's nominal case).
     """
-    from ._progress import Progress
+    from .._progress import Progress
 
     began = time.perf_counter()
     out = Path(out)
@@ -187,8 +201,8 @@ def reproduce(out: str | Path, *, quick: bool = False, quiet: bool = False,
 
 # -- stages --------------------------------------------------------------------------------
 def _stage_parameters(ctx: dict[str, Any], w: _Writer) -> None:
-    from .plots._common import new_figure
-    from .plots.friction import draw_friction_curves
+    from ..plots.friction import plot_disc_friction
+    from ..studies.characteristics import characteristics
 
     params: Parameters = ctx["params"]
     ctx["table"] = params.table()
@@ -196,20 +210,13 @@ def _stage_parameters(ctx: dict[str, Any], w: _Writer) -> None:
                       for name, value, unit, meaning in params.table()})
     params.to_toml(w.out / "data" / "table1.toml")
     w.files.append("data/table1.toml")
-    fig, (ax_u, ax_l) = new_figure(1, 2, figsize=(11, 4))
-    draw_friction_curves(ax_u, {"upper disc T_fu": params.upper_friction()}, omega_max=3.0,
-                         both_sides=True, mark=False)
-    draw_friction_curves(ax_l, {"lower disc T_fl": params.lower_friction()}, omega_max=8.0,
-                         both_sides=True)
-    ax_u.set_title("(a) upper disc friction", fontsize=10)
-    ax_l.set_title("(b) lower disc friction (o minimum, v steepest negative slope)",
-                   fontsize=10)
-    fig.tight_layout()
+    fig = plot_disc_friction(params.upper_friction(), params.lower_friction(),
+                             characteristics(params.lower_friction()))
     ctx["fig_friction"] = w.figure(fig, "fig05_friction")
 
 
 def _stage_diagram(ctx: dict[str, Any], w: _Writer) -> None:
-    from .analysis.diagram import bifurcation_diagram
+    from ..analysis.diagram import bifurcation_diagram
 
     settings: ReproduceSettings = ctx["settings"]
     diagram = bifurcation_diagram(ctx["params"], 0.0, settings.u_max, quiet=True)
@@ -236,8 +243,8 @@ def _stage_diagram(ctx: dict[str, Any], w: _Writer) -> None:
 
 
 def _stage_studies(ctx: dict[str, Any], w: _Writer) -> None:
-    from .studies.friction_families import STUDIES
-    from .studies.friction_study import run_study
+    from ..studies.friction_families import STUDIES
+    from ..studies.friction_study import run_study
 
     settings: ReproduceSettings = ctx["settings"]
     studies = {}
@@ -252,7 +259,7 @@ def _stage_studies(ctx: dict[str, Any], w: _Writer) -> None:
 def _stage_sweep(ctx: dict[str, Any], w: _Writer) -> None:
     import numpy as np
 
-    from .sweep.sweep import sweep
+    from ..sweep.chained import sweep
 
     settings: ReproduceSettings = ctx["settings"]
     values = np.round(np.arange(0.0, settings.u_max + 1e-9, settings.sweep_step), 10)
@@ -265,8 +272,8 @@ def _stage_sweep(ctx: dict[str, Any], w: _Writer) -> None:
 
 
 def _stage_experiment(ctx: dict[str, Any], w: _Writer) -> None:
-    from .experiment.diagram import experimental_diagram
-    from .measurement import Staircase, synthetic_recording
+    from ..experiment.diagram import experimental_diagram
+    from ..measurement import Staircase, synthetic_recording
 
     settings: ReproduceSettings = ctx["settings"]
     stairs = Staircase.up_down(0.0, settings.u_max, settings.staircase_step,
@@ -286,9 +293,9 @@ def _stage_experiment(ctx: dict[str, Any], w: _Writer) -> None:
 
 
 def _stage_series(ctx: dict[str, Any], w: _Writer) -> None:
-    from .experiment.compare import compare_steady_state
-    from .experiment.diagram import constant_voltage_segments
-    from .plots.experiment import plot_comparisons
+    from ..experiment.compare import compare_steady_state
+    from ..experiment.diagram import constant_voltage_segments
+    from ..plots.experiment import plot_comparisons
 
     pieces = constant_voltage_segments(ctx["record"])
     chosen = []
@@ -309,7 +316,7 @@ def _versions() -> dict[str, str]:
     import numpy
     import scipy
 
-    from . import __version__
+    from .. import __version__
 
     return {"stickslip": __version__, "python": platform.python_version(),
             "numpy": numpy.__version__, "scipy": scipy.__version__,
@@ -331,9 +338,9 @@ def _fmt(value: Any, digits: int = 6) -> str:
 
 
 def _write_report(ctx: dict[str, Any], w: _Writer) -> None:
-    from .analysis.diagram import DiagramOptions
-    from .report import Report
-    from .sweep.sweep import SweepOptions
+    from ..analysis.diagram import DiagramOptions
+    from ..sweep.chained import SweepOptions
+    from .html import Report
 
     settings: ReproduceSettings = ctx["settings"]
     report = Report("stickslip: the drill-string rig of the reference paper, reproduced",
@@ -441,7 +448,7 @@ def _write_report(ctx: dict[str, Any], w: _Writer) -> None:
                   "recording over the continuation diagram.", svg=ctx["fig_experiment"][1])
     report.table(["u [V]", "direction", "class", "mean omega_l", "mean local max",
                   "mean local min", "period [s]", "stick fraction"],
-                 [[p.u, p.direction, p.klass, p.omega_l_mean, p.mean_local_max,
+                 [[p.u, p.direction, p.regime, p.omega_l_mean, p.mean_local_max,
                    p.mean_local_min, p.period, p.stick_fraction] for p in experiment.points],
                  caption=f"Steady states of the {len(stairs.levels)} synthetic segments "
                  "(speeds in rad/s).")
@@ -476,12 +483,12 @@ def _write_report(ctx: dict[str, Any], w: _Writer) -> None:
         "simulation": "event-driven integration of the Filippov system (Dormand-Prince 5(4), "
                       "events located by Newton iteration, stick/slip modes switched exactly)",
         "periodic orbits": f"single shooting, Newton tolerance {DiagramOptions().shooting.tol:g}"
-                           f", flow rtol {DiagramOptions().shooting.flow.rtol:g}",
+                           f", flow rtol {DiagramOptions().shooting.solver.rtol:g}",
         "continuation": f"pseudo-arclength, corrector tolerance "
                         f"{DiagramOptions().continuation.tol:g}, steps "
                         f"{DiagramOptions().continuation.ds_min:g}.."
                         f"{DiagramOptions().continuation.ds_max:g}",
-        "sweep": f"steady-state detection per {SweepOptions().steady.t_chunk:g} s chunk, "
+        "sweep": f"steady-state detection per {SweepOptions().steady_state.t_chunk:g} s chunk, "
                  f"transitions refined to {SweepOptions().refine_tol:g} V",
         "run time": f"{ctx['elapsed']:.1f} s in total: " + ", ".join(
             f"{k} {v:.1f} s" for k, v in ctx["timings"].items()),

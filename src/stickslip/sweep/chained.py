@@ -29,10 +29,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._io import atomic_write, atomic_write_json
+from .._codes import INFER_MODE
+from .._compat import renamed_fields
+from .._io import atomic_write
 from .._progress import Progress
+from .._result import ResultBase
 from ..errors import InputError
-from ..params import TABLE_FIELDS, Parameters
+from ..params import Parameters
+from ..paths import ParameterPath
 from .driver import Chain, Task, drive
 from .executors import Executor, SerialExecutor
 from .steady_state import SteadyState, SteadyStateOptions
@@ -48,14 +52,15 @@ POINT_COLUMNS = ("direction", "class", "omega_l_min", "omega_l_max", "omega_l_me
                  "converged", "t_simulated", "start")
 
 
+@renamed_fields(steady="steady_state")
 @dataclass(frozen=True)
 class SweepOptions:
     """Settings of a sweep.
 
     Attributes
     ----------
-    steady : SteadyStateOptions
-        Steady-state detection.
+    steady_state : SteadyStateOptions
+        Steady-state detection (``steady`` in earlier versions).
     refine_tol : float
         Width of the bracket [units of the swept value] to which transitions are refined;
         0 disables refinement.
@@ -66,7 +71,7 @@ class SweepOptions:
         per-task cost of process pools and Dask; each run is still stored on its own).
     """
 
-    steady: SteadyStateOptions = field(default_factory=SteadyStateOptions)
+    steady_state: SteadyStateOptions = field(default_factory=SteadyStateOptions)
     refine_tol: float = 1e-3
     max_refine: int = 80
     segment: int = 10
@@ -116,7 +121,7 @@ class Transition:
 
 
 @dataclass(frozen=True, eq=False)
-class SweepResult:
+class SweepResult(ResultBase):
     """Steady states of a sweep, its transitions and the coexistence it revealed.
 
     Attributes
@@ -151,9 +156,6 @@ class SweepResult:
                 "transitions": [t.to_dict(name) for t in self.transitions],
                 "coexistence": list(self.coexistence), "counters": self.counters,
                 "parameters": self.params.to_dict()}
-
-    def to_json(self, path: str | Path) -> None:
-        atomic_write_json(Path(path), self.to_dict())
 
     def to_dataframe(self) -> pd.DataFrame:
         import pandas as pd
@@ -202,21 +204,20 @@ class SweepResult:
 # -- chains --------------------------------------------------------------------------------
 def _at(params: Parameters, parameter: str, u: float | None, value: float
         ) -> tuple[Parameters, float]:
-    if parameter == "u":
-        return params, float(value)
-    assert u is not None
-    return params.replace(**{parameter: float(value)}), float(u)
+    """The system and input of one run: ``value`` set on the swept path."""
+    params, at_u = ParameterPath.of(parameter).set(params, u, value)
+    return params, float(at_u)
 
 
 def _chain(params: Parameters, parameter: str, u: float | None, values: NDArray[np.float64],
            x0: tuple[float, float, float] | None, label: str, options: SweepOptions) -> Chain:
     states: list[SteadyState] = []
-    x, modes = x0, (2, 2)
+    x, modes = x0, (INFER_MODE, INFER_MODE)
     for first in range(0, len(values), options.segment):
         chunk = range(first, min(first + options.segment, len(values)))
         results = yield Task(tuple(f"{label}/{i}" for i in chunk),
                              tuple(_at(params, parameter, u, values[i]) for i in chunk),
-                             x, modes, options.steady)
+                             x, modes, options.steady_state)
         states += [SteadyState.from_dict(r) for r in results]
         x, modes = states[-1].x, states[-1].modes
     return states
@@ -249,14 +250,14 @@ def _walk(params: Parameters, parameter: str, u: float | None, lo: float, lo_sta
     def run(at: float, origin: SteadyState) -> Chain:
         nonlocal runs
         x0 = fixed_start if fixed_start is not None else origin.x
-        modes = (2, 2) if fixed_start is not None else origin.modes
+        modes = (INFER_MODE, INFER_MODE) if fixed_start is not None else origin.modes
         results = yield Task((f"{label}/{runs}",), (_at(params, parameter, u, at),), x0, modes,
-                             options.steady)
+                             options.steady_state)
         runs += 1
         return SteadyState.from_dict(results[0])
 
     while runs < options.max_refine:
-        klass = state.klass
+        regime = state.regime
         # advance while the class persists
         failed: tuple[float, SteadyState] | None = None
         while runs < options.max_refine:
@@ -264,7 +265,7 @@ def _walk(params: Parameters, parameter: str, u: float | None, lo: float, lo_sta
                 break
             trial = value + sign * min(step, abs(limit - value))
             trial_state = yield from run(trial, state)
-            if trial_state.klass != klass:
+            if trial_state.regime != regime:
                 failed = (trial, trial_state)
                 break
             value, state = trial, trial_state
@@ -276,12 +277,12 @@ def _walk(params: Parameters, parameter: str, u: float | None, lo: float, lo_sta
             while abs(failed[0] - value) > options.refine_tol and runs < options.max_refine:
                 mid = 0.5 * (value + failed[0])
                 mid_state = yield from run(mid, state)
-                if mid_state.klass == klass:
+                if mid_state.regime == regime:
                     value, state = mid, mid_state
                 else:
                     failed = (mid, mid_state)
             confirm = yield from run(failed[0], state)
-            if confirm.klass != klass:
+            if confirm.regime != regime:
                 failed = (failed[0], confirm)
                 break
             value, state = failed[0], confirm  # it was the size of the jump: go on, gently
@@ -291,17 +292,17 @@ def _walk(params: Parameters, parameter: str, u: float | None, lo: float, lo_sta
             step = 2 * options.refine_tol
             continue
         step = max_step
-        transitions.append(Transition(direction, 0.5 * (value + failed[0]), klass,
-                                      failed[1].klass, (value, failed[0]), start))
+        transitions.append(Transition(direction, 0.5 * (value + failed[0]), regime,
+                                      failed[1].regime, (value, failed[0]), start))
         value, state = failed
-        if state.klass == hi_class or sign * (hi - value) <= options.refine_tol:
+        if state.regime == hi_class or sign * (hi - value) <= options.refine_tol:
             break
     return transitions
 
 
 def _transitions_of(points: list[SweepPoint]) -> list[tuple[SweepPoint, SweepPoint]]:
     return [(a, b) for a, b in zip(points[:-1], points[1:], strict=True)
-            if a.state.klass != b.state.klass]
+            if a.state.regime != b.state.regime]
 
 
 def _coexistence(points: list[SweepPoint], transitions: list[Transition]
@@ -309,8 +310,8 @@ def _coexistence(points: list[SweepPoint], transitions: list[Transition]
     """Runs of grid values where up and down settled differently; each edge moved to the
     refined transition (of either sweep) that leaves one of the two classes in the grid gap
     next to it."""
-    up = {p.value: p.state.klass for p in points if p.direction == "up"}
-    down = {p.value: p.state.klass for p in points if p.direction == "down"}
+    up = {p.value: p.state.regime for p in points if p.direction == "up"}
+    down = {p.value: p.state.regime for p in points if p.direction == "down"}
     values = sorted(set(up) & set(down))
     intervals: list[dict[str, Any]] = []
     for i, v in enumerate(values):
@@ -381,14 +382,12 @@ def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: 
         raise InputError(f"direction {direction!r} is not one of {', '.join(DIRECTIONS)}")
     if mode not in ("chained", "fixed"):
         raise InputError(f"mode {mode!r} is not 'chained' or 'fixed'")
-    if parameter != "u":
-        if parameter not in TABLE_FIELDS:
-            raise InputError(f"parameter {parameter!r} is neither 'u' nor one of "
-                             f"{', '.join(TABLE_FIELDS)}")
+    path = ParameterPath.of(parameter)
+    if not path.is_input:
         if u is None or not math.isfinite(float(u)):
             raise InputError(f"a sweep over {parameter} needs a fixed, finite voltage u")
         for v in values:
-            params.replace(**{parameter: float(v)})  # validate every value up front
+            path.set(params, u, float(v))  # validate every value up front
     start_state: tuple[float, float, float] | None = None
     if x0 is not None:
         x0_arr = np.asarray(x0, dtype=float)
@@ -407,7 +406,7 @@ def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: 
     try:
         with Progress("sweep", quiet=quiet, unit="runs") as progress:
             if mode == "chained":
-                points, transitions = _run_chained([("", params)], parameter, u, values,
+                points, transitions = run_chained([("", params)], parameter, u, values,
                                                    direction, start_state, options, executor,
                                                    store, progress)[0]
             else:
@@ -423,7 +422,7 @@ def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: 
                        params)
 
 
-def _run_chained(rows: list[tuple[str, Parameters]], parameter: str, u: float | None,
+def run_chained(rows: list[tuple[str, Parameters]], parameter: str, u: float | None,
                  values: NDArray[np.float64], direction: str,
                  start: tuple[float, float, float] | None, options: SweepOptions,
                  executor: Executor, store: ResultStore, progress: Progress
@@ -446,12 +445,12 @@ def _run_chained(rows: list[tuple[str, Parameters]], parameter: str, u: float | 
         for k, (a, b) in enumerate(_transitions_of(pts)):
             if options.refine_tol > 0:
                 walks.append(_walk(rows[r][1], parameter, u, a.value, a.state, b.value,
-                                   b.state.klass, pts[-1].value, d,
+                                   b.state.regime, pts[-1].value, d,
                                    f"{rows[r][0]}{d}/refine/{k}", options, None, 0))
                 owners.append(r)
             else:
-                simple[r].append(Transition(d, 0.5 * (a.value + b.value), a.state.klass,
-                                            b.state.klass, (a.value, b.value)))
+                simple[r].append(Transition(d, 0.5 * (a.value + b.value), a.state.regime,
+                                            b.state.regime, (a.value, b.value)))
     for r, found in zip(owners, drive(walks, executor, store, progress), strict=True):
         simple[r] += found
     return list(zip(points, simple, strict=True))
@@ -478,11 +477,14 @@ def _run_fixed(params: Parameters, parameter: str, u: float | None,
         for k, (a, b) in enumerate(_transitions_of(row)):
             if options.refine_tol > 0:
                 refine.append(_walk(params, parameter, u, a.value, a.state, b.value,
-                                    b.state.klass, b.value, "fixed", f"fixed/{j}/refine/{k}",
+                                    b.state.regime, b.value, "fixed", f"fixed/{j}/refine/{k}",
                                     options, x0 if x0 is not None else (0.0, 0.0, 0.0), j))
             else:
-                transitions.append(Transition("fixed", 0.5 * (a.value + b.value), a.state.klass,
-                                              b.state.klass, (a.value, b.value), j))
+                transitions.append(Transition("fixed", 0.5 * (a.value + b.value), a.state.regime,
+                                              b.state.regime, (a.value, b.value), j))
     for found in drive(refine, executor, store, progress):
         transitions += found
     return points, transitions
+
+
+_run_chained = run_chained  # the name sweep.grid used before the rename

@@ -1,0 +1,222 @@
+"""Locating events and extrema inside an accepted step, on its dense output.
+
+A guard that changed sign in a step is bracketed on the dense output and located by the
+Illinois method (a regula falsi that halves the stale end's value, superlinear and safe);
+:func:`event_step` then recomputes the step from its start with the length that ends on the
+event, refined by Newton's method on that length, so that an event state is a genuine
+Runge-Kutta step end. Crossings hidden inside a step (the guard dips below zero and returns,
+near a grazing) are found from the sign change of the guard's rate.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .._codes import C_EVENT_ITER, C_RHS
+from . import inlined, kernel, leaf
+from .dopri5 import dense_component, dense_eval, dp5_step, stage_inputs
+from .inputs import input_at
+from .model import N_STATE, guard_gradient, guard_value
+
+_MAX_BRACKET_ITER = 200
+_BRACKET_WIDTH = 4e-16
+
+
+@inlined
+def illinois_point(a, fa, b, fb):
+    """The regula-falsi point of the bracket [a, b] (its midpoint if that leaves the open
+    interval)."""
+    c = (a * fb - b * fa) / (fb - fa)
+    if not (a < c < b):
+        c = 0.5 * (a + b)
+    return c
+
+
+@inlined
+def illinois_update(a, fa, b, fb, c, fc, side):
+    """Replace the end of the bracket [a, b] whose value has the sign of ``fc``; halve the
+    other end's value if the same end was replaced last time (``side`` remembers it).
+
+    Returns ``(a, fa, b, fb, side, hit)`` with ``hit`` True if ``fc`` is exactly zero.
+    """
+    if fc * fa > 0.0:
+        if side == 1:
+            fb *= 0.5
+        return c, fc, b, fb, 1, False
+    if fc * fb > 0.0:
+        if side == -1:
+            fa *= 0.5
+        return a, fa, c, fc, -1, False
+    return a, fa, b, fb, side, True
+
+
+@leaf
+def locate_extremum(rc, i):
+    """Fraction in [0, 1] where d(component i)/dtheta vanishes (it changes sign in the step),
+    by the Illinois method; returns (theta, value)."""
+    a = 0.0
+    b = 1.0
+    fa = dense_component(rc, a, i)[1]
+    fb = dense_component(rc, b, i)[1]
+    if fa == 0.0:
+        return a, dense_component(rc, a, i)[0]
+    if fb == 0.0 or fa * fb > 0.0:
+        return b, dense_component(rc, b, i)[0]
+    side = 0
+    theta = -1.0
+    for _ in range(_MAX_BRACKET_ITER):
+        if b - a <= _BRACKET_WIDTH:
+            break
+        c = illinois_point(a, fa, b, fb)
+        fc = dense_component(rc, c, i)[1]
+        a, fa, b, fb, side, hit = illinois_update(a, fa, b, fb, c, fc, side)
+        if hit:
+            theta = c
+            break
+    if theta < 0.0:
+        theta = 0.5 * (a + b)
+    return theta, dense_component(rc, theta, i)[0]
+
+
+@leaf
+def guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times, u_values,
+                   segment, tmp):
+    """Guard k on the dense output at fraction theta of the step [t, t + h]."""
+    dense_eval(rc, theta, N_STATE, tmp)
+    u = input_at(t + theta * h, u_times, u_values, segment)
+    return guard_value(k, tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
+
+
+@leaf
+def locate_on_dense(k, g_start, g_end, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times,
+                    u_values, segment, tmp, b_end):
+    """Fraction of the step at which guard k first crosses zero, searched in [0, b_end]
+    where the guard is ``g_end`` < 0 at ``b_end``."""
+    a = 0.0
+    ga = g_start
+    b = b_end
+    gb = g_end
+    if not g_start > 0.0:
+        # the mode started on its guard: look for the first positive excursion
+        found = False
+        n_samples = 16
+        for j in range(1, n_samples):
+            theta = j / n_samples
+            g = guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl,
+                               u_times, u_values, segment, tmp)
+            if not found:
+                if g > 0.0:
+                    found = True
+                    a = theta
+                    ga = g
+            elif g < 0.0:
+                b = theta
+                gb = g
+                break
+            else:
+                a = theta
+                ga = g
+        if not found:
+            return 0.0
+    # Illinois method on [a, b] with ga > 0 > gb
+    side = 0
+    for _ in range(_MAX_BRACKET_ITER):
+        if b - a <= _BRACKET_WIDTH:
+            break
+        c = illinois_point(a, ga, b, gb)
+        gc = guard_on_dense(k, rc, c, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times,
+                            u_values, segment, tmp)
+        a, ga, b, gb, side, hit = illinois_update(a, ga, b, gb, c, gc, side)
+        if hit:
+            return c
+    return b
+
+
+@leaf
+def _guard_rate_on_dense(rc, theta, grad):
+    """d/dtheta of a guard that is linear in the state with gradient ``grad``."""
+    rate = 0.0
+    for i in range(3):
+        rate += grad[i] * dense_component(rc, theta, i)[1]
+    return rate
+
+
+@leaf
+def _hidden_minimum(rc, grad):
+    """Fraction where a linear guard, decreasing at the step start and increasing at its end,
+    has its minimum on the dense output (Illinois method on its rate)."""
+    a = 0.0
+    b = 1.0
+    fa = _guard_rate_on_dense(rc, a, grad)
+    fb = _guard_rate_on_dense(rc, b, grad)
+    side = 0
+    for _ in range(_MAX_BRACKET_ITER):
+        if b - a <= _BRACKET_WIDTH:
+            break
+        c = illinois_point(a, fa, b, fb)
+        fc = _guard_rate_on_dense(rc, c, grad)
+        a, fa, b, fb, side, hit = illinois_update(a, fa, b, fb, c, fc, side)
+        if hit:
+            return c
+    return 0.5 * (a + b)
+
+
+@leaf
+def dips(k, g_start, K, mode_u, mode_l, sysp, grad):
+    """True if guard k is positive at the step start, decreasing there and increasing at the
+    end: its minimum lies inside the step (a cheap test before any dense output)."""
+    guard_gradient(k, mode_u, mode_l, sysp, grad)
+    rate_start = grad[0] * K[0, 0] + grad[1] * K[0, 1] + grad[2] * K[0, 2]
+    rate_end = grad[0] * K[6, 0] + grad[1] * K[6, 1] + grad[2] * K[6, 2]
+    return g_start > 0.0 and rate_start < 0.0 and rate_end > 0.0
+
+
+@leaf
+def hidden_crossing(k, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times, u_values,
+                    segment, grad, tmp):
+    """A crossing of guard k hidden inside a step whose ends are both non-negative.
+
+    A trajectory that dips below a guard and comes back within one step (typical near a
+    grazing, where the orbit touches omega_l = 0) has the guard decreasing at the step start
+    and increasing at its end (:func:`dips`, which also fills ``grad``). The guard's minimum
+    is located on the dense output; if it is negative, its fraction is returned (a bracket
+    end for the root), else -1.0.
+    """
+    theta = _hidden_minimum(rc, grad)
+    g_min = guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times,
+                           u_values, segment, tmp)
+    return theta if g_min < 0.0 else -1.0
+
+
+@kernel
+def event_step(k, t, y, h_full, theta, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl,
+               u_times, u_values, segment, method, width, with_var, rtol, atol, y_new, y_tmp,
+               grad, counters):
+    """Recompute the step from (t, y) so that it ends where guard k vanishes.
+
+    Starts from the dense-output estimate ``theta * h_full`` and applies Newton's method to
+    the step length, each iterate a full Runge-Kutta step, until the guard is zero to
+    rounding. Returns the step length (``y_new``, ``K`` and ``u_stage`` belong to it).
+    """
+    h_e = theta * h_full
+    if h_e == 0.0:
+        for i in range(n):
+            y_new[i] = y[i]
+        u_stage[6] = input_at(t, u_times, u_values, segment)
+        return 0.0
+    for _ in range(8):
+        stage_inputs(t, h_e, u_times, u_values, segment, u_stage)
+        dp5_step(y, h_e, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl, method, width,
+                 with_var, rtol, atol, y_new, y_tmp)
+        counters[C_RHS] += 6
+        counters[C_EVENT_ITER] += 1
+        g = guard_value(k, y_new, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[6])
+        guard_gradient(k, mode_u, mode_l, sysp, grad)
+        dg_dt = grad[0] * K[6, 0] + grad[1] * K[6, 1] + grad[2] * K[6, 2]
+        if g == 0.0 or dg_dt == 0.0 or not math.isfinite(dg_dt):
+            break
+        h_next = min(max(h_e - g / dg_dt, 0.0), h_full)
+        if abs(h_next - h_e) <= 1e-15 * h_full:
+            break
+        h_e = h_next
+    return h_e

@@ -1,0 +1,65 @@
+"""The one call into the compiled integrator, and its raw result.
+
+Private: :class:`stickslip.simulation.flow.Flow` is the front end that simulation, analysis,
+sweeps and identification use. This module only marshals arguments into the kernel's
+signature (:func:`stickslip._compiled.hybrid.integrate`) and its outputs into a record.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._codes import INFER_MODE
+from ..model import CompiledModel
+from ..vocabulary import COUNTER_NAMES, METHOD_CODES
+from .inputs import InputSignal
+from .options import SolverOptions
+
+
+class KernelResult(NamedTuple):
+    """Raw output of one integrator run (see :func:`run_kernel`)."""
+
+    status: int
+    t: float
+    y: NDArray[np.float64]
+    modes: tuple[int, int]
+    y_out: NDArray[np.float64]
+    modes_out: NDArray[np.int8]
+    ev_t: NDArray[np.float64]
+    ev_info: NDArray[np.int8]
+    counters: dict[str, int]
+    ex_t: NDArray[np.float64]
+    ex_value: NDArray[np.float64]
+    ex_info: NDArray[np.int8]
+
+
+def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: float,
+               signal: InputSignal, t_out: NDArray[np.float64], *, method: str = "event",
+               eps: float = 0.0, options: SolverOptions = SolverOptions(),
+               modes0: tuple[int, int] = (INFER_MODE, INFER_MODE), with_var: bool = False,
+               record_extrema: bool = False) -> KernelResult:
+    """Run the compiled integrator (or its Python copy, see :meth:`CompiledModel.dispatch`).
+
+    ``y0`` is ``(alpha, omega_u, omega_l, theta_u)``; ``modes0`` entries of ``INFER_MODE``
+    mean "infer"; ``with_var`` adds the sensitivities to ``y`` (row-major 3 x 4 after the 4
+    states); ``record_extrema`` records the local extrema of both velocities.
+    """
+    from .._compiled.hybrid import integrate
+
+    kernel = model.dispatch(integrate,
+                            input_at=signal.checked_func() if signal.is_callable else None)
+    out = kernel(np.ascontiguousarray(y0, dtype=np.float64), float(t0), float(t_end),
+                 int(modes0[0]), int(modes0[1]), *model.kernel_args(), signal.times,
+                 signal.values, np.ascontiguousarray(t_out, dtype=np.float64),
+                 float(options.rtol), float(options.atol), float(options.h_max),
+                 int(options.max_steps), METHOD_CODES[method], float(eps), bool(with_var),
+                 bool(record_extrema))
+    (status, t, y, mode_u, mode_l, y_out, modes_out, n_out, ev_t, ev_info, _, counters, ex_t,
+     ex_v, ex_info) = out
+    return KernelResult(int(status), float(t), y, (int(mode_u), int(mode_l)), y_out[:n_out],
+                        modes_out[:n_out], ev_t, ev_info,
+                        dict(zip(COUNTER_NAMES, (int(c) for c in counters), strict=True)),
+                        ex_t, ex_v, ex_info)

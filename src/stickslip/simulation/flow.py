@@ -1,0 +1,227 @@
+"""The flow of the drill-string model: the one way into the compiled integrator.
+
+``Flow(params, u).evolve(x0, T)`` returns phi_T(x0); ``evolve_with_monodromy`` also returns
+the monodromy (sensitivity) matrix d phi_T / d x0, integrated alongside the state with the
+saltation jumps at every mode change, and the sensitivity to the (constant) input voltage.
+Simulation (:func:`stickslip.simulate`), shooting, Floquet and continuation code, sweeps and
+identification all run the model through this interface and never see events
+(BifurcationKit's ``AbstractFlow`` is the model). States are x = (alpha, omega_u, omega_l)
+[rad, rad/s, rad/s]; times [s]; u [V].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._codes import INFER_MODE, MAXIMUM, MINIMUM, OK, STICK
+from ..errors import InputError, IntegrationError
+from ..model import CompiledModel
+from ..params import Parameters
+from ..vocabulary import METHOD_CODES, Status
+from ._kernel import run_kernel
+from .inputs import InputSignal, as_input
+from .options import SolverOptions
+
+_NO_SAMPLES = np.empty(0)
+
+
+@dataclass(frozen=True, eq=False)
+class FlowResult:
+    """phi_T(x0) and what the integration saw on the way.
+
+    Attributes
+    ----------
+    x : array (3,)
+        State at the end.
+    modes : (int, int)
+        Modes of the discs at the end.
+    monodromy : array (3, 3) or None
+        d x(T) / d x0 (with saltation jumps), if requested.
+    dx_du : array (3,) or None
+        d x(T) / d u for a constant offset of the input [per V], if requested.
+    event_times, event_info : arrays
+        Mode changes (rows ``disc, from, to``); see :meth:`mode_changes`.
+    extrema_times, extrema_values, extrema_info : arrays
+        Local extrema of omega_u and omega_l (rows ``disc, MAXIMUM / MINIMUM``); see
+        :meth:`maxima` and :meth:`minima`.
+    counters : dict
+    theta_u : float
+        Upper-disc angle at the end [rad], counted from 0 at the start (theta_l = theta_u +
+        alpha).
+    t_out, states_out, modes_out : arrays
+        Samples at the requested output times (``(n,)``, ``(n, 4)`` with columns alpha,
+        omega_u, omega_l, theta_u, and ``(n, 2)``); empty if none were asked.
+    status : int
+        :class:`stickslip.vocabulary.Status` code (OK unless the run was allowed to fail).
+    t_final : float
+        Time at which the integration stopped [s].
+    """
+
+    x: NDArray[np.float64]
+    modes: tuple[int, int]
+    monodromy: NDArray[np.float64] | None
+    dx_du: NDArray[np.float64] | None
+    event_times: NDArray[np.float64]
+    event_info: NDArray[np.int8]
+    extrema_times: NDArray[np.float64]
+    extrema_values: NDArray[np.float64]
+    extrema_info: NDArray[np.int8]
+    counters: dict[str, int]
+    theta_u: float = 0.0
+    t_out: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+    states_out: NDArray[np.float64] = field(default_factory=lambda: np.empty((0, 4)))
+    modes_out: NDArray[np.int8] = field(default_factory=lambda: np.empty((0, 2), np.int8))
+    status: int = OK
+    t_final: float = 0.0
+
+    @property
+    def success(self) -> bool:
+        return self.status == OK
+
+    @property
+    def message(self) -> str:
+        return Status.describe(self.status)
+
+    def stick_duration(self, disc: int, t_end: float, *, stuck_at_start: bool = False) -> float:
+        """Total time [s] disc (0 upper, 1 lower) spent in stick until ``t_end`` [s]."""
+        total = 0.0
+        start: float | None = 0.0 if stuck_at_start else None
+        for t, info in zip(self.event_times, self.event_info, strict=True):
+            if int(info[0]) != disc:
+                continue
+            if int(info[2]) == STICK:
+                start = float(t)
+            elif int(info[1]) == STICK and start is not None:
+                total += float(t) - start
+                start = None
+        if start is not None:
+            total += t_end - start
+        return total
+
+    def mode_changes(self, disc: int | None = None, *, to_mode: int | None = None
+                     ) -> NDArray[np.float64]:
+        """Times [s] of the mode changes of ``disc`` (all discs if None), optionally only
+        those into ``to_mode`` (e.g. ``STICK``: the starts of stick phases)."""
+        keep = np.ones(self.event_times.shape[0], dtype=bool)
+        if disc is not None:
+            keep &= self.event_info[:, 0] == disc
+        if to_mode is not None:
+            keep &= self.event_info[:, 2] == to_mode
+        return self.event_times[keep] if self.event_times.size else self.event_times
+
+    def _extrema(self, disc: int, which: int) -> tuple[NDArray[np.float64],
+                                                        NDArray[np.float64]]:
+        if not self.extrema_times.size:
+            return self.extrema_times, self.extrema_values
+        keep = (self.extrema_info[:, 0] == disc) & (self.extrema_info[:, 1] == which)
+        return self.extrema_times[keep], self.extrema_values[keep]
+
+    def maxima(self, disc: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Times [s] and values [rad/s] of the local maxima of the velocity of ``disc``."""
+        return self._extrema(disc, MAXIMUM)
+
+    def minima(self, disc: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Times [s] and values [rad/s] of the local minima of the velocity of ``disc``."""
+        return self._extrema(disc, MINIMUM)
+
+
+class Flow:
+    """The flow of ``params`` under the input ``u``.
+
+    Parameters
+    ----------
+    params : Parameters
+    u : float, samples or callable
+        Input voltage [V] (see :mod:`stickslip.simulation.inputs`).
+    options : SolverOptions
+        Integrator tolerances (default rtol 1e-10, atol 1e-12, suited to shooting).
+    method : {"event", "switch", "smooth"}
+        Model variant (see :mod:`stickslip.simulation.engine`); the monodromy is defined for
+        "event" and "smooth".
+    eps : float
+        Band / smoothing width [rad/s] of the "switch" and "smooth" variants.
+    """
+
+    def __init__(self, params: Parameters, u: Any,
+                 options: SolverOptions = SolverOptions(rtol=1e-10, atol=1e-12), *,
+                 method: str = "event", eps: float = 0.0) -> None:
+        if not isinstance(params, Parameters):
+            raise InputError(f"params must be a stickslip.Parameters, not "
+                             f"{type(params).__name__}")
+        if method not in METHOD_CODES:
+            raise InputError(f"method = {method!r} is not one of {', '.join(METHOD_CODES)}")
+        self.params = params
+        self.model = CompiledModel.from_params(params)
+        self.signal: InputSignal = u if isinstance(u, InputSignal) else as_input(u)
+        self.options = options
+        self.method = method
+        self.eps = float(eps)
+
+    def _run(self, x0: Any, T: float, *, with_var: bool, record_extrema: bool,
+             modes0: tuple[int, int], t0: float, t_out: Any, theta_u0: float,
+             raise_on_failure: bool) -> FlowResult:
+        x0 = np.asarray(x0, dtype=float)
+        if x0.shape != (3,) or not np.all(np.isfinite(x0)):
+            raise InputError(f"x0 = {x0.tolist()} must be three finite numbers")
+        if not (np.isfinite(T) and T >= 0):
+            raise InputError(f"T = {T!r} s must be finite and >= 0")
+        samples = _NO_SAMPLES if t_out is None else np.asarray(t_out, dtype=float)
+        y0 = np.array([x0[0], x0[1], x0[2], theta_u0])
+        t_end = float(t0) + float(T)
+        res = run_kernel(self.model, y0, float(t0), t_end, self.signal, samples,
+                         method=self.method, eps=self.eps, options=self.options,
+                         modes0=modes0, with_var=with_var, record_extrema=record_extrema)
+        if res.status != OK and raise_on_failure:
+            raise IntegrationError(f"flow over T = {T:.6g} s stopped at t = {res.t:.6g} s: "
+                                   f"{Status.describe(res.status)}", status=res.status,
+                                   t=res.t)
+        monodromy = dx_du = None
+        if with_var:
+            sens = res.y[4:16].reshape(3, 4)
+            monodromy = sens[:, :3].copy()
+            dx_du = sens[:, 3].copy()
+        n = res.y_out.shape[0]
+        return FlowResult(res.y[:3].copy(), res.modes, monodromy, dx_du, res.ev_t, res.ev_info,
+                          res.ex_t, res.ex_value, res.ex_info, res.counters, float(res.y[3]),
+                          samples[:n], res.y_out, res.modes_out, res.status, res.t)
+
+    def evolve(self, x0: Any, T: float, *, t0: float = 0.0, t_out: Any = None,
+               record_extrema: bool = False,
+               modes0: tuple[int, int] = (INFER_MODE, INFER_MODE), theta_u0: float = 0.0,
+               raise_on_failure: bool = True) -> FlowResult:
+        """phi_T(x0): the state after time T [s] from x0 at time t0 [s].
+
+        Modes are inferred from x0 unless given (pass a previous run's final modes to continue
+        it exactly). ``t_out`` (sorted times in [t0, t0 + T]) asks for dense samples;
+        ``record_extrema`` for the local velocity extrema. On failure the run raises
+        :class:`IntegrationError`, or with ``raise_on_failure=False`` returns what it reached
+        with its ``status``.
+        """
+        return self._run(x0, T, with_var=False, record_extrema=record_extrema, modes0=modes0,
+                         t0=t0, t_out=t_out, theta_u0=theta_u0,
+                         raise_on_failure=raise_on_failure)
+
+    def evolve_with_monodromy(self, x0: Any, T: float, *, t0: float = 0.0,
+                              record_extrema: bool = False,
+                              modes0: tuple[int, int] = (INFER_MODE, INFER_MODE)
+                              ) -> FlowResult:
+        """phi_T(x0) with the monodromy d phi_T/d x0 and d phi_T/d u."""
+        return self._run(x0, T, with_var=True, record_extrema=record_extrema, modes0=modes0,
+                         t0=t0, t_out=None, theta_u0=0.0, raise_on_failure=True)
+
+    @property
+    def u(self) -> float:
+        """The (first) input value [V]."""
+        return float(self.signal.values[0])
+
+    def vector_field(self, x: Any, modes: tuple[int, int] | None = None) -> NDArray[np.float64]:
+        """dx/dt at x under the (first) input value, in the given or default modes."""
+        return self.model.vector_field(np.asarray(x, dtype=float), self.u, modes)
+
+    def jacobian(self, x: Any, modes: tuple[int, int]) -> NDArray[np.float64]:
+        """d(dx/dt)/dx (3 x 3) at x under the (first) input value, in the given modes."""
+        return self.model.jacobian(np.asarray(x, dtype=float), self.u, modes)
