@@ -316,8 +316,11 @@ def test_excite_plan_file_format(tmp_path, capsys):
                      dac_rate=100.0).samples(2.0)
     assert plan.read_text() == (
         "# stickslip excitation plan: chirp, seed 0; zero-order hold: u [V] from t [s] until "
-        "the next row\nt,u\n" + "".join(f"{t!r},{u!r}\n" for t, u in
+        "the next row\nt,u\n" + "".join(f"{float(t)!r},{float(u)!r}\n" for t, u in
                                         zip(t_k, u_k, strict=True)))
+    # plain numbers that read back to the same doubles (numpy 2 once wrote "np.float64(...)")
+    back = np.loadtxt(plan, delimiter=",", skiprows=2)
+    assert np.array_equal(back[:, 0], t_k) and np.array_equal(back[:, 1], u_k)
     with pytest.raises(InputError, match="2 times but 1 voltages"):
         write_plan(tmp_path / "bad.csv", (t_k[:2], u_k[:1]), label="x")
 

@@ -30,7 +30,7 @@ def branch(nominal):
 def test_unstable_interval_is_the_papers(branch):
     """Paper, section 4.1: condition (5) fails for omega_eq in [0.0610, 2.830] rad/s.
 
-    reference/model.md: the lower-disc values T_sl, T_cl, delta_sl, b_l are illegible in the
+    docs/model.md: the lower-disc values T_sl, T_cl, delta_sl, b_l are illegible in the
     paper and come from the group's other publications; with them the interval is 'about
     [0.061, 2.83]'. That is the precision available, so both ends are compared rounded to it.
     """

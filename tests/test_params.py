@@ -9,7 +9,7 @@ import pytest
 from stickslip import CoulombFriction, InputError, ParameterError, Parameters
 from stickslip.params import TABLE_FIELDS
 
-# Table 1 of the paper as transcribed in reference/model.md
+# Table 1 of the paper (its provenance, value by value: docs/model.md)
 TABLE_1 = dict(J_u=0.4765, k_m=4.3228, T_su=0.37975, dT_su=-0.00575, b_u=2.4245, db_u=-0.0084,
                k_theta=0.0775, J_l=0.0414, T_sl=0.2781, T_cl=0.0473, omega_sl=1.4302,
                delta_sl=2.0575, b_l=0.0105)

@@ -12,8 +12,9 @@ names and meanings everywhere:
     The result's main table as a pandas DataFrame.
 ``summary()``
     A few readable lines (what the CLI prints).
-``plot(path=None, **options)``
-    A matplotlib Figure, saved to ``path`` when given. It only hands off to
+``plot(path=None, ...)``
+    A matplotlib Figure, saved to ``path`` when given (keyword-only drawing options may follow,
+    e.g. ``diagram=`` to draw over a bifurcation diagram). It only hands off to
     :mod:`stickslip.plots`; plots never compute (``tests/test_package.py`` checks the rule).
 
 :class:`Result` is the protocol; :class:`ResultBase` provides ``to_json`` from ``to_dict`` so
@@ -46,7 +47,7 @@ class Result(Protocol):
 
     def summary(self) -> str: ...
 
-    def plot(self, path: str | Path | None = None, **options: Any) -> Any: ...
+    def plot(self, path: str | Path | None = None) -> Any: ...
 
 
 class ResultBase:

@@ -150,7 +150,7 @@ class Parameters:
 
         The first nine values and omega_sl are legible in the paper; T_sl, T_cl, delta_sl and
         b_l come from the same group's publications on this rig (see
-        ``reference/model.md``). With them the linearised equilibria are unstable for
+        ``docs/model.md``). With them the linearised equilibria are unstable for
         omega_eq in about [0.061, 2.83] rad/s, as the paper states.
         """
         return cls(

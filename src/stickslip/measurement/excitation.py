@@ -492,10 +492,9 @@ def write_plan(path: str | Path, samples: Samples, *, label: str) -> None:
         handle.write(f"# stickslip excitation plan: {label}; "
                      "zero-order hold: u [V] from t [s] until the next row\n")
         handle.write("t,u\n")
-        # repr of the elements as given, byte-identical to what `stickslip excite` has always
-        # written. For numpy >= 2 scalars that is "np.float64(...)", not a plain number: a
-        # known defect, to be fixed on its own (with a test that reads a plan back)
+        # repr of a Python float: the shortest text that reads back to the same double
+        # (numpy >= 2 scalars would print as "np.float64(...)")
         for t, u in zip(t_k, u_k, strict=True):
-            handle.write(f"{t!r},{u!r}\n")
+            handle.write(f"{float(t)!r},{float(u)!r}\n")
 
     atomic_write(Path(path), write)

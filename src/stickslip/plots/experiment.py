@@ -147,7 +147,7 @@ def plot_experimental_diagram(result: ExperimentalDiagram, path: str | Path | No
     """The experimental diagram, over the continuation ``diagram`` (grey) if given."""
     fig, ax = new_figure(figsize=(8, 5))
     if diagram is not None:
-        from .diagram import draw_model_diagram
+        from .bifurcation import draw_model_diagram
 
         draw_model_diagram(ax, diagram)
         ax.plot([], [], color="0.55", label="model: continuation (stable solid, unstable "
@@ -202,7 +202,7 @@ def plot_conditions(results: ConditionResults, path: str | Path | None = None, *
                     omega_max: float = 8.0) -> Figure:
     """(a) the lower-disc friction curves of the conditions; (b) their diagrams overlaid, with
     each condition's experimental points where it has recordings (Figures 13 and 14)."""
-    from .diagram import draw_model_diagram
+    from .bifurcation import draw_model_diagram
     from .friction import COLORS, draw_friction_curves
 
     fig, (ax_f, ax_d) = new_figure(1, 2, figsize=(13, 4.8))

@@ -34,7 +34,7 @@ from ..errors import InputError
 from ..params import Parameters
 
 #: what the paper states about the special points of the nominal diagram (section 4.1; see
-#: ../shared/reference/model.md): label -> (statement, stated value, quantity compared)
+#: docs/model.md): label -> (statement, stated value, quantity compared)
 PAPER_STATEMENTS: dict[str, tuple[str, float | None, str | None]] = {
     "A": ("end of the equilibrium set (sticking region)", None, None),
     "B": ("subcritical Hopf bifurcation; isolated equilibria unstable from "
