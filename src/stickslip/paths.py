@@ -16,10 +16,10 @@ of every analysis), so a path acts on the pair ``(params, u)``::
 from __future__ import annotations
 
 import difflib
-import math
 from dataclasses import dataclass
 from typing import Any
 
+from ._validate import finite_number
 from .errors import InputError
 from .params import TABLE_FIELDS, UNITS, Parameters
 
@@ -88,12 +88,7 @@ class ParameterPath:
         InputError
             If ``value`` is not a finite number (or the new parameters are invalid).
         """
-        try:
-            value = float(value)
-        except (TypeError, ValueError):
-            raise InputError(f"{self.name} = {value!r} must be a number") from None
-        if not math.isfinite(value):
-            raise InputError(f"{self.name} = {value!r} must be finite")
+        value = finite_number(self.name, value)
         if self.is_input:
             return params, value
         return params.replace(**{self.name: value}), u

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._codes import OK
+from .._validate import finite_number
 from ..errors import InputError, IntegrationError
 from ..params import Parameters
 from ..vocabulary import METHOD_CODES, Status
@@ -97,12 +98,12 @@ def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: fl
         raise InputError(f"params must be a stickslip.Parameters, not {type(params).__name__}")
     if method not in METHOD_CODES:
         raise InputError(f"method = {method!r} is not one of {', '.join(METHOD_CODES)}")
-    t0 = _finite("t0", t0)
-    t_end = _finite("t_end", t_end)
+    t0 = finite_number("t0", t0)
+    t_end = finite_number("t_end", t_end)
     if not t_end > t0:
         raise InputError(f"t_end = {t_end!r} s must be greater than t0 = {t0!r} s")
     if method != "event":
-        eps = _finite("eps", eps)
+        eps = finite_number("eps", eps)
         if not eps > 0:
             raise InputError(f"eps = {eps!r} rad/s must be > 0 for method {method!r}")
     options = _solver_options(options, rtol=rtol, atol=atol, h_max=h_max, max_steps=max_steps)
@@ -164,7 +165,7 @@ def output_times(t0: float, t_end: float, rate: float | None) -> NDArray[np.floa
     """Sample times t0, t0 + 1/rate, ... and t_end [s]."""
     if rate is None:
         return np.array([t0, t_end])
-    rate = _finite("rate", rate)
+    rate = finite_number("rate", rate)
     if not rate > 0:
         raise InputError(f"rate = {rate!r} Hz must be > 0")
     n = int(math.floor((t_end - t0) * rate)) + 2
@@ -178,16 +179,6 @@ def output_times(t0: float, t_end: float, rate: float | None) -> NDArray[np.floa
     else:
         t = np.append(t, t_end)
     return t
-
-
-def _finite(name: str, value: Any) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} must be a number") from None
-    if not math.isfinite(value):
-        raise InputError(f"{name} = {value!r} must be finite")
-    return value
 
 
 def _band_modes(omega: NDArray[np.float64], eps: float) -> NDArray[np.int8]:

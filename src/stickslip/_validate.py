@@ -1,0 +1,43 @@
+"""Validation of numbers given by users (arguments, options, file fields), in one place.
+
+Every number that enters stickslip from outside passes through these checks, so that a bad
+value gives one :class:`~stickslip.errors.InputError` naming the field and the value, never an
+untyped error from deep inside (an ``OverflowError`` from an integer too large for a float, a
+``ValueError`` from a string).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from .errors import InputError
+
+
+def finite_number(name: str, value: Any) -> float:
+    """``value`` as a finite float, or an :class:`InputError` naming ``name``.
+
+    Booleans are refused (``True`` is not a measurement); integers too large for a float are
+    reported as such.
+    """
+    if isinstance(value, bool):
+        raise InputError(f"{name} = {value!r} must be a number, not a boolean")
+    try:
+        number = float(value)
+    except OverflowError:
+        raise InputError(f"{name} = {_short(value)} is too large for a floating-point "
+                         "number") from None
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {_short(value)} must be a number") from None
+    if not math.isfinite(number):
+        raise InputError(f"{name} = {_short(value)} must be finite")
+    return number
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr(value)``, shortened for one-line messages (a 400-digit integer, a long list)."""
+    try:
+        text = repr(value)
+    except ValueError:  # ints beyond the interpreter's str-conversion limit
+        return f"<{type(value).__name__} too long to print>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
