@@ -82,8 +82,8 @@ def test_stick_holds_is_the_compiled_guard(nominal, alpha, u):
 
     m = CompiledModel.from_params(nominal)
     y = np.array([alpha, 0.0, 0.0, 0.0])
-    guards = [guard_value(k, y, codes.STICK, codes.STICK, *m.kernel_args(), u)
-              for k in range(4)]
+    stuck = np.array([codes.STICK, codes.STICK], dtype=np.int64)
+    guards = [guard_value(k, y, stuck, *m.kernel_args(), u) for k in range(4)]
     holds = stick_holds(nominal, alpha, u)
     assert holds[0] == (guards[0] >= 0 and guards[1] >= 0)
     assert holds[1] == (guards[2] >= 0 and guards[3] >= 0)

@@ -41,6 +41,7 @@ MAX_ZENO = 50
 # friction-law kinds (coefficient layouts in stickslip._compiled.friction)
 LAW_STRIBECK = 1
 LAW_TABULATED = 2
+LAW_BIT_ROCK = 3
 LAW_PYTHON = 99
 STRIBECK_BLOCK = 11
 

@@ -107,3 +107,22 @@ def atomic_write_json(path: Path, obj: Any) -> None:
     import json
 
     atomic_write_text(Path(path), json.dumps(to_jsonable(obj), indent=2) + "\n")
+
+
+def toml_float(value: float) -> str:
+    """A float as TOML (always with a decimal point or exponent)."""
+    text = repr(float(value))
+    return text if ("." in text or "e" in text or "inf" in text or "nan" in text) else text + ".0"
+
+
+def toml_value(value: Any) -> str:
+    """A string, boolean, number or list as a TOML value."""
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return toml_float(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} to TOML")

@@ -17,6 +17,8 @@ Laws provided
   the paper's section 4.2 in closed form.
 * :class:`TabulatedFriction`: a measured steady-state friction curve, interpolated with a
   shape-preserving (monotone, PCHIP) cubic, with its own static level.
+* :class:`BitRockFriction`: the bit-rock law of field models, a [tanh(b1 v) + b2 v/(1 + b3 v^2)],
+  with a static level.
 * :class:`CustomFriction`: user-defined laws in Python (subclass it; see its docstring).
 
 Contract for every law: T_hi >= T_f(0+) >= 0 and T_lo <= T_f(0-) <= 0 (a disc released from
@@ -44,13 +46,14 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._codes import LAW_PYTHON, LAW_STRIBECK, LAW_TABULATED
+from ._codes import LAW_BIT_ROCK, LAW_PYTHON, LAW_STRIBECK, LAW_TABULATED
 from .errors import InputError, ParameterError
 
 #: kind codes of the compiled kernels (defined once in ``stickslip._codes``; layouts in
 #: ``_compiled/friction.py``)
 KIND_STRIBECK = LAW_STRIBECK
 KIND_TABULATED = LAW_TABULATED
+KIND_BIT_ROCK = LAW_BIT_ROCK
 KIND_PYTHON = LAW_PYTHON
 
 
@@ -124,10 +127,10 @@ class FrictionLaw(ABC):
 
     def static_interval(self) -> tuple[float, float]:
         """Torques ``(T_lo, T_hi)`` [N m] transmittable while the disc sticks; T_lo <= 0 <= T_hi."""
-        from ._compiled.friction import static_limits
+        from ._compiled.friction import static_limits_of
 
         kind, coef = self.compiled()
-        neg, pos = static_limits(kind, coef)
+        neg, pos = static_limits_of(kind, coef)
         return -float(neg), float(pos)
 
     # -- derived quantities -----------------------------------------------------------------
@@ -418,6 +421,87 @@ class CoulombFriction(_StribeckFamily):
 
 
 @dataclass(frozen=True)
+class BitRockFriction(FrictionLaw):
+    """The bit-rock law of field drill-string models, set-valued at zero speed.
+
+    mu(v) = a [tanh(b1 |v|) + b2 |v| / (1 + b3 v^2)] sgn(v) for v != 0, mu(0) in
+    [-static, static]: the steady bit-rock friction coefficient of the UFRJ group's lumped
+    string models (see ``docs/rigs.md``; torque = W R mu on a friction element with a normal
+    force W [N] and radius R [m], or mu itself in N m without them). It vanishes at zero speed;
+    ``static`` is the largest coefficient the contact holds without slipping (default: the
+    peak of the curve, so that the bit breaks away where the slip curve is highest).
+
+    Attributes
+    ----------
+    a : float
+        Level [-, or N m without scaling], >= 0.
+    b1 : float
+        Rise rate of the tanh term [s/rad], > 0.
+    b2 : float
+        Weight of the low-speed hump [s/rad], >= 0.
+    b3 : float
+        Decay of the hump [s^2/rad^2], >= 0.
+    static : float or None
+        Static level [same unit as a]; None (default) for the peak of the slip curve.
+    """
+
+    kind: ClassVar[str] = "bit_rock"
+    a: float
+    b1: float
+    b2: float
+    b3: float
+    static: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("a", "b1", "b2", "b3"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    not math.isfinite(value):
+                raise ParameterError(f"{self.kind}.{name}", value, "must be a finite number")
+            object.__setattr__(self, name, float(value))
+        if self.a < 0 or self.b2 < 0 or self.b3 < 0:
+            raise ParameterError(self.kind, (self.a, self.b2, self.b3),
+                                 "a, b2 and b3 must be >= 0 (the torque opposes the motion)")
+        if not self.b1 > 0:
+            raise ParameterError(f"{self.kind}.b1", self.b1, "must be > 0")
+        peak = self._peak()
+        if self.static is None:
+            object.__setattr__(self, "static", peak)
+        else:
+            static = self.static
+            if isinstance(static, bool) or not isinstance(static, (int, float)) or \
+                    not math.isfinite(static) or static < 0:
+                raise ParameterError(f"{self.kind}.static", static,
+                                     "must be a finite number >= 0")
+            object.__setattr__(self, "static", float(static))
+
+    def _magnitude(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.a * (np.tanh(self.b1 * x) + self.b2 * x / (1.0 + self.b3 * x * x))
+
+    def _peak(self) -> float:
+        """The largest value of the slip curve over x >= 0 (dense grid, then refined)."""
+        from scipy.optimize import minimize_scalar
+
+        x = np.concatenate([[0.0], np.geomspace(1e-6, 1e4, 4001)])
+        m = self._magnitude(x)
+        i = int(np.argmax(m))
+        if 0 < i < x.size - 1:
+            res = minimize_scalar(lambda v: -float(self._magnitude(np.array([v]))[0]),
+                                  bounds=(x[i - 1], x[i + 1]), method="bounded",
+                                  options={"xatol": 1e-12})
+            return float(max(-res.fun, m[i]))
+        return float(m[i])
+
+    def compiled(self) -> tuple[int, NDArray[np.float64]]:
+        return KIND_BIT_ROCK, np.array([self.static, self.a, self.b1, self.b2, self.b3],
+                                       dtype=np.float64)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "a": self.a, "b1": self.b1, "b2": self.b2, "b3": self.b3,
+                "static": self.static}
+
+
+@dataclass(frozen=True)
 class TabulatedFriction(FrictionLaw):
     """A measured steady-state friction curve: torque magnitudes at speeds, interpolated by a
     cubic through the data, linearly extended with the end slope beyond the table.
@@ -574,7 +658,7 @@ class CustomFriction(FrictionLaw):
 _LAWS: dict[str, type[FrictionLaw]] = {
     cls.kind: cls for cls in (StribeckFriction, ExtendedStribeckFriction,
                               AsymmetricCoulombViscousFriction, CoulombFriction,
-                              TabulatedFriction)
+                              TabulatedFriction, BitRockFriction)
 }
 
 

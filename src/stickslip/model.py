@@ -32,7 +32,10 @@ from numpy.typing import NDArray
 from ._codes import EVENT, INFER_MODE, LAW_PYTHON, SLIP_NEG, SLIP_POS, STICK
 from .errors import InputError
 from .params import Parameters
+from .rig import Rig
 from .vocabulary import MODE_CODES, MODE_NAMES
+
+NO_FRICTION = 0  # law kind of an inertia without friction (as in _compiled.model)
 
 __all__ = ["DISC_NAMES", "INFER_MODE", "MODE_CODES", "MODE_NAMES", "SLIP_NEG", "SLIP_POS",
            "STICK", "CompiledModel", "applied_torques", "jacobian", "slip_modes",
@@ -43,31 +46,92 @@ DISC_NAMES: tuple[str, str] = ("upper", "lower")
 
 @dataclass(frozen=True, eq=False)
 class CompiledModel:
-    """The arrays the compiled kernels take: ``sysp = (J_u, J_l, k_m, k_theta)`` and laws."""
+    """The arrays the compiled kernels take for one rig (layout in
+    :mod:`stickslip._compiled.model`): ``rf`` (drive gain, inertias, damping, springs, friction
+    scales), ``ri`` (N, kinematic top, law kinds and offsets) and ``lc`` (law coefficients)."""
 
-    sysp: NDArray[np.float64]
-    upper_kind: int
-    upper_coef: NDArray[np.float64]
-    lower_kind: int
-    lower_coef: NDArray[np.float64]
+    rf: NDArray[np.float64]
+    ri: NDArray[np.int64]
+    lc: NDArray[np.float64]
+    names: tuple[str, ...]
+    monitored: int
+
+    @classmethod
+    def from_rig(cls, rig: Rig) -> CompiledModel:
+        n = rig.n
+        kinds: list[int] = []
+        offsets: list[int] = []
+        blocks: list[NDArray[np.float64]] = []
+        size = 0
+        for inertia in rig.inertias:
+            if inertia.friction is None:
+                kinds.append(NO_FRICTION)
+                offsets.append(0)
+                continue
+            kind, coef = inertia.friction.compiled()
+            kinds.append(int(kind))
+            offsets.append(size)
+            blocks.append(np.asarray(coef, dtype=np.float64))
+            size += int(np.asarray(coef).size)
+        lc = np.concatenate(blocks) if blocks else np.zeros(1)
+        ri = np.array([n, 1 if rig.drive.kinematic else 0, *kinds, *offsets], dtype=np.int64)
+        rf = np.array([rig.drive.gain, *(i.J for i in rig.inertias),
+                       *(i.damping for i in rig.inertias), *(s.k for s in rig.springs),
+                       *(s.c for s in rig.springs), *(i.torque_scale for i in rig.inertias)],
+                      dtype=np.float64)
+        return cls(rf, ri, np.ascontiguousarray(lc, dtype=np.float64), rig.names, rig.monitored)
 
     @classmethod
     def from_params(cls, params: Parameters) -> CompiledModel:
-        upper_kind, upper_coef = params.upper_friction().compiled()
-        lower_kind, lower_coef = params.lower_friction().compiled()
-        sysp = np.array([params.J_u, params.J_l, params.k_m, params.k_theta], dtype=np.float64)
-        return cls(sysp, int(upper_kind), np.ascontiguousarray(upper_coef, dtype=np.float64),
-                   int(lower_kind), np.ascontiguousarray(lower_coef, dtype=np.float64))
+        return cls.from_rig(Rig.from_parameters(params))
+
+    @classmethod
+    def of(cls, system: Parameters | Rig) -> CompiledModel:
+        """The compiled model of a :class:`Parameters` set or a :class:`Rig`."""
+        if isinstance(system, Rig):
+            return cls.from_rig(system)
+        if isinstance(system, Parameters):
+            return cls.from_params(system)
+        raise InputError(f"expected a stickslip.Parameters or stickslip.Rig, not "
+                         f"{type(system).__name__}")
+
+    # -- sizes ------------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of inertias N."""
+        return int(self.ri[0])
+
+    @property
+    def n_state(self) -> int:
+        """Integrated states (twists, speeds, top angle): 2N."""
+        return 2 * self.n
+
+    @property
+    def n_x(self) -> int:
+        """States of the sensitivity matrix (twists and speeds): 2N - 1."""
+        return 2 * self.n - 1
+
+    @property
+    def kinematic(self) -> bool:
+        """True if the top follows the input (a speed drive)."""
+        return bool(self.ri[1])
+
+    def omega_index(self, j: int) -> int:
+        """Position of inertia j's speed in the state."""
+        return self.n - 1 + j
+
+    def has_friction(self, j: int) -> bool:
+        return int(self.ri[2 + j]) != NO_FRICTION
 
     @property
     def has_python_law(self) -> bool:
-        """True if a disc has a Python (CustomFriction) law: the kernels then run as Python."""
-        return LAW_PYTHON in (self.upper_kind, self.lower_kind)
+        """True if an element has a Python (CustomFriction) law: the kernels then run as
+        Python."""
+        return bool(np.any(self.ri[2:2 + self.n] == LAW_PYTHON))
 
-    def kernel_args(self) -> tuple[NDArray[np.float64], int, NDArray[np.float64], int,
-                                   NDArray[np.float64]]:
-        """``(sysp, ku, cu, kl, cl)`` in the order of the compiled signatures."""
-        return self.sysp, self.upper_kind, self.upper_coef, self.lower_kind, self.lower_coef
+    def kernel_args(self) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
+        """``(rf, ri, lc)`` in the order of the compiled signatures."""
+        return self.rf, self.ri, self.lc
 
     def dispatch(self, func: Any, *, input_at: Callable[..., float] | None = None) -> Any:
         """The compiled function ``func``, or its pure-Python copy where numba cannot run it:
@@ -88,116 +152,140 @@ class CompiledModel:
 
         return python_version(func, overrides)
 
-    def initial_modes(self, x: NDArray[np.float64], u: float,
-                      modes0: tuple[int, int] = (INFER_MODE, INFER_MODE)) -> tuple[int, int]:
+    # -- evaluation -------------------------------------------------------------------------
+    def _state(self, x: Any) -> NDArray[np.float64]:
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n_x,):
+            raise InputError(f"a state of this rig has {self.n_x} numbers (twists, then "
+                             f"speeds), not shape {x.shape}")
+        y = np.zeros(self.n_state)
+        y[:self.n_x] = x
+        return y
+
+    def initial_modes(self, x: Any, u: float, modes0: Any = None) -> tuple[int, ...]:
         """The modes the simulator starts in at x: the given ones, or (``INFER_MODE``) slip
         along nonzero velocities, else the static rule."""
         from ._compiled.model import initial_modes
 
-        y = np.zeros(4)
-        y[:3] = x
-        mode_u, mode_l = self.dispatch(initial_modes)(y, float(u), int(modes0[0]),
-                                                     int(modes0[1]), *self.kernel_args())
-        return int(mode_u), int(mode_l)
+        y = self._state(x)
+        given = np.full(self.n, INFER_MODE, dtype=np.int64) if modes0 is None else \
+            np.asarray(modes0, dtype=np.int64)
+        out = np.empty(self.n, dtype=np.int64)
+        self.dispatch(initial_modes)(y, float(u), given, *self.kernel_args(), out)
+        return tuple(int(m) for m in out)
 
-    def default_modes(self, x: NDArray[np.float64], u: float) -> tuple[int, int]:
+    def default_modes(self, x: Any, u: float) -> tuple[int, ...]:
         """The modes the simulator chooses at x (see :meth:`initial_modes`)."""
         return self.initial_modes(x, u)
 
-    def vector_field(self, x: NDArray[np.float64], u: float,
-                     modes: tuple[int, int] | None = None) -> NDArray[np.float64]:
-        """dx/dt of the set-valued model at x = (alpha, omega_u, omega_l), input u [V]."""
+    def vector_field(self, x: Any, u: float, modes: Any = None) -> NDArray[np.float64]:
+        """dx/dt (2N - 1) of the set-valued model at x (twists, speeds), input u."""
         from ._compiled.model import rhs
 
-        y = np.zeros(4)
-        y[:3] = np.asarray(x, dtype=float)
+        y = self._state(x)
         if modes is None:
-            modes = self.initial_modes(y[:3], u)
-        dy = np.empty(4)
-        self.dispatch(rhs)(y, modes[0], modes[1], *self.kernel_args(), float(u), EVENT, 0.0,
-                           False, dy)
-        return dy[:3]
+            modes = self.initial_modes(y[:self.n_x], u)
+        dy = np.empty(self.n_state)
+        self.dispatch(rhs)(y, np.asarray(modes, dtype=np.int64), *self.kernel_args(), float(u),
+                           EVENT, 0.0, False, dy)
+        return dy[:self.n_x]
 
-    def jacobian(self, x: NDArray[np.float64], u: float, modes: tuple[int, int]
-                 ) -> NDArray[np.float64]:
-        """d(dx/dt)/dx (3 x 3) in the given modes, from the compiled variational equations."""
+    def jacobian(self, x: Any, u: float, modes: Any) -> NDArray[np.float64]:
+        """d(dx/dt)/dx ((2N - 1) x (2N - 1)) in the given modes, from the compiled
+        variational equations."""
         from ._compiled.model import rhs
 
-        y = np.zeros(16)
-        y[:3] = x
-        y[4:16] = np.hstack([np.eye(3), np.zeros((3, 1))]).ravel()
-        dy = np.empty(16)
-        self.dispatch(rhs)(y, modes[0], modes[1], *self.kernel_args(), float(u), EVENT, 0.0,
-                           True, dy)
-        return dy[4:16].reshape(3, 4)[:, :3].copy()
+        nx = self.n_x
+        y = np.zeros(self.n_state + nx * (nx + 1))
+        y[:nx] = np.asarray(x, dtype=float)
+        y[self.n_state:] = np.hstack([np.eye(nx), np.zeros((nx, 1))]).ravel()
+        dy = np.empty(y.size)
+        self.dispatch(rhs)(y, np.asarray(modes, dtype=np.int64), *self.kernel_args(), float(u),
+                           EVENT, 0.0, True, dy)
+        return dy[self.n_state:].reshape(nx, nx + 1)[:, :nx].copy()
 
-    def applied_torques(self, alpha: float, u: float) -> tuple[float, float]:
-        """Non-friction torques [N m] on the upper and lower disc at twist alpha [rad]."""
-        from ._compiled.model import applied_torques
+    def applied_torques(self, x: Any, u: float) -> NDArray[np.float64]:
+        """Non-friction torque on every inertia [N m] at state x (twists, speeds)."""
+        from ._compiled.model import applied_torque
 
-        t_u, t_l = applied_torques(self.sysp, float(alpha), float(u))
-        return float(t_u), float(t_l)
+        y = self._state(x)
+        return np.array([applied_torque(j, y, float(u), self.rf, self.ri)
+                         for j in range(self.n)])
 
-    def rest_modes(self, alpha: float, u: float) -> tuple[int, int]:
-        """The mode each disc takes at zero velocity under the applied torques: stick where
-        the static interval holds them, else slip in their direction."""
+    def rest_modes(self, x: Any, u: float) -> tuple[int, ...]:
+        """The mode each inertia takes at zero velocity under the applied torques at x: stick
+        where the static interval holds them, else slip in their direction."""
         from ._compiled.model import mode_at_rest
 
         rest = self.dispatch(mode_at_rest)
-        t_u, t_l = self.applied_torques(alpha, u)
-        return (int(rest(t_u, self.upper_kind, self.upper_coef)),
-                int(rest(t_l, self.lower_kind, self.lower_coef)))
+        torques = self.applied_torques(x, u)
+        return tuple(int(rest(float(t), j, *self.kernel_args()))
+                     for j, t in enumerate(torques))
+
+    def slip_modes(self, x: Any) -> tuple[int, ...]:
+        """Slip along the velocities of x (slip+ for omega >= 0, slip- below)."""
+        x = np.asarray(x, dtype=float)
+        return tuple(SLIP_POS if x[self.omega_index(j)] >= 0.0 else SLIP_NEG
+                     for j in range(self.n))
 
 
-def slip_modes(x: Any) -> tuple[int, int]:
-    """The slip modes along the velocities of x = (alpha, omega_u, omega_l): slip+ for
+def slip_modes(x: Any) -> tuple[int, ...]:
+    """The slip modes along the speeds of a state x (twists, then N speeds): slip+ for
     omega >= 0, slip- below (a velocity exactly zero counts as slip+: the branch on which the
-    analyses evaluate a disc that is about to move forwards)."""
-    return (SLIP_POS if x[1] >= 0.0 else SLIP_NEG, SLIP_POS if x[2] >= 0.0 else SLIP_NEG)
+    analyses evaluate an inertia that is about to move forwards)."""
+    x = np.asarray(x, dtype=float)
+    n = (x.size + 1) // 2
+    return tuple(SLIP_POS if w >= 0.0 else SLIP_NEG for w in x[n - 1:])
 
 
-def jacobian(params: Parameters, x: Any, u: float) -> NDArray[np.float64]:
-    """Jacobian (3 x 3) of the vector field at a state where both discs slip [1/s, ...].
+def jacobian(system: Parameters | Rig, x: Any, u: float) -> NDArray[np.float64]:
+    """Jacobian ((2N - 1) x (2N - 1)) of the vector field at a state where every friction
+    element slips [1/s, ...] (3 x 3 for the reference set-up).
 
     Evaluated by the compiled variational equations, the same code the simulator integrates.
 
     Raises
     ------
     InputError
-        If a disc's velocity is zero (the slip modes are then not defined).
+        If the speed of an inertia with friction is zero (the slip modes are then not
+        defined).
     """
+    model = CompiledModel.of(system)
     x = np.asarray(x, dtype=float)
-    if 0.0 in (x[1], x[2]):
-        raise InputError("the Jacobian is defined where both discs slip (omega_u, omega_l != 0)")
-    return CompiledModel.from_params(params).jacobian(x, u, slip_modes(x))
+    for j in range(model.n):
+        if model.has_friction(j) and x[model.omega_index(j)] == 0.0:
+            raise InputError("the Jacobian is defined where every friction element slips "
+                             f"(the speed of {model.names[j]} is 0)")
+    return model.jacobian(x, u, model.slip_modes(x))
 
 
 def applied_torques(params: Parameters, alpha: float, u: float) -> tuple[float, float]:
     """Non-friction torques [N m] on the upper disc (motor + string) and the lower disc
-    (string) at twist alpha [rad] and input u [V]."""
-    return CompiledModel.from_params(params).applied_torques(alpha, u)
+    (string) of the reference set-up at twist alpha [rad], both at rest, input u [V]."""
+    t_u, t_l = CompiledModel.from_params(params).applied_torques((alpha, 0.0, 0.0), u)
+    return float(t_u), float(t_l)
 
 
 def stick_holds(params: Parameters, alpha: float, u: float) -> tuple[bool, bool]:
     """Whether the static interval of each disc can hold it at rest at twist alpha [rad] and
     input u [V] (the guards of the stick mode, evaluated)."""
-    modes = CompiledModel.from_params(params).rest_modes(alpha, u)
+    modes = CompiledModel.from_params(params).rest_modes((alpha, 0.0, 0.0), u)
     return modes[0] == STICK, modes[1] == STICK
 
 
-def vector_field(params: Parameters, x: NDArray[np.float64], u: float,
-                 modes: tuple[int, int] | None = None) -> NDArray[np.float64]:
+def vector_field(params: Parameters | Rig, x: NDArray[np.float64], u: float,
+                 modes: Any = None) -> NDArray[np.float64]:
     """dx/dt [rad/s, rad/s^2, rad/s^2] of the set-valued model in the given modes.
 
     Parameters
     ----------
-    params : Parameters
-    x : array (3,)
-        ``(alpha, omega_u, omega_l)``.
+    params : Parameters or Rig
+    x : array (2N - 1,)
+        Twists, then speeds (``(alpha, omega_u, omega_l)`` on the reference set-up).
     u : float
         Input voltage [V].
     modes : (mode_u, mode_l), optional
         Default: slip in the direction of each velocity, stick where it is zero and the static
         interval holds (the rule the simulator applies).
     """
-    return CompiledModel.from_params(params).vector_field(x, u, modes)
+    return CompiledModel.of(params).vector_field(x, u, modes)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ._io import atomic_write_text
+from ._io import atomic_write_text, toml_float, toml_value
 from .errors import InputError, ParameterError
 from .friction import (
     AsymmetricCoulombViscousFriction,
@@ -267,13 +267,13 @@ class Parameters:
         """The TOML text :meth:`to_toml` writes."""
         lines = ["# stickslip parameters (SI units, radians). Table 1 names of the paper.", ""]
         for name, unit, meaning in TABLE_1:
-            lines.append(f"{name} = {_toml_float(getattr(self, name))}  # [{unit}] {meaning}")
+            lines.append(f"{name} = {toml_float(getattr(self, name))}  # [{unit}] {meaning}")
         for name in _LAW_FIELDS:
             law = getattr(self, name)
             if law is not None:
                 lines += ["", f"[{name}]"]
                 for key, value in law.to_dict().items():
-                    lines.append(f"{key} = {_toml_value(value)}")
+                    lines.append(f"{key} = {toml_value(value)}")
         return "\n".join(lines) + "\n"
 
     def table(self) -> list[tuple[str, float, str, str]]:
@@ -296,20 +296,3 @@ def _as_finite_float(name: str, value: Any) -> float:
     if not math.isfinite(value):
         raise ParameterError(name, value, "must be finite (not NaN or infinite)")
     return value
-
-
-def _toml_float(value: float) -> str:
-    text = repr(float(value))
-    return text if ("." in text or "e" in text or "inf" in text or "nan" in text) else text + ".0"
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return _toml_float(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise TypeError(f"cannot write {type(value).__name__} to TOML")

@@ -2,9 +2,10 @@
 
 Explicit Runge-Kutta pair of Dormand & Prince (1980), order 5 with an embedded order-4 error
 estimate, FSAL, and the order-4 continuous extension of Shampine (1986) as given by Hairer,
-Norsett & Wanner, *Solving ODEs I*, sec. II.6 (code DOPRI5). Step-size control on the four
-states with the RMS norm of ``e_i / (atol + rtol max(|y_i|, |y_new_i|))``. The stages call the
-vector field of :mod:`stickslip._compiled.model`; the driver is :mod:`stickslip._compiled.hybrid`.
+Norsett & Wanner, *Solving ODEs I*, sec. II.6 (code DOPRI5). Step-size control on the 2N
+states (not the sensitivities) with the RMS norm of
+``e_i / (atol + rtol max(|y_i|, |y_new_i|))``. The stages call the vector field of
+:mod:`stickslip._compiled.model`; the driver is :mod:`stickslip._compiled.hybrid`.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 
 from . import kernel, leaf
 from .inputs import input_at
-from .model import N_STATE, rhs, rhs_inlined
+from .model import n_state, rhs, rhs_inlined
 
 SAFETY = 0.9
 FAC_MIN = 0.2
@@ -54,12 +55,12 @@ _D7 = 69997945.0 / 29380423.0
 
 
 @leaf
-def dp5_step(y, h, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl, method, width, with_var,
+def dp5_step(y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var,
              rtol, atol, y_new, y_tmp):
     """One Dormand-Prince step of length h from y (``K[0] = f(y)`` on entry).
 
     Fills ``K[1:7]`` (``K[6] = f(y_new)``, first-same-as-last) and ``y_new``; returns the
-    RMS error norm of the four states (<= 1 means acceptable).
+    RMS error norm of the 2N states (twists, speeds, top angle; <= 1 means acceptable).
     """
     for s in range(1, 7):
         for i in range(n):
@@ -68,18 +69,19 @@ def dp5_step(y, h, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl, method, 
                 acc += _A[s, j] * K[j, i]
             y_tmp[i] = y[i] + h * acc
         # one call site, so the inlined vector field is compiled once
-        rhs_inlined(y_tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[s], method, width,
+        rhs_inlined(y_tmp, modes, rf, ri, lc, u_stage[s], method, width,
                     with_var, K[s])
     for i in range(n):
         y_new[i] = y_tmp[i]  # the last stage is evaluated at the 5th-order solution (FSAL)
     acc = 0.0
-    for i in range(N_STATE):
+    ns = n_state(ri)
+    for i in range(ns):
         e = 0.0
         for j in range(7):
             e += _E[j] * K[j, i]
         scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
         acc += (h * e / scale) ** 2
-    return math.sqrt(acc / N_STATE)
+    return math.sqrt(acc / ns)
 
 
 @leaf
@@ -118,27 +120,28 @@ def dense_component(rc, theta, i):
 
 
 @kernel
-def initial_step(y, f, h_max, rtol, atol, n, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method,
+def initial_step(y, f, h_max, rtol, atol, n, modes, rf, ri, lc, u, method,
                  width, with_var, y_tmp, f_tmp):
     """Starting step size (Hairer, Norsett & Wanner, sec. II.4)."""
     d0 = 0.0
     d1 = 0.0
-    for i in range(N_STATE):
+    ns = n_state(ri)
+    for i in range(ns):
         scale = atol + rtol * abs(y[i])
         d0 += (y[i] / scale) ** 2
         d1 += (f[i] / scale) ** 2
-    d0 = math.sqrt(d0 / N_STATE)
-    d1 = math.sqrt(d1 / N_STATE)
+    d0 = math.sqrt(d0 / ns)
+    d1 = math.sqrt(d1 / ns)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
     h0 = min(h0, h_max)
     for i in range(n):
         y_tmp[i] = y[i] + h0 * f[i]
-    rhs(y_tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, f_tmp)
+    rhs(y_tmp, modes, rf, ri, lc, u, method, width, with_var, f_tmp)
     d2 = 0.0
-    for i in range(N_STATE):
+    for i in range(ns):
         scale = atol + rtol * abs(y[i])
         d2 += ((f_tmp[i] - f[i]) / scale) ** 2
-    d2 = math.sqrt(d2 / N_STATE) / h0
+    d2 = math.sqrt(d2 / ns) / h0
     if max(d1, d2) <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:

@@ -27,8 +27,19 @@ Kind 2, tabulated (monotone cubic Hermite, PCHIP, per direction)::
 with knots x_0 = 0 < x_1 < ..., magnitudes M_i and knot slopes d_i; linear extension with the
 end slopes beyond the table (x > x_{n-1}: viscous; x < 0: the continuation).
 
+Kind 3, the bit-rock law of field models (one block, symmetric)::
+
+    static, a, b1, b2, b3
+
+    M(x) = a [tanh(b1 x) + b2 x / (1 + b3 x^2)]
+
+(zero at x = 0; ``static`` bounds the static interval [-static, static]).
+
 Kind 99: a Python law (coefficient 0 is its registry index); evaluated only by the Python-mode
 integrator (see :mod:`stickslip._compiled.python_mode`).
+
+Every function takes the law's coefficients as ``(coef, off)``: the block starts at
+``coef[off]``, so that the laws of all friction elements of a rig live in one flat array.
 """
 
 from __future__ import annotations
@@ -37,12 +48,13 @@ import math
 
 import numpy as np
 
-from .._codes import LAW_PYTHON, LAW_STRIBECK, LAW_TABULATED, STRIBECK_BLOCK
+from .._codes import LAW_BIT_ROCK, LAW_PYTHON, LAW_STRIBECK, LAW_TABULATED, STRIBECK_BLOCK
 from . import inlined, kernel
 
 # the kind codes under their historical names here (one definition, in stickslip._codes)
 KIND_STRIBECK = LAW_STRIBECK
 KIND_TABULATED = LAW_TABULATED
+KIND_BIT_ROCK = LAW_BIT_ROCK
 KIND_PYTHON = LAW_PYTHON
 
 
@@ -133,13 +145,28 @@ def _tabulated_magnitude(coef, off, x):
 
 
 @inlined
-def _tabulated_negative_offset(coef):
-    return 2 + 3 * int(coef[1])
+def _tabulated_negative_offset(coef, off):
+    return off + 2 + 3 * int(coef[off + 1])
 
 
 @inlined
-def branch_torque(kind, coef, v, side):
-    """Torque [N m] and slope [N m s/rad] of the slip branch ``side`` (+1/-1) at v [rad/s].
+def _bit_rock_magnitude(coef, off, x):
+    """M(x), M'(x) of the bit-rock law a [tanh(b1 x) + b2 x / (1 + b3 x^2)] (odd in x)."""
+    a = coef[off + 1]
+    b1 = coef[off + 2]
+    b2 = coef[off + 3]
+    b3 = coef[off + 4]
+    th = math.tanh(b1 * x)
+    q = 1.0 + b3 * x * x
+    m = a * (th + b2 * x / q)
+    dm = a * (b1 * (1.0 - th * th) + b2 * (1.0 - b3 * x * x) / (q * q))
+    return m, dm
+
+
+@inlined
+def branch_torque(kind, coef, off, v, side):
+    """Torque [N m] and slope [N m s/rad] of the slip branch ``side`` (+1/-1) at v [rad/s]
+    of the law whose coefficients start at ``coef[off]``.
 
     The branch is smooth and defined slightly across v = 0 (its continuation to the other
     sign), as the integrator's stages may step past a velocity zero.
@@ -147,30 +174,42 @@ def branch_torque(kind, coef, v, side):
     s = 1.0 if side > 0 else -1.0
     x = s * v
     if kind == KIND_STRIBECK:
-        m, dm = _stribeck_magnitude(coef, 0 if side > 0 else STRIBECK_BLOCK, x)
+        m, dm = _stribeck_magnitude(coef, off if side > 0 else off + STRIBECK_BLOCK, x)
         return s * m, dm
     if kind == KIND_TABULATED:
-        m, dm = _tabulated_magnitude(coef, 0 if side > 0 else _tabulated_negative_offset(coef),
-                                     x)
+        m, dm = _tabulated_magnitude(coef, off if side > 0 else
+                                     _tabulated_negative_offset(coef, off), x)
+        return s * m, dm
+    if kind == KIND_BIT_ROCK:
+        m, dm = _bit_rock_magnitude(coef, off, x)
         return s * m, dm
     return math.nan, math.nan
 
 
 @inlined
-def static_limits(kind, coef):
+def static_limits(kind, coef, off):
     """Magnitudes ``(negative, positive)`` [N m] of the static interval [-neg, pos]."""
     if kind == KIND_STRIBECK:
-        return coef[STRIBECK_BLOCK], coef[0]
+        return coef[off + STRIBECK_BLOCK], coef[off]
     if kind == KIND_TABULATED:
-        return coef[_tabulated_negative_offset(coef)], coef[0]
+        return coef[_tabulated_negative_offset(coef, off)], coef[off]
+    if kind == KIND_BIT_ROCK:
+        return coef[off], coef[off]
     return math.nan, math.nan
 
 
 @kernel
 def branch_torque_array(kind, coef, v, side):
-    """:func:`branch_torque` over an array of velocities; returns (torque, slope) arrays."""
+    """:func:`branch_torque` of one law (coefficients from 0) over an array of velocities;
+    returns (torque, slope) arrays."""
     torque = np.empty(v.shape[0])
     slope = np.empty(v.shape[0])
     for i in range(v.shape[0]):
-        torque[i], slope[i] = branch_torque(kind, coef, v[i], side)
+        torque[i], slope[i] = branch_torque(kind, coef, 0, v[i], side)
     return torque, slope
+
+
+@kernel
+def static_limits_of(kind, coef):
+    """:func:`static_limits` of one law (coefficients from 0), callable from Python."""
+    return static_limits(kind, coef, 0)

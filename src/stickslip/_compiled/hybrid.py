@@ -8,14 +8,15 @@ mode changes and (optionally) velocity extrema.
 
 Events (``method == EVENT``)
 ----------------------------
-Each disc's mode has guard functions (:func:`~stickslip._compiled.model.guard_value`); a mode
-ends when a guard turns negative. After an accepted step in which a guard changed sign, the
-crossing is bracketed on the dense output and located by the Illinois method; then the step is
-*recomputed* from its start with the step length that ends on the event, refined by Newton's
-method on that length until the guard vanishes to rounding error. The event state is therefore
-a genuine Runge-Kutta step end, not an interpolated value, and the event time is located to
-near machine precision. The transition rule then picks the new mode (stick if the static
-interval can hold the applied torque, else slip in the direction of that torque).
+Each friction element's mode has guard functions
+(:func:`~stickslip._compiled.model.guard_value`); a mode ends when a guard turns negative.
+After an accepted step in which a guard changed sign, the crossing is bracketed on the dense
+output and located by the Illinois method; then the step is *recomputed* from its start with
+the step length that ends on the event, refined by Newton's method on that length until the
+guard vanishes to rounding error. The event state is therefore a genuine Runge-Kutta step end,
+not an interpolated value, and the event time is located to near machine precision. The
+transition rule then picks the new mode (stick if the static interval can hold the applied
+torque, else slip in the direction of that torque).
 
 A guard that is exactly zero at the start of a mode (a disc just released from stick has zero
 velocity) is not an event; if it is negative at the end of the first step, the crossing is
@@ -30,6 +31,7 @@ derivative of the numerical flow for the chosen steps). At every event the sensi
 jumps by the saltation rule ``X+ = X- + (f- - f+) dt*/dz`` with
 ``dt*/dz = -(grad g . X-_z + dg/dz) / (grad g . f-)``; entering stick zeroes the stuck disc's
 velocity row (the reduced dynamics), which is why a Floquet multiplier can be exactly zero.
+The state and rig layout is that of :mod:`stickslip._compiled.model` (any number of inertias).
 
 Inputs are piecewise constant (zero-order hold), read only through
 :func:`~stickslip._compiled.inputs.input_at`, so that a pure-Python copy of :func:`integrate`
@@ -82,31 +84,35 @@ from .locate import (
     locate_on_dense,
 )
 from .model import (
-    N_STATE,
-    N_VAR,
     apply_transition,
     guard_values,
     initial_modes,
+    n_free,
+    n_state,
+    omega_index,
     release_on_input_jump,
     rhs,
+    set_kinematic_top,
     zero_stuck_rows,
 )
 
 
 @kernel
-def append_extrema(t, h, y, y_new, K, n, rc, mode_u, mode_l, ex_t, ex_v, ex_info, n_ex):
-    """Append the local extrema of omega_u and omega_l inside the step [t, t + h].
+def append_extrema(t, h, y, y_new, K, n, rc, modes, ri, ex_t, ex_v, ex_info, n_ex):
+    """Append the local extrema of every inertia's velocity inside the step [t, t + h].
 
-    An extremum of a slipping disc's velocity is where its acceleration (K[0] at the start,
+    An extremum of a moving inertia's velocity is where its acceleration (K[0] at the start,
     K[6] at the end of the step) changes sign; it is located on the dense output. Rows of
-    ``ex_info`` are ``(disc, +1 max / -1 min)``. Returns the (possibly grown) arrays and count.
+    ``ex_info`` are ``(inertia, MAXIMUM / MINIMUM)``. Returns the (possibly grown) arrays and
+    count.
     """
     have_rc = False
-    for disc in range(2):
-        if (mode_u if disc == 0 else mode_l) == STICK:
+    for j in range(ri[0]):
+        if modes[j] == STICK or (j == 0 and ri[1] != 0):
             continue
-        a0 = K[0, 1 + disc]
-        a1 = K[6, 1 + disc]
+        row = omega_index(ri, j)
+        a0 = K[0, row]
+        a1 = K[6, row]
         extremum = 0
         if a0 > 0.0 and a1 <= 0.0:
             extremum = MAXIMUM
@@ -117,11 +123,11 @@ def append_extrema(t, h, y, y_new, K, n, rc, mode_u, mode_l, ex_t, ex_v, ex_info
         if not have_rc:
             dense_coefficients(y, y_new, K, h, n, rc)
             have_rc = True
-        theta, value = locate_extremum(rc, 1 + disc)
+        theta, value = locate_extremum(rc, row)
         if n_ex == ex_t.shape[0]:
             grown_t = np.empty(2 * n_ex)
             grown_v = np.empty(2 * n_ex)
-            grown_i = np.empty((2 * n_ex, 2), dtype=np.int8)
+            grown_i = np.empty((2 * n_ex, 2), dtype=np.int32)
             grown_t[:n_ex] = ex_t[:n_ex]
             grown_v[:n_ex] = ex_v[:n_ex]
             grown_i[:n_ex] = ex_info[:n_ex]
@@ -130,66 +136,75 @@ def append_extrema(t, h, y, y_new, K, n, rc, mode_u, mode_l, ex_t, ex_v, ex_info
             ex_info = grown_i
         ex_t[n_ex] = t + theta * h
         ex_v[n_ex] = value
-        ex_info[n_ex, 0] = disc
+        ex_info[n_ex, 0] = j
         ex_info[n_ex, 1] = extremum
         n_ex += 1
     return ex_t, ex_v, ex_info, n_ex
 
 
 @kernel
-def push_event(ev_t, ev_info, n_ev, t, disc, mode_from, mode_to):
-    """Append an event, growing the arrays by doubling; returns (ev_t, ev_info, n_ev)."""
+def push_event(ev_t, ev_info, n_ev, t, inertia, mode_from, mode_to):
+    """Append a mode change, growing the arrays by doubling; returns (ev_t, ev_info, n_ev)."""
     if n_ev == ev_t.shape[0]:
         grown_t = np.empty(2 * n_ev)
-        grown_info = np.empty((2 * n_ev, 3), dtype=np.int8)
+        grown_info = np.empty((2 * n_ev, 3), dtype=np.int32)
         grown_t[:n_ev] = ev_t[:n_ev]
         grown_info[:n_ev] = ev_info[:n_ev]
         ev_t = grown_t
         ev_info = grown_info
     ev_t[n_ev] = t
-    ev_info[n_ev, 0] = disc
+    ev_info[n_ev, 0] = inertia
     ev_info[n_ev, 1] = mode_from
     ev_info[n_ev, 2] = mode_to
     return ev_t, ev_info, n_ev + 1
 
 
 @leaf
-def write_outputs(t_out, i_out, t, t_stop, h, y, y_new, K, n, rc, mode_u, mode_l, y_out,
-                   modes_out, tmp):
+def write_outputs(t_out, i_out, t, t_stop, h, y, y_new, K, n, rc, modes, ri, y_out, modes_out,
+                  tmp):
     """Dense output of the step [t, t + h] at every output time up to t_stop; new i_out."""
     n_total = t_out.shape[0]
     if i_out >= n_total or t_out[i_out] > t_stop:
         return i_out
     dense_coefficients(y, y_new, K, h, n, rc)
+    ns = n_state(ri)
     while i_out < n_total and t_out[i_out] <= t_stop:
-        dense_eval(rc, (t_out[i_out] - t) / h, N_STATE, tmp)
-        for i in range(N_STATE):
+        dense_eval(rc, (t_out[i_out] - t) / h, ns, tmp)
+        for i in range(ns):
             y_out[i_out, i] = tmp[i]
-        modes_out[i_out, 0] = mode_u
-        modes_out[i_out, 1] = mode_l
+        for j in range(ri[0]):
+            modes_out[i_out, j] = modes[j]
         i_out += 1
     return i_out
 
 
+@leaf
+def _store_samples(y, modes, ri, i_out, y_out, modes_out):
+    for i in range(n_state(ri)):
+        y_out[i_out, i] = y[i]
+    for j in range(ri[0]):
+        modes_out[i_out, j] = modes[j]
+
 
 @kernel
-def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_values, t_out,
-              rtol, atol, h_max, max_steps, method, width, with_var, record_extrema):
-    """Integrate the drill-string model from ``(t0, y0)`` to ``t_end``.
+def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol, atol, h_max,
+              max_steps, method, width, with_var, record_extrema):
+    """Integrate the rig from ``(t0, y0)`` to ``t_end``.
 
     Parameters
     ----------
-    y0 : array (4,)
-        alpha [rad], omega_u, omega_l [rad/s], theta_u [rad] at t0.
+    y0 : array (2N,)
+        Twists [rad], speeds [rad/s] and the top angle [rad] at t0 (layout of
+        :mod:`stickslip._compiled.model`).
     t0, t_end : float
         Time interval [s].
-    mode0_u, mode0_l : int
+    modes0 : int array (N,)
         Initial modes (+1, -1, 0), or ``INFER_MODE`` (2) to infer them from y0 and the static
         intervals.
-    sysp, ku, cu, kl, cl
-        System constants and friction laws (see :mod:`stickslip._compiled.model`).
+    rf, ri, lc
+        The rig (see :mod:`stickslip._compiled.model`).
     u_times, u_values : arrays
-        Zero-order-hold input: u = u_values[k] on [u_times[k], u_times[k+1]) [s, V];
+        Zero-order-hold input: u = u_values[k] on [u_times[k], u_times[k+1]) [s, input unit];
         ``u_times[0] <= t0``.
     t_out : array
         Sorted output times in [t0, t_end] [s].
@@ -200,47 +215,54 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
     method : int
         EVENT, SWITCH or SMOOTH; ``width`` [rad/s] for the latter two.
     with_var : bool
-        Also integrate the 3 x 4 sensitivity matrix (EVENT and SMOOTH only).
+        Also integrate the (2N-1) x 2N sensitivity matrix (EVENT and SMOOTH only).
     record_extrema : bool
-        Record the local extrema of omega_u and omega_l (time, value, disc, max/min).
+        Record the local extrema of every inertia's velocity (time, value, inertia, max/min).
 
     Returns
     -------
-    status, t, y, mode_u, mode_l, y_out, modes_out, n_out, ev_t, ev_info, n_ev, counters,
-    ex_t, ex_v, ex_info
-        ``y`` is the final state (with sensitivities), ``y_out`` the states at ``t_out[:n_out]``
-        (4 columns), ``ev_info`` rows ``(disc, from, to)``, ``ex_info`` rows
-        ``(disc, +1 max / -1 min)``.
+    status, t, y, modes, y_out, modes_out, n_out, ev_t, ev_info, n_ev, counters, ex_t, ex_v,
+    ex_info
+        ``y`` is the final state (with sensitivities), ``modes`` the final modes, ``y_out`` the
+        states at ``t_out[:n_out]`` (2N columns), ``ev_info`` rows ``(inertia, from, to)``,
+        ``ex_info`` rows ``(inertia, MAXIMUM / MINIMUM)``.
     """
-    n = N_STATE + (N_VAR if with_var else 0)
+    n_in = ri[0]
+    ns = n_state(ri)
+    nx = n_free(ri)
+    n = ns + (nx * (nx + 1) if with_var else 0)
     y = np.zeros(n)
-    y[:N_STATE] = y0[:N_STATE]
+    y[:ns] = y0[:ns]
     if with_var:
-        for i in range(3):
-            y[4 + 4 * i + i] = 1.0
+        for i in range(nx):
+            y[ns + i * (nx + 1) + i] = 1.0
     counters = np.zeros(N_COUNTERS, dtype=np.int64)
     n_out_total = t_out.shape[0]
-    y_out = np.empty((n_out_total, N_STATE))
-    modes_out = np.empty((n_out_total, 2), dtype=np.int8)
+    y_out = np.empty((n_out_total, ns))
+    modes_out = np.empty((n_out_total, n_in), dtype=np.int8)
     ev_t = np.empty(64)
-    ev_info = np.empty((64, 3), dtype=np.int8)
+    ev_info = np.empty((64, 3), dtype=np.int32)
     n_ev = 0
     ex_t = np.empty(64)
     ex_v = np.empty(64)
-    ex_info = np.empty((64, 2), dtype=np.int8)
+    ex_info = np.empty((64, 2), dtype=np.int32)
     n_ex = 0
 
     K = np.empty((7, n))
     y_new = np.empty(n)
     y_tmp = np.empty(n)
     rc = np.empty((5, n))
-    tmp4 = np.empty(N_STATE)
-    f_minus = np.empty(N_STATE)
-    f_plus = np.empty(N_STATE)
-    grad = np.empty(3)
+    tmp = np.empty(ns)
+    f_minus = np.empty(ns)
+    f_plus = np.empty(ns)
+    grad = np.empty(nx)
     u_stage = np.empty(7)
-    g_start = np.empty(4)
-    g_end = np.empty(4)
+    n_guards = 2 * n_in
+    g_start = np.empty(n_guards)
+    g_end = np.empty(n_guards)
+    modes = np.empty(n_in, dtype=np.int64)
+    old_modes = np.empty(n_in, dtype=np.int64)
+    changed = np.empty(n_in, dtype=np.int64)
 
     t = t0
     segment = 0
@@ -248,26 +270,25 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
     while segment + 1 < n_seg and u_times[segment + 1] <= t:
         segment += 1
     u = input_at(t, u_times, u_values, segment)
+    set_kinematic_top(y, ri, u, with_var)
 
-    mode_u = 1
-    mode_l = 1
+    for j in range(n_in):
+        modes[j] = 1
     if method == EVENT:
-        mode_u, mode_l = initial_modes(y, u, mode0_u, mode0_l, sysp, ku, cu, kl, cl)
-        zero_stuck_rows(y, mode_u, mode_l, with_var)
+        initial_modes(y, u, modes0, rf, ri, lc, modes)
+        zero_stuck_rows(y, modes, ri, with_var)
 
     i_out = 0
     while i_out < n_out_total and t_out[i_out] <= t:
-        y_out[i_out, :] = y[:N_STATE]
-        modes_out[i_out, 0] = mode_u
-        modes_out[i_out, 1] = mode_l
+        _store_samples(y, modes, ri, i_out, y_out, modes_out)
         i_out += 1
 
-    rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, K[0])
-    h = initial_step(y, K[0], h_max, rtol, atol, n, mode_u, mode_l, sysp, ku, cu, kl, cl, u,
-                      method, width, with_var, y_tmp, y_new)
+    rhs(y, modes, rf, ri, lc, u, method, width, with_var, K[0])
+    h = initial_step(y, K[0], h_max, rtol, atol, n, modes, rf, ri, lc, u, method, width,
+                     with_var, y_tmp, y_new)
     counters[C_RHS] += 2
     if method == EVENT:
-        guard_values(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, g_start)
+        guard_values(y, modes, rf, ri, lc, u, g_start)
 
     status = OK
     zeno = 0
@@ -288,8 +309,8 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
             status = STEP_TOO_SMALL
             break
         stage_inputs(t, h, u_times, u_values, segment, u_stage)
-        err = dp5_step(y, h, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl, method, width,
-                       with_var, rtol, atol, y_new, y_tmp)
+        err = dp5_step(y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var, rtol,
+                       atol, y_new, y_tmp)
         counters[C_RHS] += 6
         if not math.isfinite(err):
             counters[C_REJECTED] += 1
@@ -309,30 +330,27 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
         k_event = -1
         theta_event = 2.0
         if method == EVENT:
-            guard_values(y_new, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[6], g_end)
+            guard_values(y_new, modes, rf, ri, lc, u_stage[6], g_end)
             have_rc = False
-            for k in range(4):
+            for k in range(n_guards):
                 if g_end[k] < 0.0:
                     if not have_rc:
                         dense_coefficients(y, y_new, K, h, n, rc)
                         have_rc = True
-                    theta = locate_on_dense(k, g_start[k], g_end[k], rc, t, h, mode_u, mode_l,
-                                             sysp, ku, cu, kl, cl, u_times, u_values, segment,
-                                             tmp4, 1.0)
-                elif g_end[k] < math.inf and dips(k, g_start[k], K, mode_u, mode_l, sysp,
-                                                   grad):
+                    theta = locate_on_dense(k, g_start[k], g_end[k], rc, t, h, modes, rf, ri,
+                                            lc, u_times, u_values, segment, tmp, 1.0)
+                elif g_end[k] < math.inf and dips(k, g_start[k], K, modes, rf, ri, grad):
                     if not have_rc:
                         dense_coefficients(y, y_new, K, h, n, rc)
                         have_rc = True
-                    b_end = hidden_crossing(k, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl,
-                                             u_times, u_values, segment, grad, tmp4)
+                    b_end = hidden_crossing(k, rc, t, h, modes, rf, ri, lc, u_times, u_values,
+                                            segment, grad, tmp)
                     if b_end < 0.0:
                         continue
-                    g_b = guard_on_dense(k, rc, b_end, t, h, mode_u, mode_l, sysp, ku, cu, kl,
-                                          cl, u_times, u_values, segment, tmp4)
-                    theta = locate_on_dense(k, g_start[k], g_b, rc, t, h, mode_u, mode_l,
-                                             sysp, ku, cu, kl, cl, u_times, u_values, segment,
-                                             tmp4, b_end)
+                    g_b = guard_on_dense(k, rc, b_end, t, h, modes, rf, ri, lc, u_times,
+                                         u_values, segment, tmp)
+                    theta = locate_on_dense(k, g_start[k], g_b, rc, t, h, modes, rf, ri, lc,
+                                            u_times, u_values, segment, tmp, b_end)
                 else:
                     continue
                 if theta < theta_event:
@@ -340,23 +358,23 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
                     k_event = k
 
         if k_event >= 0:
-            h_e = event_step(k_event, t, y, h, theta_event, K, u_stage, n, mode_u, mode_l, sysp,
-                              ku, cu, kl, cl, u_times, u_values, segment, method, width, with_var,
-                              rtol, atol, y_new, y_tmp, grad, counters)
+            h_e = event_step(k_event, t, y, h, theta_event, K, u_stage, n, modes, rf, ri, lc,
+                             u_times, u_values, segment, method, width, with_var, rtol, atol,
+                             y_new, y_tmp, grad, counters)
             t_e = t + h_e
             if h_e > 0.0:
-                i_out = write_outputs(t_out, i_out, t, t_e, h_e, y, y_new, K, n, rc, mode_u,
-                                       mode_l, y_out, modes_out, tmp4)
+                i_out = write_outputs(t_out, i_out, t, t_e, h_e, y, y_new, K, n, rc, modes, ri,
+                                      y_out, modes_out, tmp)
                 if record_extrema:
                     ex_t, ex_v, ex_info, n_ex = append_extrema(t, h_e, y, y_new, K, n, rc,
-                                                                mode_u, mode_l, ex_t, ex_v,
-                                                                ex_info, n_ex)
+                                                               modes, ri, ex_t, ex_v, ex_info,
+                                                               n_ex)
             y[:] = y_new
             u = u_stage[6]
-            old_u = mode_u
-            old_l = mode_l
-            mode_u, mode_l = apply_transition(k_event, y, mode_u, mode_l, sysp, ku, cu, kl, cl,
-                                               u, method, width, with_var, f_minus, f_plus, grad)
+            for j in range(n_in):
+                old_modes[j] = modes[j]
+            j_event = apply_transition(k_event, y, modes, rf, ri, lc, u, method, width,
+                                       with_var, f_minus, f_plus, grad)
             if with_var:
                 counters[C_RHS] += 2
             if h_e == 0.0:
@@ -365,30 +383,28 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
             else:
                 zeno = 0
             t = t_e
-            disc = k_event // 2
-            if mode_u != old_u or mode_l != old_l:
-                ev_t, ev_info, n_ev = push_event(ev_t, ev_info, n_ev, t_e, disc,
-                                                  old_u if disc == 0 else old_l,
-                                                  mode_u if disc == 0 else mode_l)
+            if modes[j_event] != old_modes[j_event]:
+                ev_t, ev_info, n_ev = push_event(ev_t, ev_info, n_ev, t_e, j_event,
+                                                 old_modes[j_event], modes[j_event])
                 counters[C_EVENTS] += 1
             if zeno > MAX_ZENO:
                 status = CHATTERING
                 break
-            rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, K[0])
+            rhs(y, modes, rf, ri, lc, u, method, width, with_var, K[0])
             counters[C_RHS] += 1
-            guard_values(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, g_start)
+            guard_values(y, modes, rf, ri, lc, u, g_start)
             # the vector field changed: choose the next step afresh rather than reusing h
-            h = initial_step(y, K[0], min(h_wanted, h_max), rtol, atol, n, mode_u, mode_l,
-                              sysp, ku, cu, kl, cl, u, method, width, with_var, y_tmp, y_new)
+            h = initial_step(y, K[0], min(h_wanted, h_max), rtol, atol, n, modes, rf, ri, lc, u,
+                             method, width, with_var, y_tmp, y_new)
             counters[C_RHS] += 1
             continue
 
         # ---- accepted step without event ---------------------------------------------------
-        i_out = write_outputs(t_out, i_out, t, t_new, h, y, y_new, K, n, rc, mode_u, mode_l,
-                               y_out, modes_out, tmp4)
+        i_out = write_outputs(t_out, i_out, t, t_new, h, y, y_new, K, n, rc, modes, ri, y_out,
+                              modes_out, tmp)
         if record_extrema:
-            ex_t, ex_v, ex_info, n_ex = append_extrema(t, h, y, y_new, K, n, rc, mode_u, mode_l,
-                                                        ex_t, ex_v, ex_info, n_ex)
+            ex_t, ex_v, ex_info, n_ex = append_extrema(t, h, y, y_new, K, n, rc, modes, ri,
+                                                       ex_t, ex_v, ex_info, n_ex)
         y[:] = y_new
         K[0, :] = K[6, :]
         t = t_new
@@ -402,22 +418,20 @@ def integrate(y0, t0, t_end, mode0_u, mode0_l, sysp, ku, cu, kl, cl, u_times, u_
             h_next = max(h_next, h_wanted)
             segment += 1
             u = input_at(t, u_times, u_values, segment)
+            set_kinematic_top(y, ri, u, with_var)
             if method == EVENT:
-                # a jump of the input may break a stuck disc free at once (a time event)
-                new_u, new_l = release_on_input_jump(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
-                if new_u != mode_u:
-                    ev_t, ev_info, n_ev = push_event(ev_t, ev_info, n_ev, t, 0, mode_u, new_u)
-                    counters[C_EVENTS] += 1
-                if new_l != mode_l:
-                    ev_t, ev_info, n_ev = push_event(ev_t, ev_info, n_ev, t, 1, mode_l, new_l)
-                    counters[C_EVENTS] += 1
-                mode_u = new_u
-                mode_l = new_l
-                guard_values(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, g_start)
-            rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, K[0])
+                # a jump of the input may break a stuck element free at once (a time event)
+                release_on_input_jump(y, modes, rf, ri, lc, u, changed)
+                for j in range(n_in):
+                    if changed[j] == STICK:
+                        ev_t, ev_info, n_ev = push_event(ev_t, ev_info, n_ev, t, j, STICK,
+                                                         modes[j])
+                        counters[C_EVENTS] += 1
+                guard_values(y, modes, rf, ri, lc, u, g_start)
+            rhs(y, modes, rf, ri, lc, u, method, width, with_var, K[0])
             counters[C_RHS] += 1
         h = h_next
 
-    return (status, t, y, mode_u, mode_l, y_out, modes_out, i_out, ev_t[:n_ev].copy(),
+    return (status, t, y, modes, y_out, modes_out, i_out, ev_t[:n_ev].copy(),
             ev_info[:n_ev].copy(), n_ev, counters, ex_t[:n_ex].copy(), ex_v[:n_ex].copy(),
             ex_info[:n_ex].copy())

@@ -16,7 +16,7 @@ from .._codes import C_EVENT_ITER, C_RHS
 from . import inlined, kernel, leaf
 from .dopri5 import dense_component, dense_eval, dp5_step, stage_inputs
 from .inputs import input_at
-from .model import N_STATE, guard_gradient, guard_value
+from .model import guard_gradient, guard_value, n_free, n_state
 
 _MAX_BRACKET_ITER = 200
 _BRACKET_WIDTH = 4e-16
@@ -79,16 +79,16 @@ def locate_extremum(rc, i):
 
 
 @leaf
-def guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times, u_values,
+def guard_on_dense(k, rc, theta, t, h, modes, rf, ri, lc, u_times, u_values,
                    segment, tmp):
     """Guard k on the dense output at fraction theta of the step [t, t + h]."""
-    dense_eval(rc, theta, N_STATE, tmp)
+    dense_eval(rc, theta, n_state(ri), tmp)
     u = input_at(t + theta * h, u_times, u_values, segment)
-    return guard_value(k, tmp, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
+    return guard_value(k, tmp, modes, rf, ri, lc, u)
 
 
 @leaf
-def locate_on_dense(k, g_start, g_end, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times,
+def locate_on_dense(k, g_start, g_end, rc, t, h, modes, rf, ri, lc, u_times,
                     u_values, segment, tmp, b_end):
     """Fraction of the step at which guard k first crosses zero, searched in [0, b_end]
     where the guard is ``g_end`` < 0 at ``b_end``."""
@@ -102,7 +102,7 @@ def locate_on_dense(k, g_start, g_end, rc, t, h, mode_u, mode_l, sysp, ku, cu, k
         n_samples = 16
         for j in range(1, n_samples):
             theta = j / n_samples
-            g = guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl,
+            g = guard_on_dense(k, rc, theta, t, h, modes, rf, ri, lc,
                                u_times, u_values, segment, tmp)
             if not found:
                 if g > 0.0:
@@ -124,7 +124,7 @@ def locate_on_dense(k, g_start, g_end, rc, t, h, mode_u, mode_l, sysp, ku, cu, k
         if b - a <= _BRACKET_WIDTH:
             break
         c = illinois_point(a, ga, b, gb)
-        gc = guard_on_dense(k, rc, c, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times,
+        gc = guard_on_dense(k, rc, c, t, h, modes, rf, ri, lc, u_times,
                             u_values, segment, tmp)
         a, ga, b, gb, side, hit = illinois_update(a, ga, b, gb, c, gc, side)
         if hit:
@@ -133,28 +133,38 @@ def locate_on_dense(k, g_start, g_end, rc, t, h, mode_u, mode_l, sysp, ku, cu, k
 
 
 @leaf
-def _guard_rate_on_dense(rc, theta, grad):
-    """d/dtheta of a guard that is linear in the state with gradient ``grad``."""
+def _guard_rate_on_dense(rc, theta, grad, nx):
+    """d/dtheta of a guard that is linear in the state with gradient ``grad`` (nx entries)."""
     rate = 0.0
-    for i in range(3):
-        rate += grad[i] * dense_component(rc, theta, i)[1]
+    for i in range(nx):
+        if grad[i] != 0.0:
+            rate += grad[i] * dense_component(rc, theta, i)[1]
+    return rate
+
+
+@inlined
+def _rate(grad, K, stage, nx):
+    """grad . K[stage]: the rate of a linear guard at a stage of the step."""
+    rate = 0.0
+    for i in range(nx):
+        rate += grad[i] * K[stage, i]
     return rate
 
 
 @leaf
-def _hidden_minimum(rc, grad):
+def _hidden_minimum(rc, grad, nx):
     """Fraction where a linear guard, decreasing at the step start and increasing at its end,
     has its minimum on the dense output (Illinois method on its rate)."""
     a = 0.0
     b = 1.0
-    fa = _guard_rate_on_dense(rc, a, grad)
-    fb = _guard_rate_on_dense(rc, b, grad)
+    fa = _guard_rate_on_dense(rc, a, grad, nx)
+    fb = _guard_rate_on_dense(rc, b, grad, nx)
     side = 0
     for _ in range(_MAX_BRACKET_ITER):
         if b - a <= _BRACKET_WIDTH:
             break
         c = illinois_point(a, fa, b, fb)
-        fc = _guard_rate_on_dense(rc, c, grad)
+        fc = _guard_rate_on_dense(rc, c, grad, nx)
         a, fa, b, fb, side, hit = illinois_update(a, fa, b, fb, c, fc, side)
         if hit:
             return c
@@ -162,17 +172,16 @@ def _hidden_minimum(rc, grad):
 
 
 @leaf
-def dips(k, g_start, K, mode_u, mode_l, sysp, grad):
+def dips(k, g_start, K, modes, rf, ri, grad):
     """True if guard k is positive at the step start, decreasing there and increasing at the
     end: its minimum lies inside the step (a cheap test before any dense output)."""
-    guard_gradient(k, mode_u, mode_l, sysp, grad)
-    rate_start = grad[0] * K[0, 0] + grad[1] * K[0, 1] + grad[2] * K[0, 2]
-    rate_end = grad[0] * K[6, 0] + grad[1] * K[6, 1] + grad[2] * K[6, 2]
-    return g_start > 0.0 and rate_start < 0.0 and rate_end > 0.0
+    guard_gradient(k, modes, rf, ri, grad)
+    nx = n_free(ri)
+    return g_start > 0.0 and _rate(grad, K, 0, nx) < 0.0 and _rate(grad, K, 6, nx) > 0.0
 
 
 @leaf
-def hidden_crossing(k, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times, u_values,
+def hidden_crossing(k, rc, t, h, modes, rf, ri, lc, u_times, u_values,
                     segment, grad, tmp):
     """A crossing of guard k hidden inside a step whose ends are both non-negative.
 
@@ -182,14 +191,14 @@ def hidden_crossing(k, rc, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times, 
     is located on the dense output; if it is negative, its fraction is returned (a bracket
     end for the root), else -1.0.
     """
-    theta = _hidden_minimum(rc, grad)
-    g_min = guard_on_dense(k, rc, theta, t, h, mode_u, mode_l, sysp, ku, cu, kl, cl, u_times,
+    theta = _hidden_minimum(rc, grad, n_free(ri))
+    g_min = guard_on_dense(k, rc, theta, t, h, modes, rf, ri, lc, u_times,
                            u_values, segment, tmp)
     return theta if g_min < 0.0 else -1.0
 
 
 @kernel
-def event_step(k, t, y, h_full, theta, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl,
+def event_step(k, t, y, h_full, theta, K, u_stage, n, modes, rf, ri, lc,
                u_times, u_values, segment, method, width, with_var, rtol, atol, y_new, y_tmp,
                grad, counters):
     """Recompute the step from (t, y) so that it ends where guard k vanishes.
@@ -206,13 +215,13 @@ def event_step(k, t, y, h_full, theta, K, u_stage, n, mode_u, mode_l, sysp, ku, 
         return 0.0
     for _ in range(8):
         stage_inputs(t, h_e, u_times, u_values, segment, u_stage)
-        dp5_step(y, h_e, K, u_stage, n, mode_u, mode_l, sysp, ku, cu, kl, cl, method, width,
+        dp5_step(y, h_e, K, u_stage, n, modes, rf, ri, lc, method, width,
                  with_var, rtol, atol, y_new, y_tmp)
         counters[C_RHS] += 6
         counters[C_EVENT_ITER] += 1
-        g = guard_value(k, y_new, mode_u, mode_l, sysp, ku, cu, kl, cl, u_stage[6])
-        guard_gradient(k, mode_u, mode_l, sysp, grad)
-        dg_dt = grad[0] * K[6, 0] + grad[1] * K[6, 1] + grad[2] * K[6, 2]
+        g = guard_value(k, y_new, modes, rf, ri, lc, u_stage[6])
+        guard_gradient(k, modes, rf, ri, grad)
+        dg_dt = _rate(grad, K, 6, n_free(ri))
         if g == 0.0 or dg_dt == 0.0 or not math.isfinite(dg_dt):
             break
         h_next = min(max(h_e - g / dg_dt, 0.0), h_full)

@@ -1,27 +1,47 @@
-"""Compiled vector fields, guards and transition rules of the drill-string model: the single
-source of the dynamics, used by simulation and every analysis.
+"""Compiled vector field, guards and transition rules of a torsional chain: the single source
+of the dynamics, used by simulation and every analysis.
 
-State ``y = (alpha, omega_u, omega_l, theta_u)`` [rad, rad/s, rad/s, rad], optionally followed
-by the 3 x 4 sensitivity matrix ``X = d(alpha, omega_u, omega_l) / d(alpha_0, omega_u0,
-omega_l0, u)`` stored row-major in ``y[4:16]`` (the last column is the sensitivity to a
-constant offset of the input voltage u [V]).
+A rig is a chain of N inertias, top (index 0) to bottom, joined by N - 1 springs, with a drive
+on the top inertia and friction elements on any of them (:mod:`stickslip.rig`). The state is
 
-Each disc is in one of three modes: slip+ (``+1``), slip- (``-1``) or stick (``0``). In stick
-the disc's velocity is held at exactly zero and the friction torque is whatever keeps it there
-(reduced dynamics, not a small-velocity approximation).
+    y = (alpha_0 .. alpha_{N-2}, omega_0 .. omega_{N-1}, theta_0)
 
-System constants ``sysp = (J_u, J_l, k_m, k_theta)``; friction laws as kind code + coefficients
-(see :mod:`stickslip._compiled.friction`).
+with alpha_i = theta_{i+1} - theta_i the twist of spring i [rad], omega_j the speeds [rad/s]
+and theta_0 the angle of the top [rad] (integrated for the output only). For the two discs of
+the reference set-up this is (alpha, omega_u, omega_l, theta_u). With ``with_var`` the
+n_x x (n_x + 1) sensitivity matrix ``X = d(alpha, omega) / d(alpha_0, omega_0, input)`` follows
+row-major (n_x = 2N - 1; the last column is the sensitivity to a constant offset of the input).
+
+Equations of inertia j, with T_app,j its non-friction torque (drive on the top, springs with
+stiffness k and damping c to its neighbours, viscous damping d to ground)::
+
+    J_j domega_j/dt = T_app,j - s_j T_f,j(omega_j)
+    T_app,j = [j = 0] G u - d_j omega_j + k_j alpha_j + c_j (omega_{j+1} - omega_j)
+              - k_{j-1} alpha_{j-1} - c_{j-1} (omega_j - omega_{j-1})
+
+(G the drive gain: k_m for a voltage, 1 for a torque); s_j scales the friction law (normal
+force times radius times the friction scale). A *kinematic* top (a speed drive) follows the
+input: omega_0 = u, held between input steps.
+
+Each friction element is in one of three modes: slip+ (``+1``), slip- (``-1``) or stick
+(``0``, velocity held at exactly zero, reduced dynamics). Guards ``2 j`` and ``2 j + 1`` belong
+to inertia j: in slip s the first is s omega_j (velocity reaching zero), in stick they are
+``s_j T_hi - T_app,j`` (breakaway to slip+) and ``T_app,j + s_j |T_lo|`` (to slip-); inactive
+guards are +inf. A slipping element whose velocity reaches zero sticks if its static interval
+holds the applied torque, else it reverses (:func:`mode_at_rest`); a stuck one breaks away in
+the direction of the guard it crossed (:func:`apply_transition`, with the saltation jump of the
+sensitivities); a jump of the input may free a stuck one at once (:func:`release_on_input_jump`).
+
+Rig arrays (built by :class:`stickslip.model.CompiledModel`)::
+
+    ri (int64)   = (N, kinematic_top, kind_0 .. kind_{N-1}, offset_0 .. offset_{N-1})
+    rf (float64) = (G, J_0 .. J_{N-1}, d_0 .. d_{N-1}, k_0 .. k_{N-2}, c_0 .. c_{N-2},
+                    s_0 .. s_{N-1})
+    lc (float64) = the friction laws' coefficient blocks, concatenated (kind 0: no friction)
 
 Method codes (:mod:`stickslip._codes`): ``EVENT`` (exact set-valued model, modes given),
 ``SWITCH`` (Leine's switch model with velocity band ``width``), ``SMOOTH`` (sign replaced by
 tanh(v / width)).
-
-Transition rules: a slipping disc whose velocity reaches zero sticks if the static interval
-holds the applied torque, else it reverses (:func:`mode_at_rest`); a stuck disc breaks away in
-the direction of the guard it crossed (:func:`apply_transition`, with the saltation jump of the
-sensitivities); a jump of the input may free a stuck disc at once
-(:func:`release_on_input_jump`).
 """
 
 from __future__ import annotations
@@ -29,29 +49,113 @@ from __future__ import annotations
 import math
 
 from .._codes import EVENT, INFER_MODE, SLIP_NEG, SLIP_POS, STICK, SWITCH
-from . import inlined, kernel, leaf
+from . import inlined, leaf
 from .friction import branch_torque, static_limits
 
-N_STATE = 4  # alpha, omega_u, omega_l, theta_u
-N_VAR = 12  # 3 x 4 sensitivity matrix
+NO_FRICTION = 0  # law kind of an inertia without a friction element
+
+
+# -- layout -----------------------------------------------------------------------------------
+@inlined
+def n_inertias(ri):
+    return ri[0]
 
 
 @inlined
-def disc_acceleration(method, mode, kind, coef, omega, T_applied, J, width):
-    """Angular acceleration of one disc [rad/s^2] and its partial derivatives.
+def n_state(ri):
+    """Integrated states: N - 1 twists, N speeds, the top angle."""
+    return 2 * ri[0]
+
+
+@inlined
+def n_free(ri):
+    """States of the sensitivity matrix (twists and speeds): 2N - 1."""
+    return 2 * ri[0] - 1
+
+
+@inlined
+def omega_index(ri, j):
+    return ri[0] - 1 + j
+
+
+@inlined
+def has_friction(ri, j):
+    return ri[2 + j] != NO_FRICTION
+
+
+@inlined
+def law_of(ri, j):
+    """``(kind, offset)`` of inertia j's friction law in ``lc``."""
+    n = ri[0]
+    return ri[2 + j], ri[2 + n + j]
+
+
+@inlined
+def inertia_J(rf, ri, j):
+    return rf[1 + j]
+
+
+@inlined
+def friction_scale(rf, ri, j):
+    n = ri[0]
+    return rf[4 * n - 1 + j]
+
+
+@inlined
+def applied_torque(j, y, u, rf, ri):
+    """Non-friction torque [N m] on inertia j: drive, springs, damping to ground."""
+    n = ri[0]
+    w0 = n - 1  # index of omega_0 in y
+    t = 0.0
+    if j == 0 and ri[1] == 0:
+        t = rf[0] * u
+    t -= rf[1 + n + j] * y[w0 + j]
+    if j < n - 1:
+        t += rf[1 + 2 * n + j] * y[j] + rf[3 * n + j] * (y[w0 + j + 1] - y[w0 + j])
+    if j > 0:
+        t -= rf[1 + 2 * n + j - 1] * y[j - 1] + rf[3 * n + j - 1] * (y[w0 + j] - y[w0 + j - 1])
+    return t
+
+
+@inlined
+def applied_torque_gradient(j, rf, ri, grad, sign):
+    """``grad += sign * d T_app,j / d(alpha, omega)``; returns ``sign * d T_app,j / du``."""
+    n = ri[0]
+    w0 = n - 1
+    grad[w0 + j] -= sign * rf[1 + n + j]
+    if j < n - 1:
+        k = rf[1 + 2 * n + j]
+        c = rf[3 * n + j]
+        grad[j] += sign * k
+        grad[w0 + j + 1] += sign * c
+        grad[w0 + j] -= sign * c
+    if j > 0:
+        k = rf[1 + 2 * n + j - 1]
+        c = rf[3 * n + j - 1]
+        grad[j - 1] -= sign * k
+        grad[w0 + j] -= sign * c
+        grad[w0 + j - 1] += sign * c
+    if j == 0 and ri[1] == 0:
+        return sign * rf[0]
+    return 0.0
+
+
+@inlined
+def friction_acceleration(method, mode, kind, lc, off, scale, omega, T_applied, J, width):
+    """Angular acceleration of one inertia [rad/s^2] and its partial derivatives.
 
     Parameters
     ----------
     method, mode : int
-        Model variant and (for ``EVENT``) the disc's mode.
-    kind, coef
-        The disc's friction law.
+        Model variant and (for ``EVENT``) the element's mode.
+    kind, lc, off, scale
+        The element's friction law (kind, coefficient array and offset) and its torque scale.
     omega : float
-        Disc velocity [rad/s].
+        Velocity [rad/s].
     T_applied : float
-        Net non-friction torque on the disc [N m] (motor + string, or string).
+        Net non-friction torque on the inertia [N m].
     J : float
-        Disc inertia [kg m^2/rad].
+        Inertia [kg m^2/rad].
     width : float
         Band (``SWITCH``) or smoothing width (``SMOOTH``) [rad/s].
 
@@ -60,70 +164,81 @@ def disc_acceleration(method, mode, kind, coef, omega, T_applied, J, width):
     acc, dacc_domega, dacc_dT : float
         Acceleration, its derivative w.r.t. omega, and w.r.t. T_applied.
     """
+    if kind == NO_FRICTION:
+        return T_applied / J, 0.0, 1.0 / J
     if method == EVENT:
         if mode == STICK:
             return 0.0, 0.0, 0.0
-        torque, slope = branch_torque(kind, coef, omega, mode)
-        return (T_applied - torque) / J, -slope / J, 1.0 / J
+        torque, slope = branch_torque(kind, lc, off, omega, mode)
+        return (T_applied - scale * torque) / J, -scale * slope / J, 1.0 / J
     if method == SWITCH:
         if abs(omega) > width:
             side = 1 if omega > 0.0 else -1
-            torque, slope = branch_torque(kind, coef, omega, side)
-            return (T_applied - torque) / J, -slope / J, 1.0 / J
-        neg, pos = static_limits(kind, coef)
-        if -neg <= T_applied <= pos:
+            torque, slope = branch_torque(kind, lc, off, omega, side)
+            return (T_applied - scale * torque) / J, -scale * slope / J, 1.0 / J
+        neg, pos = static_limits(kind, lc, off)
+        if -scale * neg <= T_applied <= scale * pos:
             return 0.0, 0.0, 0.0  # stick band: friction balances the applied torque
-        limit = pos if T_applied > pos else -neg
+        limit = scale * pos if T_applied > scale * pos else -scale * neg
         return (T_applied - limit) / J, 0.0, 1.0 / J
     # SMOOTH: blend the two branches with weights (1 +/- tanh(omega / width)) / 2
     s = math.tanh(omega / width)
-    t_pos, d_pos = branch_torque(kind, coef, omega, 1)
-    t_neg, d_neg = branch_torque(kind, coef, omega, -1)
+    t_pos, d_pos = branch_torque(kind, lc, off, omega, 1)
+    t_neg, d_neg = branch_torque(kind, lc, off, omega, -1)
     torque = 0.5 * (1.0 + s) * t_pos + 0.5 * (1.0 - s) * t_neg
     slope = (0.5 * (1.0 + s) * d_pos + 0.5 * (1.0 - s) * d_neg
              + 0.5 * (t_pos - t_neg) * (1.0 - s * s) / width)
-    return (T_applied - torque) / J, -slope / J, 1.0 / J
+    return (T_applied - scale * torque) / J, -scale * slope / J, 1.0 / J
 
 
-@inlined
-def applied_torques(sysp, alpha, u):
-    """Non-friction torques [N m] on the upper and lower disc at twist alpha, input u."""
-    k_m = sysp[2]
-    k_theta = sysp[3]
-    return k_m * u + k_theta * alpha, -k_theta * alpha
-
-
-@kernel
-def rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, dy):
+# -- the vector field ---------------------------------------------------------------------------
+@leaf
+def rhs(y, modes, rf, ri, lc, u, method, width, with_var, dy):
     """Right-hand side ``dy = f(y)`` of the state (and sensitivities if ``with_var``)."""
-    J_u = sysp[0]
-    J_l = sysp[1]
-    k_m = sysp[2]
-    k_theta = sysp[3]
-    alpha = y[0]
-    omega_u = y[1]
-    omega_l = y[2]
-    t_u, t_l = applied_torques(sysp, alpha, u)
-    acc_u, dacc_u_dw, dacc_u_dT = disc_acceleration(method, mode_u, ku, cu, omega_u, t_u, J_u,
-                                                    width)
-    acc_l, dacc_l_dw, dacc_l_dT = disc_acceleration(method, mode_l, kl, cl, omega_l, t_l, J_l,
-                                                    width)
-    dy[0] = omega_l - omega_u
-    dy[1] = acc_u
-    dy[2] = acc_l
-    dy[3] = omega_u
+    n = ri[0]
+    w0 = n - 1
+    nx = 2 * n - 1
+    for i in range(n - 1):
+        dy[i] = y[w0 + i + 1] - y[w0 + i]
+    for j in range(n):
+        if j == 0 and ri[1] != 0:  # kinematic top: held at the input between steps
+            dy[w0] = 0.0
+            continue
+        kind, off = law_of(ri, j)
+        t_app = applied_torque(j, y, u, rf, ri)
+        acc, dacc_dw, dacc_dT = friction_acceleration(method, modes[j], kind, lc, off,
+                                                      friction_scale(rf, ri, j), y[w0 + j],
+                                                      t_app, inertia_J(rf, ri, j), width)
+        dy[w0 + j] = acc
+        if with_var:
+            # row j of dX/dt = A X + [0 | B]: the tangent of T_app (springs, damping, drive)
+            # times dacc/dT, plus the friction slope on the own speed
+            base = 2 * n
+            for col in range(nx + 1):
+                dt = 0.0
+                if j == 0 and ri[1] == 0 and col == nx:
+                    dt = rf[0]
+                dt -= rf[1 + n + j] * y[base + (w0 + j) * (nx + 1) + col]
+                if j < n - 1:
+                    dt += (rf[1 + 2 * n + j] * y[base + j * (nx + 1) + col]
+                           + rf[3 * n + j] * (y[base + (w0 + j + 1) * (nx + 1) + col]
+                                              - y[base + (w0 + j) * (nx + 1) + col]))
+                if j > 0:
+                    dt -= (rf[1 + 2 * n + j - 1] * y[base + (j - 1) * (nx + 1) + col]
+                           + rf[3 * n + j - 1] * (y[base + (w0 + j) * (nx + 1) + col]
+                                                  - y[base + (w0 + j - 1) * (nx + 1) + col]))
+                dy[base + (w0 + j) * (nx + 1) + col] = (
+                    dacc_dT * dt + dacc_dw * y[base + (w0 + j) * (nx + 1) + col])
+    dy[2 * n - 1] = y[w0]
     if with_var:
-        # dX/dt = A X + [0 | df/du]; A rows follow dy[0..2] above
-        a10 = k_theta * dacc_u_dT
-        a20 = -k_theta * dacc_l_dT
-        for j in range(4):
-            x0 = y[4 + j]
-            x1 = y[8 + j]
-            x2 = y[12 + j]
-            dy[4 + j] = x2 - x1
-            dy[8 + j] = a10 * x0 + dacc_u_dw * x1
-            dy[12 + j] = a20 * x0 + dacc_l_dw * x2
-        dy[8 + 3] += k_m * dacc_u_dT
+        base = 2 * n
+        for i in range(n - 1):
+            for col in range(nx + 1):
+                dy[base + i * (nx + 1) + col] = (y[base + (w0 + i + 1) * (nx + 1) + col]
+                                                 - y[base + (w0 + i) * (nx + 1) + col])
+        if ri[1] != 0:
+            for col in range(nx + 1):
+                dy[base + w0 * (nx + 1) + col] = 0.0
 
 
 # The same vector field inlined at numba-IR level into the Runge-Kutta step: calls across
@@ -132,154 +247,183 @@ def rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var, dy)
 rhs_inlined = inlined(rhs.py_func)
 
 
-@kernel
-def guard_value(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u):
-    """Guard ``k`` (0..3) of the event-driven model; a mode ends when its guard turns < 0.
-
-    Guards ``2 d`` and ``2 d + 1`` belong to disc d (0 upper, 1 lower). In slip s the first is
-    s * omega (velocity reaching zero), the second is inactive (+inf). In stick they are
-    ``T_hi - T_applied`` (breakaway to slip+) and ``T_applied + |T_lo|`` (breakaway to slip-).
-    """
-    disc = k // 2
+# -- guards -------------------------------------------------------------------------------------
+@leaf
+def guard_value(k, y, modes, rf, ri, lc, u):
+    """Guard ``k`` (0 .. 2N - 1) of the event-driven model; a mode ends when its guard turns
+    negative (see the module docstring)."""
+    j = k // 2
     which = k % 2
-    mode = mode_u if disc == 0 else mode_l
+    kind, off = law_of(ri, j)
+    if kind == NO_FRICTION or (j == 0 and ri[1] != 0):
+        return math.inf
+    mode = modes[j]
     if mode != STICK:
         if which == 1:
             return math.inf
-        return mode * y[1 + disc]
-    t_u, t_l = applied_torques(sysp, y[0], u)
-    if disc == 0:
-        neg, pos = static_limits(ku, cu)
-        t_app = t_u
-    else:
-        neg, pos = static_limits(kl, cl)
-        t_app = t_l
+        return mode * y[omega_index(ri, j)]
+    t_app = applied_torque(j, y, u, rf, ri)
+    neg, pos = static_limits(kind, lc, off)
+    scale = friction_scale(rf, ri, j)
     if which == 0:
-        return pos - t_app
-    return t_app + neg
-
-
-@inlined
-def guard_gradient(k, mode_u, mode_l, sysp, grad):
-    """Gradient of guard ``k`` w.r.t. (alpha, omega_u, omega_l) into ``grad``; returns dg/du."""
-    k_m = sysp[2]
-    k_theta = sysp[3]
-    disc = k // 2
-    which = k % 2
-    mode = mode_u if disc == 0 else mode_l
-    grad[0] = 0.0
-    grad[1] = 0.0
-    grad[2] = 0.0
-    if mode != STICK:
-        grad[1 + disc] = float(mode)
-        return 0.0
-    sign = -1.0 if which == 0 else 1.0  # T_hi - T_app or T_app + |T_lo|
-    if disc == 0:  # T_app = k_m u + k_theta alpha
-        grad[0] = sign * k_theta
-        return sign * k_m
-    grad[0] = -sign * k_theta  # T_app = -k_theta alpha
-    return 0.0
-
-
-@kernel
-def mode_at_rest(t_applied, kind, coef):
-    """Mode of a disc at zero velocity: stick if the static interval can hold t_applied."""
-    neg, pos = static_limits(kind, coef)
-    if t_applied > pos:
-        return SLIP_POS
-    if t_applied < -neg:
-        return SLIP_NEG
-    return STICK
-
-
-@leaf
-def guard_values(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, out):
-    """All four guards (see :func:`guard_value`) into ``out`` in one call."""
-    for k in range(4):
-        out[k] = _guard_value_inlined(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u)
+        return scale * pos - t_app
+    return t_app + scale * neg
 
 
 _guard_value_inlined = inlined(guard_value.py_func)
 
 
-@kernel
-def apply_transition(k, y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, with_var,
-                     f_minus, f_plus, grad):
-    """Mode change through guard k at state y; returns the new (mode_u, mode_l).
+@leaf
+def guard_gradient(k, modes, rf, ri, grad):
+    """Gradient of guard ``k`` w.r.t. (alpha, omega) into ``grad`` (2N - 1); returns dg/du."""
+    n = ri[0]
+    for i in range(2 * n - 1):
+        grad[i] = 0.0
+    j = k // 2
+    kind, _ = law_of(ri, j)
+    if kind == NO_FRICTION or (j == 0 and ri[1] != 0):
+        return 0.0
+    mode = modes[j]
+    if mode != STICK:
+        if k % 2 == 0:
+            grad[omega_index(ri, j)] = float(mode)
+        return 0.0
+    sign = -1.0 if k % 2 == 0 else 1.0  # s T_hi - T_app or T_app + s |T_lo|
+    return applied_torque_gradient(j, rf, ri, grad, sign)
 
-    Updates y in place (a disc arriving at rest gets velocity exactly 0) and, with
-    ``with_var``, applies the saltation jump to the sensitivities.
-    """
-    disc = k // 2
-    old = mode_u if disc == 0 else mode_l
+
+@leaf
+def guard_values(y, modes, rf, ri, lc, u, out):
+    """All 2N guards (see :func:`guard_value`) into ``out`` in one call."""
+    for k in range(2 * ri[0]):
+        out[k] = _guard_value_inlined(k, y, modes, rf, ri, lc, u)
+
+
+@leaf
+def mode_at_rest(t_applied, j, rf, ri, lc):
+    """Mode of inertia j at zero velocity: stick if its static interval can hold t_applied."""
+    kind, off = law_of(ri, j)
+    if kind == NO_FRICTION:
+        return SLIP_POS if t_applied >= 0.0 else SLIP_NEG
+    neg, pos = static_limits(kind, lc, off)
+    scale = friction_scale(rf, ri, j)
+    if t_applied > scale * pos:
+        return SLIP_POS
+    if t_applied < -scale * neg:
+        return SLIP_NEG
+    return STICK
+
+
+# -- transitions --------------------------------------------------------------------------------
+@leaf
+def apply_transition(k, y, modes, rf, ri, lc, u, method, width, with_var, f_minus, f_plus,
+                     grad):
+    """Mode change through guard k at state y; updates ``modes`` and ``y`` in place (an
+    inertia arriving at rest gets velocity exactly 0) and, with ``with_var``, applies the
+    saltation jump to the sensitivities. Returns the inertia whose mode changed."""
+    n = ri[0]
+    nx = 2 * n - 1
+    j = k // 2
+    old = modes[j]
     if old != STICK:
-        y[1 + disc] = 0.0
-        t_u, t_l = applied_torques(sysp, y[0], u)
-        if disc == 0:
-            new = mode_at_rest(t_u, ku, cu)
-        else:
-            new = mode_at_rest(t_l, kl, cl)
+        y[omega_index(ri, j)] = 0.0
+        new = mode_at_rest(applied_torque(j, y, u, rf, ri), j, rf, ri, lc)
     else:
         new = SLIP_POS if k % 2 == 0 else SLIP_NEG
-    new_u = new if disc == 0 else mode_u
-    new_l = new if disc == 1 else mode_l
     if with_var:
-        rhs(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u, method, width, False, f_minus)
-        rhs(y, new_u, new_l, sysp, ku, cu, kl, cl, u, method, width, False, f_plus)
-        dg_du = guard_gradient(k, mode_u, mode_l, sysp, grad)
-        den = grad[0] * f_minus[0] + grad[1] * f_minus[1] + grad[2] * f_minus[2]
-        for j in range(4):
-            gx = grad[0] * y[4 + j] + grad[1] * y[8 + j] + grad[2] * y[12 + j]
-            if j == 3:
+        rhs(y, modes, rf, ri, lc, u, method, width, False, f_minus)
+    modes[j] = new
+    if with_var:
+        rhs(y, modes, rf, ri, lc, u, method, width, False, f_plus)
+        modes[j] = old
+        dg_du = guard_gradient(k, modes, rf, ri, grad)
+        modes[j] = new
+        den = 0.0
+        for i in range(nx):
+            den += grad[i] * f_minus[i]
+        base = 2 * n
+        for col in range(nx + 1):
+            gx = 0.0
+            for i in range(nx):
+                gx += grad[i] * y[base + i * (nx + 1) + col]
+            if col == nx:
                 gx += dg_du
             if den != 0.0 and math.isfinite(den):
                 dt_dz = -gx / den
             else:
                 dt_dz = math.nan  # grazing: the flow is not differentiable here
-            for i in range(3):
-                y[4 + 4 * i + j] += (f_minus[i] - f_plus[i]) * dt_dz
+            for i in range(nx):
+                y[base + i * (nx + 1) + col] += (f_minus[i] - f_plus[i]) * dt_dz
         if new == STICK:
-            for j in range(4):
-                y[4 + 4 * (1 + disc) + j] = 0.0
-    return new_u, new_l
+            row = omega_index(ri, j)
+            for col in range(nx + 1):
+                y[base + row * (nx + 1) + col] = 0.0
+    return j
 
 
 @inlined
-def _inferred_mode(given, omega, t_applied, kind, coef):
-    """A given mode, or (given == INFER_MODE) slip in the direction of omega, or the rest rule."""
+def _inferred_mode(given, omega, t_applied, j, rf, ri, lc):
+    """A given mode, or (given == INFER_MODE) slip in the direction of omega, or the rest
+    rule."""
     if given != INFER_MODE:
         return given
     if omega != 0.0:
         return SLIP_POS if omega > 0.0 else SLIP_NEG
-    return mode_at_rest(t_applied, kind, coef)
+    return mode_at_rest(t_applied, j, rf, ri, lc)
 
 
-@kernel
-def initial_modes(y, u, mode0_u, mode0_l, sysp, ku, cu, kl, cl):
-    """Modes at the start: given ones, or inferred (``INFER_MODE``) from the velocities and the
-    stick rule."""
-    t_u, t_l = applied_torques(sysp, y[0], u)
-    return (_inferred_mode(mode0_u, y[1], t_u, ku, cu),
-            _inferred_mode(mode0_l, y[2], t_l, kl, cl))
+@leaf
+def initial_modes(y, u, modes0, rf, ri, lc, modes):
+    """Modes at the start into ``modes``: given ones, or inferred (``INFER_MODE``) from the
+    velocities and the stick rule. Inertias without friction (and a kinematic top) slip."""
+    for j in range(ri[0]):
+        kind, _ = law_of(ri, j)
+        omega = y[omega_index(ri, j)]
+        if kind == NO_FRICTION or (j == 0 and ri[1] != 0):
+            modes[j] = SLIP_POS if omega >= 0.0 else SLIP_NEG
+            continue
+        modes[j] = _inferred_mode(modes0[j], omega, applied_torque(j, y, u, rf, ri), j, rf,
+                                  ri, lc)
 
 
-@kernel
-def zero_stuck_rows(y, mode_u, mode_l, with_var):
-    """Hold a stuck disc's velocity (and its sensitivity row) at exactly zero."""
-    for disc in range(2):
-        if (mode_u if disc == 0 else mode_l) == STICK:
-            y[1 + disc] = 0.0
+@leaf
+def zero_stuck_rows(y, modes, ri, with_var):
+    """Hold a stuck inertia's velocity (and its sensitivity row) at exactly zero."""
+    n = ri[0]
+    nx = 2 * n - 1
+    for j in range(n):
+        if modes[j] == STICK and ri[2 + j] != NO_FRICTION:
+            row = omega_index(ri, j)
+            y[row] = 0.0
             if with_var:
-                for j in range(4):
-                    y[4 + 4 * (1 + disc) + j] = 0.0
+                for col in range(nx + 1):
+                    y[2 * n + row * (nx + 1) + col] = 0.0
 
-@kernel
-def release_on_input_jump(y, mode_u, mode_l, sysp, ku, cu, kl, cl, u):
-    """Modes after a jump of the input to u: a stuck disc whose applied torque now leaves its
-    static interval breaks free at once (a time event). Returns the new (mode_u, mode_l)."""
-    t_u, t_l = applied_torques(sysp, y[0], u)
-    if mode_u == STICK:
-        mode_u = mode_at_rest(t_u, ku, cu)
-    if mode_l == STICK:
-        mode_l = mode_at_rest(t_l, kl, cl)
-    return mode_u, mode_l
+
+@leaf
+def release_on_input_jump(y, modes, rf, ri, lc, u, changed):
+    """Modes after a jump of the input to u: a stuck element whose applied torque now leaves
+    its static interval breaks free at once (a time event). ``changed[j]`` is set to the old
+    mode of every element that changed (else to ``INFER_MODE``)."""
+    for j in range(ri[0]):
+        changed[j] = INFER_MODE
+        if modes[j] == STICK and ri[2 + j] != NO_FRICTION:
+            new = mode_at_rest(applied_torque(j, y, u, rf, ri), j, rf, ri, lc)
+            if new != STICK:
+                changed[j] = STICK
+                modes[j] = new
+
+
+@leaf
+def set_kinematic_top(y, ri, u, with_var):
+    """A speed drive's top follows the input: omega_0 = u, its sensitivity to the input 1."""
+    if ri[1] == 0:
+        return
+    n = ri[0]
+    nx = 2 * n - 1
+    w0 = n - 1
+    y[w0] = u
+    if with_var:
+        base = 2 * n
+        for col in range(nx + 1):
+            y[base + w0 * (nx + 1) + col] = 1.0 if col == nx else 0.0

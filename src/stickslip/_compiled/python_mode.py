@@ -44,32 +44,33 @@ def register_python_law(law: Any) -> int:
     return key
 
 
-def _python_law(coef: NDArray[np.float64]) -> Any:
-    key = int(coef[0])
+def _python_law(coef: NDArray[np.float64], off: int) -> Any:
+    key = int(coef[off])
     law = _PYTHON_LAWS.get(key)
     return law if law is not None else _STRONG_LAWS[key]
 
 
-def python_branch_torque(kind: int, coef: NDArray[np.float64], v: float, side: int
+def python_branch_torque(kind: int, coef: NDArray[np.float64], off: int, v: float, side: int
                          ) -> tuple[float, float]:
     """``branch_torque`` for the Python-mode integrator: Python laws by registry, others
     through the compiled kernel."""
     if kind == LAW_PYTHON:
-        torque, slope = _python_law(coef).branch(float(v), int(side))
+        torque, slope = _python_law(coef, off).branch(float(v), int(side))
         return float(torque), float(slope)
     from .friction import branch_torque
 
-    return branch_torque(kind, coef, v, side)
+    return branch_torque(kind, coef, off, v, side)
 
 
-def python_static_limits(kind: int, coef: NDArray[np.float64]) -> tuple[float, float]:
+def python_static_limits(kind: int, coef: NDArray[np.float64], off: int
+                         ) -> tuple[float, float]:
     """``static_limits`` for the Python-mode integrator."""
     if kind == LAW_PYTHON:
-        neg, pos = _python_law(coef).static_limits()
+        neg, pos = _python_law(coef, off).static_limits()
         return float(neg), float(pos)
     from .friction import static_limits
 
-    return static_limits(kind, coef)
+    return static_limits(kind, coef, off)
 
 
 def python_version(kernel: Any, overrides: Mapping[str, Callable[..., Any]]

@@ -25,41 +25,46 @@ class KernelResult(NamedTuple):
     status: int
     t: float
     y: NDArray[np.float64]
-    modes: tuple[int, int]
+    modes: tuple[int, ...]
     y_out: NDArray[np.float64]
     modes_out: NDArray[np.int8]
     ev_t: NDArray[np.float64]
-    ev_info: NDArray[np.int8]
+    ev_info: NDArray[np.int32]
     counters: dict[str, int]
     ex_t: NDArray[np.float64]
     ex_value: NDArray[np.float64]
-    ex_info: NDArray[np.int8]
+    ex_info: NDArray[np.int32]
 
 
 def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: float,
                signal: InputSignal, t_out: NDArray[np.float64], *, method: str = "event",
                eps: float = 0.0, options: SolverOptions = SolverOptions(),
-               modes0: tuple[int, int] = (INFER_MODE, INFER_MODE), with_var: bool = False,
+               modes0: tuple[int, ...] | None = None, with_var: bool = False,
                record_extrema: bool = False) -> KernelResult:
     """Run the compiled integrator (or its Python copy, see :meth:`CompiledModel.dispatch`).
 
-    ``y0`` is ``(alpha, omega_u, omega_l, theta_u)``; ``modes0`` entries of ``INFER_MODE``
-    mean "infer"; ``with_var`` adds the sensitivities to ``y`` (row-major 3 x 4 after the 4
-    states); ``record_extrema`` records the local extrema of both velocities.
+    ``y0`` holds the 2N states (twists, speeds, top angle); ``modes0`` entries of
+    ``INFER_MODE`` (or None for all) mean "infer"; ``with_var`` adds the sensitivities to
+    ``y`` (row-major (2N - 1) x 2N after the states); ``record_extrema`` records the local
+    extrema of every velocity.
     """
     from .._compiled.hybrid import integrate
 
     kernel = model.dispatch(integrate,
                             input_at=signal.checked_func() if signal.is_callable else None)
-    out = kernel(np.ascontiguousarray(y0, dtype=np.float64), float(t0), float(t_end),
-                 int(modes0[0]), int(modes0[1]), *model.kernel_args(), signal.times,
+    given = np.full(model.n, INFER_MODE, dtype=np.int64) if modes0 is None else \
+        np.asarray(modes0, dtype=np.int64)
+    if given.shape != (model.n,):
+        raise ValueError(f"modes0 must hold one mode per inertia ({model.n}), not {given.shape}")
+    out = kernel(np.ascontiguousarray(y0, dtype=np.float64), float(t0), float(t_end), given,
+                 *model.kernel_args(), signal.times,
                  signal.values, np.ascontiguousarray(t_out, dtype=np.float64),
                  float(options.rtol), float(options.atol), float(options.h_max),
                  int(options.max_steps), METHOD_CODES[method], float(eps), bool(with_var),
                  bool(record_extrema))
-    (status, t, y, mode_u, mode_l, y_out, modes_out, n_out, ev_t, ev_info, _, counters, ex_t,
-     ex_v, ex_info) = out
-    return KernelResult(int(status), float(t), y, (int(mode_u), int(mode_l)), y_out[:n_out],
+    (status, t, y, modes, y_out, modes_out, n_out, ev_t, ev_info, _, counters, ex_t, ex_v,
+     ex_info) = out
+    return KernelResult(int(status), float(t), y, tuple(int(m) for m in modes), y_out[:n_out],
                         modes_out[:n_out], ev_t, ev_info,
                         dict(zip(COUNTER_NAMES, (int(c) for c in counters), strict=True)),
                         ex_t, ex_v, ex_info)

@@ -30,12 +30,13 @@ from .._codes import OK
 from .._validate import finite_number
 from ..errors import InputError, IntegrationError
 from ..params import Parameters
+from ..rig import Rig
 from ..vocabulary import METHOD_CODES, Status
 from ._kernel import KernelResult, run_kernel
 from .flow import Flow
 from .inputs import as_input
 from .options import SolverOptions
-from .trajectory import Trajectory, make_events
+from .trajectory import PAPER_LAYOUT, RIG_LAYOUT, Trajectory, make_events
 
 __all__ = ["METHODS", "KernelResult", "SolverOptions", "initial_state", "output_times",
            "run_kernel", "simulate"]
@@ -45,26 +46,28 @@ __all__ = ["METHODS", "KernelResult", "SolverOptions", "initial_state", "output_
 METHODS: dict[str, int] = METHOD_CODES
 
 
-def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: float = 0.0,
+def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
+             t0: float = 0.0,
              method: str = "event", rate: float | None = 100.0, eps: float = 1e-3,
              options: SolverOptions | None = None, rtol: float | None = None,
              atol: float | None = None, h_max: float | None = None,
              max_steps: int | None = None, raise_on_failure: bool = True) -> Trajectory:
-    """Simulate the drill-string set-up driven by the input voltage ``u``.
+    """Simulate a rig (the reference set-up by default) driven by the input ``u``.
 
     Parameters
     ----------
-    params : Parameters
-        Physical parameters (and friction laws).
+    params : Parameters or Rig
+        The reference set-up's parameters (and friction laws), or any rig.
     u : float, (t_k, u_k) samples, or callable
-        Input voltage [V]: constant, zero-order-hold samples, or u(t) (see
-        :mod:`stickslip.simulation.inputs`).
+        The input: voltage [V], torque [N m] or imposed top speed [rad/s] by the drive;
+        constant, zero-order-hold samples, or u(t) (see :mod:`stickslip.simulation.inputs`).
     t_end : float
         Final time [s], > t0.
-    x0 : array (3,), optional
-        Initial ``(alpha, omega_u, omega_l)`` [rad, rad/s, rad/s]; default rest (0, 0, 0),
-        from which both discs stick until the input breaks them free. theta_u(t0) = 0 and
-        theta_l(t0) = alpha(t0).
+    x0 : array (2N - 1,), optional
+        Initial twists [rad] then speeds [rad/s] (``(alpha, omega_u, omega_l)`` on the
+        reference set-up); default rest, from which the friction elements stick until the
+        input breaks them free (a speed drive's top starts at the input). The top's angle is 0
+        at t0.
     t0 : float
         Initial time [s].
     method : {"event", "switch", "smooth"}
@@ -94,8 +97,9 @@ def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: fl
     IntegrationError
         If integration fails and ``raise_on_failure``.
     """
-    if not isinstance(params, Parameters):
-        raise InputError(f"params must be a stickslip.Parameters, not {type(params).__name__}")
+    if not isinstance(params, (Parameters, Rig)):
+        raise InputError(f"params must be a stickslip.Parameters or stickslip.Rig, not "
+                         f"{type(params).__name__}")
     if method not in METHOD_CODES:
         raise InputError(f"method = {method!r} is not one of {', '.join(METHOD_CODES)}")
     t0 = finite_number("t0", t0)
@@ -108,32 +112,40 @@ def simulate(params: Parameters, u: Any, t_end: float, *, x0: Any = None, t0: fl
             raise InputError(f"eps = {eps!r} rad/s must be > 0 for method {method!r}")
     options = _solver_options(options, rtol=rtol, atol=atol, h_max=h_max, max_steps=max_steps)
     signal = as_input(u, t0)
-    x = initial_state(x0)
+    flow = Flow(params, signal, options, method=method, eps=eps)
+    model = flow.model
+    x = initial_state(x0, model.n_x)
     t_out = output_times(t0, t_end, rate)
 
-    flow = Flow(params, signal, options, method=method, eps=eps)
     run = flow.evolve(x, t_end - t0, t0=t0, t_out=t_out, raise_on_failure=False)
     message = Status.describe(run.status)
     if run.status != OK and raise_on_failure:
         raise IntegrationError(f"simulation stopped at t = {run.t_final:.9g} s of {t_end:g} s: "
                                f"{message}", status=run.status, t=run.t_final)
+    n = model.n
     t_samples = run.t_out
-    alpha = run.states_out[:, 0]
-    omega_u = run.states_out[:, 1]
-    omega_l = run.states_out[:, 2]
-    theta_u = run.states_out[:, 3]
+    twists = run.states_out[:, :n - 1]
+    speeds = run.states_out[:, n - 1:2 * n - 1]
+    top = run.states_out[:, 2 * n - 1]
+    angles = np.column_stack([top, top[:, None] + np.cumsum(twists, axis=1)]) if n > 1 \
+        else top[:, None].copy()
     if method == "event":
-        mode_u = run.modes_out[:, 0].copy()
-        mode_l = run.modes_out[:, 1].copy()
+        modes = run.modes_out.copy()
     else:
-        mode_u = _band_modes(omega_u, eps)
-        mode_l = _band_modes(omega_l, eps)
+        modes = _band_modes(speeds, eps)
+        for j in range(n):
+            if not model.has_friction(j):
+                modes[:, j] = np.where(speeds[:, j] >= 0, 1, -1)
+    rig = params if isinstance(params, Rig) else None
     return Trajectory(
-        t=t_samples, alpha=alpha, theta_u=theta_u, theta_l=alpha + theta_u,
-        omega_u=omega_u, omega_l=omega_l, mode_u=mode_u, mode_l=mode_l,
-        u=signal.value(t_samples), events=make_events(run.event_times, run.event_info),
+        t=t_samples, twists=twists, speeds=speeds, angles=angles, modes=modes,
+        input=signal.value(t_samples),
+        events=make_events(run.event_times, run.event_info, model.names),
         x_final=run.x, modes_final=run.modes, t_final=run.t_final, method=method,
-        counters=run.counters, status=run.status, message=message,
+        counters=run.counters, status=run.status, message=message, names=model.names,
+        friction=tuple(model.has_friction(j) for j in range(n)),
+        layout=RIG_LAYOUT if rig is not None else PAPER_LAYOUT,
+        input_unit=rig.input_unit if rig is not None else "V",
     )
 
 
@@ -148,14 +160,18 @@ def _solver_options(options: SolverOptions | None, **fields: Any) -> SolverOptio
     return dataclasses.replace(base, **given) if given else base
 
 
-def initial_state(x0: Any) -> NDArray[np.float64]:
-    """Validated ``(alpha, omega_u, omega_l)``; rest if None."""
+def initial_state(x0: Any, n_x: int = 3) -> NDArray[np.float64]:
+    """Validated initial state of ``n_x`` numbers (twists, then speeds); rest if None."""
     if x0 is None:
-        return np.zeros(3)
-    x = np.asarray(x0, dtype=float)
-    if x.shape != (3,):
-        raise InputError(f"x0 must be (alpha, omega_u, omega_l), three numbers; got shape "
-                         f"{x.shape}")
+        return np.zeros(n_x)
+    try:
+        x = np.asarray(x0, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"x0 = {x0!r} must be numbers") from None
+    if x.shape != (n_x,):
+        what = ("(alpha, omega_u, omega_l), three numbers" if n_x == 3 else
+                f"{n_x} numbers (the twists, then the speeds)")
+        raise InputError(f"x0 must be {what}; got shape {x.shape}")
     if not np.all(np.isfinite(x)):
         raise InputError(f"x0 = {x.tolist()} must be finite")
     return x
@@ -182,4 +198,5 @@ def output_times(t0: float, t_end: float, rate: float | None) -> NDArray[np.floa
 
 
 def _band_modes(omega: NDArray[np.float64], eps: float) -> NDArray[np.int8]:
+    """Diagnostic modes of the switch and smoothed models: stick where |omega| <= eps."""
     return np.where(np.abs(omega) <= eps, 0, np.sign(omega)).astype(np.int8)

@@ -1,7 +1,13 @@
-"""The result of a simulation: sampled states, modes, events, counters and status.
+"""The result of a simulation: sampled states, modes, mode changes, counters and status.
 
-Units: time [s], angles [rad], angular velocities [rad/s], input [V]. Modes are the strings
-``"slip+"``, ``"slip-"``, ``"stick"`` in tables and files, codes +1/-1/0 in arrays.
+Units: time [s], angles [rad], angular velocities [rad/s], the input in its drive's unit (V
+on the reference set-up). Modes are the strings ``"slip+"``, ``"slip-"``, ``"stick"`` in
+tables and files, codes +1/-1/0 in arrays.
+
+Two table layouts: the reference set-up's (``t, alpha, theta_u, theta_l, omega_u, omega_l,
+mode_u, mode_l, u``, for :class:`~stickslip.Parameters`) and a rig's (``t, input``, then
+``omega_<name>, theta_<name>`` and, for inertias with friction, ``mode_<name>``, inertia by
+inertia in chain order).
 """
 
 from __future__ import annotations
@@ -16,7 +22,6 @@ from numpy.typing import NDArray
 from .._codes import OK, STICK
 from .._io import atomic_write
 from .._result import ResultBase
-from ..model import DISC_NAMES
 from ..vocabulary import MODE_NAMES, Status
 
 if TYPE_CHECKING:
@@ -27,14 +32,18 @@ STATUS_MESSAGES: dict[int, str] = {int(status): status.message for status in Sta
 
 CSV_COLUMNS = ("t", "alpha", "theta_u", "theta_l", "omega_u", "omega_l", "mode_u", "mode_l", "u")
 CSV_UNITS = ("s", "rad", "rad", "rad", "rad/s", "rad/s", "-", "-", "V")
+#: table layouts
+PAPER_LAYOUT = "paper"
+RIG_LAYOUT = "rig"
 
 
 class ModeChange(NamedTuple):
-    """The record of a mode change of one disc at ``time`` [s] (what the integrator located
-    when a guard was crossed)."""
+    """The record of a mode change of one inertia at ``time`` [s] (what the integrator located
+    when a guard was crossed); ``disc`` is the inertia's name (``"upper"``/``"lower"`` on the
+    reference set-up)."""
 
     time: float
-    disc: str  # "upper" or "lower"
+    disc: str
     from_mode: str
     to_mode: str
 
@@ -45,26 +54,28 @@ Event = ModeChange
 
 @dataclass(frozen=True, eq=False)
 class Trajectory(ResultBase):
-    """A simulated trajectory of the drill-string model.
+    """A simulated trajectory of a rig (the reference set-up's two discs, or any chain).
 
     Attributes
     ----------
     t : array (n,)
         Sample times [s] (the user's rate, plus t_end).
-    alpha, theta_u, theta_l : arrays (n,)
-        String twist theta_l - theta_u, upper and lower disc angles [rad].
-    omega_u, omega_l : arrays (n,)
-        Disc velocities [rad/s].
-    mode_u, mode_l : int8 arrays (n,)
-        Mode codes at the samples (+1 slip+, -1 slip-, 0 stick). For the switch and smoothed
-        models, stick means |omega| <= eps (a diagnostic, not a constraint).
-    u : array (n,)
-        Input voltage at the samples [V].
+    twists : array (n, N - 1)
+        alpha_i = theta_{i+1} - theta_i of every spring [rad].
+    speeds : array (n, N)
+        Angular velocity of every inertia [rad/s].
+    angles : array (n, N)
+        Angle of every inertia [rad] (the top's counted from 0 at t0).
+    modes : int8 array (n, N)
+        Mode codes (+1 slip+, -1 slip-, 0 stick; inertias without friction slip). For the
+        switch and smoothed models, stick means |omega| <= eps (a diagnostic).
+    input : array (n,)
+        The input at the samples (voltage [V], torque [N m] or speed [rad/s]).
     events : tuple of ModeChange
         Mode changes in time order (event-driven method only).
-    x_final : array (3,)
-        ``(alpha, omega_u, omega_l)`` at ``t_final``.
-    modes_final : (int, int)
+    x_final : array (2N - 1,)
+        Twists and speeds at ``t_final``.
+    modes_final : tuple of int
         Modes at ``t_final``.
     t_final : float
         Time at which integration stopped [s] (t_end on success).
@@ -77,55 +88,128 @@ class Trajectory(ResultBase):
         0 on success, see :class:`stickslip.vocabulary.Status`.
     message : str
         Readable status.
+    names : tuple of str
+        Inertia names, top to bottom.
+    friction : tuple of bool
+        Which inertias have a friction element.
+    layout : str
+        ``"paper"`` (the reference set-up's columns) or ``"rig"``.
+    input_unit : str
+        Unit of the input.
     """
 
     t: NDArray[np.float64]
-    alpha: NDArray[np.float64]
-    theta_u: NDArray[np.float64]
-    theta_l: NDArray[np.float64]
-    omega_u: NDArray[np.float64]
-    omega_l: NDArray[np.float64]
-    mode_u: NDArray[np.int8]
-    mode_l: NDArray[np.int8]
-    u: NDArray[np.float64]
+    twists: NDArray[np.float64]
+    speeds: NDArray[np.float64]
+    angles: NDArray[np.float64]
+    modes: NDArray[np.int8]
+    input: NDArray[np.float64]
     events: tuple[ModeChange, ...]
     x_final: NDArray[np.float64]
-    modes_final: tuple[int, int]
+    modes_final: tuple[int, ...]
     t_final: float
     method: str
     counters: dict[str, int] = field(default_factory=dict)
     status: int = OK
     message: str = Status.OK.message
+    names: tuple[str, ...] = ("upper", "lower")
+    friction: tuple[bool, ...] = (True, True)
+    layout: str = PAPER_LAYOUT
+    input_unit: str = "V"
 
     @property
     def success(self) -> bool:
         """True if integration reached t_end."""
         return self.status == OK
 
+    # -- the reference set-up's names -------------------------------------------------------
+    @property
+    def alpha(self) -> NDArray[np.float64]:
+        """Twist of the (first) spring [rad]; theta_l - theta_u on the reference set-up."""
+        return self.twists[:, 0]
+
+    @property
+    def omega_u(self) -> NDArray[np.float64]:
+        """Speed of the top (upper disc) [rad/s]."""
+        return self.speeds[:, 0]
+
+    @property
+    def omega_l(self) -> NDArray[np.float64]:
+        """Speed of the bottom (lower disc) [rad/s]."""
+        return self.speeds[:, -1]
+
+    @property
+    def theta_u(self) -> NDArray[np.float64]:
+        return self.angles[:, 0]
+
+    @property
+    def theta_l(self) -> NDArray[np.float64]:
+        return self.angles[:, -1]
+
+    @property
+    def mode_u(self) -> NDArray[np.int8]:
+        return self.modes[:, 0]
+
+    @property
+    def mode_l(self) -> NDArray[np.int8]:
+        return self.modes[:, -1]
+
+    @property
+    def u(self) -> NDArray[np.float64]:
+        """Alias of :attr:`input` (the voltage on the reference set-up)."""
+        return self.input
+
     @property
     def states(self) -> NDArray[np.float64]:
-        """``(n, 3)`` array of ``(alpha, omega_u, omega_l)``."""
-        return np.column_stack([self.alpha, self.omega_u, self.omega_l])
+        """``(n, 2N - 1)`` array of twists then speeds (alpha, omega_u, omega_l)."""
+        return np.column_stack([self.twists, self.speeds])
+
+    def speed(self, name: str) -> NDArray[np.float64]:
+        """The speed [rad/s] of the inertia ``name``."""
+        return self.speeds[:, self._index(name)]
+
+    def angle(self, name: str) -> NDArray[np.float64]:
+        """The angle [rad] of the inertia ``name``."""
+        return self.angles[:, self._index(name)]
+
+    def _index(self, name: str) -> int:
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise KeyError(f"no inertia {name!r} (inertias: {', '.join(self.names)})") from None
 
     def event_times(self, disc: str | None = None, to_mode: str | None = None
                     ) -> NDArray[np.float64]:
-        """Times [s] of the events of one disc (``"upper"``/``"lower"``) into one mode."""
+        """Times [s] of the mode changes of one inertia (by name) into one mode."""
         return np.array([e.time for e in self.events
                          if (disc is None or e.disc == disc)
                          and (to_mode is None or e.to_mode == to_mode)])
+
+    # -- tables -------------------------------------------------------------------------------
+    def columns(self) -> list[tuple[str, str, NDArray[Any] | list[str]]]:
+        """``(name, unit, values)`` of the table columns in the trajectory's layout."""
+        if self.layout == PAPER_LAYOUT:
+            values: list[NDArray[Any] | list[str]] = [
+                self.t, self.alpha, self.theta_u, self.theta_l, self.omega_u, self.omega_l,
+                _mode_names(self.mode_u), _mode_names(self.mode_l), self.u]
+            return list(zip(CSV_COLUMNS, CSV_UNITS, values, strict=True))
+        cols: list[tuple[str, str, NDArray[Any] | list[str]]] = [
+            ("t", "s", self.t), ("input", self.input_unit, self.input)]
+        for j, name in enumerate(self.names):
+            cols.append((f"omega_{name}", "rad/s", self.speeds[:, j]))
+            cols.append((f"theta_{name}", "rad", self.angles[:, j]))
+            if self.friction[j]:
+                cols.append((f"mode_{name}", "-", _mode_names(self.modes[:, j])))
+        return cols
 
     def to_dataframe(self) -> pd.DataFrame:
         """The samples as a pandas DataFrame with the CSV columns (modes as names)."""
         import pandas as pd
 
-        return pd.DataFrame({
-            "t": self.t, "alpha": self.alpha, "theta_u": self.theta_u,
-            "theta_l": self.theta_l, "omega_u": self.omega_u, "omega_l": self.omega_l,
-            "mode_u": _mode_names(self.mode_u), "mode_l": _mode_names(self.mode_l), "u": self.u,
-        })
+        return pd.DataFrame({name: values for name, _, values in self.columns()})
 
     def events_dataframe(self) -> pd.DataFrame:
-        """The events as a DataFrame (time [s], disc, from_mode, to_mode)."""
+        """The mode changes as a DataFrame (time [s], disc, from_mode, to_mode)."""
         import pandas as pd
 
         return pd.DataFrame(list(self.events), columns=list(ModeChange._fields))
@@ -133,44 +217,41 @@ class Trajectory(ResultBase):
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: run metadata, the samples by CSV column (modes as names) and the
         mode changes."""
+        cols = self.columns()
         return {
             "method": self.method, "status": self.status, "message": self.message,
             "t_final": self.t_final, "counters": dict(self.counters),
             "x_final": self.x_final, "modes_final": [MODE_NAMES[m] for m in self.modes_final],
-            "units": dict(zip(CSV_COLUMNS, CSV_UNITS, strict=True)),
-            "samples": {"t": self.t, "alpha": self.alpha, "theta_u": self.theta_u,
-                        "theta_l": self.theta_l, "omega_u": self.omega_u,
-                        "omega_l": self.omega_l, "mode_u": _mode_names(self.mode_u),
-                        "mode_l": _mode_names(self.mode_l), "u": self.u},
+            "inertias": list(self.names),
+            "units": {name: unit for name, unit, _ in cols},
+            "samples": {name: values for name, _, values in cols},
             "events": [e._asdict() for e in self.events],
         }
 
     def to_csv(self, path: str | Path) -> None:
         """Write the samples as CSV (atomically) with a units header comment.
 
-        Columns: ``t, alpha, theta_u, theta_l, omega_u, omega_l, mode_u, mode_l, u``; lines
-        starting with ``#`` are comments (read with ``pandas.read_csv(path, comment="#")``).
+        Columns: see the module docstring; lines starting with ``#`` are comments (read with
+        ``pandas.read_csv(path, comment="#")``).
         """
-        names_u = _mode_names(self.mode_u)
-        names_l = _mode_names(self.mode_l)
-        numeric = (self.t, self.alpha, self.theta_u, self.theta_l, self.omega_u, self.omega_l)
+        cols = self.columns()
 
         def write(handle: Any) -> None:
             handle.write(f"# stickslip trajectory, method={self.method}, status={self.status} "
                          f"({self.message})\n")
-            handle.write("# units: " + ", ".join(f"{c} [{u}]" for c, u in
-                                                zip(CSV_COLUMNS, CSV_UNITS, strict=True)) + "\n")
+            handle.write("# units: " + ", ".join(f"{c} [{u}]" for c, u, _ in cols) + "\n")
             handle.write("# modes: slip+ (omega > 0), slip- (omega < 0), stick (omega = 0)\n")
-            handle.write(",".join(CSV_COLUMNS) + "\n")
+            handle.write(",".join(c for c, _, _ in cols) + "\n")
             for i in range(self.t.shape[0]):
-                row = [repr(float(col[i])) for col in numeric]
-                row += [names_u[i], names_l[i], repr(float(self.u[i]))]
+                row = [values[i] if isinstance(values, list) else repr(float(values[i]))
+                       for _, _, values in cols]
                 handle.write(",".join(row) + "\n")
 
         atomic_write(Path(path), write)
 
     def plot(self, path: str | Path | None = None) -> Any:
-        """Plot velocities, twist and modes; save to ``path`` if given. Returns the figure."""
+        """Plot velocities, twists and stick phases; save to ``path`` if given. Returns the
+        figure."""
         from ..plots.trajectory import plot_trajectory
 
         return plot_trajectory(self, path)
@@ -178,21 +259,28 @@ class Trajectory(ResultBase):
     def summary(self) -> str:
         """A few lines describing the run."""
         c = self.counters
-        stick_l = float(np.mean(self.mode_l == STICK)) if self.t.size else float("nan")
+        bottom = self.names[-1] if self.layout != PAPER_LAYOUT else "lower disc"
+        stick = float(np.mean(self.modes[:, -1] == STICK)) if self.t.size else float("nan")
+        if self.layout == PAPER_LAYOUT:
+            state = (f"alpha = {self.x_final[0]:.6g} rad, omega_u = {self.x_final[1]:.6g} "
+                     f"rad/s, omega_l = {self.x_final[2]:.6g} rad/s")
+        else:
+            n = len(self.names)
+            state = ", ".join(f"omega_{name} = {self.x_final[n - 1 + j]:.6g} rad/s"
+                              for j, name in enumerate(self.names))
         return (f"{self.method} simulation to t = {self.t_final:g} s: {self.message}\n"
                 f"  steps {c.get('steps', 0)} (rejected {c.get('rejected', 0)}), events "
-                f"{len(self.events)}, lower disc stuck in {100 * stick_l:.1f}% of samples\n"
-                f"  final state alpha = {self.x_final[0]:.6g} rad, omega_u = "
-                f"{self.x_final[1]:.6g} rad/s, omega_l = {self.x_final[2]:.6g} rad/s")
+                f"{len(self.events)}, {bottom} stuck in {100 * stick:.1f}% of samples\n"
+                f"  final state {state}")
 
 
 def _mode_names(codes: NDArray[np.int8]) -> list[str]:
     return [MODE_NAMES[int(c)] for c in codes]
 
 
-def make_events(ev_t: NDArray[np.float64], ev_info: NDArray[np.int8]
-                ) -> tuple[ModeChange, ...]:
-    """Mode-change records from the kernel's arrays (rows ``(disc, from, to)``)."""
-    return tuple(ModeChange(float(t), DISC_NAMES[int(info[0])], MODE_NAMES[int(info[1])],
+def make_events(ev_t: NDArray[np.float64], ev_info: NDArray[np.int32],
+                names: tuple[str, ...] = ("upper", "lower")) -> tuple[ModeChange, ...]:
+    """Mode-change records from the kernel's arrays (rows ``(inertia, from, to)``)."""
+    return tuple(ModeChange(float(t), names[int(info[0])], MODE_NAMES[int(info[1])],
                             MODE_NAMES[int(info[2])])
                  for t, info in zip(ev_t, ev_info, strict=True))

@@ -212,7 +212,8 @@ def _at(params: Parameters, parameter: str, u: float | None, value: float
 def _chain(params: Parameters, parameter: str, u: float | None, values: NDArray[np.float64],
            x0: tuple[float, float, float] | None, label: str, options: SweepOptions) -> Chain:
     states: list[SteadyState] = []
-    x, modes = x0, (INFER_MODE, INFER_MODE)
+    x = x0
+    modes: tuple[int, ...] = (INFER_MODE, INFER_MODE)
     for first in range(0, len(values), options.segment):
         chunk = range(first, min(first + options.segment, len(values)))
         results = yield Task(tuple(f"{label}/{i}" for i in chunk),

@@ -32,7 +32,7 @@ class Task:
     keys: tuple[str, ...]
     runs: tuple[tuple[Parameters, float], ...]
     x0: tuple[float, float, float] | None
-    modes0: tuple[int, int]
+    modes0: tuple[int, ...]
     options: SteadyStateOptions
 
     @property

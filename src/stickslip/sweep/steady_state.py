@@ -140,7 +140,7 @@ class SteadyState:
     converged: bool
     t_simulated: float
     x: tuple[float, float, float]
-    modes: tuple[int, int]
+    modes: tuple[int, ...]
     omega_l_min: float
     omega_l_max: float
     omega_l_mean: float
@@ -261,7 +261,7 @@ def _settled(flow: Flow, run: FlowResult, opts: SteadyStateOptions) -> bool:
 
 
 def settle(params: Parameters, u: float, x0: Any = None,
-           modes0: tuple[int, int] = (INFER_MODE, INFER_MODE), *,
+           modes0: tuple[int, ...] = (INFER_MODE, INFER_MODE), *,
            options: SteadyStateOptions = SteadyStateOptions()) -> SteadyState:
     """Simulate at constant input u [V] from x0 (default rest) until a steady state.
 
@@ -305,7 +305,7 @@ def _unstable_equilibrium(params: Parameters, x: NDArray[np.float64], u: float) 
     return bool(np.max(eig.real) > 0.0)
 
 
-def _statistics(flow: Flow, u: float, x: NDArray[np.float64], modes: tuple[int, int],
+def _statistics(flow: Flow, u: float, x: NDArray[np.float64], modes: tuple[int, ...],
                 record: _Record, verdict: str, lag_period: tuple[int, float] | None,
                 opts: SteadyStateOptions) -> SteadyState:
     """Run the statistics window from the converged state and summarise it."""

@@ -1,0 +1,671 @@
+"""Rigs: any torsional chain of inertias, friction on any of them, a drive on the top.
+
+A :class:`Rig` is data: N >= 1 inertias from top to bottom (each with an inertia J, optional
+viscous damping to ground and an optional set-valued friction element), N - 1 springs between
+neighbours (stiffness and damping), and a drive on the top inertia whose value is the rig's
+*input*:
+
+* ``voltage``: torque k_m u on the top (the reference set-up's DC motor), u [V];
+* ``torque``: torque T_m = u on the top, u [N m];
+* ``speed``: the top follows the imposed speed u [rad/s] (kinematic; a measured top speed).
+
+A friction element's torque is ``W R scale mu(omega)`` with ``mu`` any law of
+:mod:`stickslip.friction`, W the normal force [N] and R the radius [m] when given (the law's
+levels are then friction coefficients) and ``scale`` a dimensionless factor (default 1, the
+simplest model of a changed normal force).
+
+Every number of a rig is addressed by a *parameter path* (:mod:`stickslip.paths`):
+``<inertia>.J``, ``<inertia>.damping``, ``<inertia>.normal_force``, ``<inertia>.radius``,
+``<inertia>.friction.<coefficient>``, ``<inertia>.friction.scale``, ``spring<i>.k``,
+``spring<i>.c`` (i = 1 .. N - 1, top to bottom), ``drive.<field>``, and ``input``. On the
+reference layout (inertias ``upper`` and ``lower``) the Table 1 names are aliases.
+
+Rigs are read from and written to TOML (``Rig.from_toml``, ``Rig.to_toml``); built-in rigs are
+``paper`` (Table 1) and ``oilwell-4dof`` (``docs/rigs.md``). Units: SI with radians.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from ._io import atomic_write_text, toml_float, toml_value
+from .errors import InputError, ParameterError
+from .friction import (
+    AsymmetricCoulombViscousFriction,
+    FrictionLaw,
+    StribeckFriction,
+    friction_law_from_dict,
+)
+from .params import Parameters
+
+DRIVE_KINDS: tuple[str, ...] = ("voltage", "torque", "speed")
+#: unit of the input for each drive kind
+INPUT_UNITS: dict[str, str] = {"voltage": "V", "torque": "N m", "speed": "rad/s"}
+_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+#: Table 1 name -> rig path on the reference layout (see :meth:`Rig.aliases`)
+TABLE_1_PATHS: dict[str, str] = {
+    "J_u": "upper.J", "k_m": "drive.k_m", "T_su": "upper.friction.T_s",
+    "dT_su": "upper.friction.dT_s", "b_u": "upper.friction.b", "db_u": "upper.friction.db",
+    "k_theta": "spring1.k", "J_l": "lower.J", "T_sl": "lower.friction.T_s",
+    "T_cl": "lower.friction.T_c", "omega_sl": "lower.friction.omega_s",
+    "delta_sl": "lower.friction.delta", "b_l": "lower.friction.b",
+}
+
+_UNITS: dict[str, str] = {"J": "kg m^2/rad", "damping": "N m s/rad", "normal_force": "N",
+                          "radius": "m", "scale": "-", "k": "N m/rad", "c": "N m s/rad",
+                          "k_m": "N m/V"}
+
+
+def _number(where: str, name: str, value: Any) -> float:
+    """A finite float for field ``name`` of ``where`` (one-line error naming both)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        try:
+            import numpy as np
+
+            if not isinstance(value, np.floating | np.integer):
+                raise TypeError
+        except TypeError:
+            raise ParameterError(f"{where}.{name}", value, "must be a number") from None
+    try:
+        number = float(value)
+    except OverflowError:
+        raise ParameterError(f"{where}.{name}", "an integer too large", "must fit a "
+                             "floating-point number") from None
+    if not math.isfinite(number):
+        raise ParameterError(f"{where}.{name}", value, "must be finite")
+    return number
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """One inertia of the chain.
+
+    Attributes
+    ----------
+    name : str
+        Unique name (output columns, parameter paths): a letter, then letters, digits, _.
+    J : float
+        Inertia [kg m^2/rad], > 0.
+    damping : float
+        Viscous damping to ground [N m s/rad], >= 0.
+    friction : FrictionLaw or None
+        The friction element's set-valued law, if any.
+    normal_force, radius : float or None
+        W [N] and R [m], > 0, scaling the law (torque = W R scale mu); None for 1.
+    friction_scale : float
+        Dimensionless factor on the friction torque (default 1), >= 0.
+    """
+
+    name: str
+    J: float
+    damping: float = 0.0
+    friction: FrictionLaw | None = None
+    normal_force: float | None = None
+    radius: float | None = None
+    friction_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not _NAME.match(self.name):
+            raise ParameterError("inertia.name", self.name, "must start with a letter and "
+                                 "hold only letters, digits and _")
+        where = f"inertia {self.name!r}"
+        object.__setattr__(self, "J", _number(where, "J", self.J))
+        object.__setattr__(self, "damping", _number(where, "damping", self.damping))
+        object.__setattr__(self, "friction_scale",
+                           _number(where, "friction_scale", self.friction_scale))
+        if not self.J > 0:
+            raise ParameterError(f"{where}.J", self.J, "must be > 0")
+        if not self.damping >= 0:
+            raise ParameterError(f"{where}.damping", self.damping, "must be >= 0 (dissipative)")
+        if not self.friction_scale >= 0:
+            raise ParameterError(f"{where}.friction.scale", self.friction_scale, "must be >= 0")
+        for name in ("normal_force", "radius"):
+            value = getattr(self, name)
+            if value is not None:
+                value = _number(where, name, value)
+                if not value > 0:
+                    raise ParameterError(f"{where}.{name}", value, "must be > 0")
+                object.__setattr__(self, name, value)
+        if self.friction is not None and not isinstance(self.friction, FrictionLaw):
+            raise ParameterError(f"{where}.friction", self.friction,
+                                 "must be a stickslip.friction law")
+
+    @property
+    def torque_scale(self) -> float:
+        """W R scale: the factor from the law's values to the friction torque [N m]."""
+        w = 1.0 if self.normal_force is None else self.normal_force
+        r = 1.0 if self.radius is None else self.radius
+        return w * r * self.friction_scale
+
+
+@dataclass(frozen=True)
+class Spring:
+    """A torsional spring between two neighbours: stiffness ``k`` [N m/rad] > 0 and damping
+    ``c`` [N m s/rad] >= 0."""
+
+    k: float
+    c: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "k", _number("spring", "k", self.k))
+        object.__setattr__(self, "c", _number("spring", "c", self.c))
+        if not self.k > 0:
+            raise ParameterError("spring.k", self.k, "must be > 0")
+        if not self.c >= 0:
+            raise ParameterError("spring.c", self.c, "must be >= 0 (dissipative)")
+
+
+@dataclass(frozen=True)
+class Drive:
+    """The drive on the top inertia: ``kind`` in :data:`DRIVE_KINDS`; ``k_m`` [N m/V] the
+    motor constant of a ``voltage`` drive."""
+
+    kind: str
+    k_m: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in DRIVE_KINDS:
+            raise ParameterError("drive.kind", self.kind, f"must be one of "
+                                 f"{', '.join(DRIVE_KINDS)}")
+        if self.kind == "voltage":
+            if self.k_m is None:
+                raise ParameterError("drive.k_m", None, "a voltage drive needs its motor "
+                                     "constant k_m [N m/V]")
+            object.__setattr__(self, "k_m", _number("drive", "k_m", self.k_m))
+            if not self.k_m > 0:
+                raise ParameterError("drive.k_m", self.k_m, "must be > 0")
+        elif self.k_m is not None:
+            raise ParameterError("drive.k_m", self.k_m, f"only a voltage drive has a motor "
+                                 f"constant, not a {self.kind} drive")
+
+    @property
+    def gain(self) -> float:
+        """Torque on the top per unit of input: k_m (voltage), 1 (torque), 0 (speed)."""
+        if self.kind == "voltage":
+            assert self.k_m is not None
+            return self.k_m
+        return 1.0 if self.kind == "torque" else 0.0
+
+    @property
+    def kinematic(self) -> bool:
+        """True if the top follows the input (a speed drive)."""
+        return self.kind == "speed"
+
+    @property
+    def input_unit(self) -> str:
+        return INPUT_UNITS[self.kind]
+
+    def fields(self) -> tuple[str, ...]:
+        """The numeric fields of this drive (parameter paths ``drive.<field>``)."""
+        return ("k_m",) if self.kind == "voltage" else ()
+
+
+@dataclass(frozen=True)
+class Rig:
+    """A torsional chain, top to bottom (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+    inertias : tuple of Inertia
+        N >= 1, top first, unique names.
+    springs : tuple of Spring
+        N - 1, spring i joins inertias i - 1 and i (1-based, top to bottom).
+    drive : Drive
+    description : str
+
+    Raises
+    ------
+    ParameterError
+        On construction, naming the element and field.
+    """
+
+    name: str
+    inertias: tuple[Inertia, ...]
+    springs: tuple[Spring, ...]
+    drive: Drive
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "inertias", tuple(self.inertias))
+        object.__setattr__(self, "springs", tuple(self.springs))
+        if not self.inertias:
+            raise ParameterError(f"rig {self.name!r}", "no inertia", "a rig needs at least one "
+                                 "inertia")
+        for item in self.inertias:
+            if not isinstance(item, Inertia):
+                raise ParameterError(f"rig {self.name!r}.inertias", item, "must be Inertia")
+        names = [i.name for i in self.inertias]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ParameterError(f"rig {self.name!r}.inertias", ", ".join(dup),
+                                 "inertia names must be unique")
+        if len(self.springs) != len(self.inertias) - 1:
+            raise ParameterError(f"rig {self.name!r}.springs", len(self.springs),
+                                 f"a chain of {len(self.inertias)} inertias needs "
+                                 f"{len(self.inertias) - 1} springs")
+        for spring in self.springs:
+            if not isinstance(spring, Spring):
+                raise ParameterError(f"rig {self.name!r}.springs", spring, "must be Spring")
+        if not isinstance(self.drive, Drive):
+            raise ParameterError(f"rig {self.name!r}.drive", self.drive, "must be a Drive")
+        if self.drive.kinematic:
+            if len(self.inertias) < 2:
+                raise ParameterError(f"rig {self.name!r}.drive", "speed",
+                                     "a speed drive needs at least two inertias (the driven "
+                                     "top and what it drives)")
+            if self.inertias[0].friction is not None:
+                raise ParameterError(f"inertia {self.inertias[0].name!r}.friction", "a law",
+                                     "the top follows the imposed speed of a speed drive: a "
+                                     "friction element there has no effect")
+
+    # -- structure ----------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of inertias N."""
+        return len(self.inertias)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(i.name for i in self.inertias)
+
+    def index(self, name: str) -> int:
+        """Position of the inertia ``name`` in the chain (0 = top)."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise InputError(f"rig {self.name!r} has no inertia {name!r} (inertias: "
+                             f"{', '.join(self.names)})") from None
+
+    @property
+    def friction_indices(self) -> tuple[int, ...]:
+        """Indices of the inertias with a friction element, top to bottom."""
+        return tuple(j for j, i in enumerate(self.inertias) if i.friction is not None)
+
+    @property
+    def monitored(self) -> int:
+        """The inertia whose speed diagrams and sweeps report: the lowest with friction (the
+        bit, the lower disc), else the bottom one."""
+        idx = self.friction_indices
+        return idx[-1] if idx else self.n - 1
+
+    @property
+    def input_unit(self) -> str:
+        return self.drive.input_unit
+
+    # -- paths --------------------------------------------------------------------------------
+    def aliases(self) -> dict[str, str]:
+        """Table 1 names usable as paths on this rig: those of the reference layout (inertias
+        ``upper`` and ``lower``, a voltage drive, the paper's law types), else none."""
+        if (self.names != ("upper", "lower") or self.drive.kind != "voltage"
+                or not isinstance(self.inertias[0].friction, AsymmetricCoulombViscousFriction)
+                or not isinstance(self.inertias[1].friction, StribeckFriction)):
+            return {}
+        return dict(TABLE_1_PATHS)
+
+    def paths(self) -> list[str]:
+        """Every number's path (without ``input`` and the Table 1 aliases)."""
+        out: list[str] = []
+        for inertia in self.inertias:
+            out += [f"{inertia.name}.J", f"{inertia.name}.damping"]
+            if inertia.friction is not None:
+                out += [f"{inertia.name}.normal_force", f"{inertia.name}.radius",
+                        f"{inertia.name}.friction.scale"]
+                out += [f"{inertia.name}.friction.{name}"
+                        for name in _law_numbers(inertia.friction)]
+        for i in range(1, self.n):
+            out += [f"spring{i}.k", f"spring{i}.c"]
+        out += [f"drive.{name}" for name in self.drive.fields()]
+        return out
+
+    def unit(self, path: str) -> str:
+        """SI unit of the number at ``path``."""
+        path = self.aliases().get(path, path)
+        last = path.rsplit(".", 1)[-1]
+        if path.startswith(tuple(f"{n}.friction." for n in self.names)) and last != "scale":
+            inertia = self.inertias[self.index(path.split(".")[0])]
+            scaled = inertia.normal_force is not None or inertia.radius is not None
+            return "-" if scaled else "law unit"
+        return _UNITS.get(last, "-")
+
+    def get(self, path: str) -> float:
+        """The number at ``path`` (see the module docstring)."""
+        target, name, sub = self._resolve(path)
+        if isinstance(target, Inertia):
+            if name == "friction":
+                law = target.friction
+                assert law is not None
+                if sub == "scale":
+                    return target.friction_scale
+                return float(getattr(law, sub))
+            value = getattr(target, name)
+            return math.nan if value is None else float(value)
+        return float(getattr(target, name))
+
+    def replace_path(self, path: str, value: float) -> Rig:
+        """A copy with the number at ``path`` set to ``value`` (validated again).
+
+        Raises
+        ------
+        InputError
+            For an unknown path (naming the nearest valid ones) or an invalid value.
+        """
+        value = _number("path", path, value)
+        target, name, sub = self._resolve(path)
+        if isinstance(target, Inertia):
+            j = self.inertias.index(target)
+            if name == "friction":
+                if sub == "scale":
+                    new = dataclasses.replace(target, friction_scale=value)
+                else:
+                    law: Any = target.friction
+                    new = dataclasses.replace(target, friction=dataclasses.replace(law,
+                                                                                   **{sub: value}))
+            else:
+                changes: dict[str, Any] = {name: value}
+                new = dataclasses.replace(target, **changes)
+            inertias = self.inertias[:j] + (new,) + self.inertias[j + 1:]
+            return dataclasses.replace(self, inertias=inertias)
+        if isinstance(target, Spring):
+            i = self.springs.index(target)
+            springs = (self.springs[:i] + (dataclasses.replace(target, **{name: value}),)
+                       + self.springs[i + 1:])
+            return dataclasses.replace(self, springs=springs)
+        return dataclasses.replace(self, drive=dataclasses.replace(target, **{name: value}))
+
+    def _resolve(self, path: str) -> tuple[Any, str, str]:
+        """(element, field, sub-field) of a path, or an InputError with the nearest paths."""
+        original = path
+        path = self.aliases().get(path, path)
+        parts = path.split(".") if isinstance(path, str) else []
+        try:
+            if len(parts) == 2 and parts[0] == "drive" and parts[1] in self.drive.fields():
+                return self.drive, parts[1], ""
+            m = re.fullmatch(r"spring(\d+)", parts[0]) if parts else None
+            if m and len(parts) == 2 and parts[1] in ("k", "c"):
+                i = int(m.group(1))
+                if 1 <= i < self.n:
+                    return self.springs[i - 1], parts[1], ""
+            if parts and parts[0] in self.names:
+                inertia = self.inertias[self.names.index(parts[0])]
+                if len(parts) == 2 and parts[1] in ("J", "damping"):
+                    return inertia, parts[1], ""
+                if inertia.friction is not None:
+                    if len(parts) == 2 and parts[1] in ("normal_force", "radius"):
+                        return inertia, parts[1], ""
+                    if len(parts) == 3 and parts[1] == "friction" and (
+                            parts[2] == "scale" or parts[2] in _law_numbers(inertia.friction)):
+                        return inertia, "friction", parts[2]
+        except (TypeError, AttributeError):
+            pass
+        raise InputError(unknown_path(original, self))
+
+    # -- conversion and files -----------------------------------------------------------------
+    @classmethod
+    def from_parameters(cls, params: Parameters) -> Rig:
+        """The reference set-up as a rig: inertias ``upper`` and ``lower``, one spring, a
+        voltage drive, the laws of ``params`` (its Table 1 names remain valid paths)."""
+        if not isinstance(params, Parameters):
+            raise InputError(f"expected stickslip.Parameters, not {type(params).__name__}")
+        return cls(name="paper",
+                   inertias=(Inertia("upper", params.J_u, friction=params.upper_friction()),
+                             Inertia("lower", params.J_l, friction=params.lower_friction())),
+                   springs=(Spring(params.k_theta),), drive=Drive("voltage", k_m=params.k_m),
+                   description="the experimental drill-string set-up (Table 1 of the paper)")
+
+    def to_parameters(self) -> Parameters:
+        """The :class:`Parameters` of a rig with the reference layout (see :meth:`aliases`).
+
+        Raises
+        ------
+        InputError
+            If the rig does not have the reference layout, damping to ground, spring damping
+            or scaled friction.
+        """
+        aliases = self.aliases()
+        plain = all(i.damping == 0 and i.torque_scale == 1.0 for i in self.inertias)
+        if not aliases or not plain or self.springs[0].c != 0:
+            raise InputError(f"rig {self.name!r} does not have the reference layout of "
+                             "stickslip.Parameters")
+        values: dict[str, Any] = {name: self.get(name) for name in aliases}
+        return Parameters(**values)
+
+    @classmethod
+    def builtin(cls, name: str) -> Rig:
+        """A built-in rig: ``paper`` or ``oilwell-4dof`` (see :data:`BUILTIN_RIGS`)."""
+        if name not in BUILTIN_RIGS:
+            raise InputError(f"unknown built-in rig {name!r}; built-in rigs: "
+                             f"{', '.join(BUILTIN_RIGS)} (or give a rig TOML file)")
+        return BUILTIN_RIGS[name]()
+
+    @classmethod
+    def load(cls, spec: str | Path) -> Rig:
+        """A built-in rig by name, or a rig TOML file."""
+        text = str(spec)
+        if text in BUILTIN_RIGS:
+            return cls.builtin(text)
+        if not Path(text).exists() and not text.endswith(".toml"):
+            raise InputError(f"{text!r} is neither a built-in rig ({', '.join(BUILTIN_RIGS)}) "
+                             "nor a rig file")
+        return cls.from_toml(text)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The rig as a plain dict (the content of its TOML file)."""
+        out: dict[str, Any] = {"name": self.name}
+        if self.description:
+            out["description"] = self.description
+        drive: dict[str, Any] = {"kind": self.drive.kind}
+        if self.drive.k_m is not None:
+            drive["k_m"] = self.drive.k_m
+        out["drive"] = drive
+        items = []
+        for i in self.inertias:
+            item: dict[str, Any] = {"name": i.name, "J": i.J}
+            if i.damping:
+                item["damping"] = i.damping
+            for key in ("normal_force", "radius"):
+                if getattr(i, key) is not None:
+                    item[key] = getattr(i, key)
+            if i.friction_scale != 1.0:
+                item["friction_scale"] = i.friction_scale
+            if i.friction is not None:
+                item["friction"] = i.friction.to_dict()
+            items.append(item)
+        out["inertia"] = items
+        out["spring"] = [{"k": s.k, "c": s.c} for s in self.springs]
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, source: str = "rig") -> Rig:
+        """Build from a mapping (a parsed TOML file); unknown, missing or misspelt keys and
+        invalid values are one-line errors naming ``source``, the element and the field."""
+        if not isinstance(data, Mapping):
+            raise InputError(f"{source}: a rig is a table, not {type(data).__name__}")
+        _keys(data, {"name", "description", "drive", "inertia", "spring"}, {"drive", "inertia"},
+              source)
+        try:
+            drive_data = _table(data["drive"], f"{source}: [drive]")
+            _keys(drive_data, {"kind", "k_m"}, {"kind"}, f"{source}: [drive]")
+            drive = Drive(str(drive_data["kind"]), drive_data.get("k_m"))
+            raw_inertias = data["inertia"]
+            if not isinstance(raw_inertias, list):
+                raise InputError(f"{source}: inertia must be an array of tables "
+                                 "([[inertia]] sections)")
+            inertias = []
+            for k, raw in enumerate(raw_inertias, start=1):
+                item = _table(raw, f"{source}: inertia {k}")
+                label = f"{source}: inertia {k} ({item.get('name', '?')!s})"
+                _keys(item, {"name", "J", "damping", "friction", "normal_force", "radius",
+                             "friction_scale"}, {"name", "J"}, label)
+                law = None
+                if "friction" in item:
+                    law = friction_law_from_dict(_table(item["friction"], f"{label}: friction"),
+                                                 source=f"{label}: friction")
+                inertias.append(Inertia(
+                    name=item["name"], J=item["J"], damping=item.get("damping", 0.0),
+                    friction=law, normal_force=item.get("normal_force"),
+                    radius=item.get("radius"),
+                    friction_scale=item.get("friction_scale", 1.0)))
+            raw_springs = data.get("spring", [])
+            if not isinstance(raw_springs, list):
+                raise InputError(f"{source}: spring must be an array of tables "
+                                 "([[spring]] sections)")
+            springs = []
+            for k, raw in enumerate(raw_springs, start=1):
+                item = _table(raw, f"{source}: spring {k}")
+                _keys(item, {"k", "c"}, {"k"}, f"{source}: spring {k}")
+                springs.append(Spring(item["k"], item.get("c", 0.0)))
+            return cls(name=str(data.get("name", Path(source).stem)), inertias=tuple(inertias),
+                       springs=tuple(springs), drive=drive,
+                       description=str(data.get("description", "")))
+        except ParameterError as exc:
+            raise ParameterError(exc.field, exc.value, f"{exc.rule} (in {source})") from None
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Rig:
+        """Load a rig file (see :meth:`to_toml` for the format)."""
+        path = Path(path)
+        try:
+            raw = path.read_bytes()
+        except OSError as exc:
+            raise InputError(f"cannot read rig file {path}: {exc.strerror}") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise InputError(f"rig file {path} is not UTF-8 text (byte {exc.start})") from None
+        try:
+            data = tomllib.loads(text)
+        except (tomllib.TOMLDecodeError, RecursionError) as exc:
+            raise InputError(f"rig file {path} is not valid TOML: {exc}") from None
+        return cls.from_dict(data, source=str(path))
+
+    def to_toml_string(self) -> str:
+        """The rig as an editable TOML text, with units as comments."""
+        lines = [f"# stickslip rig {self.name!r} (SI units, radians): inertias top to bottom,",
+                 "# springs between neighbours top to bottom, a drive on the top inertia.",
+                 f"name = {toml_value(self.name)}"]
+        if self.description:
+            lines.append(f"description = {toml_value(self.description)}")
+        lines += ["", "[drive]", f"kind = {toml_value(self.drive.kind)}  # voltage (input u "
+                  "[V]), torque (input [N m]) or speed (input [rad/s])"]
+        if self.drive.k_m is not None:
+            lines.append(f"k_m = {toml_float(self.drive.k_m)}  # [N m/V] motor constant")
+        for i in self.inertias:
+            lines += ["", "[[inertia]]", f"name = {toml_value(i.name)}",
+                      f"J = {toml_float(i.J)}  # [kg m^2/rad]",
+                      f"damping = {toml_float(i.damping)}  # [N m s/rad] to ground"]
+            if i.normal_force is not None:
+                lines.append(f"normal_force = {toml_float(i.normal_force)}  # [N]")
+            if i.radius is not None:
+                lines.append(f"radius = {toml_float(i.radius)}  # [m]")
+            if i.friction_scale != 1.0:
+                lines.append(f"friction_scale = {toml_float(i.friction_scale)}  # [-]")
+            if i.friction is not None:
+                lines.append("[inertia.friction]")
+                for key, value in i.friction.to_dict().items():
+                    if value is not None:
+                        lines.append(f"{key} = {toml_value(value)}")
+        for s in self.springs:
+            lines += ["", "[[spring]]", f"k = {toml_float(s.k)}  # [N m/rad]",
+                      f"c = {toml_float(s.c)}  # [N m s/rad]"]
+        return "\n".join(lines) + "\n"
+
+    def to_toml(self, path: str | Path) -> None:
+        """Write the rig as TOML (atomically)."""
+        atomic_write_text(Path(path), self.to_toml_string())
+
+    def summary(self) -> str:
+        """A readable description: the chain, its springs and the drive."""
+        lines = [f"rig {self.name!r}: {self.n} inertia(s), {self.drive.kind} drive "
+                 f"(input [{self.input_unit}])" + (f"; {self.description}"
+                                                   if self.description else "")]
+        if self.drive.k_m is not None:
+            lines.append(f"  drive: k_m = {self.drive.k_m:g} N m/V")
+        for j, i in enumerate(self.inertias):
+            text = f"  {j}: {i.name:<10} J = {i.J:g} kg m^2/rad"
+            if i.damping:
+                text += f", damping {i.damping:g} N m s/rad"
+            if i.friction is not None:
+                law = i.friction.to_dict() if i.friction.kind != "custom" else {"kind": "custom"}
+                text += f", friction {law.get('kind')}"
+                if i.torque_scale != 1.0:
+                    text += f" x {i.torque_scale:g}"
+            lines.append(text)
+            if j < len(self.springs):
+                s = self.springs[j]
+                lines.append(f"     spring{j + 1}: k = {s.k:g} N m/rad, c = {s.c:g} N m s/rad")
+        return "\n".join(lines)
+
+
+def _law_numbers(law: FrictionLaw) -> list[str]:
+    """The scalar coefficients of a law (its paths ``<inertia>.friction.<name>``)."""
+    if not dataclasses.is_dataclass(law):
+        return []
+    return [f.name for f in fields(law) if f.init
+            and isinstance(getattr(law, f.name), (int, float))
+            and not isinstance(getattr(law, f.name), bool)]
+
+
+def unknown_path(path: Any, rig: Rig) -> str:
+    """One line naming an unknown path on ``rig`` and the nearest valid ones."""
+    valid = ["input", *rig.paths(), *rig.aliases()]
+    near = difflib.get_close_matches(str(path), valid, n=3, cutoff=0.4)
+    hint = f"; nearest: {', '.join(near)}" if near else ""
+    return (f"unknown parameter path {path!r} on rig {rig.name!r}{hint} (stickslip rig show "
+            f"{rig.name} lists them)")
+
+
+def _table(value: Any, where: str) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise InputError(f"{where} must be a table, not {type(value).__name__}")
+    return value
+
+
+def _keys(data: Mapping[str, Any], allowed: set[str], required: set[str], where: str) -> None:
+    for key in data:
+        if not isinstance(key, str) or key not in allowed:
+            near = difflib.get_close_matches(str(key), sorted(allowed), n=1, cutoff=0.6)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise InputError(f"{where}: unknown key {key!r}{hint}; expected "
+                             f"{', '.join(sorted(allowed))}")
+    missing = sorted(required - set(data))
+    if missing:
+        raise InputError(f"{where}: missing key(s) {', '.join(missing)}")
+
+
+# -- built-in rigs ------------------------------------------------------------------------------
+def _paper() -> Rig:
+    return Rig.from_parameters(Parameters.nominal())
+
+
+def _oilwell_4dof() -> Rig:
+    """Four-inertia oilwell string of Navarro-Lopez & Cortes (2007) as coded by Cheng, Wu &
+    Chen (2018), see ``docs/rigs.md``: rotary table, drill pipes, drill collars, bit; the bit
+    law Stribeck in friction coefficients (mu_s 0.8, mu_c 0.5, decay gamma_b = 0.9 with
+    v_f = 1 rad/s, i.e. omega_s = v_f / gamma_b, delta 1) scaled by W_ob R_b."""
+    bit_law = StribeckFriction(T_s=0.8, T_c=0.5, omega_s=1.0 / 0.9, delta=1.0, b=0.0)
+    return Rig(
+        name="oilwell-4dof",
+        inertias=(Inertia("table", 930.0, damping=425.0),
+                  Inertia("pipe", 2782.25),
+                  Inertia("collar", 750.0),
+                  Inertia("bit", 471.9698, damping=50.0, friction=bit_law,
+                          normal_force=97347.0, radius=0.155575)),
+        springs=(Spring(698.063, 139.6126), Spring(1080.0, 190.0), Spring(907.48, 181.49)),
+        drive=Drive("torque"),
+        description="4-DOF oilwell drill string (Navarro-Lopez & Cortes 2007; Cheng, Wu & "
+                    "Chen 2018); input: surface torque T_m [N m]")
+
+
+BUILTIN_RIGS = {"paper": _paper, "oilwell-4dof": _oilwell_4dof}
+
+__all__ = ["BUILTIN_RIGS", "DRIVE_KINDS", "Drive", "Inertia", "Rig", "Spring", "TABLE_1_PATHS"]
