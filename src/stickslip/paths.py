@@ -2,15 +2,25 @@
 
 Every analysis that varies a number (continuation, sweeps, maps, identification) names it by
 a *path* and reads or changes it only through :class:`ParameterPath` (BifurcationKit's lens):
-no algorithm branches on ``if name == "u"``. On the reference set-up the paths are ``u`` (the
-input voltage [V], also spelled ``input``) and the Table 1 names (``T_sl``, ``k_theta``, ...).
+no algorithm branches on ``if name == "u"``. Paths:
 
-The input is not a field of :class:`~stickslip.params.Parameters` (it is the argument ``u``
-of every analysis), so a path acts on the pair ``(params, u)``::
+* ``input`` (also ``u``): the drive's value, the input of every analysis (voltage [V] on the
+  reference set-up, torque [N m] or speed [rad/s] on other rigs);
+* on a :class:`~stickslip.rig.Rig`: ``<inertia>.J``, ``<inertia>.damping``,
+  ``<inertia>.normal_force``, ``<inertia>.radius``, ``<inertia>.friction.<coefficient>``,
+  ``<inertia>.friction.scale``, ``spring<i>.k``, ``spring<i>.c``, ``drive.<field>``;
+* the Table 1 names (``T_sl``, ``k_theta``, ...) on the reference set-up, given as
+  :class:`~stickslip.Parameters` or as a rig of the reference layout.
 
-    path = ParameterPath.of("T_sl")
-    params2, u2 = path.set(params, u, 0.3)     # dataclasses.replace underneath
+The input is not part of the system (it is the argument ``u`` of every analysis), so a path
+acts on the pair ``(system, u)``::
+
+    path = ParameterPath.on(params, "T_sl")
+    params2, u2 = path.set(params, u, 0.3)     # Parameters.replace underneath
     path.get(params2, u2)                      # 0.3
+
+A rig path on :class:`~stickslip.Parameters` (e.g. ``lower.friction.scale``) turns the system
+into the equivalent :class:`~stickslip.rig.Rig`.
 """
 
 from __future__ import annotations
@@ -22,6 +32,7 @@ from typing import Any
 from ._validate import finite_number
 from .errors import InputError
 from .params import TABLE_FIELDS, UNITS, Parameters
+from .rig import Rig
 
 #: names of the input path (``u`` is the paper's, ``input`` the generic one)
 INPUT_NAMES: tuple[str, ...] = ("u", "input")
@@ -29,12 +40,12 @@ INPUT_NAMES: tuple[str, ...] = ("u", "input")
 
 @dataclass(frozen=True)
 class ParameterPath:
-    """A validated path to one number of a system: the input or a parameter.
+    """A path to one number of a system: the input or a parameter.
 
     Attributes
     ----------
     name : str
-        ``"u"`` (or ``"input"``) for the input voltage, else a Table 1 field name.
+        ``"u"`` or ``"input"`` for the input, a Table 1 name, or a rig path.
     """
 
     name: str
@@ -42,62 +53,118 @@ class ParameterPath:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise TypeError(f"a parameter path is a string, not {type(self.name).__name__}")
-        if self.name not in INPUT_NAMES and self.name not in TABLE_FIELDS:
-            raise InputError(unknown_path_message(self.name))
 
     @classmethod
     def of(cls, path: str | ParameterPath) -> ParameterPath:
-        """``path`` as a :class:`ParameterPath` (validated; an existing one is returned)."""
-        return path if isinstance(path, ParameterPath) else cls(path)
+        """``path`` as a :class:`ParameterPath`, validated against the reference set-up's
+        names (use :meth:`on` to validate against a given system)."""
+        if isinstance(path, ParameterPath):
+            return path
+        result = cls(path)
+        if not result.is_input and result.name not in TABLE_FIELDS:
+            rig = Rig.from_parameters(Parameters.nominal())
+            if result.name not in rig.paths():
+                raise InputError(unknown_path_message(result.name))
+        return result
 
-    @property
-    def is_input(self) -> bool:
-        """True for the input (voltage) path."""
-        return self.name in INPUT_NAMES
-
-    @property
-    def unit(self) -> str:
-        """SI unit of the number the path points to."""
-        return "V" if self.is_input else UNITS[self.name]
-
-    @property
-    def label(self) -> str:
-        """Axis label, e.g. ``"u [V]"`` or ``"T_sl [N m]"``."""
-        return f"{'u' if self.is_input else self.name} [{self.unit}]"
-
-    def get(self, params: Parameters, u: float | None = None) -> float:
-        """The value at ``(params, u)`` (``u`` is needed for the input path).
+    @classmethod
+    def on(cls, system: Parameters | Rig, path: str | ParameterPath) -> ParameterPath:
+        """``path`` as a :class:`ParameterPath`, checked to exist on ``system``.
 
         Raises
         ------
         InputError
-            For the input path without a numeric ``u``.
+            For a path the system does not have (naming the nearest valid ones).
+        """
+        result = path if isinstance(path, ParameterPath) else cls(path)
+        result.validate(system)
+        return result
+
+    def validate(self, system: Parameters | Rig) -> None:
+        """Raise :class:`InputError` if the path does not exist on ``system``."""
+        if self.is_input:
+            return
+        if isinstance(system, Parameters):
+            if self.name in TABLE_FIELDS:
+                return
+            rig = Rig.from_parameters(system)
+            if self.name in rig.paths():
+                return
+            raise InputError(unknown_path_message(self.name))
+        if isinstance(system, Rig):
+            system._resolve(self.name)  # raises with the nearest paths
+            return
+        raise InputError(f"expected a stickslip.Parameters or stickslip.Rig, not "
+                         f"{type(system).__name__}")
+
+    @property
+    def is_input(self) -> bool:
+        """True for the input path."""
+        return self.name in INPUT_NAMES
+
+    def unit(self, system: Parameters | Rig | None = None) -> str:
+        """SI unit of the number the path points to."""
+        if self.is_input:
+            return system.input_unit if isinstance(system, Rig) else "V"
+        if self.name in UNITS and not isinstance(system, Rig):
+            return UNITS[self.name]
+        rig = system if isinstance(system, Rig) else Rig.from_parameters(Parameters.nominal())
+        return rig.unit(self.name)
+
+    def label(self, system: Parameters | Rig | None = None) -> str:
+        """Axis label, e.g. ``"u [V]"`` or ``"bit.normal_force [N]"``."""
+        name = "u" if self.is_input and not isinstance(system, Rig) else self.name
+        return f"{name} [{self.unit(system)}]"
+
+    def get(self, params: Parameters | Rig, u: float | None = None) -> float:
+        """The value at ``(system, u)`` (``u`` is needed for the input path).
+
+        Raises
+        ------
+        InputError
+            For the input path without a numeric ``u``, or an unknown path.
         """
         if self.is_input:
             if u is None:
                 raise InputError("the input path needs a value of the input u")
             return float(u)
-        return float(getattr(params, self.name))
+        if isinstance(params, Parameters):
+            if self.name in TABLE_FIELDS:
+                return float(getattr(params, self.name))
+            self.validate(params)
+            return Rig.from_parameters(params).get(self.name)
+        return params.get(self.name)
 
-    def set(self, params: Parameters, u: Any, value: float) -> tuple[Parameters, Any]:
-        """``(params, u)`` with the path's number replaced by ``value`` (validated by
-        :class:`~stickslip.params.Parameters` for a parameter).
+    def set(self, params: Parameters | Rig, u: Any, value: float) -> tuple[Any, Any]:
+        """``(system, u)`` with the path's number replaced by ``value`` (validated by the
+        system's own rules).
 
         Raises
         ------
         InputError
-            If ``value`` is not a finite number (or the new parameters are invalid).
+            If ``value`` is not a finite number, the path is unknown, or the new system is
+            invalid.
         """
         value = finite_number(self.name, value)
         if self.is_input:
             return params, value
-        return params.replace(**{self.name: value}), u
+        if isinstance(params, Parameters):
+            if self.name in TABLE_FIELDS:
+                return params.replace(**{self.name: value}), u
+            self.validate(params)
+            return Rig.from_parameters(params).replace_path(self.name, value), u
+        if isinstance(params, Rig):
+            return params.replace_path(self.name, value), u
+        raise InputError(f"expected a stickslip.Parameters or stickslip.Rig, not "
+                         f"{type(params).__name__}")
 
 
 def unknown_path_message(name: str) -> str:
-    """One line naming an unknown path and the nearest valid ones."""
-    valid = [*INPUT_NAMES, *TABLE_FIELDS]
+    """One line naming an unknown path of the reference set-up and the nearest valid ones."""
+    rig = Rig.from_parameters(Parameters.nominal())
+    valid = [*INPUT_NAMES, *TABLE_FIELDS, *rig.paths()]
     near = difflib.get_close_matches(str(name), valid, n=3, cutoff=0.5)
     hint = f"; did you mean {', '.join(near)}?" if near else ""
     return (f"unknown parameter path {name!r}: neither 'u' nor a parameter name{hint} "
-            f"(valid: {', '.join(valid)})")
+            f"(valid: {', '.join([*INPUT_NAMES, *TABLE_FIELDS])} and the rig paths "
+            "upper.J, lower.friction.scale, ...)")

@@ -37,6 +37,7 @@ from .._result import ResultBase
 from ..errors import ConvergenceError, InputError
 from ..params import Parameters
 from ..paths import ParameterPath
+from ..rig import Rig
 from ..simulation.flow import Flow
 from ..vocabulary import Ending, EndReason, PointKind
 from .continuation import (
@@ -76,34 +77,40 @@ class CycleProblem:
     options : ShootingOptions
     """
 
-    def __init__(self, params: Parameters, parameter: str | ParameterPath = "u",
+    def __init__(self, params: Parameters | Rig, parameter: str | ParameterPath = "u",
                  u: float | None = None, options: ShootingOptions = ShootingOptions()) -> None:
-        self.path = ParameterPath.of(parameter)
+        self.path = ParameterPath.on(params, parameter)
         if not self.path.is_input and u is None:
             raise InputError(f"continuation in {self.path.name} needs a fixed input voltage u")
         self.params = params
         self.parameter = self.path.name
         self.u = u
         self.options = options
+        model = Flow(params, 0.0 if u is None else u, options.solver).model
+        self.n_x = model.n_x
+        self.monitored = model.monitored
+        self.monitor = model.omega_index(model.monitored)
 
     def flow_at(self, p: float) -> Flow:
         params, u = self.path.set(self.params, self.u, p)
         return Flow(params, u, self.options.solver)
 
     def evaluate(self, y: NDArray[np.float64]) -> Evaluation:
-        x0, period, p = y[:3], float(y[3]), float(y[4])
-        if not (period > 0 and x0[2] != 0 and x0[1] != 0):
+        nx = self.n_x
+        x0, period, p = y[:nx], float(y[nx]), float(y[nx + 1])
+        if not (period > 0 and x0[self.monitor] != 0):
             raise ConvergenceError(f"left the section's domain at y = {y.tolist()}")
         flow = self.flow_at(p)
         g, jac, dg_du, result, curvature = shooting_system(flow, x0, period)
-        full = np.zeros((4, 5))
-        full[:, :4] = jac
+        full = np.zeros((nx + 1, nx + 2))
+        full[:, :nx + 1] = jac
         if self.path.is_input:
-            full[:, 4] = dg_du
+            full[:, nx + 1] = dg_du
         else:
-            full[:, 4] = self._parameter_derivative(x0, period, p)
+            full[:, nx + 1] = self._parameter_derivative(x0, period, p)
         orbit = orbit_from_flow(p, x0, period, result, residual=scaled_residual(g, x0),
-                                parameter=self.parameter, section_curvature=curvature)
+                                parameter=self.parameter, section_curvature=curvature,
+                                monitored=self.monitored)
         return Evaluation(g, full, orbit)
 
     def _parameter_derivative(self, x0: NDArray[np.float64], period: float, p: float
@@ -118,7 +125,12 @@ class CycleProblem:
         return (values[0] - values[1]) / (2 * h)
 
     def residual_norm(self, y: NDArray[np.float64], residual: NDArray[np.float64]) -> float:
-        return scaled_residual(residual, y[:3])
+        return scaled_residual(residual, y[:self.n_x])
+
+    @property
+    def size(self) -> int:
+        """Unknowns of the continuation: the state, the period and the parameter."""
+        return self.n_x + 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -284,12 +296,12 @@ def start_point(problem: CycleProblem, orbit: PeriodicOrbit, direction: NDArray[
         problem.params, problem.u)
     y = np.concatenate([orbit.x0, [orbit.period, p0]])
     ev = problem.evaluate(y)
-    w = np.ones(5) if options.weights is None else np.asarray(options.weights)
+    w = np.ones(problem.size) if options.weights is None else np.asarray(options.weights)
     t = tangent_of(ev.jacobian, direction, w)
     return BranchPoint(y, t, ev.data, 0.0, orbit.newton_iterations)
 
 
-def hopf_cycle(params: Parameters, hopf: HopfPoint, *, amplitude: float = 1e-3,
+def hopf_cycle(params: Parameters | Rig, hopf: HopfPoint, *, amplitude: float = 1e-3,
                options: ShootingOptions = ShootingOptions()) -> tuple[PeriodicOrbit,
                                                                       NDArray[np.float64]]:
     """The small cycle born at a Hopf point, with omega_l amplitude ``amplitude`` [rad/s]
@@ -301,22 +313,30 @@ def hopf_cycle(params: Parameters, hopf: HopfPoint, *, amplitude: float = 1e-3,
     problem = CycleProblem(params, "u", options=options)
     u, x0, period = hopf_start_guess(params, hopf, amplitude)
     y = np.concatenate([x0, [period, u]])
+    m, size = problem.monitor, problem.size
     history = []
+
+    def grow(slope: float) -> NDArray[np.float64]:
+        """Gradient of the amplitude condition (monitored speed minus the equilibrium's)."""
+        out = np.zeros(size)
+        out[m] = 1.0
+        out[-1] = -slope
+        return out
+
     for _ in range(options.max_iterations):
-        omega_eq = equilibrium_velocity_near(params, y[4], hopf.omega)
+        omega_eq = equilibrium_velocity_near(params, y[-1], hopf.omega)
         ev = problem.evaluate(y)
         side = 1.0 if hopf.omega > 0 else -1.0
-        g = np.concatenate([ev.residual, [side * (y[2] - omega_eq) - amplitude]])
-        norm = max(problem.residual_norm(y, ev.residual), abs(g[4]))
+        g = np.concatenate([ev.residual, [side * (y[m] - omega_eq) - amplitude]])
+        norm = max(problem.residual_norm(y, ev.residual), abs(g[-1]))
         history.append(norm)
         if norm < options.tol:
             slope = equilibrium_velocity_slope(params, omega_eq)
-            grow = side * np.array([0.0, 0.0, 1.0, 0.0, -slope])  # d(amplitude) direction
-            jac = np.vstack([ev.jacobian, grow])
-            direction = np.linalg.solve(jac, np.array([0.0, 0.0, 0.0, 0.0, 1.0]))
+            jac = np.vstack([ev.jacobian, side * grow(slope)])  # d(amplitude) direction
+            direction = np.linalg.solve(jac, np.eye(size)[-1])
             return ev.data, direction
-        jac = np.vstack([ev.jacobian, side * np.array(
-            [0.0, 0.0, 1.0, 0.0, -equilibrium_velocity_slope(params, omega_eq)])])
+        jac = np.vstack([ev.jacobian,
+                         side * grow(equilibrium_velocity_slope(params, omega_eq))])
         y = y + np.linalg.solve(jac, -g)
     raise ConvergenceError(f"no cycle of amplitude {amplitude:g} rad/s found near the Hopf "
                            f"point at u = {hopf.u:.6g} V; residuals "
@@ -376,7 +396,7 @@ def cross_grazing_corner(problem: CycleProblem, last: BranchPoint, previous: Bra
     points (the grazing orbit first) and the special point (``discontinuous_fold`` when u turns
     there, else ``grazing``).
     """
-    w = np.ones(5) if options.weights is None else np.asarray(options.weights)
+    w = np.ones(problem.size) if options.weights is None else np.asarray(options.weights)
     g_last = last.data.corner_coordinate
     g_prev = previous.data.corner_coordinate
     if g_last == g_prev:
@@ -399,14 +419,14 @@ def cross_grazing_corner(problem: CycleProblem, last: BranchPoint, previous: Bra
         trail.append(y_new)
     at = BranchPoint(y_g, tangent_of(ev_g.jacobian, points[0].y - y_g, w), ev_g.data,
                      last.s + float(np.linalg.norm(w * (y_g - last.y))), 0)
-    u_g = y_g[4]
-    turns = (last.y[4] - u_g) * (points[0].y[4] - u_g) > 0
+    u_g = y_g[-1]
+    turns = (last.y[-1] - u_g) * (points[0].y[-1] - u_g) > 0
     special = _special_point(PointKind.DISCONTINUOUS_FOLD if turns else PointKind.GRAZING, at,
                              last, points[-1])
     return [at, *points], special
 
 
-def continue_cycles(params: Parameters, orbit: PeriodicOrbit, direction: NDArray[np.float64],
+def continue_cycles(params: Parameters | Rig, orbit: PeriodicOrbit, direction: NDArray[np.float64],
                     *, parameter: str = "u", u: float | None = None,
                     p_range: tuple[float, float], start: str = "", min_amplitude: float = 0.0,
                     continuation: ContinuationOptions = ContinuationOptions(),

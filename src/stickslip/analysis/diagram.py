@@ -203,7 +203,7 @@ def bifurcation_diagram(params: Parameters, u_min: float = 0.0, u_max: float = 5
                 continue
             for sign in (1.0, -1.0):
                 branches.append(continue_cycles(
-                    params, orbit, sign * np.eye(5)[4], p_range=(u_min, u_max),
+                    params, orbit, sign * np.eye(orbit.x0.size + 2)[-1], p_range=(u_min, u_max),
                     start=f"simulated steady state at u = {u_seed:g} V",
                     continuation=options.continuation, shooting=options.shooting,
                     on_orbit=on_orbit))

@@ -30,6 +30,13 @@ and Routh-Hurwitz (a2 > 0, a0 > 0, a2 a1 > a0) gives, for c_u > 0, the paper's c
 larger root, or, where a2 > 0 and a0 > 0 bind harder or the quadratic has no real root, the
 bound -c_u min(1, J_l/J_u) from those conditions).
 Units: u [V], omega [rad/s], alpha [rad], slopes and delta [N m s/rad].
+
+Every function here takes a system: the reference set-up's :class:`Parameters` or any
+:class:`~stickslip.rig.Rig`; the chain's closed forms (:mod:`stickslip.analysis.chain`) give the
+loads, twists and Jacobian, of which the formulas above are the two-disc case. The
+Routh-Hurwitz functions (:func:`characteristic_coefficients`, :func:`stability_threshold`,
+:func:`routh_hurwitz_stable`) are those of the reference set-up only: the analyses of any rig
+use the eigenvalues, and those functions remain as the paper's independent check.
 """
 
 from __future__ import annotations
@@ -47,6 +54,8 @@ from .._result import ResultBase
 from ..errors import InputError
 from ..model import jacobian
 from ..params import Parameters
+from ..rig import Rig
+from .chain import Chain
 
 __all__ = ["jacobian"]  # the model Jacobian, re-exported here for compatibility
 
@@ -59,11 +68,14 @@ OMEGA_SEARCH_LIMIT = 1e7
 
 @dataclass(frozen=True)
 class EquilibriumSet:
-    """Both discs at rest with the twist anywhere in ``[alpha_min, alpha_max]`` [rad]."""
+    """All inertias at rest, held by static friction: the first spring's twist anywhere in
+    ``[alpha_min, alpha_max]`` [rad] (the reference set-up's alpha); ``twist_intervals`` the
+    interval of every spring's twist over the set."""
 
     u: float
     alpha_min: float
     alpha_max: float
+    twist_intervals: tuple[tuple[float, float], ...] = ()
 
     @property
     def width(self) -> float:
@@ -76,27 +88,31 @@ class EquilibriumSet:
 
 @dataclass(frozen=True)
 class Equilibrium:
-    """An isolated equilibrium omega_u = omega_l = omega, alpha = -T_fl(omega)/k_theta.
+    """An isolated equilibrium: every inertia at the common speed omega (omega_u = omega_l on
+    the reference set-up, alpha = -T_fl(omega)/k_theta).
 
     Attributes
     ----------
     u : float
-        Input voltage [V].
+        Input (voltage [V] on the reference set-up).
     omega : float
-        Common velocity of both discs [rad/s].
+        Common velocity [rad/s].
     alpha : float
-        Twist [rad].
-    eigenvalues : complex array (3,)
+        Twist of the first spring [rad].
+    eigenvalues : complex array
         Of the linearisation, sorted by decreasing real part [1/s].
     stable : bool
         All eigenvalues in the open left half plane.
     slope_upper, slope_lower : float
-        Friction slopes dT_fu/domega, dT_fl/domega at omega [N m s/rad].
+        Load slopes of the top and the monitored (lowest friction) inertia at omega
+        [N m s/rad] (dT_fu/domega, dT_fl/domega on the reference set-up).
     threshold : float
         The paper's delta (6) [N m s/rad]; NaN where the closed form does not apply
-        (slope_upper <= 0).
+        (slope_upper <= 0, or not the reference set-up).
     closed_form_stable : bool
-        Routh-Hurwitz: a2 > 0, a0 > 0, a2 a1 > a0.
+        Routh-Hurwitz: a2 > 0, a0 > 0, a2 a1 > a0 (the eigenvalue verdict on other rigs).
+    state : array (2N - 1,)
+        Twists and speeds of the equilibrium.
     """
 
     u: float
@@ -108,10 +124,13 @@ class Equilibrium:
     slope_lower: float
     threshold: float
     closed_form_stable: bool
+    state: NDArray[np.float64] | None = field(default=None, repr=False)
 
     @property
     def x(self) -> NDArray[np.float64]:
-        """State ``(alpha, omega_u, omega_l)``."""
+        """State (twists, speeds): ``(alpha, omega_u, omega_l)`` on the reference set-up."""
+        if self.state is not None:
+            return self.state
         return np.array([self.alpha, self.omega, self.omega])
 
 
@@ -173,44 +192,39 @@ class Equilibria(ResultBase):
 
 
 # -- the equilibrium set --------------------------------------------------------------------
-def sticking_thresholds(params: Parameters) -> tuple[float, float]:
-    """The input voltages ``(u_neg, u_pos)`` [V] between which the equilibrium set exists.
+def sticking_thresholds(params: Parameters | Rig) -> tuple[float, float]:
+    """The inputs ``(u_neg, u_pos)`` between which the equilibrium set exists.
 
-    ``u_pos = (T_hi,u + T_hi,l) / k_m`` is the paper's u_s (point A for u > 0).
+    ``u_pos = (T_hi,u + T_hi,l) / k_m`` is the paper's u_s (point A for u > 0); on a rig the
+    sum of all scaled static limits over the drive gain.
     """
-    lo_u, hi_u = params.upper_friction().static_interval()
-    lo_l, hi_l = params.lower_friction().static_interval()
-    return (lo_u + lo_l) / params.k_m, (hi_u + hi_l) / params.k_m
+    return Chain(params).sticking_thresholds()
 
 
-def equilibrium_set(params: Parameters, u: float) -> EquilibriumSet | None:
-    """The set of twists [rad] at which both discs stay at rest at voltage u, or None."""
-    lo_u, hi_u = params.upper_friction().static_interval()
-    lo_l, hi_l = params.lower_friction().static_interval()
-    k = params.k_theta
-    # upper: lo_u <= k_m u + k alpha <= hi_u ; lower: lo_l <= -k alpha <= hi_l
-    alpha_min = max((lo_u - params.k_m * u) / k, -hi_l / k)
-    alpha_max = min((hi_u - params.k_m * u) / k, -lo_l / k)
-    if alpha_min > alpha_max:
+def equilibrium_set(params: Parameters | Rig, u: float) -> EquilibriumSet | None:
+    """The set of twists [rad] at which every inertia stays at rest at input u, or None."""
+    intervals = Chain(params).rest_twists(float(u))
+    if intervals is None or any(lo > hi for lo, hi in intervals):
         return None
-    return EquilibriumSet(float(u), float(alpha_min), float(alpha_max))
+    alpha_min, alpha_max = intervals[0] if intervals else (math.nan, math.nan)
+    return EquilibriumSet(float(u), float(alpha_min), float(alpha_max),
+                          tuple((float(lo), float(hi)) for lo, hi in intervals))
 
 
 # -- isolated equilibria --------------------------------------------------------------------
-def balance_torque(params: Parameters, omega: Any) -> NDArray[np.float64]:
-    """F(omega) = T_fu(omega) + T_fl(omega) [N m]: the motor torque k_m u that an isolated
-    equilibrium at velocity omega != 0 [rad/s] needs."""
-    omega = np.asarray(omega, dtype=float)
-    return params.upper_friction().slip_torque(omega) + params.lower_friction().slip_torque(omega)
+def balance_torque(params: Parameters | Rig, omega: Any) -> NDArray[np.float64]:
+    """F(omega) = T_fu(omega) + T_fl(omega) [N m] (on a rig the sum of all loads): the drive
+    torque that an isolated equilibrium at velocity omega != 0 [rad/s] needs."""
+    return Chain(params).balance(omega)
 
 
-def balance_slope(params: Parameters, omega: Any) -> NDArray[np.float64]:
+def balance_slope(params: Parameters | Rig, omega: Any) -> NDArray[np.float64]:
     """dF/domega [N m s/rad] (zero at a fold of the equilibrium branch)."""
-    omega = np.asarray(omega, dtype=float)
-    return params.upper_friction().slope(omega) + params.lower_friction().slope(omega)
+    return Chain(params).balance_slope(omega)
 
 
-def velocity_grid(params: Parameters, omega_max: float, n: int = 4001) -> NDArray[np.float64]:
+def velocity_grid(params: Parameters | Rig, omega_max: float, n: int = 4001
+                  ) -> NDArray[np.float64]:
     """Positive velocities [rad/s] for bracketing roots: logarithmic near zero (where the
     Stribeck curve varies on the scale of its Stribeck velocity), linear beyond."""
     log_part = np.geomspace(1e-9, max(omega_max, 1e-6), n // 2)
@@ -218,19 +232,20 @@ def velocity_grid(params: Parameters, omega_max: float, n: int = 4001) -> NDArra
     return np.unique(np.concatenate([log_part, lin_part]))
 
 
-def velocity_limit(params: Parameters, torque: float) -> float:
+def velocity_limit(params: Parameters | Rig, torque: float) -> float:
     """A velocity [rad/s] beyond which |F| exceeds ``torque`` (grows by doubling); inf if the
     friction cannot balance the torque at any speed (no viscous friction)."""
+    chain = Chain(params)
     omega = 10.0
     while omega < OMEGA_SEARCH_LIMIT:
-        if balance_torque(params, omega) > torque and -balance_torque(params, -omega) > torque:
+        if chain.balance(omega) > torque and -chain.balance(-omega) > torque:
             return omega
         omega *= 2.0
     return math.inf
 
 
-def equilibrium_velocities(params: Parameters, u: float) -> list[float]:
-    """All velocities omega != 0 [rad/s] of isolated equilibria at voltage u, sorted.
+def equilibrium_velocities(params: Parameters | Rig, u: float) -> list[float]:
+    """All velocities omega != 0 [rad/s] of isolated equilibria at input u, sorted.
 
     Raises
     ------
@@ -240,7 +255,10 @@ def equilibrium_velocities(params: Parameters, u: float) -> list[float]:
     u = float(u)
     if not math.isfinite(u):
         raise InputError(f"u = {u!r} must be finite")
-    torque = params.k_m * u
+    chain = Chain(params)
+    if chain.kinematic:
+        return [u] if u != 0.0 else []
+    torque = chain.gain * u
     if torque == 0.0:
         return []
     side = 1.0 if torque > 0 else -1.0
@@ -250,9 +268,9 @@ def equilibrium_velocities(params: Parameters, u: float) -> list[float]:
     grid = velocity_grid(params, omega_max)
 
     def gap(w: float) -> float:
-        return float(side * balance_torque(params, side * w) - abs(torque))
+        return float(side * chain.balance(side * w) - abs(torque))
 
-    values = side * balance_torque(params, side * grid) - abs(torque)
+    values = side * chain.balance(side * grid) - abs(torque)
     roots: list[float] = []
     for i in np.flatnonzero(values[:-1] * values[1:] <= 0.0):
         a, b = grid[i], grid[i + 1]
@@ -298,22 +316,31 @@ def routh_hurwitz_stable(params: Parameters, slope_upper: float, slope_lower: fl
     return a2 > 0.0 and a0 > 0.0 and a2 * a1 > a0
 
 
-def isolated_equilibrium(params: Parameters, u: float, omega: float) -> Equilibrium:
-    """The isolated equilibrium at velocity omega [rad/s] (assumed to solve the balance at u)."""
-    alpha = -float(params.lower_friction().slip_torque(omega)) / params.k_theta
-    slope_upper = float(params.upper_friction().slope(omega))
-    slope_lower = float(params.lower_friction().slope(omega))
-    eig = np.asarray(np.linalg.eigvals(jacobian(params, (alpha, omega, omega), u)), dtype=complex)
+def isolated_equilibrium(params: Parameters | Rig, u: float, omega: float) -> Equilibrium:
+    """The isolated equilibrium at velocity omega [rad/s] (assumed to solve the balance at
+    u)."""
+    chain = Chain(params)
+    x = chain.state(float(omega))
+    slopes = chain.load_slopes(float(omega))
+    slope_upper = float(slopes[0])
+    slope_lower = float(slopes[chain.monitored])
+    eig = np.asarray(np.linalg.eigvals(chain.jacobian(x, u)), dtype=complex)
     eig = eig[np.argsort(-eig.real, kind="stable")]
+    stable = bool(np.all(eig.real < 0.0))
+    if isinstance(params, Parameters):
+        threshold = stability_threshold(params, slope_upper)
+        closed_form = routh_hurwitz_stable(params, slope_upper, slope_lower)
+    else:
+        threshold, closed_form = math.nan, stable
     return Equilibrium(
-        u=float(u), omega=float(omega), alpha=alpha, eigenvalues=eig,
-        stable=bool(np.all(eig.real < 0.0)), slope_upper=slope_upper, slope_lower=slope_lower,
-        threshold=stability_threshold(params, slope_upper),
-        closed_form_stable=routh_hurwitz_stable(params, slope_upper, slope_lower))
+        u=float(u), omega=float(omega), alpha=float(x[0]) if chain.n > 1 else math.nan,
+        eigenvalues=eig, stable=stable, slope_upper=slope_upper, slope_lower=slope_lower,
+        threshold=threshold, closed_form_stable=closed_form, state=x)
 
 
-def equilibria(params: Parameters, u: float) -> Equilibria:
-    """All equilibria at input voltage u [V]: the equilibrium set and isolated equilibria.
+def equilibria(params: Parameters | Rig, u: float) -> Equilibria:
+    """All equilibria at input u (voltage [V] on the reference set-up): the equilibrium set
+    and isolated equilibria.
 
     Examples
     --------
@@ -326,7 +353,7 @@ def equilibria(params: Parameters, u: float) -> Equilibria:
     return Equilibria(float(u), equilibrium_set(params, u), points)
 
 
-def equilibrium_velocity_near(params: Parameters, u: float, omega_guess: float) -> float:
+def equilibrium_velocity_near(params: Parameters | Rig, u: float, omega_guess: float) -> float:
     """The isolated equilibrium velocity at u [V] closest to omega_guess [rad/s] (NaN if
     there is none)."""
     roots = equilibrium_velocities(params, u)
@@ -335,9 +362,10 @@ def equilibrium_velocity_near(params: Parameters, u: float, omega_guess: float) 
     return min(roots, key=lambda w: abs(w - omega_guess))
 
 
-def equilibrium_velocity_slope(params: Parameters, omega: float) -> float:
-    """d omega_eq / d u = k_m / F'(omega_eq) [rad/s per V] along the equilibrium branch."""
-    return params.k_m / float(balance_slope(params, omega))
+def equilibrium_velocity_slope(params: Parameters | Rig, omega: float) -> float:
+    """d omega_eq / d u = G / F'(omega_eq) (k_m / F' [rad/s per V] on the reference set-up;
+    1 for a speed drive) along the equilibrium branch."""
+    return 1.0 / Chain(params).input_slope(omega)
 
 
 #: earlier name of :class:`Equilibria` (kept for one release)

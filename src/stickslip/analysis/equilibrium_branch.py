@@ -23,10 +23,11 @@ from .._result import ResultBase
 from ..errors import InputError
 from ..params import Parameters
 from ..paths import ParameterPath
+from ..rig import Rig
 from ..vocabulary import PointKind
+from .chain import Chain
 from .equilibria import (
     Equilibrium,
-    balance_torque,
     equilibrium_set,
     equilibrium_velocities,
     isolated_equilibrium,
@@ -81,7 +82,7 @@ class EquilibriumBranch(ResultBase):
         Why a continued branch ended in each direction ("" for the sampled one).
     """
 
-    params: Parameters
+    params: Parameters | Rig
     u_min: float
     u_max: float
     values: NDArray[np.float64]
@@ -164,8 +165,9 @@ class EquilibriumBranch(ResultBase):
 
     def summary(self) -> str:
         """A readable table of the special points."""
-        path = ParameterPath.of(self.parameter)
-        name, unit = ("u", "V") if path.is_input else (path.name, path.unit)
+        path = ParameterPath(self.parameter)
+        name = "u" if path.is_input and isinstance(self.params, Parameters) else path.name
+        unit = path.unit(self.params)
         lines = [f"equilibria for {name} in [{self.u_min:g}, {self.u_max:g}] {unit} "
                  f"({self.values.size} samples)"]
         if path.is_input:
@@ -194,9 +196,10 @@ class EquilibriumBranch(ResultBase):
         return "\n".join(lines)
 
 
-def equilibrium_branch(params: Parameters, u_min: float = 0.0, u_max: float = 5.0, *,
+def equilibrium_branch(params: Parameters | Rig, u_min: float = 0.0, u_max: float = 5.0, *,
                        n_points: int = 400) -> EquilibriumBranch:
-    """Equilibria for u in [u_min, u_max] [V], sampled with about ``n_points`` points.
+    """Equilibria for inputs u in [u_min, u_max] (voltage [V] on the reference set-up),
+    sampled with about ``n_points`` points.
 
     Raises
     ------
@@ -208,6 +211,7 @@ def equilibrium_branch(params: Parameters, u_min: float = 0.0, u_max: float = 5.
         raise InputError(f"u range [{u_min!r}, {u_max!r}] V must be finite with u_min < u_max")
     if not (isinstance(n_points, int) and n_points >= 10):
         raise InputError(f"n_points = {n_points!r} must be an integer >= 10")
+    chain = Chain(params)
     u_neg, u_pos = sticking_thresholds(params)
     rows: list[dict[str, Any]] = []
     special: list[SpecialPoint] = []
@@ -221,7 +225,7 @@ def equilibrium_branch(params: Parameters, u_min: float = 0.0, u_max: float = 5.
         for u in np.linspace(set_lo, set_hi, n_set):
             eq_set = equilibrium_set(params, float(u))
             if eq_set is not None:
-                rows.append(_set_row(float(u), eq_set.alpha_min, eq_set.alpha_max))
+                rows.append(_set_row(chain, float(u), eq_set.alpha_min, eq_set.alpha_max))
     for u_s, label in ((u_pos, "A"), (u_neg, "A-")):
         if u_min <= u_s <= u_max:
             eq_set = equilibrium_set(params, u_s)
@@ -231,7 +235,7 @@ def equilibrium_branch(params: Parameters, u_min: float = 0.0, u_max: float = 5.
                                         "isolated equilibria -> set", {"alpha": alpha}))
 
     for side in (1, -1):
-        piece = _slip_piece(params, side, u_min, u_max, n_points)
+        piece = _slip_piece(chain, side, u_min, u_max, n_points)
         if piece is None:
             continue
         piece_rows, piece_special, piece_hopf, w_intervals, u_intervals = piece
@@ -261,27 +265,28 @@ def equilibrium_branch(params: Parameters, u_min: float = 0.0, u_max: float = 5.
     )
 
 
-def _set_row(u: float, alpha_min: float, alpha_max: float) -> dict[str, Any]:
+def _set_row(chain: Chain, u: float, alpha_min: float, alpha_max: float) -> dict[str, Any]:
     return {"u": u, "omega": 0.0, "alpha": math.nan, "alpha_min": alpha_min,
             "alpha_max": alpha_max, "is_set": True, "stable": True,
-            "eig": np.full(3, np.nan, dtype=complex)}
+            "eig": np.full(chain.free.size, np.nan, dtype=complex)}
 
 
-def _point_row(params: Parameters, omega: float) -> dict[str, Any]:
-    u = float(balance_torque(params, omega)) / params.k_m
-    eq = isolated_equilibrium(params, u, omega)
+def _point_row(chain: Chain, omega: float) -> dict[str, Any]:
+    u = chain.input_at(omega)
+    eq = isolated_equilibrium(chain.system, u, omega)
     return {"u": u, "omega": omega, "alpha": eq.alpha, "alpha_min": eq.alpha,
             "alpha_max": eq.alpha, "is_set": False, "stable": eq.stable, "eig": eq.eigenvalues}
 
 
-def _slip_piece(params: Parameters, side: int, u_min: float, u_max: float, n_points: int
+def _slip_piece(chain: Chain, side: int, u_min: float, u_max: float, n_points: int
                 ) -> tuple[list[dict[str, Any]], list[SpecialPoint], list[HopfPoint],
                            list[tuple[float, float]], list[tuple[float, float]]] | None:
     """Isolated equilibria with sign(omega) = side inside the u range (None if there are none)."""
+    params = chain.system
     u_end = u_max if side > 0 else u_min
     if side * u_end <= 0.0:
         return None
-    onset = float(side * balance_torque(params, side * 1e-12)) / params.k_m  # |u| at omega -> 0
+    onset = side * chain.input_at(side * 1e-12)  # |u| at omega -> 0
     roots_end = equilibrium_velocities(params, u_end)
     roots_end = [w for w in roots_end if w * side > 0]
     if not roots_end:
@@ -302,7 +307,7 @@ def _slip_piece(params: Parameters, side: int, u_min: float, u_max: float, n_poi
     def in_range(u: float) -> bool:
         return u_min - 1e-12 <= u <= u_max + 1e-12
 
-    u_grid = balance_torque(params, signed) / params.k_m
+    u_grid = signed.copy() if chain.kinematic else chain.balance(signed) / chain.gain
     # samples uniform in normalised arclength of (u, omega)
     du = np.diff(u_grid) / max(u_max - u_min, 1e-300)
     dw = np.diff(grid) / max(w_b - w_a, 1e-300)
@@ -310,10 +315,10 @@ def _slip_piece(params: Parameters, side: int, u_min: float, u_max: float, n_poi
     targets = np.linspace(0.0, s[-1], n_points)
     sample_w = np.interp(targets, s, grid)
 
-    hopf_w = [w for w in hopf_velocities(params, signed) if in_range(_u_of(params, w))]
-    fold_w = [w for w in fold_velocities(params, signed) if in_range(_u_of(params, w))]
+    hopf_w = [w for w in hopf_velocities(params, signed) if in_range(chain.input_at(w))]
+    fold_w = [w for w in fold_velocities(params, signed) if in_range(chain.input_at(w))]
     sample_w = np.unique(np.concatenate([sample_w, np.abs(hopf_w), np.abs(fold_w)]))
-    rows = [_point_row(params, side * float(w)) for w in sample_w]
+    rows = [_point_row(chain, side * float(w)) for w in sample_w]
     rows = [r for r in rows if in_range(r["u"])]
 
     # stability between consecutive stability boundaries (Hopf points and folds)
@@ -321,13 +326,13 @@ def _slip_piece(params: Parameters, side: int, u_min: float, u_max: float, n_poi
     w_intervals: list[tuple[float, float]] = []
     for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
         mid = side * 0.5 * (lo + hi)
-        if not _point_row(params, mid)["stable"]:
+        if not _point_row(chain, mid)["stable"]:
             if w_intervals and math.isclose(w_intervals[-1][1], lo, rel_tol=0, abs_tol=1e-15):
                 w_intervals[-1] = (w_intervals[-1][0], hi)
             else:
                 w_intervals.append((lo, hi))
     signed_w = [tuple(sorted((side * lo, side * hi))) for lo, hi in w_intervals]
-    u_intervals = [tuple(sorted((_u_of(params, a), _u_of(params, b)))) for a, b in signed_w]
+    u_intervals = [tuple(sorted((chain.input_at(a), chain.input_at(b)))) for a, b in signed_w]
 
     hopf = [hopf_point(params, w) for w in hopf_w]
     special: list[SpecialPoint] = []
@@ -335,24 +340,20 @@ def _slip_piece(params: Parameters, side: int, u_min: float, u_max: float, n_poi
     for k, h in enumerate(sorted(hopf, key=lambda h: h.u)):
         label = next(letters, f"H{k + 1}") + ("" if side > 0 else "-")
         special.append(SpecialPoint("hopf", h.u, h.omega, label,
-                                    _stability_change(params, h.omega), h.to_dict()))
+                                    _stability_change(chain, h.omega), h.to_dict()))
     for k, w in enumerate(fold_w):
-        alpha = -float(params.lower_friction().slip_torque(w)) / params.k_theta
-        special.append(SpecialPoint("fold", _u_of(params, w), w,
+        alpha = float(chain.twists(w)[0]) if chain.n > 1 else math.nan
+        special.append(SpecialPoint("fold", chain.input_at(w), w,
                                     f"F{k + 1}" + ("" if side > 0 else "-"),
-                                    _stability_change(params, w), {"alpha": alpha}))
+                                    _stability_change(chain, w), {"alpha": alpha}))
     return rows, special, hopf, signed_w, u_intervals  # type: ignore[return-value]
 
 
-def _stability_change(params: Parameters, omega: float) -> str:
+def _stability_change(chain: Chain, omega: float) -> str:
     """``"stable -> unstable"`` or the reverse, in the direction of increasing u."""
     eps = 1e-6 * max(abs(omega), 1e-3)
-    before, after = _point_row(params, omega - eps), _point_row(params, omega + eps)
+    before, after = _point_row(chain, omega - eps), _point_row(chain, omega + eps)
     if before["u"] > after["u"]:
         before, after = after, before
     words = {True: "stable", False: "unstable"}
     return f"{words[before['stable']]} -> {words[after['stable']]}"
-
-
-def _u_of(params: Parameters, omega: float) -> float:
-    return float(balance_torque(params, omega)) / params.k_m

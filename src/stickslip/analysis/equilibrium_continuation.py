@@ -17,7 +17,9 @@ from numpy.typing import NDArray
 from ..errors import InputError
 from ..params import Parameters
 from ..paths import ParameterPath
+from ..rig import Rig
 from ..vocabulary import Ending, EndReason, PointKind
+from .chain import Chain
 from .continuation import (
     BranchPoint,
     ContinuationOptions,
@@ -26,49 +28,59 @@ from .continuation import (
     locate_on_step,
     tangent_of,
 )
-from .equilibria import (
-    balance_slope,
-    balance_torque,
-    equilibrium_velocities,
-    isolated_equilibrium,
-)
+from .equilibria import equilibrium_velocities, isolated_equilibrium
 from .equilibrium_branch import EquilibriumBranch
-from .hopf import first_lyapunov_coefficient, routh_hurwitz_margin
+from .hopf import DETERMINANT_SIZE, first_lyapunov_coefficient
 from .special_points import SpecialPoint
 
 
 class EquilibriumProblem:
-    """Zero problem of isolated equilibria in y = (omega [rad/s], p)."""
+    """Zero problem of isolated equilibria in y = (omega [rad/s], p): F(omega; p) = G(p) u
+    for a torque or voltage drive, omega = u for a speed drive
+    (:mod:`stickslip.analysis.chain`)."""
 
-    def __init__(self, params: Parameters, parameter: str | ParameterPath, u: float) -> None:
-        self.path = ParameterPath.of(parameter)
+    def __init__(self, params: Parameters | Rig, parameter: str | ParameterPath,
+                 u: float) -> None:
+        self.path = ParameterPath.on(params, parameter)
         self.params = params
         self.parameter = self.path.name
         self.u = float(u)
 
-    def at(self, p: float) -> tuple[Parameters, float]:
-        """Parameters and voltage for parameter value p."""
+    def at(self, p: float) -> tuple[Parameters | Rig, float]:
+        """The system and input for parameter value p."""
         params, u = self.path.set(self.params, self.u, p)
         return params, float(u)
 
-    def _residual(self, omega: float, p: float) -> float:
+    def chain_at(self, p: float) -> tuple[Chain, float]:
         params, u = self.at(p)
-        return float(balance_torque(params, omega)) - params.k_m * u
+        return Chain(params), u
+
+    def _residual(self, omega: float, p: float) -> float:
+        chain, u = self.chain_at(p)
+        if chain.kinematic:
+            return omega - u
+        return float(chain.balance(omega)) - chain.gain * u
 
     def evaluate(self, y: NDArray[np.float64]) -> Evaluation:
         omega, p = float(y[0]), float(y[1])
         if omega == 0.0:
             raise InputError("continuation reached omega = 0 (the equilibrium set)")
-        params, u = self.at(p)
+        chain, u = self.chain_at(p)
         r = self._residual(omega, p)
         h = 1e-7 * max(abs(p), 1e-3)
         dr_dp = (self._residual(omega, p + h) - self._residual(omega, p - h)) / (2 * h)
-        jac = np.array([[float(balance_slope(params, omega)), dr_dp]])
-        return Evaluation(np.array([r]), jac, isolated_equilibrium(params, u, omega))
+        slope = 1.0 if chain.kinematic else float(chain.balance_slope(omega))
+        jac = np.array([[slope, dr_dp]])
+        return Evaluation(np.array([r]), jac, isolated_equilibrium(chain.system, u, omega))
 
     def residual_norm(self, y: NDArray[np.float64], residual: NDArray[np.float64]) -> float:
-        params, u = self.at(float(y[1]))
-        return float(abs(residual[0])) / (abs(params.k_m * u) + params.T_su + params.T_sl)
+        chain, u = self.chain_at(float(y[1]))
+        if chain.kinematic:
+            return float(abs(residual[0])) / max(1.0, abs(u))
+        lo, hi = chain.static_capacity()
+        # the scale of the torques involved: |G u| plus the mean static capacity (T_su + T_sl
+        # on the reference set-up)
+        return float(abs(residual[0])) / (abs(chain.gain * u) + 0.5 * (hi - lo) + 1e-300)
 
 
 #: the result of :func:`continue_equilibria` (one branch type for both algorithms)
@@ -76,11 +88,16 @@ EquilibriumContinuation = EquilibriumBranch
 
 
 def _margin(problem: EquilibriumProblem, point: BranchPoint) -> float:
-    params, _ = problem.at(float(point.y[1]))
-    return float(routh_hurwitz_margin(params, float(point.y[0])))
+    """The Hopf test function at a branch point: the bialternate determinant (minus the
+    Routh-Hurwitz margin on the reference set-up) for chains of moderate size, else the
+    critical eigenvalue pair's real part."""
+    chain, _ = problem.chain_at(float(point.y[1]))
+    if chain.free.size <= DETERMINANT_SIZE:
+        return float(chain.hopf_determinant(float(point.y[0])))
+    return float(chain.hopf_function(float(point.y[0])))
 
 
-def continue_equilibria(params: Parameters, parameter: str, p_range: tuple[float, float], *,
+def continue_equilibria(params: Parameters | Rig, parameter: str, p_range: tuple[float, float], *,
                         u: float, omega: float | None = None,
                         options: ContinuationOptions = ContinuationOptions(ds=0.01, ds_max=0.1)
                         ) -> EquilibriumContinuation:
@@ -145,7 +162,8 @@ def continue_equilibria(params: Parameters, parameter: str, p_range: tuple[float
         params=params, u_min=lo, u_max=hi, values=values, omega=omega_values, alpha=alpha,
         alpha_min=alpha.copy(),
         alpha_max=alpha.copy(), is_set=np.zeros(len(eqs), dtype=bool),
-        eigenvalues=np.array([e.eigenvalues for e in eqs]).reshape(len(eqs), 3),
+        eigenvalues=np.array([e.eigenvalues for e in eqs]).reshape(
+            len(eqs), Chain(params).free.size),
         stable=stable, hopf=(), special_points=tuple(special),
         sticking_thresholds=(math.nan, math.nan),
         unstable_omega_intervals=_unstable_intervals(omega_values, stable),

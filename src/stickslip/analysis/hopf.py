@@ -15,7 +15,9 @@ Applied Bifurcation Theory*, 3rd ed., eq. (3.20)):
 
 with A q = i w0 q, A^T p = -i w0 p, <p, q> = conj(p) . q = 1. The model's only nonlinearity
 is friction, so ``B(x, y) = (0, -T_fu'' x_1 y_1 / J_u, -T_fl'' x_2 y_2 / J_l)`` and ``C`` likewise
-with third derivatives (states ordered alpha, omega_u, omega_l). l1 < 0: supercritical (stable
+with third derivatives (states ordered alpha, omega_u, omega_l); on any rig B and C act on the
+speed of every friction element alike, and the Hopf test function is the real part of the
+critical eigenvalue pair (:mod:`stickslip.analysis.chain`). l1 < 0: supercritical (stable
 cycles are born); l1 > 0: subcritical (unstable cycles).
 """
 
@@ -30,7 +32,9 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from ..params import Parameters
-from .equilibria import balance_torque, characteristic_coefficients, jacobian
+from ..rig import Rig
+from .chain import Chain
+from .equilibria import characteristic_coefficients
 
 
 @dataclass(frozen=True)
@@ -95,33 +99,56 @@ def _roots(func: Any, grid: NDArray[np.float64]) -> list[float]:
     return roots
 
 
-def hopf_velocities(params: Parameters, grid: NDArray[np.float64]) -> list[float]:
-    """Velocities [rad/s] (within the span of ``grid``, one sign) of Hopf points, to 1e-14."""
-    roots = _roots(lambda w: routh_hurwitz_margin(params, w), grid)
-    out = []
-    for w in roots:
-        _, a1, a0 = characteristic_coefficients(params, *_slopes(params, w))
-        if a1 > 0 and a0 > 0:
-            out.append(w)
-    return out
+#: chains with at most this many dynamic states refine Hopf points on the bialternate
+#: determinant (its size grows as the square)
+DETERMINANT_SIZE = 16
 
 
-def fold_velocities(params: Parameters, grid: NDArray[np.float64]) -> list[float]:
-    """Velocities [rad/s] where dF/domega = 0: folds (saddle-nodes) of the equilibrium branch."""
-    from .equilibria import balance_slope
+def hopf_velocities(params: Parameters | Rig, grid: NDArray[np.float64]) -> list[float]:
+    """Velocities [rad/s] (within the span of ``grid``, one sign) of Hopf points, to 1e-14.
 
-    return _roots(lambda w: balance_slope(params, w), grid)
+    The test function is the real part of the critical complex eigenvalue pair of the chain
+    (:meth:`~stickslip.analysis.chain.Chain.hopf_function`), bracketed on the grid (one
+    batched eigenvalue call) and refined by Brent's method; on the reference set-up its roots
+    are those of the Routh-Hurwitz margin a2 a1 - a0 (:func:`routh_hurwitz_margin`, the
+    paper's closed form, kept as the independent check).
+    """
+    chain = Chain(params)
+    values = np.asarray(chain.hopf_function(grid), dtype=float)
+    roots = []
+    for i in np.flatnonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0):
+        a, b = grid[i], grid[i + 1]
+        test = chain.hopf_function
+        if chain.free.size <= DETERMINANT_SIZE:
+            # the bialternate determinant is polynomial in the Jacobian: its root is located
+            # to rounding, where the eigenvalues' real part is noisy at 1e-14
+            det_a, det_b = chain.hopf_determinant(np.array([a, b]))
+            if det_a * det_b < 0:
+                test = chain.hopf_determinant
+        roots.append(brentq(lambda w, f=test: float(f(w)), a, b, xtol=1e-14,
+                            rtol=4 * np.finfo(float).eps, maxiter=200))
+    return roots
 
 
-def first_lyapunov_coefficient(params: Parameters, omega: float) -> tuple[float, float]:
+def fold_velocities(params: Parameters | Rig, grid: NDArray[np.float64]) -> list[float]:
+    """Velocities [rad/s] where dF/domega = 0: folds (saddle-nodes) of the equilibrium branch
+    (none for a speed drive, whose equilibria are explicit in the input)."""
+    chain = Chain(params)
+    if chain.kinematic:
+        return []
+    return _roots(chain.balance_slope, grid)
+
+
+def first_lyapunov_coefficient(params: Parameters | Rig, omega: float) -> tuple[float, float]:
     """``(l1, w0)`` at the isolated equilibrium of velocity omega [rad/s] (a Hopf point).
 
     Uses the eigenvalue pair closest to the imaginary axis (with positive imaginary part) as
-    +/- i w0; at a Hopf point located to 1e-14 its real part is negligible.
+    +/- i w0; at a Hopf point located to 1e-14 its real part is negligible. The only
+    nonlinearity of a chain is its friction: B and C act on the speeds of the friction
+    elements through the second and third derivatives of their scaled laws.
     """
-    alpha = -float(params.lower_friction().slip_torque(omega)) / params.k_theta
-    u = float(balance_torque(params, omega)) / params.k_m
-    a = jacobian(params, (alpha, omega, omega), u)
+    chain = Chain(params)
+    a = chain.equilibrium_jacobian(float(omega))
     vals, right = np.linalg.eig(a)
     candidates = np.flatnonzero(vals.imag > 0)
     if candidates.size == 0:
@@ -134,62 +161,67 @@ def first_lyapunov_coefficient(params: Parameters, omega: float) -> tuple[float,
     p = left[:, j]
     p = p / np.conj(np.vdot(p, q))  # now <p, q> = conj(p) . q = 1
 
-    d2_u, d3_u = params.upper_friction().higher_derivatives(omega)
-    d2_l, d3_l = params.lower_friction().higher_derivatives(omega)
+    d2, d3 = chain.friction_derivatives(float(omega))
+    position = {int(k): r for r, k in enumerate(chain.free)}
+    rows = [(position[chain.omega_index(m)], d2[m], d3[m], chain.rig.inertias[m].J)
+            for m in range(chain.n) if d2[m] != 0.0 or d3[m] != 0.0]
+    size = a.shape[0]
 
     def bilinear(x: Any, y: Any) -> Any:
-        return np.array([0.0, -d2_u * x[1] * y[1] / params.J_u, -d2_l * x[2] * y[2] / params.J_l])
+        out = np.zeros(size, dtype=complex)
+        for r, second, _, inertia in rows:
+            out[r] = -second * x[r] * y[r] / inertia
+        return out
 
     def trilinear(x: Any, y: Any, z: Any) -> Any:
-        return np.array([0.0, -d3_u * x[1] * y[1] * z[1] / params.J_u,
-                         -d3_l * x[2] * y[2] * z[2] / params.J_l])
+        out = np.zeros(size, dtype=complex)
+        for r, _, third, inertia in rows:
+            out[r] = -third * x[r] * y[r] * z[r] / inertia
+        return out
 
     qb = np.conj(q)
     term_c = np.vdot(p, trilinear(q, q, qb))
     term_1 = np.vdot(p, bilinear(q, np.linalg.solve(a, bilinear(q, qb))))
-    term_2 = np.vdot(p, bilinear(qb, np.linalg.solve(2j * w0 * np.eye(3) - a, bilinear(q, q))))
+    term_2 = np.vdot(p, bilinear(qb, np.linalg.solve(2j * w0 * np.eye(size) - a,
+                                                     bilinear(q, q))))
     return float((term_c - 2.0 * term_1 + term_2).real / (2.0 * w0)), w0
 
 
-def hopf_point(params: Parameters, omega: float) -> HopfPoint:
-    """The Hopf point at equilibrium velocity omega [rad/s] (a root of the margin)."""
+def hopf_point(params: Parameters | Rig, omega: float) -> HopfPoint:
+    """The Hopf point at equilibrium velocity omega [rad/s] (a root of the test function)."""
+    chain = Chain(params)
     l1, w0 = first_lyapunov_coefficient(params, omega)
-    u = float(balance_torque(params, omega)) / params.k_m
-    alpha = -float(params.lower_friction().slip_torque(omega)) / params.k_theta
-    return HopfPoint(u=u, omega=float(omega), alpha=alpha, frequency=w0,
-                     lyapunov_coefficient=l1, crossing_speed=_crossing_speed(params, omega))
+    twists = chain.twists(float(omega))
+    return HopfPoint(u=chain.input_at(float(omega)), omega=float(omega),
+                     alpha=float(twists[0]) if twists.size else math.nan, frequency=w0,
+                     lyapunov_coefficient=l1, crossing_speed=_crossing_speed(chain, omega))
 
 
-def _crossing_speed(params: Parameters, omega: float) -> float:
+def _crossing_speed(chain: Chain, omega: float) -> float:
     """d Re(lambda_critical)/du by central differences along the branch."""
     h = 1e-6 * max(abs(omega), 1e-3)
-
-    def re_and_u(w: float) -> tuple[float, float]:
-        alpha = -float(params.lower_friction().slip_torque(w)) / params.k_theta
-        u = float(balance_torque(params, w)) / params.k_m
-        vals = np.linalg.eigvals(jacobian(params, (alpha, w, w), u))
-        complex_pair = vals[np.abs(vals.imag) > 0]
-        re = float(complex_pair.real.max()) if complex_pair.size else float(vals.real.max())
-        return re, u
-
-    re_plus, u_plus = re_and_u(omega + h)
-    re_minus, u_minus = re_and_u(omega - h)
-    return (re_plus - re_minus) / (u_plus - u_minus)
+    w = np.array([omega + h, omega - h])
+    re = chain.hopf_function(w)
+    return float((re[0] - re[1]) / (chain.input_at(omega + h) - chain.input_at(omega - h)))
 
 
-def hopf_start_guess(params: Parameters, hopf: HopfPoint, amplitude: float
+def hopf_start_guess(params: Parameters | Rig, hopf: HopfPoint, amplitude: float
                      ) -> tuple[float, NDArray[np.float64], float]:
-    """First-order guess ``(u, x0, T)`` of the cycle born at a Hopf point, with omega_l
-    amplitude ``amplitude`` [rad/s] about the equilibrium, from the critical eigenvector and
-    the normal form r^2 = -mu / (l1 w0), mu = crossing_speed (u - u_H)."""
-    xs = np.array([hopf.alpha, hopf.omega, hopf.omega])
-    a = jacobian(params, xs, hopf.u)
+    """First-order guess ``(u, x0, T)`` of the cycle born at a Hopf point, with an amplitude
+    ``amplitude`` [rad/s] of the monitored inertia's speed (omega_l) about the equilibrium,
+    from the critical eigenvector and the normal form r^2 = -mu / (l1 w0),
+    mu = crossing_speed (u - u_H)."""
+    chain = Chain(params)
+    xs = chain.state(hopf.omega)
+    a = chain.equilibrium_jacobian(hopf.omega)
     vals, right = np.linalg.eig(a)
     i = int(np.argmax(vals.imag))
-    q = right[:, i]
-    # omega_l component real, pointing away from zero: the extremum farthest from zero
-    q = q * np.exp(-1j * np.angle(q[2])) * (1.0 if hopf.omega > 0 else -1.0)
-    r = amplitude / (2.0 * abs(q[2]))
+    q = np.zeros(chain.n_x, dtype=complex)
+    q[chain.free] = right[:, i]
+    m = chain.omega_index(chain.monitored)
+    # monitored component real, pointing away from zero: the extremum farthest from zero
+    q = q * np.exp(-1j * np.angle(q[m])) * (1.0 if hopf.omega > 0 else -1.0)
+    r = amplitude / (2.0 * abs(q[m]))
     mu = -hopf.lyapunov_coefficient * hopf.frequency * r * r
     u = hopf.u + mu / hopf.crossing_speed
     return u, xs + 2.0 * r * q.real, 2.0 * math.pi / hopf.frequency

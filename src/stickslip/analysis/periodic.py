@@ -33,12 +33,11 @@ from numpy.typing import NDArray
 
 from .._compat import renamed_fields
 from ..errors import ConvergenceError, InputError
-from ..model import jacobian, slip_modes
+from ..model import slip_modes
 from ..params import Parameters
+from ..rig import Rig
 from ..simulation.flow import Flow, FlowResult
 from ..simulation.options import SolverOptions
-
-LOWER = 1  # disc index of the lower disc in flow records
 
 
 @renamed_fields(flow="solver")
@@ -69,20 +68,22 @@ class PeriodicOrbit:
     ----------
     value : float
         Value of the parameter ``parameter`` at the orbit (the input voltage [V] for ``"u"``).
-    x0 : array (3,)
-        State at the extremum of omega_l farthest from zero (the section) [rad, rad/s, rad/s].
+    x0 : array (2N - 1,)
+        State at the extremum of the monitored speed farthest from zero (the section):
+        (alpha, omega_u, omega_l) [rad, rad/s, rad/s] on the reference set-up.
     period : float
         [s].
-    multipliers : complex array (3,)
-        Floquet multipliers, decreasing modulus.
+    multipliers : complex array (2N - 1,)
+        Floquet multipliers, decreasing modulus (a speed-driven top adds an exact zero).
     trivial_error : float
         Distance of the multiplier nearest 1 from 1 (a check of the monodromy).
     stable : bool
         All non-trivial multipliers strictly inside the unit circle.
     omega_l_min, omega_l_max, omega_u_min, omega_u_max : float
-        Extremes of the velocities over the orbit [rad/s].
+        Extremes over the orbit of the monitored inertia's speed (the lower disc, the bit)
+        and the top's [rad/s].
     stick_duration_lower, stick_duration_upper : float
-        Time per period each disc sticks [s].
+        Time per period the monitored inertia and the top stick [s].
     n_events : int
         Mode changes per period.
     newton_iterations : int
@@ -116,6 +117,7 @@ class PeriodicOrbit:
     parameter: str = "u"
     section_curvature: float = math.nan
     residual_history: tuple[float, ...] = ()
+    monitor: int = 2
 
     @property
     def u(self) -> float:
@@ -124,8 +126,9 @@ class PeriodicOrbit:
 
     @property
     def side(self) -> int:
-        """+1 for orbits in omega_l > 0 (slip+), -1 for omega_l < 0."""
-        return 1 if self.x0[2] > 0 else -1
+        """+1 for orbits in omega_l > 0 (slip+), -1 for omega_l < 0 (the monitored speed,
+        state index :attr:`monitor`)."""
+        return 1 if self.x0[self.monitor] > 0 else -1
 
     @property
     def section_is_far_extremum(self) -> bool:
@@ -193,29 +196,56 @@ def floquet_multipliers(monodromy: NDArray[np.float64]) -> NDArray[np.complex128
     return vals[np.argsort(-np.abs(vals), kind="stable")]
 
 
+def monitor_index(flow: Flow) -> int:
+    """State index of the monitored speed (the lowest inertia with friction: omega_l)."""
+    return flow.model.omega_index(flow.model.monitored)
+
+
+def section_modes(flow: Flow, x: NDArray[np.float64]) -> tuple[int, ...]:
+    """The modes the phase condition is evaluated in: slip along nonzero speeds (the
+    monitored inertia slips at the section), the rest rule for an inertia at rest."""
+    modes = list(flow.model.initial_modes(x, flow.u))
+    slip = slip_modes(x)
+    for j in range(flow.model.n):
+        if x[flow.model.omega_index(j)] != 0.0:
+            modes[j] = slip[j]
+    return tuple(modes)
+
+
 def section_value(flow: Flow, x: NDArray[np.float64]) -> float:
-    """The phase condition s(x) = d omega_l / dt in slip [rad/s^2] (zero at the maximum)."""
-    return float(flow.vector_field(x, slip_modes(x))[2])
+    """The phase condition s(x) = d omega_l / dt in slip [rad/s^2] (zero at the maximum of
+    the monitored speed)."""
+    return float(flow.vector_field(x, section_modes(flow, x))[monitor_index(flow)])
 
 
 def section_gradient(flow: Flow, x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """d s / d x (the lower-disc row of the Jacobian)."""
-    return jacobian(flow.params, x, flow.u)[2].copy()
+    """d s / d x (the monitored inertia's row of the Jacobian)."""
+    return flow.jacobian(x, section_modes(flow, x))[monitor_index(flow)].copy()
 
 
 def orbit_from_flow(u: float, x0: NDArray[np.float64], period: float, result: FlowResult, *,
                     iterations: int = 0, residual: float = 0.0, parameter: str = "u",
-                    section_curvature: float = math.nan) -> PeriodicOrbit:
-    """The orbit record from a monodromy run (with extrema) over one period from x0."""
+                    section_curvature: float = math.nan, monitored: int = 1
+                    ) -> PeriodicOrbit:
+    """The orbit record from a monodromy run (with extrema) over one period from x0;
+    ``monitored`` is the inertia the diagram reports (1, the lower disc, on the reference
+    set-up), the top is inertia 0."""
     if result.monodromy is None:
         raise InputError("orbit_from_flow needs a run with the monodromy")
     mult = floquet_multipliers(result.monodromy)
     trivial_error = float(np.min(np.abs(mult - 1.0)))
-    stick_l = result.stick_duration(1, period)
+    n = (x0.size + 1) // 2
+    m_row, top_row = n - 1 + monitored, n - 1
+    stick_l = result.stick_duration(monitored, period)
     stick_u = result.stick_duration(0, period)
-    extremes: dict[int, list[float]] = {0: [x0[1], result.x[1]], 1: [x0[2], result.x[2]]}
+    extremes: dict[int, list[float]] = {0: [x0[top_row], result.x[top_row]],
+                                        1: [x0[m_row], result.x[m_row]]}
     for value, info in zip(result.extrema_values, result.extrema_info, strict=True):
-        extremes[int(info[0])].append(float(value))
+        which = int(info[0])
+        if which == monitored:
+            extremes[1].append(float(value))
+        if which == 0:
+            extremes[0].append(float(value))
     if stick_u > 0:
         extremes[0].append(0.0)
     if stick_l > 0:
@@ -227,37 +257,42 @@ def orbit_from_flow(u: float, x0: NDArray[np.float64], period: float, result: Fl
         omega_u_min=min(extremes[0]), omega_u_max=max(extremes[0]),
         stick_duration_lower=stick_l, stick_duration_upper=stick_u,
         n_events=int(result.event_times.size), newton_iterations=iterations,
-        residual=residual, parameter=parameter, section_curvature=section_curvature)
+        residual=residual, parameter=parameter, section_curvature=section_curvature,
+        monitor=m_row)
 
 
 def shooting_system(flow: Flow, x0: NDArray[np.float64], period: float
                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
                                FlowResult, float]:
-    """Residual G (4,), Jacobian dG/d(x0, T) (4 x 4), dG/du (4,), the flow run, and the
-    section curvature d^2 omega_l/dt^2 at x0 (negative at a maximum)."""
+    """Residual G (n + 1), Jacobian dG/d(x0, T) ((n + 1) square), dG/du (n + 1), the flow run,
+    and the section curvature d^2 omega_l/dt^2 at x0 (negative at a maximum); n = 2N - 1 the
+    size of a state (3 on the reference set-up)."""
     result = flow.evolve_with_monodromy(x0, period, record_extrema=True)
     assert result.monodromy is not None and result.dx_du is not None
-    g = np.empty(4)
-    g[:3] = result.x - x0
-    g[3] = section_value(flow, x0)
-    jac = np.zeros((4, 4))
-    jac[:3, :3] = result.monodromy - np.eye(3)
-    jac[:3, 3] = flow.vector_field(result.x, result.modes)
-    jac[3, :3] = section_gradient(flow, x0)
-    dg_du = np.zeros(4)
-    dg_du[:3] = result.dx_du
-    curvature = float(jac[3, :3] @ flow.vector_field(x0, slip_modes(x0)))
+    nx = x0.size
+    g = np.empty(nx + 1)
+    g[:nx] = result.x - x0
+    g[nx] = section_value(flow, x0)
+    jac = np.zeros((nx + 1, nx + 1))
+    jac[:nx, :nx] = result.monodromy - np.eye(nx)
+    jac[:nx, nx] = flow.vector_field(result.x, result.modes)
+    jac[nx, :nx] = section_gradient(flow, x0)
+    dg_du = np.zeros(nx + 1)
+    dg_du[:nx] = result.dx_du
+    curvature = float(jac[nx, :nx] @ flow.vector_field(x0, section_modes(flow, x0)))
     return g, jac, dg_du, result, curvature
 
 
 def scaled_residual(g: NDArray[np.float64], x0: NDArray[np.float64]) -> float:
     """max of the periodicity error relative to 1 + |x0| and the phase condition."""
-    return float(max(np.max(np.abs(g[:3]) / (1.0 + np.abs(x0))), abs(g[3])))
+    nx = x0.size
+    return float(max(np.max(np.abs(g[:nx]) / (1.0 + np.abs(x0))), abs(g[nx])))
 
 
-def find_periodic_orbit(params: Parameters, u: float, x0: Any, period: float, *,
+def find_periodic_orbit(params: Parameters | Rig, u: float, x0: Any, period: float, *,
                         options: ShootingOptions = ShootingOptions()) -> PeriodicOrbit:
-    """Newton's method for a periodic orbit at voltage u [V] from a guess (x0, period).
+    """Newton's method for a periodic orbit at input u (voltage [V] on the reference set-up)
+    from a guess (x0 (2N - 1 states), period [s]).
 
     Raises
     ------
@@ -267,10 +302,15 @@ def find_periodic_orbit(params: Parameters, u: float, x0: Any, period: float, *,
     """
     flow = Flow(params, u, options.solver)
     x = np.asarray(x0, dtype=float).copy()
+    if x.shape != (flow.n_x,):
+        raise InputError(f"x0 must hold {flow.n_x} numbers (twists, then speeds), not "
+                         f"shape {x.shape}")
     T = float(period)
+    m = monitor_index(flow)
+    nx = flow.n_x
     history: list[float] = []
     for iteration in range(1, options.max_iterations + 1):
-        if not (T > 0 and x[1] != 0 and x[2] != 0):
+        if not (T > 0 and x[m] != 0):
             raise ConvergenceError(f"shooting at u = {u:g} V left the section's domain "
                                    f"(x0 = {x.tolist()}, T = {T:g} s); a better initial guess "
                                    "is needed")
@@ -279,17 +319,19 @@ def find_periodic_orbit(params: Parameters, u: float, x0: Any, period: float, *,
         history.append(res)
         if res < options.tol:
             orbit = orbit_from_flow(u, x, T, result, iterations=iteration - 1, residual=res,
-                                    section_curvature=curvature)
+                                    section_curvature=curvature,
+                                    monitored=flow.model.monitored)
             return dataclasses.replace(orbit, residual_history=tuple(history))
         step = np.linalg.solve(jac, -g)
-        x = x + step[:3]
-        T = T + step[3]
+        x = x + step[:nx]
+        T = T + step[nx]
     raise ConvergenceError(f"shooting at u = {u:g} V did not converge in "
                            f"{options.max_iterations} Newton iterations; residuals "
                            f"{', '.join(f'{r:.2e}' for r in history)}")
 
 
-def periodic_orbit_from_simulation(params: Parameters, u: float, *, t_transient: float = 400.0,
+def periodic_orbit_from_simulation(params: Parameters | Rig, u: float, *,
+                                   t_transient: float = 400.0,
                                    options: ShootingOptions = ShootingOptions()
                                    ) -> PeriodicOrbit:
     """Simulate at constant u [V] past the transient, then refine the steady cycle by shooting.
@@ -300,12 +342,13 @@ def periodic_orbit_from_simulation(params: Parameters, u: float, *, t_transient:
         If the steady state is not oscillating (no maxima of omega_l after the transient).
     """
     flow = Flow(params, u, options.solver)
-    run = flow.evolve(np.zeros(3), t_transient, record_extrema=True)
-    maxima = run.maxima(LOWER)[0]
+    rest = np.zeros(flow.n_x)
+    run = flow.evolve(rest, t_transient, record_extrema=True)
+    maxima = run.maxima(flow.model.monitored)[0]
     late = maxima[maxima > 0.5 * t_transient]
     if late.size < 3:
         raise ConvergenceError(f"no sustained oscillation of omega_l at u = {u:g} V after "
                                f"{t_transient:g} s of simulation")
     t_peak = float(late[-2])
-    guess = flow.evolve(np.zeros(3), t_peak).x
+    guess = flow.evolve(rest, t_peak).x
     return find_periodic_orbit(params, u, guess, float(late[-1] - late[-2]), options=options)

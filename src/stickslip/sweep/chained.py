@@ -205,7 +205,7 @@ class SweepResult(ResultBase):
 def _at(params: Parameters, parameter: str, u: float | None, value: float
         ) -> tuple[Parameters, float]:
     """The system and input of one run: ``value`` set on the swept path."""
-    params, at_u = ParameterPath.of(parameter).set(params, u, value)
+    params, at_u = ParameterPath.on(params, parameter).set(params, u, value)
     return params, float(at_u)
 
 
@@ -383,7 +383,7 @@ def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: 
         raise InputError(f"direction {direction!r} is not one of {', '.join(DIRECTIONS)}")
     if mode not in ("chained", "fixed"):
         raise InputError(f"mode {mode!r} is not 'chained' or 'fixed'")
-    path = ParameterPath.of(parameter)
+    path = ParameterPath.on(params, parameter)
     if not path.is_input:
         if u is None or not math.isfinite(float(u)):
             raise InputError(f"a sweep over {parameter} needs a fixed, finite voltage u")

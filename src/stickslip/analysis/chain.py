@@ -1,0 +1,343 @@
+"""The equilibria of a torsional chain in closed form along its common speed.
+
+At an isolated equilibrium every inertia of a chain turns at one speed omega (the springs
+would wind up otherwise), every friction element slips, and the torques balance:
+
+* each inertia carries its *load* L_j(omega) = d_j omega + s_j T_f,j(omega) (damping to
+  ground and scaled friction; spring dampers carry nothing at a common speed);
+* spring i carries everything below it: ``k_i alpha_i = -sum_{j > i} L_j(omega)``;
+* a torque or voltage drive balances the total load: ``G u = F(omega) = sum_j L_j(omega)``
+  (G = k_m for a voltage, 1 for a torque), so the input of the equilibrium at speed omega is
+  explicit, u(omega) = F(omega) / G, and the branch is parametrised by omega (which follows
+  its folds); a speed drive imposes omega = u.
+
+At rest (omega = 0) the friction elements hold torques f_j within their scaled static
+intervals, with ``sum_j f_j = G u``: the *equilibrium set* exists while G u lies in the sum of
+the static intervals (the paper's sticking thresholds, point A) and spring i's twist ranges
+over an interval.
+
+For the reference set-up (inertias upper, lower) F = T_fu + T_fl and alpha = -T_fl / k_theta:
+the paper's closed forms (:mod:`stickslip.analysis.equilibria`) are this module's N = 2 case.
+A speed-driven top is kinematic: its speed is not a state of the dynamics, so the Jacobian of
+the chain is reduced by it (:meth:`Chain.jacobian`).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from ..model import CompiledModel
+from ..params import Parameters
+from ..rig import Rig
+
+
+def as_rig(system: Parameters | Rig) -> Rig:
+    """The rig of a system (the reference set-up's for :class:`Parameters`)."""
+    if isinstance(system, Rig):
+        return system
+    if isinstance(system, Parameters):
+        return Rig.from_parameters(system)
+    raise InputError(f"expected a stickslip.Parameters or stickslip.Rig, not "
+                     f"{type(system).__name__}")
+
+
+class Chain:
+    """An analysis view of a system: its loads, equilibrium states and Jacobian.
+
+    Parameters
+    ----------
+    system : Parameters or Rig
+    """
+
+    def __init__(self, system: Parameters | Rig) -> None:
+        self.system = system
+        self.rig = as_rig(system)
+        self.model = CompiledModel.from_rig(self.rig)
+
+    # -- structure ----------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        return self.rig.n
+
+    @property
+    def n_x(self) -> int:
+        return 2 * self.rig.n - 1
+
+    @property
+    def gain(self) -> float:
+        """Torque on the top per unit input (k_m, 1, or 0 for a speed drive)."""
+        return self.rig.drive.gain
+
+    @property
+    def kinematic(self) -> bool:
+        return self.rig.drive.kinematic
+
+    @property
+    def monitored(self) -> int:
+        """The inertia diagrams report (the lowest with friction)."""
+        return self.rig.monitored
+
+    def omega_index(self, j: int) -> int:
+        return self.n - 1 + j
+
+    @cached_property
+    def free(self) -> NDArray[np.int64]:
+        """Indices of the dynamic states: all but a kinematic top's speed."""
+        idx = np.arange(self.n_x)
+        return idx[idx != self.omega_index(0)] if self.kinematic else idx
+
+    # -- loads --------------------------------------------------------------------------------
+    def loads(self, omega: Any) -> NDArray[np.float64]:
+        """L_j(omega) [N m] of every inertia at the common speed omega != 0 [rad/s]; shape
+        (N,) + shape(omega). A kinematic top's own load is carried by the drive."""
+        w = np.asarray(omega, dtype=float)
+        out = np.zeros((self.n, *w.shape))
+        for j, inertia in enumerate(self.rig.inertias):
+            if j == 0 and self.kinematic:
+                continue
+            load = inertia.damping * w  # the damping to ground (0.0 * w on the paper's discs)
+            if inertia.friction is not None:
+                load = load + inertia.torque_scale * inertia.friction.slip_torque(w)
+            out[j] = load
+        return out
+
+    def load_slopes(self, omega: Any) -> NDArray[np.float64]:
+        """dL_j/domega [N m s/rad] of every inertia at omega != 0."""
+        w = np.asarray(omega, dtype=float)
+        out = np.zeros((self.n, *w.shape))
+        for j, inertia in enumerate(self.rig.inertias):
+            if j == 0 and self.kinematic:
+                continue
+            slope = inertia.damping + 0.0 * w
+            if inertia.friction is not None:
+                slope = slope + inertia.torque_scale * inertia.friction.slope(w)
+            out[j] = slope
+        return out
+
+    def balance(self, omega: Any) -> NDArray[np.float64]:
+        """F(omega) = sum_j L_j(omega) [N m]: the drive torque an equilibrium at omega needs."""
+        loads = self.loads(omega)
+        total = loads[0]
+        for j in range(1, self.n):
+            total = total + loads[j]
+        return np.asarray(total)
+
+    def balance_slope(self, omega: Any) -> NDArray[np.float64]:
+        """dF/domega [N m s/rad] (zero at a fold of the equilibrium branch)."""
+        slopes = self.load_slopes(omega)
+        total = slopes[0]
+        for j in range(1, self.n):
+            total = total + slopes[j]
+        return np.asarray(total)
+
+    def input_at(self, omega: float) -> float:
+        """The input of the isolated equilibrium at common speed omega: F(omega) / G, or
+        omega itself for a speed drive."""
+        if self.kinematic:
+            return float(omega)
+        return float(self.balance(omega)) / self.gain
+
+    def input_slope(self, omega: float) -> float:
+        """du/domega along the branch of isolated equilibria (1 for a speed drive)."""
+        if self.kinematic:
+            return 1.0
+        return float(self.balance_slope(omega)) / self.gain
+
+    def twists(self, omega: float) -> NDArray[np.float64]:
+        """The spring twists [rad] of the isolated equilibrium at common speed omega."""
+        loads = self.loads(float(omega))
+        out = np.empty(self.n - 1)
+        below = 0.0
+        for i in range(self.n - 2, -1, -1):
+            below = below + loads[i + 1]
+            out[i] = -below / self.rig.springs[i].k
+        return out
+
+    def state(self, omega: float) -> NDArray[np.float64]:
+        """The state (twists, speeds) of the isolated equilibrium at common speed omega."""
+        return np.concatenate([self.twists(omega), np.full(self.n, float(omega))])
+
+    # -- stability ----------------------------------------------------------------------------
+    def jacobian(self, x: Any, u: float) -> NDArray[np.float64]:
+        """The Jacobian at a state where every friction element slips, reduced to the
+        dynamic states (a kinematic top's speed is not one)."""
+        x = np.asarray(x, dtype=float)
+        full = self.model.jacobian(x, u, self.model.slip_modes(x))
+        return full[np.ix_(self.free, self.free)]
+
+    @cached_property
+    def _structure(self) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
+        """The linear part of the dynamics (springs, dampers, damping to ground) as a full
+        (2N - 1) square matrix, the rows of the speeds, and 1/J: at an isolated equilibrium the
+        Jacobian is this minus the friction slopes s_j T_f,j'(omega) / J_j on the diagonal."""
+        rig, n = self.rig, self.n
+        a0 = np.zeros((self.n_x, self.n_x))
+        for i in range(n - 1):
+            a0[i, self.omega_index(i + 1)] = 1.0
+            a0[i, self.omega_index(i)] = -1.0
+        inv_j = np.array([1.0 / inertia.J for inertia in rig.inertias])
+        for j, inertia in enumerate(rig.inertias):
+            row = self.omega_index(j)
+            if j == 0 and self.kinematic:
+                continue
+            a0[row, row] -= inertia.damping * inv_j[j]
+            if j < n - 1:
+                k, c = rig.springs[j].k, rig.springs[j].c
+                a0[row, j] += k * inv_j[j]
+                a0[row, self.omega_index(j + 1)] += c * inv_j[j]
+                a0[row, row] -= c * inv_j[j]
+            if j > 0:
+                k, c = rig.springs[j - 1].k, rig.springs[j - 1].c
+                a0[row, j - 1] -= k * inv_j[j]
+                a0[row, row] -= c * inv_j[j]
+                a0[row, self.omega_index(j - 1)] += c * inv_j[j]
+        rows = np.array([self.omega_index(j) for j in range(n)])
+        return a0, rows, inv_j
+
+    def equilibrium_jacobians(self, omega: Any) -> NDArray[np.float64]:
+        """The (reduced) Jacobians at the isolated equilibria of speeds omega (1-D), stacked
+        (m, n, n); built from the linear structure and the friction slopes, so that a whole
+        branch costs one batched eigenvalue call."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        a0, rows, inv_j = self._structure
+        out = np.repeat(a0[None, :, :], w.size, axis=0)
+        for j, inertia in enumerate(self.rig.inertias):
+            if inertia.friction is None or (j == 0 and self.kinematic):
+                continue
+            slope = inertia.torque_scale * np.asarray(inertia.friction.slope(w), dtype=float)
+            out[:, rows[j], rows[j]] -= slope * inv_j[j]
+        return out[np.ix_(np.arange(w.size), self.free, self.free)]
+
+    def equilibrium_jacobian(self, omega: float) -> NDArray[np.float64]:
+        """The (reduced) Jacobian at the isolated equilibrium of speed omega, from the
+        compiled variational equations (the simulator's own linearisation)."""
+        return self.jacobian(self.state(omega), self.input_at(omega))
+
+    def eigenvalues(self, omega: float) -> NDArray[np.complex128]:
+        """Eigenvalues of the isolated equilibrium at omega, by decreasing real part."""
+        vals = np.asarray(np.linalg.eigvals(self.equilibrium_jacobian(omega)), dtype=complex)
+        return vals[np.argsort(-vals.real, kind="stable")]
+
+    def hopf_function(self, omega: Any) -> Any:
+        """The largest real part among eigenvalues with nonzero imaginary part: a continuous
+        test function of Hopf points (zero where a complex pair crosses the imaginary axis;
+        NaN without complex eigenvalues). Vectorised over omega."""
+        w = np.asarray(omega, dtype=float)
+        vals = np.linalg.eigvals(self.equilibrium_jacobians(w.ravel()))
+        scale = np.maximum(1.0, np.max(np.abs(vals), axis=1, keepdims=True))
+        complex_part = np.abs(vals.imag) > 1e-12 * scale
+        real = np.where(complex_part, vals.real, -np.inf).max(axis=1)
+        real = np.where(np.isfinite(real), real, np.nan)
+        return float(real[0]) if w.ndim == 0 else real.reshape(w.shape)
+
+    @cached_property
+    def _bialternate_entries(self) -> tuple[NDArray[np.int64], ...]:
+        """Index arrays of the bialternate product 2A (.) I of the reduced Jacobian: entry
+        (row, col) of it is the sum of sign * A[i, j] over the listed terms."""
+        n = self.free.size
+        pairs = [(p, q) for p in range(1, n) for q in range(p)]
+        rows, cols, ii, jj, signs = [], [], [], [], []
+        for a, (p, q) in enumerate(pairs):
+            for b, (r, s) in enumerate(pairs):
+                # (A e_r) ^ e_s + e_r ^ (A e_s) on the basis e_p ^ e_q (p > q)
+                for cond, i, j, sign in ((s == q, p, r, 1), (s == p, q, r, -1),
+                                         (r == p, q, s, 1), (r == q, p, s, -1)):
+                    if cond:
+                        rows.append(a)
+                        cols.append(b)
+                        ii.append(i)
+                        jj.append(j)
+                        signs.append(sign)
+        return (np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64),
+                np.array(ii, dtype=np.int64), np.array(jj, dtype=np.int64),
+                np.array(signs, dtype=np.int64))
+
+    def hopf_determinant(self, omega: Any) -> Any:
+        """det(2A (.) I) = prod_{i<j} (lambda_i + lambda_j) at the isolated equilibria of
+        speeds omega (Govaerts' bialternate product): polynomial in the Jacobian's entries,
+        so it is computed accurately near its zeros (Hopf points, and neutral saddles where
+        two real eigenvalues sum to zero). On the reference set-up it is -(a2 a1 - a0), the
+        Routh-Hurwitz margin. Vectorised over omega; for chains of moderate size."""
+        w = np.asarray(omega, dtype=float)
+        jac = self.equilibrium_jacobians(w.ravel())
+        n = self.free.size
+        size = n * (n - 1) // 2
+        rows, cols, ii, jj, signs = self._bialternate_entries
+        bi = np.zeros((jac.shape[0], size, size))
+        np.add.at(bi, (slice(None), rows, cols), signs * jac[:, ii, jj])
+        det = np.linalg.det(bi) if size else np.ones(jac.shape[0])
+        return float(det[0]) if w.ndim == 0 else det.reshape(w.shape)
+
+    def friction_derivatives(self, omega: float) -> tuple[NDArray[np.float64],
+                                                          NDArray[np.float64]]:
+        """Second and third derivatives of every inertia's load at omega != 0 (zero where
+        there is no friction; damping is linear)."""
+        d2 = np.zeros(self.n)
+        d3 = np.zeros(self.n)
+        for j, inertia in enumerate(self.rig.inertias):
+            if inertia.friction is None or (j == 0 and self.kinematic):
+                continue
+            a, b = inertia.friction.higher_derivatives(omega)
+            d2[j] = inertia.torque_scale * a
+            d3[j] = inertia.torque_scale * b
+        return d2, d3
+
+    # -- rest -----------------------------------------------------------------------------
+    def static_capacity(self) -> tuple[float, float]:
+        """``(T_lo, T_hi)`` [N m]: the sums of the scaled static intervals of all friction
+        elements (the drive torques the chain can hold at rest)."""
+        lo = hi = 0.0
+        for inertia in self.rig.inertias:
+            if inertia.friction is not None:
+                a, b = inertia.friction.static_interval()
+                lo += inertia.torque_scale * a
+                hi += inertia.torque_scale * b
+        return lo, hi
+
+    def sticking_thresholds(self) -> tuple[float, float]:
+        """The inputs between which the chain can rest (the paper's u_s is the second); for a
+        speed drive the set exists at input 0 only."""
+        if self.kinematic:
+            return 0.0, 0.0
+        lo, hi = self.static_capacity()
+        return lo / self.gain, hi / self.gain
+
+    def rest_twists(self, u: float) -> list[tuple[float, float]] | None:
+        """The interval of every spring's twist [rad] over the equilibrium set at input u
+        (all inertias at rest, the friction elements within their static intervals), or None
+        if there is no rest state."""
+        intervals = []
+        for inertia in self.rig.inertias:
+            if inertia.friction is None:
+                intervals.append((0.0, 0.0))
+            else:
+                a, b = inertia.friction.static_interval()
+                intervals.append((inertia.torque_scale * a, inertia.torque_scale * b))
+        if self.kinematic:
+            if u != 0.0:
+                return None
+            intervals[0] = (-math.inf, math.inf)  # the imposed top supplies any torque
+            torque = None
+        else:
+            torque = self.gain * float(u)
+            if not (sum(a for a, _ in intervals) <= torque <= sum(b for _, b in intervals)):
+                return None
+        out = []
+        for i in range(self.n - 1):
+            above = intervals[:i + 1]
+            below = intervals[i + 1:]
+            lo_below = sum(a for a, _ in below)
+            hi_below = sum(b for _, b in below)
+            if torque is not None:
+                # the part above holds torque - (what is below): both must fit
+                lo_below = max(lo_below, torque - sum(b for _, b in above))
+                hi_below = min(hi_below, torque - sum(a for a, _ in above))
+            k = self.rig.springs[i].k
+            out.append((-hi_below / k, -lo_below / k))
+        return out
