@@ -9,7 +9,10 @@
    Jacobian by forward differences, which is how one would do it with scipy alone). Both at
    rtol 1e-10. Target ratio: >= 50x.
 
-Run:  python bench/bench_diagram.py [--steps 10]
+The scipy flow is ``bench/scipy_rig.py`` (through ``scipy_baseline.scipy_flow``), RK45 by
+default (``--scipy-method DOP853`` for the eighth-order pair).
+
+Run:  python bench/bench_diagram.py [--steps 10] [--scipy-method RK45|DOP853]
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from stickslip.analysis.cycle_branch import CycleProblem
 from stickslip.analysis.periodic import scaled_residual
 
 sys.path.insert(0, str(Path(__file__).parent))
-from scipy_baseline import scipy_flow  # noqa: E402
+from scipy_baseline import lower_acceleration, scipy_flow  # noqa: E402
 
 RTOL, ATOL = 1e-10, 1e-12
 
@@ -42,17 +45,15 @@ class ScipyCycleProblem:
     """The shooting residual of CycleProblem, evaluated with the scipy flow and a
     forward-difference Jacobian (periodicity, phase condition omega_l' = 0, parameter u)."""
 
-    def __init__(self, params: Parameters) -> None:
+    def __init__(self, params: Parameters, method: str = "RK45") -> None:
         self.params = params
+        self.method = method
 
     def _residual(self, y: np.ndarray) -> np.ndarray:
         p = self.params
         x0, period, u = y[:3], y[3], y[4]
-        x_t, _, _ = scipy_flow(p, u, x0, period, rtol=RTOL, atol=ATOL)
-        w = x0[2]
-        stribeck = p.T_cl + (p.T_sl - p.T_cl) * np.exp(-abs(w / p.omega_sl) ** p.delta_sl)
-        section = (-p.k_theta * x0[0] - (stribeck + p.b_l * w)) / p.J_l
-        return np.concatenate([x_t - x0, [section]])
+        x_t, _, _ = scipy_flow(p, u, x0, period, rtol=RTOL, atol=ATOL, method=self.method)
+        return np.concatenate([x_t - x0, [lower_acceleration(p, u, x0)]])
 
     def evaluate(self, y: np.ndarray) -> Evaluation:
         g = self._residual(y)
@@ -80,6 +81,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--ds", type=float, default=0.05)
+    parser.add_argument("--scipy-method", choices=("RK45", "DOP853"), default="RK45",
+                        help="solve_ivp method of the baseline (default RK45)")
     args = parser.parse_args()
     p = Parameters.nominal()
 
@@ -97,14 +100,16 @@ def main() -> None:
     ours = CycleProblem(p)
     t0 = tangent_of(ours.evaluate(y0).jacobian, np.eye(5)[4], np.ones(5))
     t_ours, pts_ours, _ = run_segment(ours, y0, t0, args.steps, args.ds)
-    t_scipy, pts_scipy, _ = run_segment(ScipyCycleProblem(p), y0, t0, args.steps, args.ds)
+    t_scipy, pts_scipy, _ = run_segment(ScipyCycleProblem(p, args.scipy_method), y0, t0,
+                                        args.steps, args.ds)
     n = min(len(pts_ours), len(pts_scipy))
     diff = max(np.max(np.abs(a.y - b.y)) for a, b in zip(pts_ours[:n], pts_scipy[:n],
                                                          strict=True))
     print(f"branch segment: {args.steps} steps of ds = {args.ds} from u = 1 V "
           f"(to u = {pts_ours[-1].y[4]:.4f} V), rtol {RTOL:g}")
     print(f"  stickslip flow + variational equations : {t_ours:8.3f} s")
-    print(f"  scipy solve_ivp flow + FD Jacobian     : {t_scipy:8.3f} s")
+    label = f"  scipy solve_ivp {args.scipy_method} + FD Jacobian"
+    print(f"{label:<41}: {t_scipy:8.3f} s")
     print(f"  agreement of the branch points (max abs): {diff:.2e}")
     print(f"  speed-up ratio scipy / stickslip        : {t_scipy / t_ours:8.1f}x  "
           "(target >= 50x)")

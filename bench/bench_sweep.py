@@ -10,7 +10,9 @@
    directions, no refinement) so that the baseline finishes in about a minute;
    ``--full-baseline`` runs the baseline on the full sweep of item 1 (several minutes).
 
-Run:  python bench/bench_sweep.py [--full-baseline]
+The scipy flow is ``scipy_rig.ScipyFlow`` (RK45 by default, ``--scipy-method DOP853``).
+
+Run:  python bench/bench_sweep.py [--full-baseline] [--scipy-method RK45|DOP853]
 """
 
 from __future__ import annotations
@@ -49,6 +51,8 @@ def _warm_pool(workers: int) -> ProcessExecutor:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--full-baseline", action="store_true")
+    parser.add_argument("--scipy-method", choices=("RK45", "DOP853"), default="RK45",
+                        help="solve_ivp method of the baseline flow (default RK45)")
     args = parser.parse_args()
     p = Parameters.nominal()
     full = np.round(np.arange(0.0, 5.0 + 1e-9, 0.05), 10)
@@ -83,7 +87,7 @@ def main() -> None:
     opts = SweepOptions() if args.full_baseline else SweepOptions(refine_tol=0.0)
     t_ours, ours = timed(lambda: sweep(p, grid, direction="both", quiet=True, options=opts))
     original = steady_state.Flow
-    steady_state.Flow = ScipyFlow  # the same algorithm on the scipy flow
+    steady_state.Flow = ScipyFlow.using(args.scipy_method)  # the same algorithm on scipy
     try:
         t_scipy, theirs = timed(lambda: sweep(p, grid, direction="both", quiet=True,
                                               options=opts))
@@ -97,8 +101,8 @@ def main() -> None:
                   f", scipy {b.state.regime}")
     label = "full sweep" if args.full_baseline else "reduced sweep 0.5-4.5 V at 0.25 V"
     print(f"{label}, both directions ({len(ours.points)} points):")
-    print(f"  stickslip compiled flow : {t_ours:8.2f} s")
-    print(f"  scipy solve_ivp flow    : {t_scipy:8.2f} s")
+    print(f"  {'stickslip compiled flow':<26}: {t_ours:8.2f} s")
+    print(f"  {'scipy solve_ivp ' + args.scipy_method + ' flow':<26}: {t_scipy:8.2f} s")
     print(f"  classes agree at {agree}/{len(ours.points)} points; "
           f"speed-up ratio scipy / stickslip: {t_scipy / t_ours:.0f}x")
 
