@@ -37,6 +37,7 @@ as Python (:mod:`stickslip._compiled.python_mode`), exactly but more slowly; con
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
@@ -216,6 +217,14 @@ def _finite_fields(law: Any) -> None:
         object.__setattr__(law, f.name, float(value))
 
 
+def _non_negative(law: Any, *names: str) -> None:
+    """Friction levels must be >= 0 (checked by name, before the branches are built)."""
+    for name in names:
+        value = getattr(law, name)
+        if value < 0:
+            raise ParameterError(f"{law.kind}.{name}", value, "must be >= 0 (a friction level)")
+
+
 class _StribeckFamily(FrictionLaw):
     """Laws made of one :class:`StribeckBranch` per slip direction."""
 
@@ -296,6 +305,8 @@ class StribeckFriction(_StribeckFamily):
     b: float
 
     def __post_init__(self) -> None:
+        _finite_fields(self)
+        _non_negative(self, "T_s", "T_c")
         self._validate()
 
     def branches(self) -> tuple[StribeckBranch, StribeckBranch]:
@@ -413,6 +424,8 @@ class CoulombFriction(_StribeckFamily):
     viscous: float = 0.0
 
     def __post_init__(self) -> None:
+        _finite_fields(self)
+        _non_negative(self, "static", "kinetic")
         self._validate()
 
     def branches(self) -> tuple[StribeckBranch, StribeckBranch]:
@@ -680,8 +693,14 @@ def friction_law_from_dict(data: Mapping[str, Any], *, source: str = "friction l
     if extra:
         raise InputError(f"{source}: unknown key(s) {', '.join(extra)} for kind {kind!r}; "
                          f"expected {', '.join(names)}")
+    missing = [f.name for f in fields(cls) if f.init  # type: ignore[arg-type]
+               and f.default is dataclasses.MISSING and f.name not in data]
+    if missing:
+        raise InputError(f"{source}: missing key(s) {', '.join(missing)} for kind {kind!r}")
     values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in data.items() if k != "kind"}
     try:
         return cls(**values)
     except TypeError as exc:
         raise InputError(f"{source}: {exc}") from None
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: {exc.field}", exc.value, exc.rule) from None

@@ -523,7 +523,11 @@ class Rig:
             for k, raw in enumerate(raw_springs, start=1):
                 item = _table(raw, f"{source}: spring {k}")
                 _keys(item, {"k", "c"}, {"k"}, f"{source}: spring {k}")
-                springs.append(Spring(item["k"], item.get("c", 0.0)))
+                try:
+                    springs.append(Spring(item["k"], item.get("c", 0.0)))
+                except ParameterError as exc:  # name the spring, not just the field
+                    raise ParameterError(exc.field.replace("spring", f"spring{k}", 1),
+                                         exc.value, exc.rule) from None
             return cls(name=str(data.get("name", Path(source).stem)), inertias=tuple(inertias),
                        springs=tuple(springs), drive=drive,
                        description=str(data.get("description", "")))

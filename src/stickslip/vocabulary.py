@@ -127,11 +127,13 @@ class PointKind(StrEnum):
 
     STICKING_THRESHOLD = "sticking_threshold"  # end of the equilibrium set (stick to slip)
     HOPF = "hopf"
-    FOLD = "fold"  # fold of cycles (Floquet multiplier +1)
-    DISCONTINUOUS_FOLD = "discontinuous_fold"  # the branch turns at a grazing
+    FOLD = "fold"  # fold (saddle-node) of equilibria
+    DISCONTINUOUS_FOLD = "discontinuous_fold"  # a cycle branch turns at a grazing
     GRAZING = "grazing"  # the orbit touches omega = 0 and passes into stick-slip
-    PERIOD_DOUBLING = "period_doubling"
-    NEIMARK_SACKER = "neimark_sacker"
+    FOLD_CYCLE = "fold_cycle"  # smooth fold of cycles (a Floquet multiplier through +1)
+    PERIOD_DOUBLING = "period_doubling"  # a Floquet multiplier through -1
+    TORUS = "torus"  # a complex pair of Floquet multipliers through the unit circle
+    NEIMARK_SACKER = "neimark_sacker"  # the name of TORUS before version 0.2 (read only)
 
 
 class EndReason(StrEnum):

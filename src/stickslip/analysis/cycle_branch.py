@@ -15,10 +15,11 @@ points, then bisection on the arclength):
 ``discontinuous_fold``
     A grazing at which the branch turns back in p (du/ds changes sign at the non-smooth
     point) and a multiplier jumps through the unit circle: the paper's points D and E.
-``fold``
+``fold_cycle``
     A smooth turning point (du/ds = 0 without grazing).
-``period_doubling``, ``neimark_sacker``
-    A real non-trivial multiplier crosses -1; a complex pair crosses the unit circle.
+``period_doubling``, ``torus``
+    A real non-trivial multiplier crosses -1; a complex pair crosses the unit circle
+    (Neimark-Sacker).
 """
 
 from __future__ import annotations
@@ -276,9 +277,9 @@ def detect_special_points(problem: CycleProblem, a: BranchPoint, b: BranchPoint,
         found.append((_special_point(kind, at, a, b), at))
     elif turns:
         at = locate_on_step(problem, a, b, _du_ds, options=options)
-        found.append((_special_point(PointKind.FOLD, at, a, b), at))
+        found.append((_special_point(PointKind.FOLD_CYCLE, at, a, b), at))
     for kind, test in ((PointKind.PERIOD_DOUBLING, _period_doubling),
-                       (PointKind.NEIMARK_SACKER, _neimark_sacker)):
+                       (PointKind.TORUS, _neimark_sacker)):
         if _changes_sign(test, a, b):
             at = locate_on_step(problem, a, b, test, options=options)
             found.append((_special_point(kind, at, a, b), at))
@@ -302,44 +303,65 @@ def start_point(problem: CycleProblem, orbit: PeriodicOrbit, direction: NDArray[
 
 
 def hopf_cycle(params: Parameters | Rig, hopf: HopfPoint, *, amplitude: float = 1e-3,
-               options: ShootingOptions = ShootingOptions()) -> tuple[PeriodicOrbit,
-                                                                      NDArray[np.float64]]:
-    """The small cycle born at a Hopf point, with omega_l amplitude ``amplitude`` [rad/s]
-    about the equilibrium, and the direction of growing amplitude in y-space.
+               options: ShootingOptions = ShootingOptions(), parameter: str = "u",
+               u: float | None = None, value: float | None = None
+               ) -> tuple[PeriodicOrbit, NDArray[np.float64]]:
+    """The small cycle born at a Hopf point, with an amplitude ``amplitude`` [rad/s] of the
+    monitored speed (omega_l) about the equilibrium, and the direction of growing amplitude
+    in y-space.
 
-    Solves the shooting system plus the amplitude condition omega_l0 - omega_eq(u) = amplitude
-    for (x0, T, u), from the first-order guess of the critical eigenvector.
+    Solves the shooting system plus the amplitude condition omega_l0 - omega_eq(p) =
+    amplitude for (x0, T, p), from the first-order guess of the critical eigenvector; p is
+    the input (default) or the path ``parameter`` at the fixed input ``u``, ``value`` its
+    value at the Hopf point (``hopf`` then describes the Hopf point of that system).
     """
-    problem = CycleProblem(params, "u", options=options)
-    u, x0, period = hopf_start_guess(params, hopf, amplitude)
-    y = np.concatenate([x0, [period, u]])
+    problem = CycleProblem(params, parameter, u, options=options)
+    path = problem.path
+    if path.is_input:
+        system_at_hopf: Parameters | Rig = params
+        p_hopf = hopf.u
+    else:
+        if u is None or value is None:
+            raise InputError(f"a Hopf cycle in {parameter} needs the input u and the Hopf "
+                             "point's value")
+        system_at_hopf = path.set(params, u, value)[0]
+        p_hopf = float(value)
+    u_guess, x0, period = hopf_start_guess(system_at_hopf, hopf, amplitude)
+    y = np.concatenate([x0, [period, u_guess if path.is_input else p_hopf]])
     m, size = problem.monitor, problem.size
+    side = 1.0 if hopf.omega > 0 else -1.0
     history = []
 
-    def grow(slope: float) -> NDArray[np.float64]:
+    def omega_eq(p: float) -> float:
+        system, at_u = path.set(params, u, p)
+        return equilibrium_velocity_near(system, at_u, hopf.omega)
+
+    def slope(p: float) -> float:
+        """d omega_eq / dp along the equilibrium branch."""
+        if path.is_input:
+            return equilibrium_velocity_slope(params, omega_eq(p))
+        h = 1e-6 * max(abs(p), 1e-3)
+        return (omega_eq(p + h) - omega_eq(p - h)) / (2 * h)
+
+    def grow(p: float) -> NDArray[np.float64]:
         """Gradient of the amplitude condition (monitored speed minus the equilibrium's)."""
         out = np.zeros(size)
         out[m] = 1.0
-        out[-1] = -slope
-        return out
+        out[-1] = -slope(p)
+        return side * out
 
     for _ in range(options.max_iterations):
-        omega_eq = equilibrium_velocity_near(params, y[-1], hopf.omega)
         ev = problem.evaluate(y)
-        side = 1.0 if hopf.omega > 0 else -1.0
-        g = np.concatenate([ev.residual, [side * (y[m] - omega_eq) - amplitude]])
+        g = np.concatenate([ev.residual, [side * (y[m] - omega_eq(y[-1])) - amplitude]])
         norm = max(problem.residual_norm(y, ev.residual), abs(g[-1]))
         history.append(norm)
+        jac = np.vstack([ev.jacobian, grow(y[-1])])
         if norm < options.tol:
-            slope = equilibrium_velocity_slope(params, omega_eq)
-            jac = np.vstack([ev.jacobian, side * grow(slope)])  # d(amplitude) direction
-            direction = np.linalg.solve(jac, np.eye(size)[-1])
+            direction = np.linalg.solve(jac, np.eye(size)[-1])  # d(amplitude) direction
             return ev.data, direction
-        jac = np.vstack([ev.jacobian,
-                         side * grow(equilibrium_velocity_slope(params, omega_eq))])
         y = y + np.linalg.solve(jac, -g)
     raise ConvergenceError(f"no cycle of amplitude {amplitude:g} rad/s found near the Hopf "
-                           f"point at u = {hopf.u:.6g} V; residuals "
+                           f"point at {parameter} = {p_hopf:.6g}; residuals "
                            + ", ".join(f"{r:.1e}" for r in history))
 
 

@@ -20,12 +20,17 @@ import numpy as np
 
 from .._progress import Progress
 from .._result import ResultBase
-from ..errors import ConvergenceError, IntegrationError
+from .._validate import finite_number
+from ..errors import ConvergenceError, InputError, IntegrationError
 from ..params import Parameters
+from ..paths import ParameterPath
+from ..rig import Rig
 from ..vocabulary import PointKind
 from .continuation import ContinuationOptions
 from .cycle_branch import CycleBranch, continue_cycles, hopf_cycle
 from .equilibrium_branch import EquilibriumBranch, equilibrium_branch
+from .equilibrium_continuation import equilibria_along
+from .hopf import HopfPoint, hopf_point
 from .periodic import PeriodicOrbit, ShootingOptions, periodic_orbit_from_simulation
 from .special_points import SpecialPoint
 
@@ -59,10 +64,15 @@ class DiagramOptions:
 
 @dataclass(frozen=True, eq=False)
 class BifurcationDiagram(ResultBase):
-    """A bifurcation diagram in u [V].
+    """A bifurcation diagram in the input u (voltage [V] on the reference set-up) or in any
+    parameter path at a fixed input.
 
     Attributes
     ----------
+    params : Parameters or Rig
+        The system.
+    u_min, u_max : float
+        The range of the parameter.
     equilibria : EquilibriumBranch
     cycles : tuple of CycleBranch
     special_points : tuple of SpecialPoint
@@ -72,9 +82,13 @@ class BifurcationDiagram(ResultBase):
     failures : tuple of str
         Cycle branches that could not be started or followed, with the reason (the diagram
         is then incomplete there; empty when every branch was computed).
+    parameter : str
+        The parameter path (``"u"`` for the input).
+    u : float or None
+        The fixed input of a diagram in another parameter.
     """
 
-    params: Parameters
+    params: Parameters | Rig
     u_min: float
     u_max: float
     equilibria: EquilibriumBranch
@@ -82,6 +96,8 @@ class BifurcationDiagram(ResultBase):
     special_points: tuple[SpecialPoint, ...]
     elapsed: float = 0.0
     failures: tuple[str, ...] = ()
+    parameter: str = "u"
+    u: float | None = None
 
     def point(self, label: str) -> SpecialPoint:
         """The special point with this label (e.g. ``"E"``)."""
@@ -102,7 +118,9 @@ class BifurcationDiagram(ResultBase):
                 "special_points": [sp.to_dict() for sp in self.special_points],
                 "sticking_threshold_u": eq["sticking_threshold_u"],
                 "hopf": eq["hopf"], "parameters": self.params.to_dict(),
-                "elapsed_seconds": self.elapsed, "failures": list(self.failures)}
+                "elapsed_seconds": self.elapsed, "failures": list(self.failures),
+                "parameter": self.parameter, "range": [self.u_min, self.u_max],
+                "input": self.u}
 
     def to_dataframe(self) -> pd.DataFrame:
         """Long table: one row per branch point (branch index, kind, u, omega_l min/max,
@@ -134,14 +152,19 @@ class BifurcationDiagram(ResultBase):
         return plot_diagram(self, path)
 
     def summary(self) -> str:
-        lines = [f"bifurcation diagram for u in [{self.u_min:g}, {self.u_max:g}] V, "
-                 f"{len(self.cycles)} cycle branch(es), computed in {self.elapsed:.2f} s"]
+        path = ParameterPath(self.parameter)
+        name = "u" if path.is_input and isinstance(self.params, Parameters) else path.name
+        unit = path.unit(self.params)
+        at = "" if self.u is None else f" at input {self.u:g}"
+        lines = [f"bifurcation diagram for {name} in [{self.u_min:g}, {self.u_max:g}] {unit}"
+                 f"{at}, {len(self.cycles)} cycle branch(es), computed in {self.elapsed:.2f} s"]
         for i, c in enumerate(self.cycles, start=1):
             lines.append(f"  cycle branch {i}: {len(c.orbits)} orbits, from {c.start}; "
                          f"ended: {c.end}")
         for failure in self.failures:
             lines.append(f"  not computed: {failure}")
-        lines.append(f"  {'label':<6}{'kind':<20}{'u [V]':>14}{'omega_l [rad/s]':>17}  "
+        head = f"{name} [{unit}]"
+        lines.append(f"  {'label':<6}{'kind':<20}{head:>14}{'omega_l [rad/s]':>17}  "
                      "stability change")
         for sp in self.special_points:
             lines.append(f"  {sp.label:<6}{sp.kind:<20}{sp.value:>14.8g}{sp.omega:>17.8g}  "
@@ -149,64 +172,86 @@ class BifurcationDiagram(ResultBase):
         return "\n".join(lines)
 
 
-def bifurcation_diagram(params: Parameters, u_min: float = 0.0, u_max: float = 5.0, *,
-                        options: DiagramOptions = DiagramOptions(),
-                        quiet: bool = False) -> BifurcationDiagram:
-    """Equilibria and limit cycles of ``params`` for u in [u_min, u_max] [V].
+def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: float = 5.0, *,
+                        options: DiagramOptions = DiagramOptions(), quiet: bool = False,
+                        parameter: str = "u", u: float | None = None) -> BifurcationDiagram:
+    """Equilibria and limit cycles of a system for the input u in [u_min, u_max] (voltage [V]
+    on the reference set-up), or for the path ``parameter`` in [u_min, u_max] at the fixed
+    input ``u``.
 
     Raises
     ------
     InputError
-        For an invalid range (from the equilibrium branch).
+        For an invalid range or path, or a diagram in a parameter without the input u.
     """
     started = time.perf_counter()
-    eq = equilibrium_branch(params, u_min, u_max, n_points=options.equilibrium_points)
+    path = ParameterPath.on(params, parameter)
+    if path.is_input:
+        eq = equilibrium_branch(params, u_min, u_max, n_points=options.equilibrium_points)
+    else:
+        if u is None:
+            raise InputError(f"a diagram in {parameter} needs the fixed input u")
+        u = finite_number("u", u)
+        eq = equilibria_along(params, parameter, (u_min, u_max), u=u,
+                              n_grid=max(40, options.equilibrium_points // 4),
+                              options=options.continuation)
+    hopf_points = _hopf_points(params, eq, path, u)
     branches: list[CycleBranch] = []
     visited: set[int] = set()
-    hopf_labels = {round(sp.value, 12): sp.label for sp in eq.special_points
-                   if sp.kind == PointKind.HOPF}
     failures: list[str] = []
+    unit = path.unit(params)
+    name = "u" if path.is_input and isinstance(params, Parameters) else path.name
     with Progress("bifurcation diagram", quiet=quiet, unit="orbits") as progress:
         def on_orbit(orbit: PeriodicOrbit) -> None:
-            progress.update(1, f"u = {orbit.value:.4f} V, max omega_l = {orbit.omega_l_max:.3f}"
-                            f"{' stick-slip' if orbit.sticks else ''}")
+            progress.update(1, f"{name} = {orbit.value:.4f} {unit}, max omega = "
+                            f"{orbit.omega_l_max:.3f}{' stick-slip' if orbit.sticks else ''}")
 
-        for index, hopf in enumerate(eq.hopf):
+        for index, (value, hopf, label) in enumerate(hopf_points):
             if index in visited:
                 continue
             visited.add(index)
-            label = hopf_labels.get(round(hopf.u, 12), "")
             try:
                 orbit, direction = hopf_cycle(params, hopf, amplitude=options.hopf_amplitude,
-                                              options=options.shooting)
-                branch = continue_cycles(params, orbit, direction, p_range=(u_min, u_max),
-                                         start=f"Hopf point {label} (u = {hopf.u:.6g} V)",
+                                              options=options.shooting, parameter=parameter,
+                                              u=u, value=value)
+                branch = continue_cycles(params, orbit, direction, parameter=parameter, u=u,
+                                         p_range=(u_min, u_max),
+                                         start=f"Hopf point {label} ({name} = {value:.6g} "
+                                               f"{unit})",
                                          continuation=options.continuation,
                                          shooting=options.shooting, on_orbit=on_orbit)
             except (ConvergenceError, IntegrationError) as exc:
-                failures.append(f"cycle branch from Hopf point {label} (u = {hopf.u:.6g} V): "
-                                f"{exc}")
+                failures.append(f"cycle branch from Hopf point {label} ({name} = {value:.6g} "
+                                f"{unit}): {exc}")
                 progress.write(f"cycle branch from Hopf point {label} failed: {exc}")
                 continue
             branches.append(branch)
             if branch.end_reason.at_equilibrium:
-                end_u = branch.orbits[-1].value
-                nearest = int(np.argmin([abs(h.u - end_u) for h in eq.hopf]))
+                end = branch.orbits[-1].value
+                nearest = int(np.argmin([abs(v - end) for v, _, _ in hopf_points]))
                 visited.add(nearest)
-        for u_seed in options.seeds:
+        for seed in options.seeds:
             try:
-                orbit = periodic_orbit_from_simulation(params, u_seed, options=options.shooting)
-            except (ConvergenceError, IntegrationError) as exc:
-                failures.append(f"no cycle seeded at u = {u_seed:g} V: {exc}")
+                system, at_u = path.set(params, u, seed)
+                orbit = periodic_orbit_from_simulation(system, at_u, options=options.shooting)
+            except (ConvergenceError, IntegrationError, InputError) as exc:
+                failures.append(f"no cycle seeded at {name} = {seed:g} {unit}: {exc}")
                 continue
+            if not path.is_input:
+                orbit = dataclasses.replace(orbit, value=float(seed), parameter=parameter)
             if any(_on_branch(orbit, b) for b in branches):
                 continue
             for sign in (1.0, -1.0):
-                branches.append(continue_cycles(
-                    params, orbit, sign * np.eye(orbit.x0.size + 2)[-1], p_range=(u_min, u_max),
-                    start=f"simulated steady state at u = {u_seed:g} V",
-                    continuation=options.continuation, shooting=options.shooting,
-                    on_orbit=on_orbit))
+                try:
+                    branches.append(continue_cycles(
+                        system, orbit, sign * np.eye(orbit.x0.size + 2)[-1],
+                        parameter=parameter, u=None if path.is_input else at_u,
+                        p_range=(u_min, u_max),
+                        start=f"simulated steady state at {name} = {seed:g} {unit}",
+                        continuation=options.continuation, shooting=options.shooting,
+                        on_orbit=on_orbit))
+                except (ConvergenceError, IntegrationError) as exc:
+                    failures.append(f"cycle branch seeded at {name} = {seed:g} {unit}: {exc}")
     special = label_special_points(list(eq.special_points)
                                    + [sp for b in branches for sp in b.special_points])
     labelled = {(sp.kind, sp.value): sp for sp in special}
@@ -214,7 +259,23 @@ def bifurcation_diagram(params: Parameters, u_min: float = 0.0, u_max: float = 5
         labelled[(sp.kind, sp.value)] for sp in b.special_points)) for b in branches]
     return BifurcationDiagram(params, float(u_min), float(u_max), eq, tuple(branches),
                               tuple(special), elapsed=time.perf_counter() - started,
-                              failures=tuple(failures))
+                              failures=tuple(failures), parameter=parameter,
+                              u=None if u is None else float(u))
+
+
+def _hopf_points(params: Parameters | Rig, eq: EquilibriumBranch, path: ParameterPath,
+                 u: float | None) -> list[tuple[float, HopfPoint, str]]:
+    """(parameter value, Hopf point record, label) of every Hopf point of the equilibria."""
+    if path.is_input:
+        labels = {round(sp.value, 12): sp.label for sp in eq.special_points
+                  if sp.kind == PointKind.HOPF}
+        return [(h.u, h, labels.get(round(h.u, 12), "")) for h in eq.hopf]
+    out = []
+    for sp in eq.special_points:
+        if sp.kind == PointKind.HOPF:
+            system = path.set(params, u, sp.value)[0]
+            out.append((sp.value, hopf_point(system, sp.omega), sp.label))
+    return out
 
 
 def label_special_points(points: list[SpecialPoint]) -> list[SpecialPoint]:
@@ -223,8 +284,9 @@ def label_special_points(points: list[SpecialPoint]) -> list[SpecialPoint]:
     used = {sp.label for sp in points if sp.label}
     letters = [c for c in "DEFGHIJKLMNOPQRSTUVWXYZ" if c not in used]
     counters: dict[str, int] = {}
-    prefixes: dict[str, str] = {PointKind.FOLD: "F", PointKind.GRAZING: "G",
-                                PointKind.PERIOD_DOUBLING: "PD", PointKind.NEIMARK_SACKER: "NS"}
+    prefixes: dict[str, str] = {PointKind.FOLD: "F", PointKind.FOLD_CYCLE: "F",
+                                PointKind.GRAZING: "G", PointKind.PERIOD_DOUBLING: "PD",
+                                PointKind.TORUS: "NS", PointKind.NEIMARK_SACKER: "NS"}
     out = []
     for sp in points:
         if sp.label:
@@ -232,6 +294,10 @@ def label_special_points(points: list[SpecialPoint]) -> list[SpecialPoint]:
             continue
         if sp.kind == PointKind.DISCONTINUOUS_FOLD and letters:
             label = letters.pop(0)
+        elif sp.kind in (PointKind.HOPF, PointKind.STICKING_THRESHOLD):
+            prefix = "H" if sp.kind == PointKind.HOPF else "A"
+            counters[prefix] = counters.get(prefix, 0) + 1
+            label = f"{prefix}{counters[prefix]}"
         else:
             prefix = prefixes.get(sp.kind, "X")
             counters[prefix] = counters.get(prefix, 0) + 1

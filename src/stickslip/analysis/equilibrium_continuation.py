@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import brentq
 
 from ..errors import InputError
 from ..params import Parameters
@@ -101,7 +102,7 @@ def continue_equilibria(params: Parameters | Rig, parameter: str, p_range: tuple
                         u: float, omega: float | None = None,
                         options: ContinuationOptions = ContinuationOptions(ds=0.01, ds_max=0.1)
                         ) -> EquilibriumContinuation:
-    """Follow the isolated equilibrium at voltage u [V] (the one nearest ``omega`` [rad/s], or
+    """Follow the isolated equilibrium at input u (the one nearest ``omega`` [rad/s], or
     the slowest) as ``parameter`` moves through ``p_range``, from its value in ``params`` (or
     from u itself when parameter is ``"u"``) in both directions.
 
@@ -111,9 +112,7 @@ def continue_equilibria(params: Parameters | Rig, parameter: str, p_range: tuple
         For an unknown parameter, an empty range, or no equilibrium to start from.
     """
     problem = EquilibriumProblem(params, parameter, u)
-    lo, hi = map(float, p_range)
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise InputError(f"parameter range {p_range!r} must be finite and increasing")
+    lo, hi = _range(p_range)
     p0 = problem.path.get(params, u)
     if not lo <= p0 <= hi:
         raise InputError(f"the start value {parameter} = {p0:g} lies outside {p_range}")
@@ -121,6 +120,106 @@ def continue_equilibria(params: Parameters | Rig, parameter: str, p_range: tuple
     if not roots:
         raise InputError(f"no isolated equilibrium at u = {u:g} V to start from")
     w0 = roots[0] if omega is None else min(roots, key=lambda w: abs(w - omega))
+    points, special, reasons = _follow(problem, w0, p0, lo, hi, options)
+    return _branch(params, problem, lo, hi, points, special, "; ".join(reasons))
+
+
+def equilibria_along(params: Parameters | Rig, parameter: str, p_range: tuple[float, float],
+                     *, u: float, n_grid: int = 160,
+                     options: ContinuationOptions = ContinuationOptions(ds=0.01, ds_max=0.1)
+                     ) -> EquilibriumBranch:
+    """Every equilibrium at the fixed input u for ``parameter`` in ``p_range``: the pieces of
+    isolated equilibria (found at the values of a grid, each followed by pseudo-arclength
+    continuation through its folds, Hopf points located on the way), the equilibrium set
+    where the chain can rest, and the sticking thresholds where the set ends (the branch of a
+    bifurcation diagram in any parameter).
+
+    Raises
+    ------
+    InputError
+        For an unknown parameter, an empty range, or a value of the range that makes the
+        system invalid.
+    """
+    problem = EquilibriumProblem(params, parameter, u)
+    lo, hi = _range(p_range)
+    if not (isinstance(n_grid, int) and n_grid >= 4):
+        raise InputError(f"n_grid = {n_grid!r} must be an integer >= 4")
+    grid = np.linspace(lo, hi, n_grid)
+    points: list[BranchPoint] = []
+    special: list[SpecialPoint] = []
+    reasons: list[str] = []
+    scale = 0.0
+    for p in grid:
+        roots = equilibrium_velocities(*problem.at(float(p)))
+        scale = max(scale, *(abs(w) for w in roots), 0.0)
+        for w in roots:
+            if _covered(points, float(p), w, hi - lo, scale):
+                continue
+            found, found_special, found_reasons = _follow(problem, w, float(p), lo, hi, options)
+            points += found
+            special += found_special
+            reasons += found_reasons
+    # the rest set and its ends (sticking thresholds) along the parameter
+    rest = np.array([_rests(problem, float(p)) for p in grid])
+    set_values = [float(p) for p, ok in zip(grid, rest, strict=True) if ok]
+    for i in np.flatnonzero(rest[:-1] != rest[1:]):
+        p_s = brentq(lambda q: _rest_margin(problem, q), grid[i], grid[i + 1], xtol=1e-13,
+                     rtol=4 * np.finfo(float).eps, maxiter=200)
+        set_values.append(float(p_s))
+        special.append(SpecialPoint(
+            PointKind.STICKING_THRESHOLD, float(p_s), 0.0, "",
+            "set -> isolated equilibria" if rest[i] else "isolated equilibria -> set",
+            {"parameter": problem.parameter}, parameter=problem.parameter))
+    special.sort(key=lambda sp: sp.value)
+    return _branch(params, problem, lo, hi, points, special, "; ".join(reasons),
+                   set_values=sorted(set_values))
+
+
+def _range(p_range: tuple[float, float]) -> tuple[float, float]:
+    try:
+        lo, hi = map(float, p_range)
+    except (TypeError, ValueError):
+        raise InputError(f"parameter range {p_range!r} must be two numbers") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InputError(f"parameter range {p_range!r} must be finite and increasing")
+    return lo, hi
+
+
+def _covered(points: list[BranchPoint], p: float, omega: float, span: float,
+             scale: float) -> bool:
+    """An equilibrium (p, omega) lies on a piece already followed."""
+    tol_p = 1e-6 * max(span, 1e-300)
+    tol_w = 1e-6 * max(scale, 1.0)
+    for a, b in zip(points[:-1], points[1:], strict=False):
+        (wa, pa), (wb, pb) = a.y, b.y
+        if min(pa, pb) - tol_p <= p <= max(pa, pb) + tol_p:
+            frac = 0.0 if pb == pa else (p - pa) / (pb - pa)
+            if abs(wa + frac * (wb - wa) - omega) <= tol_w + 1e-3 * abs(wb - wa):
+                return True
+    return any(abs(pt.y[1] - p) <= tol_p and abs(pt.y[0] - omega) <= tol_w for pt in points)
+
+
+def _rests(problem: EquilibriumProblem, p: float) -> bool:
+    """The chain can rest at the input u for the parameter value p."""
+    chain, u = problem.chain_at(p)
+    return chain.rest_twists(u) is not None
+
+
+def _rest_margin(problem: EquilibriumProblem, p: float) -> float:
+    """How far inside the static capacity the drive torque is (zero at a sticking threshold;
+    positive where the chain rests)."""
+    chain, u = problem.chain_at(p)
+    lo, hi = chain.static_capacity()
+    torque = chain.gain * u
+    return min(torque - lo, hi - torque)
+
+
+def _follow(problem: EquilibriumProblem, w0: float, p0: float, lo: float, hi: float,
+            options: ContinuationOptions
+            ) -> tuple[list[BranchPoint], list[SpecialPoint], list[str]]:
+    """Continue the isolated equilibrium (w0, p0) both ways within [lo, hi]: the ordered
+    points, the special points on them and why each direction ended."""
+    parameter = problem.parameter
     y0 = np.array([w0, p0])
     ev0 = problem.evaluate(y0)
     special: list[SpecialPoint] = []
@@ -145,30 +244,56 @@ def continue_equilibria(params: Parameters | Rig, parameter: str, p_range: tuple
             if not lo <= b.y[1] <= hi:
                 return Ending(EndReason.LEFT_RANGE,
                               f"left [{lo:g}, {hi:g}] at {parameter} = {b.y[1]:.6g}")
+            if b.y[0] * a.y[0] <= 0:
+                return Ending(EndReason.LEFT_RANGE, f"reached omega = 0 (the equilibrium set) "
+                                                    f"at {parameter} = {b.y[1]:.6g}")
             return None
 
-        points, ending = continue_branch(problem, start, options=options, stop=stop)
+        try:
+            points, ending = continue_branch(problem, start, options=options, stop=stop)
+        except InputError as exc:  # the continuation reached omega = 0 or an invalid value
+            points, ending = [start], Ending(EndReason.STEP_TOO_SMALL, str(exc))
         halves.append(points)
         reasons.append(ending.message)
     ordered = halves[1][::-1] + halves[0][1:]
-    ordered = [pt for pt in ordered if lo <= pt.y[1] <= hi]
-    eqs = tuple(pt.data for pt in ordered)
+    ordered = [pt for pt in ordered if lo <= pt.y[1] <= hi and pt.y[0] != 0.0]
     special.sort(key=lambda sp: sp.value)
-    values = np.array([pt.y[1] for pt in ordered])
-    omega_values = np.array([pt.y[0] for pt in ordered])
+    return ordered, special, reasons
+
+
+def _branch(params: Parameters | Rig, problem: EquilibriumProblem, lo: float, hi: float,
+            points: list[BranchPoint], special: list[SpecialPoint], end: str, *,
+            set_values: list[float] | None = None) -> EquilibriumBranch:
+    """The branch record of continued points (and the rest set at ``set_values``)."""
+    eqs = tuple(pt.data for pt in points)
+    nf = Chain(params).free.size
+    values = np.array([pt.y[1] for pt in points])
+    omega_values = np.array([pt.y[0] for pt in points])
     alpha = np.array([e.alpha for e in eqs])
     stable = np.array([e.stable for e in eqs], dtype=bool)
+    eig = np.array([e.eigenvalues for e in eqs]).reshape(len(eqs), nf)
+    is_set = np.zeros(len(eqs), dtype=bool)
+    alpha_min, alpha_max = alpha.copy(), alpha.copy()
+    for p in set_values or ():
+        chain, u = problem.chain_at(p)
+        twists = chain.rest_twists(u)
+        a_lo, a_hi = twists[0] if twists else (math.nan, math.nan)
+        values = np.append(values, p)
+        omega_values = np.append(omega_values, 0.0)
+        alpha = np.append(alpha, math.nan)
+        alpha_min = np.append(alpha_min, a_lo)
+        alpha_max = np.append(alpha_max, a_hi)
+        stable = np.append(stable, True)
+        is_set = np.append(is_set, True)
+        eig = np.vstack([eig, np.full((1, nf), np.nan, dtype=complex)])
     return EquilibriumBranch(
         params=params, u_min=lo, u_max=hi, values=values, omega=omega_values, alpha=alpha,
-        alpha_min=alpha.copy(),
-        alpha_max=alpha.copy(), is_set=np.zeros(len(eqs), dtype=bool),
-        eigenvalues=np.array([e.eigenvalues for e in eqs]).reshape(
-            len(eqs), Chain(params).free.size),
+        alpha_min=alpha_min, alpha_max=alpha_max, is_set=is_set, eigenvalues=eig,
         stable=stable, hopf=(), special_points=tuple(special),
         sticking_thresholds=(math.nan, math.nan),
-        unstable_omega_intervals=_unstable_intervals(omega_values, stable),
-        unstable_u_intervals=_unstable_intervals(values, stable), parameter=problem.parameter,
-        equilibria=eqs, end="; ".join(reasons))
+        unstable_omega_intervals=_unstable_intervals(omega_values[~is_set], stable[~is_set]),
+        unstable_u_intervals=_unstable_intervals(values[~is_set], stable[~is_set]),
+        parameter=problem.parameter, equilibria=eqs, end=end)
 
 
 def _unstable_intervals(values: NDArray[np.float64], stable: NDArray[np.bool_]

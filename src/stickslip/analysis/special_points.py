@@ -1,8 +1,9 @@
 """Special points of bifurcation diagrams, in one record shape for every analysis.
 
 JSON form: ``{kind, value, omega, parameter, label, ...}`` with kind a
-:class:`stickslip.vocabulary.PointKind` (``"sticking_threshold"``, ``"hopf"``, ``"fold"``,
-``"discontinuous_fold"``, ``"grazing"``, ``"period_doubling"``, ``"neimark_sacker"``); the
+:class:`stickslip.vocabulary.PointKind` (``"sticking_threshold"``, ``"hopf"``, ``"fold"`` of
+equilibria, ``"discontinuous_fold"``, ``"grazing"``, ``"fold_cycle"``, ``"period_doubling"``,
+``"torus"``); the
 keys ``u`` and ``omega_l`` of earlier versions carry the same numbers. The extra keys depend
 on the kind (e.g. ``frequency``, ``lyapunov_coefficient`` and ``criticality`` for Hopf
 points).

@@ -16,7 +16,8 @@ if TYPE_CHECKING:
 
 EQUILIBRIUM_COLOR = "k"
 MARKERS = {"sticking_threshold": "s", "hopf": "o", "fold": "D", "discontinuous_fold": "^",
-           "grazing": "v", "period_doubling": "P", "neimark_sacker": "X"}
+           "grazing": "v", "fold_cycle": "D", "period_doubling": "P", "torus": "X",
+           "neimark_sacker": "X"}
 
 
 def draw_equilibrium_branch(ax: Any, branch: EquilibriumBranch, *, color: str = EQUILIBRIUM_COLOR,
