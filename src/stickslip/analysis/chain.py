@@ -270,7 +270,9 @@ class Chain:
         size = n * (n - 1) // 2
         rows, cols, ii, jj, signs = self._bialternate_entries
         bi = np.zeros((jac.shape[0], size, size))
-        np.add.at(bi, (slice(None), rows, cols), signs * jac[:, ii, jj])
+        values = signs * jac[:, ii, jj]
+        for k in range(rows.size):  # entries may repeat (the diagonal sums two terms)
+            bi[:, rows[k], cols[k]] += values[:, k]
         det = np.linalg.det(bi) if size else np.ones(jac.shape[0])
         return float(det[0]) if w.ndim == 0 else det.reshape(w.shape)
 

@@ -41,6 +41,7 @@ from ..paths import ParameterPath
 from ..rig import Rig
 from ..simulation.flow import Flow
 from ..vocabulary import Ending, EndReason, PointKind
+from .chain import Chain
 from .continuation import (
     BranchPoint,
     ContinuationOptions,
@@ -327,7 +328,6 @@ def hopf_cycle(params: Parameters | Rig, hopf: HopfPoint, *, amplitude: float = 
         system_at_hopf = path.set(params, u, value)[0]
         p_hopf = float(value)
     u_guess, x0, period = hopf_start_guess(system_at_hopf, hopf, amplitude)
-    y = np.concatenate([x0, [period, u_guess if path.is_input else p_hopf]])
     m, size = problem.monitor, problem.size
     side = 1.0 if hopf.omega > 0 else -1.0
     history = []
@@ -335,6 +335,22 @@ def hopf_cycle(params: Parameters | Rig, hopf: HopfPoint, *, amplitude: float = 
     def omega_eq(p: float) -> float:
         system, at_u = path.set(params, u, p)
         return equilibrium_velocity_near(system, at_u, hopf.omega)
+
+    if path.is_input:
+        p_guess = u_guess
+    else:
+        # the normal form's offset mu = crossing_u (u_guess - u_H), carried over to the path
+        # through its own crossing speed d Re(lambda) / dp
+        def real_part(p: float) -> float:
+            system = path.set(params, u, p)[0]
+            return float(Chain(system).hopf_function(omega_eq(p)))
+
+        h = 1e-6 * max(abs(p_hopf), 1e-3)
+        crossing_p = (real_part(p_hopf + h) - real_part(p_hopf - h)) / (2 * h)
+        mu = (u_guess - hopf.u) * hopf.crossing_speed
+        p_guess = p_hopf + (mu / crossing_p if crossing_p != 0 and math.isfinite(crossing_p)
+                            else 0.0)
+    y = np.concatenate([x0, [period, p_guess]])
 
     def slope(p: float) -> float:
         """d omega_eq / dp along the equilibrium branch."""

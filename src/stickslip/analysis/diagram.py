@@ -22,6 +22,7 @@ from .._progress import Progress
 from .._result import ResultBase
 from .._validate import finite_number
 from ..errors import ConvergenceError, InputError, IntegrationError
+from ..model import CompiledModel
 from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
@@ -186,6 +187,16 @@ def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: flo
     """
     started = time.perf_counter()
     path = ParameterPath.on(params, parameter)
+    cycle_options = options.continuation
+    if isinstance(params, Rig) or not path.is_input:
+        # continuation steps are in the units of the parameter: scale its axis so that the
+        # range looks like the 5 V of the reference diagram (newtons or newton metres would
+        # otherwise take steps of a fraction of a unit across a range of thousands)
+        scale = 5.0 / (float(u_max) - float(u_min)) if u_max > u_min else 1.0
+        size = CompiledModel.of(params).n_x + 2
+        cycle_options = dataclasses.replace(cycle_options,
+                                            weights=(1.0,) * (size - 1) + (scale,))
+        eq_options = dataclasses.replace(options.continuation, weights=(1.0, scale))
     if path.is_input:
         eq = equilibrium_branch(params, u_min, u_max, n_points=options.equilibrium_points)
     else:
@@ -194,7 +205,7 @@ def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: flo
         u = finite_number("u", u)
         eq = equilibria_along(params, parameter, (u_min, u_max), u=u,
                               n_grid=max(40, options.equilibrium_points // 4),
-                              options=options.continuation)
+                              options=eq_options)
     hopf_points = _hopf_points(params, eq, path, u)
     branches: list[CycleBranch] = []
     visited: set[int] = set()
@@ -218,7 +229,7 @@ def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: flo
                                          p_range=(u_min, u_max),
                                          start=f"Hopf point {label} ({name} = {value:.6g} "
                                                f"{unit})",
-                                         continuation=options.continuation,
+                                         continuation=cycle_options,
                                          shooting=options.shooting, on_orbit=on_orbit)
             except (ConvergenceError, IntegrationError) as exc:
                 failures.append(f"cycle branch from Hopf point {label} ({name} = {value:.6g} "
@@ -248,7 +259,7 @@ def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: flo
                         parameter=parameter, u=None if path.is_input else at_u,
                         p_range=(u_min, u_max),
                         start=f"simulated steady state at {name} = {seed:g} {unit}",
-                        continuation=options.continuation, shooting=options.shooting,
+                        continuation=cycle_options, shooting=options.shooting,
                         on_orbit=on_orbit))
                 except (ConvergenceError, IntegrationError) as exc:
                     failures.append(f"cycle branch seeded at {name} = {seed:g} {unit}: {exc}")

@@ -148,12 +148,10 @@ def equilibria_along(params: Parameters | Rig, parameter: str, p_range: tuple[fl
     points: list[BranchPoint] = []
     special: list[SpecialPoint] = []
     reasons: list[str] = []
-    scale = 0.0
     for p in grid:
         roots = equilibrium_velocities(*problem.at(float(p)))
-        scale = max(scale, *(abs(w) for w in roots), 0.0)
         for w in roots:
-            if _covered(points, float(p), w, hi - lo, scale):
+            if _covered(points, float(p), w, roots):
                 continue
             found, found_special, found_reasons = _follow(problem, w, float(p), lo, hi, options)
             points += found
@@ -170,9 +168,19 @@ def equilibria_along(params: Parameters | Rig, parameter: str, p_range: tuple[fl
             PointKind.STICKING_THRESHOLD, float(p_s), 0.0, "",
             "set -> isolated equilibria" if rest[i] else "isolated equilibria -> set",
             {"parameter": problem.parameter}, parameter=problem.parameter))
-    special.sort(key=lambda sp: sp.value)
-    return _branch(params, problem, lo, hi, points, special, "; ".join(reasons),
+    return _branch(params, problem, lo, hi, points, _unique(special), "; ".join(reasons),
                    set_values=sorted(set_values))
+
+
+def _unique(points: list[SpecialPoint]) -> list[SpecialPoint]:
+    """Special points sorted by value, those located twice (to rounding) kept once."""
+    out: list[SpecialPoint] = []
+    for sp in sorted(points, key=lambda sp: sp.value):
+        if any(q.kind == sp.kind and math.isclose(q.value, sp.value, rel_tol=1e-9, abs_tol=1e-12)
+               and math.isclose(q.omega, sp.omega, rel_tol=1e-6, abs_tol=1e-9) for q in out):
+            continue
+        out.append(sp)
+    return out
 
 
 def _range(p_range: tuple[float, float]) -> tuple[float, float]:
@@ -185,18 +193,20 @@ def _range(p_range: tuple[float, float]) -> tuple[float, float]:
     return lo, hi
 
 
-def _covered(points: list[BranchPoint], p: float, omega: float, span: float,
-             scale: float) -> bool:
-    """An equilibrium (p, omega) lies on a piece already followed."""
-    tol_p = 1e-6 * max(span, 1e-300)
-    tol_w = 1e-6 * max(scale, 1.0)
+def _covered(points: list[BranchPoint], p: float, omega: float, roots: list[float]) -> bool:
+    """The equilibrium (p, omega) lies on a piece already followed: some segment of it spans p
+    and passes nearer to omega than to any other root at p (continuity along the piece)."""
+    others = [w for w in roots if w != omega]
+    gap = min((abs(w - omega) for w in others), default=math.inf)
+    tol = 0.5 * gap if math.isfinite(gap) else 0.5 * abs(omega) + 1e-12
     for a, b in zip(points[:-1], points[1:], strict=False):
         (wa, pa), (wb, pb) = a.y, b.y
-        if min(pa, pb) - tol_p <= p <= max(pa, pb) + tol_p:
-            frac = 0.0 if pb == pa else (p - pa) / (pb - pa)
-            if abs(wa + frac * (wb - wa) - omega) <= tol_w + 1e-3 * abs(wb - wa):
-                return True
-    return any(abs(pt.y[1] - p) <= tol_p and abs(pt.y[0] - omega) <= tol_w for pt in points)
+        if not min(pa, pb) <= p <= max(pa, pb):
+            continue
+        frac = 0.0 if pb == pa else (p - pa) / (pb - pa)
+        if abs(wa + frac * (wb - wa) - omega) < tol:
+            return True
+    return any(pt.y[1] == p and abs(pt.y[0] - omega) < tol for pt in points)
 
 
 def _rests(problem: EquilibriumProblem, p: float) -> bool:

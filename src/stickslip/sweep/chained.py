@@ -29,7 +29,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._codes import INFER_MODE
 from .._compat import renamed_fields
 from .._io import atomic_write
 from .._progress import Progress
@@ -37,6 +36,7 @@ from .._result import ResultBase
 from ..errors import InputError
 from ..params import Parameters
 from ..paths import ParameterPath
+from ..rig import Rig
 from .driver import Chain, Task, drive
 from .executors import Executor, SerialExecutor
 from .steady_state import SteadyState, SteadyStateOptions
@@ -144,7 +144,7 @@ class SweepResult(ResultBase):
     transitions: tuple[Transition, ...]
     coexistence: tuple[dict[str, Any], ...]
     counters: dict[str, Any]
-    params: Parameters
+    params: Parameters | Rig
 
     def select(self, direction: str) -> list[SweepPoint]:
         return [p for p in self.points if p.direction == direction]
@@ -202,18 +202,18 @@ class SweepResult(ResultBase):
 
 
 # -- chains --------------------------------------------------------------------------------
-def _at(params: Parameters, parameter: str, u: float | None, value: float
-        ) -> tuple[Parameters, float]:
+def _at(params: Parameters | Rig, parameter: str, u: float | None, value: float
+        ) -> tuple[Parameters | Rig, float]:
     """The system and input of one run: ``value`` set on the swept path."""
     params, at_u = ParameterPath.on(params, parameter).set(params, u, value)
     return params, float(at_u)
 
 
-def _chain(params: Parameters, parameter: str, u: float | None, values: NDArray[np.float64],
-           x0: tuple[float, float, float] | None, label: str, options: SweepOptions) -> Chain:
+def _chain(params: Parameters | Rig, parameter: str, u: float | None, values: NDArray[np.float64],
+           x0: tuple[float, ...] | None, label: str, options: SweepOptions) -> Chain:
     states: list[SteadyState] = []
     x = x0
-    modes: tuple[int, ...] = (INFER_MODE, INFER_MODE)
+    modes: tuple[int, ...] | None = None  # inferred from the state
     for first in range(0, len(values), options.segment):
         chunk = range(first, min(first + options.segment, len(values)))
         results = yield Task(tuple(f"{label}/{i}" for i in chunk),
@@ -224,9 +224,9 @@ def _chain(params: Parameters, parameter: str, u: float | None, values: NDArray[
     return states
 
 
-def _walk(params: Parameters, parameter: str, u: float | None, lo: float, lo_state: SteadyState,
-          hi: float, hi_class: str, limit: float, direction: str, label: str,
-          options: SweepOptions, fixed_start: tuple[float, float, float] | None, start: int
+def _walk(params: Parameters | Rig, parameter: str, u: float | None, lo: float,
+          lo_state: SteadyState, hi: float, hi_class: str, limit: float, direction: str, label: str,
+          options: SweepOptions, fixed_start: tuple[float, ...] | None, start: int
           ) -> Chain:
     """Locate the transitions between grid values lo and hi by a quasi-static walk.
 
@@ -251,7 +251,7 @@ def _walk(params: Parameters, parameter: str, u: float | None, lo: float, lo_sta
     def run(at: float, origin: SteadyState) -> Chain:
         nonlocal runs
         x0 = fixed_start if fixed_start is not None else origin.x
-        modes = (INFER_MODE, INFER_MODE) if fixed_start is not None else origin.modes
+        modes = None if fixed_start is not None else origin.modes
         results = yield Task((f"{label}/{runs}",), (_at(params, parameter, u, at),), x0, modes,
                              options.steady_state)
         runs += 1
@@ -340,7 +340,7 @@ def _coexistence(points: list[SweepPoint], transitions: list[Transition]
     return intervals
 
 
-def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: str = "u",
+def sweep(params: Parameters | Rig, values: Any, *, direction: str = "up", parameter: str = "u",
           u: float | None = None, mode: str = "chained", x0: Any = None,
           initial_states: Any = None, options: SweepOptions = SweepOptions(),
           executor: Executor | None = None, store_path: str | Path | None = None,
@@ -357,7 +357,7 @@ def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: 
     parameter : str
         ``"u"`` or a Table-1 field; then ``u`` is the fixed voltage [V].
     mode : {"chained", "fixed"}
-    x0 : array (3,), optional
+    x0 : array (2N - 1,), optional
         Initial state of each chain (default rest).
     initial_states : array (k, 3), optional
         For ``mode="fixed"``: the starting states (default: rest only).
@@ -389,13 +389,14 @@ def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: 
             raise InputError(f"a sweep over {parameter} needs a fixed, finite voltage u")
         for v in values:
             path.set(params, u, float(v))  # validate every value up front
-    start_state: tuple[float, float, float] | None = None
+    start_state: tuple[float, ...] | None = None
     if x0 is not None:
         x0_arr = np.asarray(x0, dtype=float)
-        if x0_arr.shape != (3,) or not np.all(np.isfinite(x0_arr)):
-            raise InputError(f"x0 = {x0!r} must be three finite numbers (alpha, omega_u, "
-                             "omega_l)")
-        start_state = (float(x0_arr[0]), float(x0_arr[1]), float(x0_arr[2]))
+        n_x = 2 * (params.n if isinstance(params, Rig) else 2) - 1
+        if x0_arr.shape != (n_x,) or not np.all(np.isfinite(x0_arr)):
+            raise InputError(f"x0 = {x0!r} must be {n_x} finite numbers (the twists, then the "
+                             "speeds: alpha, omega_u, omega_l on the reference set-up)")
+        start_state = tuple(float(v) for v in x0_arr)
     starts = ([None] if initial_states is None else
               [tuple(float(v) for v in s) for s in np.atleast_2d(initial_states)])
     config = {"params": params.to_dict(), "values": values, "direction": direction,
@@ -423,9 +424,9 @@ def sweep(params: Parameters, values: Any, *, direction: str = "up", parameter: 
                        params)
 
 
-def run_chained(rows: list[tuple[str, Parameters]], parameter: str, u: float | None,
+def run_chained(rows: list[tuple[str, Parameters | Rig]], parameter: str, u: float | None,
                  values: NDArray[np.float64], direction: str,
-                 start: tuple[float, float, float] | None, options: SweepOptions,
+                 start: tuple[float, ...] | None, options: SweepOptions,
                  executor: Executor, store: ResultStore, progress: Progress
                  ) -> list[tuple[list[SweepPoint], list[Transition]]]:
     """Chained sweeps of several rows (parameter sets, labelled) driven together, so that
@@ -457,7 +458,7 @@ def run_chained(rows: list[tuple[str, Parameters]], parameter: str, u: float | N
     return list(zip(points, simple, strict=True))
 
 
-def _run_fixed(params: Parameters, parameter: str, u: float | None,
+def _run_fixed(params: Parameters | Rig, parameter: str, u: float | None,
                values: NDArray[np.float64], starts: list[Any], options: SweepOptions,
                executor: Executor, store: ResultStore, progress: Progress
                ) -> tuple[list[SweepPoint], list[Transition]]:

@@ -18,6 +18,7 @@ from typing import Any
 
 from .._progress import Progress
 from ..params import Parameters
+from ..rig import Rig
 from .executors import Executor
 from .steady_state import SteadyStateOptions, settle
 from .store import ResultStore
@@ -30,9 +31,9 @@ class Task:
     sweep, or a single run (one key). Each run has its own key in the results store."""
 
     keys: tuple[str, ...]
-    runs: tuple[tuple[Parameters, float], ...]
-    x0: tuple[float, float, float] | None
-    modes0: tuple[int, ...]
+    runs: tuple[tuple[Parameters | Rig, float], ...]
+    x0: tuple[float, ...] | None
+    modes0: tuple[int, ...] | None
     options: SteadyStateOptions
 
     @property

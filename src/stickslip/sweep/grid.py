@@ -19,7 +19,9 @@ from .._io import atomic_write, to_jsonable
 from .._progress import Progress
 from .._result import ResultBase
 from ..errors import InputError
-from ..params import TABLE_FIELDS, Parameters
+from ..params import Parameters
+from ..paths import ParameterPath
+from ..rig import Rig
 from ..vocabulary import REGIME_CODES
 from .chained import SweepOptions, SweepPoint, Transition, run_chained
 from .executors import Executor, SerialExecutor
@@ -134,26 +136,28 @@ class SweepMap(ResultBase):
         return plot_sweep_map(self, path, **options)
 
 
-def sweep_map(params: Parameters, u_values: Any, parameter: str, values: Any, *,
+def sweep_map(params: Parameters | Rig, u_values: Any, parameter: str, values: Any, *,
               direction: str = "up", options: SweepOptions = SweepOptions(),
               executor: Executor | None = None, store_path: str | Path | None = None,
               resume: bool = False, quiet: bool = False) -> SweepMap:
-    """Behaviour map over u [V] x ``parameter`` (see the module docstring).
+    """Behaviour map over the input u (voltage [V] on the reference set-up) x the path
+    ``parameter`` (see the module docstring).
 
     Raises
     ------
     InputError
         For an unknown parameter, invalid values or grids.
     """
-    if parameter not in TABLE_FIELDS:
-        raise InputError(f"parameter {parameter!r} is not one of {', '.join(TABLE_FIELDS)}")
+    path = ParameterPath.on(params, parameter)
+    if path.is_input:
+        raise InputError("the second axis of a sweep map must be a parameter, not the input")
     values = np.asarray(values, dtype=float)
     u_values = np.asarray(u_values, dtype=float)
     for name, arr in (("parameter values", values), ("voltages", u_values)):
         if arr.ndim != 1 or arr.size < 1 or not np.all(np.isfinite(arr)) or (
                 arr.size > 1 and not np.all(np.diff(arr) > 0)):
             raise InputError(f"{name} must be a non-empty, strictly increasing 1-D array")
-    rows = [(f"{parameter}={v!r}/", params.replace(**{parameter: float(v)})) for v in values]
+    rows = [(f"{parameter}={v!r}/", path.set(params, None, float(v))[0]) for v in values]
     config = {"params": params.to_dict(), "u": u_values, "parameter": parameter,
               "values": values, "direction": direction, "options": repr(options)}
     store = ResultStore(Path(store_path) if store_path else None, config, resume=resume)

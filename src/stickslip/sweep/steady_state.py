@@ -40,18 +40,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._codes import INFER_MODE, STICK
+from .._codes import STICK
 from .._compat import renamed_fields, warn_renamed
+from ..analysis.chain import Chain
 from ..errors import InputError
-from ..model import jacobian
 from ..params import Parameters
+from ..rig import Rig
 from ..simulation.flow import Flow, FlowResult
 from ..simulation.options import SolverOptions
 from ..vocabulary import REGIMES, VIBRATING, Regime
 
 #: the regime names (an earlier name of :data:`stickslip.vocabulary.REGIMES`)
 CLASSES = REGIMES
-UPPER, LOWER = 0, 1  # disc indices in flow records
+TOP = 0  # the top inertia in flow records (the upper disc)
 
 
 @renamed_fields(rtol="cycle_rtol", atol="rest_speed")
@@ -139,7 +140,7 @@ class SteadyState:
     regime: str
     converged: bool
     t_simulated: float
-    x: tuple[float, float, float]
+    x: tuple[float, ...]
     modes: tuple[int, ...]
     omega_l_min: float
     omega_l_max: float
@@ -184,18 +185,20 @@ class SteadyState:
 
 @dataclass
 class _Record:
-    """Accumulated history of a run: extrema of omega_l with absolute times."""
+    """Accumulated history of a run: extrema of the monitored speed (omega_l) with absolute
+    times."""
 
+    monitored: int = 1
     t: float = 0.0
     max_t: list[float] = field(default_factory=list)
     max_v: list[float] = field(default_factory=list)
     min_v: list[float] = field(default_factory=list)
 
     def add(self, run: FlowResult, t0: float) -> None:
-        max_t, max_v = run.maxima(LOWER)
+        max_t, max_v = run.maxima(self.monitored)
         self.max_t += (max_t + t0).tolist()
         self.max_v += max_v.tolist()
-        self.min_v += run.minima(LOWER)[1].tolist()
+        self.min_v += run.minima(self.monitored)[1].tolist()
 
 
 def _decays_too_slowly(record: _Record, opts: SteadyStateOptions) -> bool:
@@ -249,29 +252,35 @@ def _cycle_lag(times: list[float], values: list[float], minima: list[float],
 
 def _settled(flow: Flow, run: FlowResult, opts: SteadyStateOptions) -> bool:
     """Rest or constant speed: no oscillation left and the vector field (nearly) zero."""
-    extrema = np.concatenate([run.maxima(LOWER)[1], run.minima(LOWER)[1]])
+    monitored = flow.model.monitored
+    extrema = np.concatenate([run.maxima(monitored)[1], run.minima(monitored)[1]])
     if extrema.size and np.ptp(extrema) > opts.rest_speed:
         return False
     f = flow.vector_field(run.x, run.modes)
     if np.all(np.abs(f) <= opts.rest_speed):
         return True
-    # lower disc stuck, upper disc creeping towards rest: the equilibrium set, asymptotically
-    return (run.modes[LOWER] == STICK and abs(run.x[1]) <= opts.rest_speed
-            and abs(f[1]) <= opts.rest_speed)
+    # monitored element stuck, the others creeping towards rest: the equilibrium set,
+    # approached asymptotically when static and kinetic levels coincide
+    speeds = flow.model.omega_index(0) + np.arange(flow.model.n)
+    return bool(run.modes[monitored] == STICK and np.all(np.abs(run.x[speeds]) <= opts.rest_speed)
+                and np.all(np.abs(f[speeds]) <= opts.rest_speed))
 
 
-def settle(params: Parameters, u: float, x0: Any = None,
-           modes0: tuple[int, ...] = (INFER_MODE, INFER_MODE), *,
+def settle(params: Parameters | Rig, u: float, x0: Any = None,
+           modes0: tuple[int, ...] | None = None, *,
            options: SteadyStateOptions = SteadyStateOptions()) -> SteadyState:
-    """Simulate at constant input u [V] from x0 (default rest) until a steady state.
+    """Simulate at constant input u (voltage [V] on the reference set-up) from x0 (twists
+    then speeds; default rest) until a steady state.
 
     Returns a :class:`SteadyState`; its regime is ``"unsettled"`` (``converged`` False) if no
     verdict within ``options.t_max``.
     """
     flow = Flow(params, u, options.solver)
-    x = np.zeros(3) if x0 is None else np.asarray(x0, dtype=float)
+    model = flow.model
+    monitored = model.monitored
+    x = np.zeros(model.n_x) if x0 is None else np.asarray(x0, dtype=float)
     modes = modes0
-    record = _Record()
+    record = _Record(monitored)
     verdict = "unsettled"
     lag_period: tuple[int, float] | None = None
     while record.t < options.t_max:
@@ -283,9 +292,10 @@ def settle(params: Parameters, u: float, x0: Any = None,
         if record.t < options.t_min:
             continue
         if _settled(flow, run, options):
-            if modes[UPPER] == modes[LOWER] != STICK:  # both slip one way: an isolated point
+            if _all_slipping(model, modes):  # one common speed: an isolated equilibrium
                 if _unstable_equilibrium(params, x, float(u)):
-                    x = x + np.array([0.0, 0.0, options.nudge])  # what the rig's noise does
+                    x = x.copy()
+                    x[model.omega_index(monitored)] += options.nudge  # what noise would do
                     continue
             verdict = "rest"
             break
@@ -293,19 +303,27 @@ def settle(params: Parameters, u: float, x0: Any = None,
         if lag_period is not None:
             verdict = "cycle"
             break
-        if (modes[LOWER] != STICK and run.event_times.size == 0
+        if (modes[monitored] != STICK and run.event_times.size == 0
                 and _decays_too_slowly(record, options)):
             verdict = "rest"
             break
     return _statistics(flow, float(u), x, modes, record, verdict, lag_period, options)
 
 
-def _unstable_equilibrium(params: Parameters, x: NDArray[np.float64], u: float) -> bool:
-    eig = np.linalg.eigvals(jacobian(params, x, u))
+def _all_slipping(model: Any, modes: tuple[int, ...] | None) -> bool:
+    """Every friction element slips, all in one direction (an isolated equilibrium)."""
+    if modes is None:
+        return False
+    slips = {m for j, m in enumerate(modes) if model.has_friction(j)}
+    return len(slips) == 1 and STICK not in slips
+
+
+def _unstable_equilibrium(params: Parameters | Rig, x: NDArray[np.float64], u: float) -> bool:
+    eig = np.linalg.eigvals(Chain(params).jacobian(x, u))
     return bool(np.max(eig.real) > 0.0)
 
 
-def _statistics(flow: Flow, u: float, x: NDArray[np.float64], modes: tuple[int, ...],
+def _statistics(flow: Flow, u: float, x: NDArray[np.float64], modes: tuple[int, ...] | None,
                 record: _Record, verdict: str, lag_period: tuple[int, float] | None,
                 opts: SteadyStateOptions) -> SteadyState:
     """Run the statistics window from the converged state and summarise it."""
@@ -316,20 +334,24 @@ def _statistics(flow: Flow, u: float, x: NDArray[np.float64], modes: tuple[int, 
         period = math.nan
         window = opts.t_stat
     run = flow.evolve(x, window, record_extrema=True, modes0=modes)
-    alpha0 = x[0]
-    theta_l = run.theta_u + run.x[0] - alpha0
-    stick_l = run.stick_duration(LOWER, window, stuck_at_start=modes[LOWER] == STICK)
-    maxima = run.maxima(LOWER)[1]
-    minima = run.minima(LOWER)[1]
-    stick_phases = run.mode_changes(LOWER, to_mode=STICK).size
+    model = flow.model
+    m = model.monitored
+    w_m, w_top = model.omega_index(m), model.omega_index(TOP)
+    # the monitored inertia turned by the top's angle plus the change of the twists above it
+    theta_l = run.theta_u + float(np.sum(run.x[:m] - x[:m]))
+    stuck = modes is not None and modes[m] == STICK
+    stick_l = run.stick_duration(m, window, stuck_at_start=stuck)
+    maxima = run.maxima(m)[1]
+    minima = run.minima(m)[1]
+    stick_phases = run.mode_changes(m, to_mode=STICK).size
     if stick_phases:
         minima = np.concatenate([minima, np.zeros(stick_phases)])
-    lower_values = np.concatenate([maxima, run.minima(LOWER)[1], [x[2], run.x[2]],
+    lower_values = np.concatenate([maxima, run.minima(m)[1], [x[w_m], run.x[w_m]],
                                    [0.0] if stick_l > 0 else []])
-    upper_values = np.concatenate([run.maxima(UPPER)[1], run.minima(UPPER)[1],
-                                   [x[1], run.x[1]]])
+    upper_values = np.concatenate([run.maxima(TOP)[1], run.minima(TOP)[1],
+                                   [x[w_top], run.x[w_top]]])
     if verdict == "rest":
-        regime = Regime.STICKING if modes[LOWER] == STICK else Regime.EQUILIBRIUM
+        regime = Regime.STICKING if stuck else Regime.EQUILIBRIUM
     elif verdict == "cycle":
         regime = Regime.STICK_SLIP if stick_l > 0 else Regime.CYCLE
     else:
@@ -338,8 +360,8 @@ def _statistics(flow: Flow, u: float, x: NDArray[np.float64], modes: tuple[int, 
     return SteadyState(
         u=u, regime=regime.value, converged=verdict != "unsettled",
         t_simulated=record.t + window,
-        x=(float(run.x[0]), float(run.x[1]), float(run.x[2])),
-        modes=(int(run.modes[0]), int(run.modes[1])),
+        x=tuple(float(v) for v in run.x),
+        modes=tuple(int(v) for v in run.modes),
         omega_l_min=float(lower_values.min()), omega_l_max=float(lower_values.max()),
         omega_l_mean=float(theta_l / window), omega_u_min=float(upper_values.min()),
         omega_u_max=float(upper_values.max()), omega_u_mean=float(run.theta_u / window),
