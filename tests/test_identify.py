@@ -289,18 +289,19 @@ def test_fit_result_interface(quantised_record):
 def test_failed_simulation_is_an_integration_error(quantised_record, monkeypatch):
     # the real integrator with a budget of 10 steps fails (MAX_STEPS) long before t_end: the
     # simulation raises IntegrationError, and inside the residual the failure is the same flat
-    # penalty as parameters outside the valid set
+    # penalty as parameters outside the valid set. The fit reaches the kernel through the flow
+    # front end (simulation/flow.py), so the budget is cut there.
     import dataclasses
 
-    from stickslip.simulation import engine
+    from stickslip.simulation import flow
     from stickslip.vocabulary import Status
 
-    real = engine.run_kernel
+    real = flow.run_kernel
 
     def starved(*args, options, **kwargs):
         return real(*args, options=dataclasses.replace(options, max_steps=10), **kwargs)
 
-    monkeypatch.setattr(engine, "run_kernel", starved)
+    monkeypatch.setattr(flow, "run_kernel", starved)
     problem = FitProblem([quantised_record], TRUE, ("J_l",), FitOptions())
     with pytest.raises(IntegrationError) as info:
         problem.simulate(TRUE, quantised_record)

@@ -2,14 +2,18 @@
 
 As on the paper's rig (section 3): apply a persistently exciting voltage,
 measure both disc angles, and choose the parameters that make the simulated response match the
-measurement in a least-squares sense. :func:`identify` simulates the model with the recorded
-input (zero-order hold) from rest or a given ``x0``, compares the Savitzky-Golay velocities of
-measured and simulated angles (default; or the angles, or velocities then angles), estimates
-two nuisance angle offsets per recording for angle residuals, and minimises with scipy's
-bounded trust-region least squares (``least_squares(method="trf")``) from one or several
-starts. Before and after fitting, identifiability is checked
-(:mod:`~stickslip.identify.identifiability`); standard errors are Newey-West
-(:mod:`~stickslip.identify.covariance`), since quantised angles give autocorrelated residuals.
+measurement in a least-squares sense. The system is the reference set-up
+(:class:`~stickslip.Parameters`) or any :class:`~stickslip.rig.Rig`, with any subset of its
+parameter paths free; on a rig the recording's ``theta_u`` is the top inertia and ``theta_l``
+the monitored one (the lowest with friction, the bit). :func:`identify` simulates the model
+with the recorded input (zero-order hold) from rest or a given ``x0``, compares the
+Savitzky-Golay velocities of measured and simulated angles (default; or the angles, or
+velocities then angles), estimates two nuisance angle offsets per recording for angle
+residuals, and minimises with scipy's bounded trust-region least squares
+(``least_squares(method="trf")``) from one or several starts. Before and after fitting,
+identifiability is checked (:mod:`~stickslip.identify.identifiability`); standard errors are
+Newey-West (:mod:`~stickslip.identify.covariance`), since quantised angles give autocorrelated
+residuals.
 
 The pieces: :class:`~stickslip.identify.problem.FitProblem` (residuals, bounds, unit check),
 :mod:`.identifiability`, :mod:`.covariance`, :class:`~stickslip.identify.response.FitResponse`
@@ -37,10 +41,12 @@ from scipy.optimize import least_squares
 
 from .._result import ResultBase
 from ..errors import IdentifiabilityError, InputError
-from ..params import TABLE_FIELDS, UNITS, Parameters
+from ..params import UNITS, Parameters
+from ..paths import ParameterPath
+from ..rig import Rig
 from .covariance import hac_covariance
 from .identifiability import TORQUE_SCALE_GROUP, check_identifiability
-from .problem import OFFSET_SCALE, FitProblem
+from .problem import OFFSET_SCALE, FitProblem, System, canonical_path, chain_layout, is_signed
 from .response import DISCS, FitResponse, fit_percent
 
 if TYPE_CHECKING:
@@ -64,7 +70,8 @@ class FitOptions:
     fit_to : {"velocities", "angles", "both"}
         Residuals on velocities from the angles (default), on the angles, or both in turn.
     weights : (float, float)
-        Weights of the upper and lower disc residuals.
+        Weights of the upper and lower disc residuals (on a rig: the top and the monitored
+        inertia).
     starts : int
         Number of starts (the first at the initial parameters).
     spread : float
@@ -108,16 +115,20 @@ class FitResult(ResultBase):
 
     Attributes
     ----------
-    params : Parameters
-        The fitted parameter set (free parameters estimated, the rest as initial).
+    params : Parameters or Rig
+        The fitted system (free parameters estimated, the rest as initial): a
+        :class:`~stickslip.rig.Rig` when a rig was fitted (or a rig path freed on
+        Parameters); ``params.to_toml(path)`` writes either.
     free : tuple of str
+        The free parameter paths, as given (Table 1 names or rig paths).
     estimates, standard_errors : dict
-        Per free parameter (units of Table 1).
+        Per free parameter (in its unit, see ``units``).
     correlation : array (n, n)
         Correlation matrix of the estimates (order of ``free``).
     residual_rms : dict
-        RMS error per channel (``"upper"``, ``"lower"``) on the fitting data, in the unit of
-        the fitted quantity [rad/s or rad].
+        RMS error per channel (``"upper"``, ``"lower"``: the top and the monitored inertia,
+        see ``channels``) on the fitting data, in the unit of the fitted quantity [rad/s or
+        rad].
     fit_percent : dict
         100 (1 - |y - y_sim| / |y - mean y|) per channel on the fitting data.
     validation : dict or None
@@ -142,16 +153,24 @@ class FitResult(ResultBase):
         Measured and simulated response to every fitted recording (role ``"fit"``) and every
         validation recording (role ``"validation"``), with the final estimates.
     initial : dict
-        Starting value of every free parameter (units of Table 1).
+        Starting value of every free parameter (in its unit).
     bounds : dict
-        ``name -> (low, high)`` of every free parameter (units of Table 1).
+        ``name -> (low, high)`` of every free parameter (in its unit).
     friction_characteristics : dict
-        ``"upper"``/``"lower"`` -> characteristic numbers of the fitted friction laws
+        ``"upper"``/``"lower"`` (on a rig: the name of every inertia with friction) ->
+        characteristic numbers of the fitted friction laws
         (:func:`stickslip.studies.characteristics.characteristics`: minimum, steepest negative
-        slope, ...), marked in the friction figure.
+        slope, ...; of the law itself, in friction coefficients when the law is scaled by a
+        normal force), marked in the friction figure.
+    units : dict
+        SI unit of every free parameter (Table 1 units for Table 1 names, else
+        :meth:`ParameterPath.unit`).
+    channels : dict
+        ``"upper"``/``"lower"`` -> the name of the inertia of that channel: the top and the
+        monitored inertia (``upper``, ``lower`` on the reference set-up).
     """
 
-    params: Parameters
+    params: Parameters | Rig
     free: tuple[str, ...]
     estimates: dict[str, float]
     standard_errors: dict[str, float]
@@ -171,16 +190,26 @@ class FitResult(ResultBase):
     initial: dict[str, float] = field(default_factory=dict)
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
     friction_characteristics: dict[str, FrictionCharacteristics] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict)
+    channels: dict[str, str] = field(default_factory=lambda: dict(zip(DISCS, DISCS,
+                                                                       strict=True)))
+
+    def unit(self, name: str) -> str:
+        """SI unit of the free parameter ``name``."""
+        if name in self.units:
+            return self.units[name]
+        return parameter_unit(self.params, name)
 
     def confidence_interval(self, name: str, z: float = 1.96) -> tuple[float, float]:
-        """Approximate interval estimate +/- z standard errors (units of Table 1)."""
+        """Approximate interval estimate +/- z standard errors (in the parameter's unit)."""
         est, se = self.estimates[name], self.standard_errors[name]
         return est - z * se, est + z * se
 
     def to_dict(self) -> dict[str, Any]:
-        """Estimates, errors, statistics and the fitted parameter set (the JSON file)."""
-        return {"estimates": self.estimates, "standard_errors": self.standard_errors,
-                "units": {n: UNITS[n] for n in self.free},
+        """Estimates, errors, statistics and the fitted system (the JSON file; a rig's adds
+        ``channels``)."""
+        out = {"estimates": self.estimates, "standard_errors": self.standard_errors,
+                "units": {n: self.unit(n) for n in self.free},
                 "correlation": {"names": list(self.free), "matrix": self.correlation},
                 "residual_rms": self.residual_rms, "fit_percent": self.fit_percent,
                 "validation": self.validation, "singular_values": self.singular_values,
@@ -193,16 +222,19 @@ class FitResult(ResultBase):
                 "friction_characteristics": {disc: c.to_dict() for disc, c in
                                              self.friction_characteristics.items()},
                 "parameters": self.params.to_dict()}
+        if isinstance(self.params, Rig):
+            out["channels"] = dict(self.channels)
+        return out
 
     def to_dataframe(self) -> pd.DataFrame:
         """One row per free parameter: ``parameter``, ``unit``, ``estimate``,
-        ``standard_error``, ``initial``, ``lower``, ``upper`` (units of Table 1; NaN where a
-        value was not recorded)."""
+        ``standard_error``, ``initial``, ``lower``, ``upper`` (in the parameter's unit; NaN
+        where a value was not recorded)."""
         import pandas as pd
 
         nan = float("nan")
         return pd.DataFrame(
-            [{"parameter": n, "unit": UNITS[n], "estimate": self.estimates[n],
+            [{"parameter": n, "unit": self.unit(n), "estimate": self.estimates[n],
               "standard_error": self.standard_errors[n], "initial": self.initial.get(n, nan),
               "lower": self.bounds.get(n, (nan, nan))[0],
               "upper": self.bounds.get(n, (nan, nan))[1]} for n in self.free],
@@ -213,10 +245,15 @@ class FitResult(ResultBase):
         """The estimates with 95 % intervals and the fit, as a few lines."""
         lines = [f"identification ({self.fit_to}): {self.message}; {self.evaluations} "
                  f"simulations in {self.elapsed:.1f} s"]
+        if isinstance(self.params, Rig):
+            lines.append(f"  rig {self.params.name!r}: channel upper = top inertia "
+                         f"{self.channels['upper']!r}, lower = monitored inertia "
+                         f"{self.channels['lower']!r}")
+        width = max([9, *(len(name) for name in self.free)])
         for name in self.free:
             lo, hi = self.confidence_interval(name)
-            lines.append(f"  {name:<9} = {self.estimates[name]:>12.6g} +/- "
-                         f"{self.standard_errors[name]:.2g} {UNITS[name]:<11} "
+            lines.append(f"  {name:<{width}} = {self.estimates[name]:>12.6g} +/- "
+                         f"{self.standard_errors[name]:.2g} {self.unit(name):<11} "
                          f"(95% ~ [{lo:.6g}, {hi:.6g}])")
         lines.append("  fit: " + ", ".join(f"{k} {v:.4f}%" for k, v in self.fit_percent.items())
                      + "; rms " + ", ".join(f"{k} {v:.3g}" for k, v in self.residual_rms.items()))
@@ -245,13 +282,25 @@ class FitResult(ResultBase):
     def save_figures(self, directory: str | Path) -> list[Path]:
         """Write ``response.png`` (measured vs simulated angles and speeds), ``residuals.png``
         (angle residuals) and ``friction.png`` (the identified friction curves, the paper's
-        Figure 5 style) into ``directory`` (created if missing). Returns the files."""
+        Figure 5 style) into ``directory`` (created if missing). Returns the files.
+
+        The friction figure draws the reference set-up's two laws: a rig of the reference
+        layout is drawn as its :class:`Parameters`; other rigs raise :class:`InputError`
+        (use :meth:`plot`)."""
         from ..plots.identification import save_fit_figures
 
-        return save_fit_figures(self, Path(directory))
+        result = self
+        if isinstance(self.params, Rig):
+            try:
+                result = dataclasses.replace(self, params=self.params.to_parameters())
+            except InputError:
+                raise InputError(f"the report figures draw the two friction laws of the "
+                                 f"reference set-up; rig {self.params.name!r} has another "
+                                 "layout: use FitResult.plot(path) for its response") from None
+        return save_fit_figures(result, Path(directory))
 
 
-def identify(data: Any, *, free: Any, initial: Parameters | None = None,
+def identify(data: Any, *, free: Any, initial: Parameters | Rig | None = None,
              bounds: dict[str, tuple[float, float]] | None = None, validate: Any = None,
              steady_states: Any = None, x0: Any = None,
              options: FitOptions = FitOptions()) -> FitResult:
@@ -260,23 +309,34 @@ def identify(data: Any, *, free: Any, initial: Parameters | None = None,
     Parameters
     ----------
     data : Recording or list of Recording
-        Dynamic identification experiments (columns t [s], u [V], theta_u, theta_l [rad]).
+        Dynamic identification experiments (columns t [s], u [V] (the drive's unit on a rig:
+        [N m] for a torque drive, [rad/s] for a speed drive), theta_u, theta_l [rad]). On a
+        rig, theta_u is the top inertia and theta_l the monitored one (the lowest with
+        friction: the bit).
     free : sequence of str
-        Table-1 names to estimate; the others keep their values in ``initial``.
-    initial : Parameters, optional
+        Parameter paths to estimate: Table-1 names on Parameters and on a rig of the
+        reference layout, rig paths (``bit.friction.T_s``, ``spring1.k``, ``bit.J``,
+        ``lower.friction.scale``, ...) on rigs and on Parameters; the others keep their
+        values in ``initial``.
+    initial : Parameters or Rig, optional
         Starting values and fixed parameters (default: Table 1).
     bounds : dict, optional
-        ``name -> (low, high)`` in the parameter's unit (default: positive parameters > 0).
+        ``name -> (low, high)`` in the parameter's unit (default ``(0, inf)``; the asymmetry
+        terms dT_su, db_u and rig paths ending in ``.friction.dT_s``, ``.friction.db`` are
+        unbounded).
     validate : Recording or list, optional
         Separate data on which the fitted model is evaluated (not fitted).
     steady_states : list of Recording, optional
         Two-stage identification: the lower-disc friction (T_sl, T_cl, omega_sl, delta_sl,
         b_l among the free parameters) is first fitted to constant-velocity steady states
         (:func:`~stickslip.identify.steady_friction.lower_friction_points`), then the other
-        free parameters to the dynamic data with that friction fixed.
-    x0 : array (3,), optional
-        Initial state (alpha [rad], omega_u, omega_l [rad/s]) of every simulation (default:
-        rest with the recorded twist).
+        free parameters to the dynamic data with that friction fixed. The reference layout
+        only (Parameters, or a rig with inertias ``upper`` and ``lower``).
+    x0 : array (2N - 1,), optional
+        Initial state of every simulation: twists [rad], then speeds [rad/s], top to bottom
+        ((alpha, omega_u, omega_l) on the reference set-up); default: rest with the recorded
+        twist (on a rig shared by the springs above the monitored inertia in proportion to
+        their compliances 1/k_i).
     options : FitOptions
 
     Returns
@@ -289,7 +349,8 @@ def identify(data: Any, *, free: Any, initial: Parameters | None = None,
     IdentifiabilityError
         If the free parameters cannot be told apart from the data.
     InputError
-        For unknown names, bad bounds or unusable data.
+        For unknown paths (naming the nearest valid ones), bad bounds, an ``x0`` of the wrong
+        size, steady states on a rig that is not of the reference layout, or unusable data.
     IntegrationError
         If the model cannot be simulated with the initial or the fitted parameters.
     """
@@ -310,40 +371,46 @@ def identify(data: Any, *, free: Any, initial: Parameters | None = None,
         message=f"velocities: {first.message}; then angles: {second.message}")
 
 
-def _identify_once(data: Any, *, free: Any, initial: Parameters | None = None,
+def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = None,
                    bounds: dict[str, tuple[float, float]] | None = None, validate: Any = None,
                    steady_states: Any = None, x0: Any = None,
                    options: FitOptions = FitOptions()) -> FitResult:
     """One fit with one kind of residual (see :func:`identify`)."""
     from ..measurement import Recording
-    from ..studies.characteristics import characteristics
 
     began = time.perf_counter()
     records = [data] if isinstance(data, Recording) else list(data)
     if not records:
         raise InputError("no data to fit")
-    initial = initial or Parameters.nominal()
-    free = tuple(free)
-    unknown = [n for n in free if n not in TABLE_FIELDS]
-    if unknown or not free or len(set(free)) != len(free):
-        raise InputError(f"free parameters must be distinct Table-1 names; got {list(free)} "
-                         f"(unknown: {unknown})")
+    system: System = Parameters.nominal() if initial is None else initial
+    if not isinstance(system, (Parameters, Rig)):
+        raise InputError(f"initial must be a stickslip.Parameters or stickslip.Rig, not "
+                         f"{type(system).__name__}")
+    free = _checked_free(system, free)
     messages = []
     if steady_states is not None:
-        from .steady_friction import fit_lower_friction
+        from .steady_friction import (
+            LOWER_FRICTION_PATHS,
+            check_reference_layout,
+            fit_lower_friction,
+        )
 
-        friction_names = [n for n in ("T_sl", "T_cl", "omega_sl", "delta_sl", "b_l") if n in free]
+        check_reference_layout(system)
+        # in the order of LOWER_FRICTION_PATHS (T_s, T_c, omega_s, delta, b)
+        friction_names = sorted(
+            (n for n in free if canonical_path(system, n) in LOWER_FRICTION_PATHS),
+            key=lambda n: LOWER_FRICTION_PATHS.index(canonical_path(system, n)))
         if friction_names:
-            stage1 = fit_lower_friction(steady_states, initial, friction_names)
-            initial = stage1
+            stage1 = fit_lower_friction(steady_states, system, friction_names)
+            system = stage1
             free = tuple(n for n in free if n not in friction_names)
             messages.append(f"stage 1: {', '.join(friction_names)} from "
                             f"{len(list(steady_states))} steady states")
             if not free:
                 raise InputError("after the steady-state stage no free parameters are left "
                                  "for the dynamic data")
-    _check_data(records, initial)
-    problem = FitProblem(records, initial, free, options, x0)
+    _check_data(records, system, free)
+    problem = FitProblem(records, system, free, options, x0)
     if options.check_units:
         problem.check_units()
     limits = problem.parameter_bounds(bounds)
@@ -398,17 +465,17 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | None = None,
     messages.append(f"best of {options.starts} start(s): {best_run['message']}")
     return FitResult(
         params=fitted, free=free,
-        estimates={n: float(getattr(fitted, n)) for n in free},
+        estimates={n: path.get(fitted) for n, path in zip(free, problem.paths, strict=True)},
         standard_errors={n: float(v) for n, v in zip(free, se, strict=True)},
         correlation=corr, residual_rms=stats["residual_rms"],
         fit_percent=stats["fit_percent"], validation=validation, singular_values=sv,
         cost=float(best.cost), starts=tuple(runs), evaluations=problem.evaluations,
         elapsed=time.perf_counter() - began, message="; ".join(messages),
         fit_to=options.fit_to, residual_dof=dof, responses=tuple(responses),
-        initial={n: float(getattr(initial, n)) for n in free},
-        bounds=limits,
-        friction_characteristics={"upper": characteristics(fitted.upper_friction()),
-                                  "lower": characteristics(fitted.lower_friction())})
+        initial={n: path.get(system) for n, path in zip(free, problem.paths, strict=True)},
+        bounds=limits, friction_characteristics=_friction_characteristics(fitted),
+        units={n: parameter_unit(system, n) for n in free},
+        channels=dict(zip(DISCS, problem.channels, strict=True)))
 
 
 def _stats(responses: list[FitResponse]) -> dict[str, dict[str, float]]:
@@ -423,17 +490,90 @@ def _stats(responses: list[FitResponse]) -> dict[str, dict[str, float]]:
     return {"residual_rms": rms, "fit_percent": fit}
 
 
-def _check_data(records: list[Any], initial: Parameters) -> None:
-    """Refuse data that cannot excite the dynamics (fatal excitation problems); warn about
-    weak data."""
-    from ..measurement import MeasurementWarning, excitation_problems
+def parameter_unit(system: System, name: str) -> str:
+    """SI unit of the parameter ``name`` on ``system``: Table 1's for Table 1 names (on
+    Parameters and on a rig of the reference layout), else :meth:`ParameterPath.unit`."""
+    if name in UNITS and (isinstance(system, Parameters) or system.aliases()):
+        return UNITS[name]
+    return ParameterPath(name).unit(system)
 
+
+def _checked_free(initial: System, free: Any) -> tuple[str, ...]:
+    """The free parameter paths as a tuple of names, each checked to exist on ``initial``
+    (:meth:`ParameterPath.on`), none the input, none twice (also not as a Table 1 name and
+    its rig path)."""
+    names = tuple(free)
+    if not names or not all(isinstance(n, str) for n in names) \
+            or len(set(names)) != len(names):
+        raise InputError(f"free parameters must be distinct parameter paths (Table-1 names or "
+                         f"rig paths); got {list(names)}")
+    for name in names:
+        try:
+            path = ParameterPath.on(initial, name)
+        except InputError as exc:
+            raise InputError(f"free parameters: {exc}") from None
+        if path.is_input:
+            raise InputError(f"free parameters: {name!r} is the input, which the recording "
+                             "holds (column u); it is not fitted")
+    seen: dict[str, str] = {}
+    for name in names:
+        target = canonical_path(initial, name)
+        if target in seen:
+            raise InputError(f"free parameters: {seen[target]!r} and {name!r} are the same "
+                             f"number ({target}); free it once")
+        seen[target] = name
+    return names
+
+
+def _friction_characteristics(system: System) -> dict[str, FrictionCharacteristics]:
+    """Characteristic numbers of the fitted friction laws: ``upper``/``lower`` on
+    Parameters, every inertia with friction by name on a rig. A law whose numbers cannot be
+    found (the search for the Stribeck minimum fails on a law without a viscous term) is
+    left out: the figure then draws it without marks."""
+    from ..studies.characteristics import characteristics
+
+    if isinstance(system, Parameters):
+        laws = {"upper": system.upper_friction(), "lower": system.lower_friction()}
+    else:
+        laws = {inertia.name: inertia.friction for inertia in system.inertias
+                if inertia.friction is not None}
+    out: dict[str, FrictionCharacteristics] = {}
+    for name, law in laws.items():
+        try:
+            out[name] = characteristics(law)
+        except (ValueError, ArithmeticError):
+            continue
+    return out
+
+
+def _check_data(records: list[Any], initial: System, free: tuple[str, ...] = ()) -> None:
+    """Refuse data that cannot excite the dynamics (fatal excitation problems); warn about
+    weak data. The checks that need the physics (break-away, time scales) run on the
+    reference layout only; on other rigs only those of the data themselves, and the warning
+    that the input never changes sign only if an asymmetry term is free."""
+    from ..measurement import ExcitationIssue, MeasurementWarning, excitation_problems
+
+    reference: Parameters | None
+    if isinstance(initial, Parameters):
+        reference = initial
+    else:
+        try:
+            reference = initial.to_parameters()
+        except InputError:
+            reference = None
     for rec in records:
         missing = [c for c in ("u", "theta_u", "theta_l") if getattr(rec, c) is None]
         if missing:
+            where = ""
+            if isinstance(initial, Rig):
+                _, monitored, names = chain_layout(initial)
+                where = (f" (on rig {initial.name!r}: theta_u is the top inertia "
+                         f"{names[0]!r}, theta_l the monitored inertia {names[monitored]!r})")
             raise InputError(f"{rec.source}: identification needs the columns u, theta_u and "
-                             f"theta_l; missing: {', '.join(missing)}")
-        problems = excitation_problems(rec, initial)
+                             f"theta_l; missing: {', '.join(missing)}{where}")
+        problems = excitation_problems(rec, reference)
+        if reference is None and isinstance(initial, Rig) and not any(map(is_signed, free)):
+            problems = [p for p in problems if p.code != ExcitationIssue.NO_SIGN_CHANGE]
         fatal = [p.message for p in problems if p.fatal]
         if fatal:
             raise InputError(f"{rec.source} cannot identify the model: " + "; ".join(fatal))

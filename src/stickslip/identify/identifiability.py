@@ -6,7 +6,9 @@ unchanged. With only the voltage and the angles measured, multiplying every torq
 parameter and both inertias by one factor (:data:`TORQUE_SCALE_GROUP`) leaves the angles
 unchanged (divide the equations of motion by that factor): if all of them are free,
 :func:`check_identifiability` raises :class:`~stickslip.errors.IdentifiabilityError` naming
-them, instead of the fit returning arbitrary numbers. See ``docs/identification.md``.
+them, instead of the fit returning arbitrary numbers. The group is the reference set-up's
+(Parameters, or a rig of the reference layout, by Table 1 name or by rig path); on other rigs
+the check relies on the singular values alone. See ``docs/identification.md``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import IdentifiabilityError
+from ..params import Parameters
+from ..rig import TABLE_1_PATHS
 
 if TYPE_CHECKING:
     from .fit import FitOptions
@@ -25,6 +29,21 @@ if TYPE_CHECKING:
 #: parameters that scale together with the torque scale (see the module docstring)
 TORQUE_SCALE_GROUP = ("J_u", "k_m", "T_su", "dT_su", "b_u", "db_u", "k_theta", "J_l", "T_sl",
                       "T_cl", "b_l")
+
+
+def torque_scale_members(problem: FitProblem) -> list[str]:
+    """The free parameters of :data:`TORQUE_SCALE_GROUP` (by Table 1 name or rig path) if all
+    of the group are free on a system of the reference layout, else an empty list."""
+    from .problem import canonical_path
+
+    system = problem.initial
+    if not isinstance(system, Parameters) and not system.aliases():
+        return []
+    group = {TABLE_1_PATHS[name] for name in TORQUE_SCALE_GROUP}
+    target = {name: canonical_path(system, name) for name in problem.free}
+    if not group <= set(target.values()):
+        return []
+    return [name for name in problem.free if target[name] in group]
 
 
 def _probe(problem: FitProblem, z: NDArray[np.float64], direction: NDArray[np.float64],
@@ -76,18 +95,18 @@ def check_identifiability(problem: FitProblem, z: NDArray[np.float64], options: 
     if sv[0] == 0 or not np.all(np.isfinite(sv)):
         raise IdentifiabilityError("the measured angles do not depend on the free parameters "
                                    "at all (no excitation?)", [])
-    if set(TORQUE_SCALE_GROUP) <= set(free):
-        direction = np.array([1.0 if n in TORQUE_SCALE_GROUP else 0.0 for n in free])
+    members = torque_scale_members(problem)
+    if members:
+        direction = np.array([1.0 if n in members else 0.0 for n in free])
         change = _probe(problem, z, direction, sv[0])
         if change < options.rank_tol:
             raise IdentifiabilityError(
                 "the data cannot tell these parameters apart: "
-                f"{', '.join(n for n in free if n in TORQUE_SCALE_GROUP)} (scaling them all by "
+                f"{', '.join(members)} (scaling them all by "
                 f"one factor changes the residual by {change:.1e} relative); with only voltage "
                 "and angles measured, scaling every torque-like parameter and both inertias "
                 "leaves the angles unchanged: fix one of them (a measured inertia J_u or J_l, "
-                "or the motor constant k_m from its data sheet)",
-                [n for n in free if n in TORQUE_SCALE_GROUP])
+                "or the motor constant k_m from its data sheet)", members)
     for k in np.flatnonzero(sv / sv[0] < 1e-2)[::-1]:
         change = _probe(problem, z, vt[k], sv[0])
         if change < options.rank_tol:

@@ -1,11 +1,13 @@
 """The least-squares problem of an identification: residuals of the model against recordings.
 
-:class:`FitProblem` holds the recordings, the fixed and free parameters and the measured
-targets, and evaluates the weighted residual vector for the optimiser's variables: the free
-parameters scaled by their initial values, then (for angle residuals) two nuisance angle
-offsets per recording in units of :data:`OFFSET_SCALE`. It also checks the bounds and, from
-the angle travel, the unit of the measured angles. See ``docs/identification.md`` for the
-method and :func:`~stickslip.identify.fit.identify` for the driver.
+:class:`FitProblem` holds the recordings, the system (:class:`~stickslip.Parameters` or any
+:class:`~stickslip.rig.Rig`) with its free parameter paths, and the measured targets, and
+evaluates the weighted residual vector for the optimiser's variables: the free parameters
+scaled by their initial values, then (for angle residuals) two nuisance angle offsets per
+recording in units of :data:`OFFSET_SCALE`. The model runs through the flow front end
+(:class:`~stickslip.simulation.flow.Flow`). It also checks the bounds and, from the angle
+travel, the unit of the measured angles. See ``docs/identification.md`` for the method and
+:func:`~stickslip.identify.fit.identify` for the driver.
 """
 
 from __future__ import annotations
@@ -16,8 +18,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._codes import OK
 from ..errors import InputError, IntegrationError, ParameterError
 from ..params import Parameters
+from ..paths import ParameterPath
+from ..rig import TABLE_1_PATHS, Rig
 from .response import DISCS, FitResponse, fit_percent
 
 if TYPE_CHECKING:
@@ -33,44 +38,138 @@ UNIT_FACTORS: dict[str, float] = {"deg": 180.0 / math.pi, "rev": 1.0 / (2.0 * ma
 
 #: parameters that may be negative (asymmetry terms); every other one is bounded below by 0
 SIGNED: tuple[str, ...] = ("dT_su", "db_u")
+#: endings of the rig paths that may be negative (the asymmetry terms of a friction law)
+SIGNED_ENDINGS: tuple[str, ...] = (".friction.dT_s", ".friction.db")
 
 #: residual of every sample when the parameters leave the valid set or the simulation fails
 PENALTY = 1e3
+
+#: a system the identification fits: the reference set-up's parameters or any rig
+System = Parameters | Rig
+
+
+def is_signed(name: str) -> bool:
+    """True for a parameter that may be negative (:data:`SIGNED`, :data:`SIGNED_ENDINGS`)."""
+    return name in SIGNED or name.endswith(SIGNED_ENDINGS)
+
+
+def canonical_path(system: System, name: str) -> str:
+    """The rig path a name stands for: Table 1 names become their paths on the reference
+    layout (``k_theta`` -> ``spring1.k``), other names stay."""
+    aliases = TABLE_1_PATHS if isinstance(system, Parameters) else system.aliases()
+    return aliases.get(name, name)
+
+
+def chain_layout(system: System) -> tuple[int, int, tuple[str, ...]]:
+    """(N, m, names): the number of inertias, the monitored inertia (the lowest with
+    friction: the bit, the lower disc) and the inertias' names, top to bottom."""
+    if isinstance(system, Parameters):
+        return 2, 1, ("upper", "lower")
+    return system.n, system.monitored, system.names
+
+
+def spring_stiffnesses(system: System) -> list[float]:
+    """k_i [N m/rad] of the springs, top to bottom."""
+    if isinstance(system, Parameters):
+        return [system.k_theta]
+    return [spring.k for spring in system.springs]
+
+
+def apply_paths(system: System, paths: tuple[ParameterPath, ...], values: Any) -> System:
+    """``system`` with every path set to its value, through :meth:`ParameterPath.set` one
+    after another.
+
+    A value that the intermediate system refuses while the final one would accept it (T_c
+    raised above the old T_s while T_s rises too) is applied after the others; the checks are
+    pairwise, so some order always works for a valid final set, and the result does not
+    depend on the order.
+
+    Raises
+    ------
+    ParameterError
+        If the values leave the valid set.
+    """
+    pending = [(path, float(value)) for path, value in zip(paths, values, strict=True)]
+    for path, value in pending:
+        if not math.isfinite(value):
+            raise ParameterError(path.name, value, "must be finite")
+    while pending:
+        refused: list[tuple[ParameterPath, float]] = []
+        error: ParameterError | None = None
+        for path, value in pending:
+            try:
+                system, _ = path.set(system, None, value)
+            except ParameterError as exc:
+                refused.append((path, value))
+                error = exc
+        if len(refused) == len(pending):
+            assert error is not None
+            raise error
+        pending = refused
+    return system
 
 
 class FitProblem:
     """Residuals of the model against one or more recordings.
 
+    Recording channels: ``theta_u`` (and ``omega_u``) is the TOP inertia of the chain (the
+    upper disc on the reference set-up), ``theta_l`` (``omega_l``) the MONITORED inertia,
+    the lowest one with friction (the lower disc; the bit of a drill string). The simulated
+    angle of the monitored inertia m is theta_top + sum_{i<m} alpha_i. Channel 0 of every
+    residual, response and statistic (``"upper"``) is the top, channel 1 (``"lower"``) the
+    monitored inertia.
+
     Parameters
     ----------
     data : list of Recording
-        The recordings (columns t, u, theta_u, theta_l).
-    initial : Parameters
+        The recordings (columns t, u, theta_u, theta_l; u in the drive's unit: [V] for a
+        voltage drive, [N m] for a torque drive, [rad/s] for a speed drive).
+    initial : Parameters or Rig
         Fixed parameters and the starting (and scaling) values of the free ones.
     free : tuple of str
-        Table-1 names of the estimated parameters.
+        Parameter paths of the estimated parameters (Table 1 names on the reference set-up,
+        rig paths such as ``bit.friction.T_s`` or ``spring3.k``; see :mod:`stickslip.paths`).
     options : FitOptions
         ``fit_to`` ("velocities" or "angles"; "both" is run by the driver as the two in
         turn), ``weights`` and ``rtol`` are used here.
-    x0 : array (3,), optional
-        Initial state (alpha [rad], omega_u, omega_l [rad/s]) of every simulation; default:
-        at rest with the recorded twist.
+    x0 : array (2N - 1,), optional
+        Initial state (twists alpha_i [rad], then speeds [rad/s] top to bottom; (alpha,
+        omega_u, omega_l) on the reference set-up) of every simulation; default: at rest,
+        with the recorded total twist theta_l - theta_u shared by the springs above the
+        monitored inertia in proportion to their compliances 1/k_i (springs in series
+        carrying one torque), the springs below it untwisted. The fitted twist offset is
+        shared in the same way, also by a given ``x0``.
 
     Raises
     ------
     InputError
-        If a recording lacks u, theta_u or theta_l.
+        If a recording lacks u, theta_u or theta_l, a path is unknown or has no value, ``x0``
+        does not hold 2N - 1 finite numbers, or the monitored inertia is the top one.
     """
 
-    def __init__(self, data: list[Any], initial: Parameters, free: tuple[str, ...],
+    def __init__(self, data: list[Any], initial: System, free: tuple[str, ...],
                  options: FitOptions, x0: Any = None) -> None:
         from ..measurement import default_window, velocity_from_angle
 
         self.data = data
         self.initial = initial
-        self.free = free
+        self.free = tuple(free)
+        self.paths = tuple(ParameterPath.on(initial, name) for name in self.free)
+        values = [path.get(initial) for path in self.paths]
+        for name, value in zip(self.free, values, strict=True):
+            if not math.isfinite(value):
+                raise InputError(f"{name} has no value in the initial system (it is not set); "
+                                 "give it one before freeing it")
         self.options = options
-        self.scale = np.array([abs(getattr(initial, n)) or 1.0 for n in free])
+        self.scale = np.array([abs(value) or 1.0 for value in values])
+        self.n_inertias, self.monitored, names = chain_layout(initial)
+        if self.monitored == 0:
+            raise InputError(f"the monitored inertia (the lowest with friction) of rig "
+                             f"{getattr(initial, 'name', '')!r} is its top inertia {names[0]!r}: "
+                             "theta_l would repeat theta_u; identification needs friction on "
+                             "an inertia below the top")
+        #: the inertias of the two channels: (top, monitored)
+        self.channels = (names[0], names[self.monitored])
         self.evaluations = 0
         self.targets = []
         self.windows = []
@@ -85,10 +184,26 @@ class FitProblem:
             else:
                 self.targets.append((velocity_from_angle(rec.t, rec.theta_u, window=windows[0]),
                                      velocity_from_angle(rec.t, rec.theta_l, window=windows[1])))
-        self.x0 = x0
-        # nuisance unknowns: offsets of theta_u(t0) and alpha(t0) per recording [rad]
+        self.x0 = None if x0 is None else self._checked_state(x0)
+        # nuisance unknowns: offsets of theta_u(t0) and of the total twist per recording [rad]
         self.n_offsets = 2 * len(data) if options.fit_to == "angles" else 0
         self.offsets = np.zeros(self.n_offsets)
+
+    def _checked_state(self, x0: Any) -> NDArray[np.float64]:
+        """``x0`` as 2N - 1 finite numbers, or an InputError naming the expected layout."""
+        size = 2 * self.n_inertias - 1
+        layout = ("(alpha [rad], omega_u, omega_l [rad/s])" if isinstance(self.initial,
+                                                                          Parameters)
+                  else f"({self.n_inertias - 1} twists [rad], then {self.n_inertias} speeds "
+                       "[rad/s], top to bottom)")
+        try:
+            state = np.asarray(x0, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"x0 = {x0!r} must hold {size} numbers {layout}") from None
+        if state.shape != (size,) or not np.all(np.isfinite(state)):
+            raise InputError(f"x0 = {np.ravel(state).tolist()} must hold {size} finite numbers "
+                             f"{layout}")
+        return state
 
     @property
     def size(self) -> int:
@@ -100,26 +215,34 @@ class FitProblem:
         """What the residuals compare: ``"velocities"`` or ``"angles"``."""
         return "angles" if self.options.fit_to == "angles" else "velocities"
 
-    def params_of(self, z: NDArray[np.float64]) -> Parameters:
-        """The parameter set of the optimiser variables ``z`` (raises ParameterError outside
-        the valid set)."""
+    def params_of(self, z: NDArray[np.float64]) -> System:
+        """The system of the optimiser variables ``z``: the free values set through
+        :meth:`ParameterPath.set` (raises ParameterError outside the valid set)."""
         n = len(self.free)
-        return self.initial.replace(**{name: float(v) for name, v in
-                                       zip(self.free, z[:n] * self.scale, strict=True)})
+        return apply_paths(self.initial, self.paths, z[:n] * self.scale)
 
     def set_offsets(self, z: NDArray[np.float64]) -> None:
         """Take the angle offsets [rad] from the optimiser variables ``z``."""
         self.offsets = z[len(self.free):] * OFFSET_SCALE
 
     # -- model response ---------------------------------------------------------------------
-    def simulate(self, params: Parameters, rec: Any, k: int = 0
+    def twists(self, params: System, total: float) -> NDArray[np.float64]:
+        """Twists alpha_i [rad] at rest that hold the total twist ``total`` [rad] between the
+        top and the monitored inertia: shared by the springs above it in proportion to
+        their compliances 1/k_i (one torque through springs in series), zero below it."""
+        compliance = 1.0 / np.array(spring_stiffnesses(params)[:self.monitored])
+        out = np.zeros(self.n_inertias - 1)
+        out[:self.monitored] = total * (compliance / compliance.sum())
+        return out
+
+    def simulate(self, params: System, rec: Any, k: int = 0
                  ) -> tuple[NDArray[np.float64], ...]:
         """Model response at recording k's times: (theta_u, theta_l [rad], omega_u, omega_l
-        [rad/s]).
+        [rad/s]) of the top and the monitored inertia.
 
         The recorded input is held between its change points (zero-order hold); the initial
-        state is ``x0``, or rest with the recorded twist and angle, corrected by the fitted
-        offsets of recording k.
+        state is ``x0``, or rest with the recorded twist and angle (see the class), corrected
+        by the fitted offsets of recording k.
 
         Raises
         ------
@@ -133,35 +256,44 @@ class FitProblem:
         signal = as_input((rec.t[index], rec.u[index]), float(rec.t[0]))
         d_theta, d_alpha = (self.offsets[2 * k], self.offsets[2 * k + 1]) if self.n_offsets \
             else (0.0, 0.0)
+        n, m = self.n_inertias, self.monitored
         if self.x0 is not None:
-            x0 = np.asarray(self.x0, dtype=float)
+            x0 = self.x0.copy()
+            if d_alpha != 0.0:
+                x0[:n - 1] += self.twists(params, d_alpha)
         else:  # at rest, with the recorded twist
-            x0 = np.array([rec.theta_l[0] - rec.theta_u[0] + d_alpha, 0.0, 0.0])
-        y0 = np.array([x0[0], x0[1], x0[2], rec.theta_u[0] + d_theta])
-        y = self._integrate(params, y0, signal, rec.t, rec.source)
-        alpha, omega_u, omega_l, theta_u = (y[:, i] for i in range(4))
-        return theta_u, alpha + theta_u, omega_u, omega_l
+            x0 = np.concatenate([self.twists(params, rec.theta_l[0] - rec.theta_u[0]
+                                             + d_alpha), np.zeros(n)])
+        y = self._integrate(params, x0, rec.theta_u[0] + d_theta, signal, rec.t, rec.source)
+        theta_top = y[:, 2 * n - 1]
+        theta_m = theta_top + np.sum(y[:, :m], axis=1)
+        return theta_top, theta_m, y[:, n - 1], y[:, n - 1 + m]
 
-    def _integrate(self, params: Parameters, y0: NDArray[np.float64], signal: InputSignal,
-                   t: NDArray[np.float64], source: str) -> NDArray[np.float64]:
-        """The one call into the integrator: (alpha, omega_u, omega_l, theta_u) at ``t``.
-
-        Kept alone so that it can switch to the flow front end of ``simulation/`` in one place.
-        """
-        from ..model import CompiledModel
-        from ..simulation.engine import SolverOptions, run_kernel
+    def _integrate(self, params: System, x0: NDArray[np.float64], theta0: float,
+                   signal: InputSignal, t: NDArray[np.float64], source: str
+                   ) -> NDArray[np.float64]:
+        """The one call into the integrator, through the flow front end: the states (twists,
+        speeds, top angle) at ``t`` from ``x0`` and the top angle ``theta0`` at t[0]."""
+        from ..simulation.flow import Flow
+        from ..simulation.options import SolverOptions
         from ..vocabulary import Status
 
-        res = run_kernel(CompiledModel.from_params(params), y0, float(t[0]), float(t[-1]),
-                         signal, t, options=SolverOptions(rtol=self.options.rtol,
-                                                          atol=self.options.rtol * 1e-3))
+        t0, t_last = float(t[0]), float(t[-1])
+        span = t_last - t0
+        while t0 + span < t_last:  # the last sample inside the run, whatever the rounding
+            span = float(np.nextafter(span, math.inf))
+        flow = Flow(params, signal, SolverOptions(rtol=self.options.rtol,
+                                                  atol=self.options.rtol * 1e-3))
+        run = flow.evolve(x0, span, t0=t0, t_out=t, theta_u0=float(theta0),
+                          raise_on_failure=False)
         self.evaluations += 1
-        if res.status != 0 or res.y_out.shape[0] != t.size:
-            why = (Status.describe(res.status) if res.status != 0
-                   else f"{res.y_out.shape[0]} of {t.size} samples returned")
+        samples = run.states_out.shape[0]
+        if run.status != OK or samples != t.size:
+            why = (Status.describe(run.status) if run.status != OK
+                   else f"{samples} of {t.size} samples returned")
             raise IntegrationError(f"{source}: the simulation with these parameters stopped at "
-                                   f"t = {res.t:.6g} s: {why}", res.status, res.t)
-        y: NDArray[np.float64] = res.y_out
+                                   f"t = {run.t_final:.6g} s: {why}", run.status, run.t_final)
+        y: NDArray[np.float64] = run.states_out
         return y
 
     def observed(self, k: int, theta_u: NDArray[np.float64], theta_l: NDArray[np.float64]
@@ -176,7 +308,7 @@ class FitProblem:
         return (velocity_from_angle(t, theta_u, window=w_u),
                 velocity_from_angle(t, theta_l, window=w_l))
 
-    def response(self, params: Parameters, k: int, role: str = "fit") -> FitResponse:
+    def response(self, params: System, k: int, role: str = "fit") -> FitResponse:
         """Measured and simulated response to recording k with ``params`` (one simulation,
         with the current offsets)."""
         from ..measurement import velocity_from_angle
@@ -201,7 +333,8 @@ class FitProblem:
 
     # -- least squares ----------------------------------------------------------------------
     def residual(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Weighted residuals (upper then lower disc, per recording) at the variables ``z``."""
+        """Weighted residuals (top then monitored inertia, per recording) at the variables
+        ``z``."""
         try:
             params = self.params_of(z)
             self.set_offsets(z)
@@ -214,7 +347,7 @@ class FitProblem:
                 parts += [w_u * (sim_u - target_u), w_l * (sim_l - target_l)]
             return np.concatenate(parts)
         except (ParameterError, IntegrationError):
-            # outside the valid set (|dT_su| < T_su, T_cl <= T_sl, ...) or a failed
+            # outside the valid set (|dT_su| < T_su, T_c <= T_s, k > 0, ...) or a failed
             # simulation: a large, flat penalty steers the optimiser back
             n = sum(2 * rec.t.size for rec in self.data)
             return np.full(n, PENALTY)
@@ -247,7 +380,8 @@ class FitProblem:
         ----------
         bounds : dict, optional
             ``name -> (low, high)`` in the parameter's unit; default ``(0, inf)``, and
-            ``(-inf, inf)`` for the asymmetry terms :data:`SIGNED`.
+            ``(-inf, inf)`` for the asymmetry terms (:data:`SIGNED`, rig paths ending in
+            :data:`SIGNED_ENDINGS`).
 
         Raises
         ------
@@ -260,11 +394,11 @@ class FitProblem:
         if unknown:
             raise InputError(f"bounds for parameters that are not free: {', '.join(unknown)}")
         out: dict[str, tuple[float, float]] = {}
-        for name in self.free:
-            lo, hi = bounds.get(name, (-math.inf if name in SIGNED else 0.0, math.inf))
+        for name, path in zip(self.free, self.paths, strict=True):
+            lo, hi = bounds.get(name, (-math.inf if is_signed(name) else 0.0, math.inf))
             if not lo < hi:
                 raise InputError(f"bounds of {name}: low {lo!r} must be < high {hi!r}")
-            value = getattr(self.initial, name)
+            value = path.get(self.initial)
             if not lo <= value <= hi:
                 raise InputError(f"the initial {name} = {value!r} lies outside its bounds "
                                  f"[{lo!r}, {hi!r}]")

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-#: names of the two channels (disc 0 and disc 1), in the order of the arrays' first axis
+#: names of the two channels (disc 0 and disc 1), in the order of the arrays' first axis; on
+#: a rig channel 0 is the top inertia (theta_u), channel 1 the monitored inertia (theta_l)
 DISCS: tuple[str, str] = ("upper", "lower")
 #: unit of the fitted quantity
 QUANTITY_UNITS: dict[str, str] = {"velocities": "rad/s", "angles": "rad"}
@@ -37,8 +38,9 @@ def fit_percent(measured: NDArray[np.float64], simulated: NDArray[np.float64]) -
 class FitResponse:
     """Measured and simulated response of the fitted model to one recording.
 
-    Arrays have shape (2, n): row 0 is the upper disc, row 1 the lower disc, at the recorded
-    times ``t``.
+    Arrays have shape (2, n): row 0 is the upper disc, row 1 the lower disc (on a rig: the
+    top inertia and the monitored inertia, the lowest with friction), at the recorded times
+    ``t``.
 
     Attributes
     ----------

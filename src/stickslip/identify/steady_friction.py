@@ -6,6 +6,10 @@ of constant-voltage recordings that settled at constant speed therefore gives po
 friction curve directly from the angles: omega = mean slope of theta_l over the last part of
 the record, alpha = mean of theta_l - theta_u there. The Stribeck parameters of the lower disc
 are then fitted to those points by least squares (k_theta from the initial parameters).
+
+The reference layout only: :class:`~stickslip.Parameters`, or a rig with the inertias
+``upper`` and ``lower`` (:meth:`Rig.aliases <stickslip.rig.Rig.aliases>` non-empty); on a rig
+the lower inertia's steady torque also holds its damping to ground and its friction scale.
 """
 
 from __future__ import annotations
@@ -16,8 +20,26 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
-from ..errors import DataError, InputError
+from ..errors import DataError, InputError, ParameterError
 from ..params import Parameters
+from ..paths import ParameterPath
+from ..rig import Rig
+
+#: the rig paths of the lower disc's Stribeck law that stage 1 fits (Table 1: T_sl, T_cl,
+#: omega_sl, delta_sl, b_l), in this order
+LOWER_FRICTION_PATHS: tuple[str, ...] = ("lower.friction.T_s", "lower.friction.T_c",
+                                         "lower.friction.omega_s", "lower.friction.delta",
+                                         "lower.friction.b")
+
+
+def check_reference_layout(system: Parameters | Rig) -> None:
+    """Raise :class:`InputError` unless ``system`` has the reference layout (Parameters, or a
+    rig with the inertias ``upper`` and ``lower`` and the paper's laws)."""
+    if isinstance(system, Rig) and not system.aliases():
+        raise InputError(f"two-stage steady-state friction fits the reference set-up only (a "
+                         f"Parameters set, or a rig with the inertias upper and lower); rig "
+                         f"{system.name!r} has {', '.join(system.names)}: leave steady_states "
+                         "out and fit its friction to the dynamic data")
 
 
 def lower_friction_points(recordings: Any, k_theta: float, *, tail: float = 0.5
@@ -52,22 +74,48 @@ def lower_friction_points(recordings: Any, k_theta: float, *, tail: float = 0.5
     return np.array(omegas)[order], np.array(torques)[order]
 
 
-def fit_lower_friction(recordings: Any, initial: Parameters, names: list[str]) -> Parameters:
-    """``initial`` with the Stribeck parameters ``names`` of the lower disc fitted to the
-    friction points of steady-state recordings."""
-    omega, torque = lower_friction_points(list(recordings), initial.k_theta)
+def _lower_slip_torque(system: Parameters | Rig, omega: NDArray[np.float64]
+                       ) -> NDArray[np.float64]:
+    """Steady torque [N m] the lower disc takes at the speeds ``omega`` > 0: its friction
+    (and, on a rig, its friction scale and damping to ground)."""
+    if isinstance(system, Parameters):
+        out: NDArray[np.float64] = system.lower_friction().slip_torque(omega)
+        return out
+    lower = system.inertias[system.index("lower")]
+    assert lower.friction is not None
+    return np.asarray(lower.torque_scale * lower.friction.slip_torque(omega)
+                      + lower.damping * omega, dtype=float)
+
+
+def fit_lower_friction(recordings: Any, initial: Parameters | Rig, names: list[str]
+                       ) -> Parameters | Rig:
+    """``initial`` with the Stribeck parameters ``names`` of the lower disc (Table 1 names or
+    their rig paths) fitted to the friction points of steady-state recordings.
+
+    Raises
+    ------
+    InputError
+        If ``initial`` is a rig without the reference layout, or there are too few steady
+        states.
+    """
+    from .problem import apply_paths
+
+    check_reference_layout(initial)
+    omega, torque = lower_friction_points(list(recordings),
+                                          ParameterPath("k_theta").get(initial))
     if omega.size < len(names) + 1:
         raise InputError(f"{omega.size} steady states cannot determine {len(names)} friction "
                          "parameters; record more constant-voltage steady states")
-    scale = np.array([abs(getattr(initial, n)) or 1.0 for n in names])
+    paths = tuple(ParameterPath.on(initial, n) for n in names)
+    scale = np.array([abs(path.get(initial)) or 1.0 for path in paths])
 
     def residual(z: NDArray[np.float64]) -> NDArray[np.float64]:
         try:
-            p = initial.replace(**{n: float(v) for n, v in zip(names, z * scale, strict=True)})
-        except Exception:  # invalid combination (e.g. T_cl > T_sl): a flat penalty
+            p = apply_paths(initial, paths, z * scale)
+        except ParameterError:  # invalid combination (e.g. T_cl > T_sl): a flat penalty
             return np.full(omega.size, 1e3)
-        return p.lower_friction().slip_torque(omega) - torque
+        return _lower_slip_torque(p, omega) - torque
 
     sol = least_squares(residual, np.ones(len(names)), bounds=(0.0, np.inf), method="trf",
                         x_scale="jac")
-    return initial.replace(**{n: float(v) for n, v in zip(names, sol.x * scale, strict=True)})
+    return apply_paths(initial, paths, sol.x * scale)
