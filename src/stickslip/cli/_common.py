@@ -16,6 +16,7 @@ from ..errors import InputError
 
 if TYPE_CHECKING:
     from ..params import Parameters
+    from ..rig import Rig
 
 #: a command's handler: the parsed arguments in, the exit code out
 Handler = Callable[[argparse.Namespace], int]
@@ -36,6 +37,8 @@ class Presentable(Protocol):
 
 PARAMS_HELP = "parameter file (default: Table 1)"
 FIGURE_HELP = "figure (.png, .svg, .pdf)"
+RIG_HELP = "a built-in rig (paper, oilwell-4dof) or a rig TOML file (see stickslip rig show)"
+SET_HELP = "set a number of the system before running, by its parameter path (repeatable)"
 
 
 def finite_float(text: str) -> float:
@@ -66,10 +69,124 @@ def add_params(parser: argparse.ArgumentParser, help: str = PARAMS_HELP) -> None
     parser.add_argument("--params", metavar="FILE.toml", help=help)
 
 
-def add_voltage_range(parser: argparse.ArgumentParser, *, u_max: float = 5.0) -> None:
-    """``--u-min`` (default 0 V) and ``--u-max`` [V]."""
-    parser.add_argument("--u-min", type=finite_float, default=0.0, help="lowest voltage [V]")
-    parser.add_argument("--u-max", type=finite_float, default=u_max, help="highest voltage [V]")
+def add_voltage_range(parser: argparse.ArgumentParser, *, u_max: float = 5.0,
+                      explicit: bool = False) -> None:
+    """``--u-min`` (default 0 V) and ``--u-max`` [V].
+
+    With ``explicit`` both default to None, so that a command can tell whether they were
+    given (:func:`voltage_range` fills in the defaults).
+    """
+    if explicit:
+        parser.add_argument("--u-min", type=finite_float, default=None,
+                            help="lowest voltage [V] (default 0)")
+        parser.add_argument("--u-max", type=finite_float, default=None,
+                            help=f"highest voltage [V] (default {u_max:g})")
+        parser.set_defaults(u_max_default=u_max)
+    else:
+        parser.add_argument("--u-min", type=finite_float, default=0.0,
+                            help="lowest voltage [V]")
+        parser.add_argument("--u-max", type=finite_float, default=u_max,
+                            help="highest voltage [V]")
+
+
+def voltage_range(args: argparse.Namespace) -> tuple[float, float]:
+    """``(--u-min, --u-max)`` with the defaults of :func:`add_voltage_range` filled in."""
+    u_min = 0.0 if args.u_min is None else args.u_min
+    u_max = getattr(args, "u_max_default", 5.0) if args.u_max is None else args.u_max
+    return u_min, u_max
+
+
+def add_system(parser: argparse.ArgumentParser, *, params: str | None = "--params",
+               params_help: str = PARAMS_HELP) -> None:
+    """The system a command runs on: ``--params FILE.toml`` (unless ``params`` is None: the
+    command has its own, e.g. ``--initial``), ``--rig NAME|FILE`` and ``--set PATH=VALUE``
+    (read by :func:`load_system`)."""
+    if params is not None:
+        add_params(parser, help=params_help)
+    parser.add_argument("--rig", metavar="NAME|FILE", help=RIG_HELP)
+    parser.add_argument("--set", type=setting, action="append", default=[],
+                        metavar="PATH=VALUE", dest="settings", help=SET_HELP)
+
+
+def setting(text: str) -> tuple[str, float]:
+    """argparse type of ``--set``: ``PATH=VALUE`` with a finite number as value."""
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"{text!r} is not PATH=VALUE (e.g. bit.normal_force="
+                                         "50000)")
+    try:
+        number = finite_float(value.strip())
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: the value {exc}") from None
+    return name, number
+
+
+def load_system(args: argparse.Namespace, *, params: str = "params") -> Parameters | Rig:
+    """The system of a command: the rig of ``--rig``, else the parameter file of the option
+    ``params`` (Table 1 without it), with every ``--set PATH=VALUE`` applied in order.
+
+    Raises
+    ------
+    InputError
+        For ``--rig`` together with a parameter file, an unknown rig or a malformed rig file,
+        an unknown path (naming the nearest valid ones), ``--set`` of the input, or a value
+        the system's rules refuse.
+    """
+    from ..paths import ParameterPath
+    from ..rig import Rig
+
+    system: Parameters | Rig
+    file = getattr(args, params, None)
+    if args.rig is not None:
+        if file is not None:
+            raise InputError(f"--rig and --{params}: give one of them (a rig's numbers are "
+                             "changed with --set)")
+        system = Rig.load(args.rig)
+    else:
+        system = load_params(file)
+    for name, value in args.settings:
+        try:
+            path = ParameterPath.on(system, name)
+            if path.is_input:
+                raise InputError("the input is not a number of the system; give it with "
+                                 "--input")
+            system, _ = path.set(system, None, value)
+        except InputError as exc:
+            raise InputError(f"--set {name}={value:g}: {exc}") from None
+    return system
+
+
+def fixed_input(args: argparse.Namespace) -> float | None:
+    """The input's value from ``--input`` or its reference-set-up spelling ``--u`` (None if
+    neither is given).
+
+    Raises
+    ------
+    InputError
+        If both are given.
+    """
+    u = getattr(args, "u", None)
+    if u is not None and args.input is not None:
+        raise InputError("--u and --input name the same input: give one of them")
+    return args.input if args.input is not None else u
+
+
+def check_outputs(*paths: str | None, figures: Sequence[str | None] = ()) -> None:
+    """Refuse, before anything is computed, output paths that cannot be written: an existing
+    directory, a missing parent directory, or a figure (of ``figures``) whose name is not
+    .png, .svg or .pdf; so that nothing is written when one output would fail."""
+    for text in figures:
+        if text and Path(text).suffix.lower() not in (".png", ".svg", ".pdf"):
+            raise InputError(f"cannot save a figure as {text}: use a .png, .svg or .pdf name")
+    for text in (*paths, *figures):
+        if not text:
+            continue
+        path = Path(text)
+        if path.is_dir():
+            raise InputError(f"cannot write {path}: it is a directory")
+        if not path.parent.is_dir():
+            raise InputError(f"cannot write {path}: directory {path.parent} does not exist")
 
 
 def load_params(path: str | None) -> Parameters:

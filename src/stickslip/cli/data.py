@@ -4,9 +4,22 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ._common import add_command, add_params, add_voltage_range, emit, finite_float, load_params
+from ..errors import InputError
+from ._common import (
+    add_command,
+    add_system,
+    add_voltage_range,
+    check_outputs,
+    emit,
+    finite_float,
+    load_system,
+)
+
+if TYPE_CHECKING:
+    from ..params import Parameters
+    from ..rig import Rig
 
 
 def add_commands(sub: Any) -> None:
@@ -16,6 +29,10 @@ def add_commands(sub: Any) -> None:
 
 
 # -- identification ------------------------------------------------------------------------
+#: the free parameters of identify without --free
+DEFAULT_FREE = "J_l,k_theta,T_sl,T_cl,omega_sl,b_l"
+
+
 def _add_identify(sub: Any) -> None:
     p = add_command(sub, "identify", _cmd_identify, help="fit parameters to measured angles",
                     description="Least-squares fit of the exact model to a recording "
@@ -23,18 +40,20 @@ def _add_identify(sub: Any) -> None:
                     "correlations and a validation fit.")
     p.add_argument("--data", required=True, metavar="FILE", help="identification recording")
     p.add_argument("--validate", metavar="FILE", help="separate validation recording")
-    p.add_argument("--free", metavar="NAMES", default="J_l,k_theta,T_sl,T_cl,omega_sl,b_l",
-                   help="comma-separated parameters to estimate (default: the lower-disc "
-                   "friction, J_l and k_theta); the others stay at --initial")
+    p.add_argument("--free", metavar="NAMES", help="comma-separated parameters to estimate "
+                   f"(default: the lower-disc friction, J_l and k_theta: {DEFAULT_FREE}); "
+                   "with --rig any parameter paths; the others stay at --initial")
     p.add_argument("--initial", metavar="FILE.toml", help="initial and fixed values "
                    "(default: Table 1)")
+    add_system(p, params=None)
     p.add_argument("--steady", nargs="+", metavar="FILE", help="constant-velocity steady-state "
                    "recordings: fit the lower-disc friction to them first (two-stage)")
     p.add_argument("--starts", type=int, default=1, help="number of starts (default 1)")
     p.add_argument("--fit-to", choices=("velocities", "angles", "both"),
                    default="velocities", help="residuals on velocities from the angles "
                    "(default), on the angles, or both in turn")
-    p.add_argument("--out", required=True, metavar="FITTED.toml", help="fitted parameters")
+    p.add_argument("--out", required=True, metavar="FITTED.toml", help="fitted parameters (a "
+                   "rig file with --rig)")
     p.add_argument("--json", metavar="FILE", help="estimates, standard errors and statistics")
     p.add_argument("--report", metavar="DIR", help="write figures into DIR")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
@@ -43,9 +62,17 @@ def _add_identify(sub: Any) -> None:
 def _cmd_identify(args: argparse.Namespace) -> int:
     from ..identify.fit import FitOptions, identify
     from ..measurement import load_recording
+    from ..rig import Rig
 
-    initial = load_params(args.initial)
-    free = [n.strip() for n in args.free.split(",") if n.strip()]
+    initial = load_system(args, params="initial")
+    if isinstance(initial, Rig) and args.free is None and not initial.aliases():
+        raise InputError(f"--free: name the parameter paths of rig {initial.name!r} to "
+                         "estimate (the default names Table 1 parameters; stickslip rig show "
+                         "lists the paths)")
+    if isinstance(initial, Rig) and args.report:
+        reference_parameters(initial, "--report (the friction figures of the two discs)")
+    check_outputs(args.out, args.json)
+    free = [n.strip() for n in (args.free or DEFAULT_FREE).split(",") if n.strip()]
     data = load_recording(args.data)
     validate = load_recording(args.validate) if args.validate else None
     steady = [load_recording(f) for f in args.steady] if args.steady else None
@@ -63,7 +90,7 @@ def _add_excite(sub: Any) -> None:
                     description="Write a persistently exciting input signal as CSV "
                     "(t, u) for the rig, or with --synthetic a simulated recording of it "
                     "(angles quantised by an encoder, with noise).")
-    add_params(p, help="parameters (default: Table 1)")
+    add_system(p, params_help="parameters (default: Table 1)")
     p.add_argument("--out", required=True, metavar="FILE.csv")
     p.add_argument("--signal", choices=("steps", "multisine", "chirp"), default="steps")
     p.add_argument("--duration", type=finite_float, default=60.0, help="length [s]")
@@ -82,6 +109,8 @@ def _cmd_excite(args: argparse.Namespace) -> int:
     from ..measurement import Chirp, Multisine, RandomSteps, synthetic_recording
     from ..measurement.excitation import write_plan
 
+    params = reference_parameters(load_system(args), "excite")
+    check_outputs(args.out)
     if args.signal == "steps":
         spec: Any = RandomSteps(u_min=args.u_min, u_max=args.u_max, hold_min=2.0, hold_max=6.0,
                                 dac_rate=100.0, seed=args.seed)
@@ -92,7 +121,7 @@ def _cmd_excite(args: argparse.Namespace) -> int:
         spec = Chirp(f0=0.02, f1=2.0, sweep_duration=args.duration, u_min=args.u_min,
                      u_max=args.u_max, dac_rate=100.0)
     if args.synthetic:
-        rec = synthetic_recording(load_params(args.params), spec, args.duration,
+        rec = synthetic_recording(params, spec, args.duration,
                                   sample_rate=args.rate,
                                   counts_per_rev=args.counts_per_rev or None,
                                   noise_std=args.noise, seed=args.seed)
@@ -104,3 +133,25 @@ def _cmd_excite(args: argparse.Namespace) -> int:
         write_plan(args.out, (t_k, u_k), label=f"{args.signal}, seed {args.seed}")
         print(f"wrote excitation plan {args.out} ({len(t_k)} levels over {args.duration:g} s)")
     return 0
+
+
+def reference_parameters(system: Parameters | Rig, what: str) -> Parameters:
+    """The :class:`~stickslip.Parameters` of ``system``: itself, or those of a rig with the
+    reference layout (``--rig paper``, with any ``--set``), for what works on the reference
+    set-up only (``what``: the command or option, named in the error).
+
+    Raises
+    ------
+    InputError
+        For a rig of another layout.
+    """
+    from ..rig import Rig
+
+    if not isinstance(system, Rig):
+        return system
+    try:
+        return system.to_parameters()
+    except InputError:
+        raise InputError(f"{what} is not yet supported for rigs other than the reference "
+                         f"set-up (rig {system.name!r}; --rig paper works, as does a rig of "
+                         "its layout without damping or scaled friction)") from None

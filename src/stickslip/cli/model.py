@@ -4,16 +4,27 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from ..errors import InputError
 from ._common import (
     add_command,
     add_params,
+    add_system,
     add_voltage_range,
+    check_outputs,
     emit,
     finite_float,
+    fixed_input,
     load_params,
+    load_system,
+    voltage_range,
 )
+
+if TYPE_CHECKING:
+    from ..params import Parameters
+    from ..paths import ParameterPath
+    from ..rig import Rig
 
 
 def add_commands(sub: Any) -> None:
@@ -27,12 +38,16 @@ def add_commands(sub: Any) -> None:
 # -- simulate ------------------------------------------------------------------------------
 def _add_simulate(sub: Any) -> None:
     p = add_command(sub, "simulate", _cmd_simulate,
-                    help="simulate the set-up at a constant voltage",
+                    help="simulate the set-up (or a rig) at a constant input",
                     description="Simulate the drill-string model (exact event-driven "
-                    "stick-slip by default) and write the trajectory as CSV or a plot.")
-    p.add_argument("--u", type=finite_float, required=True, help="input voltage [V]")
+                    "stick-slip by default) and write the trajectory as CSV or a plot. "
+                    "With --rig, any torsional chain at the drive's value --input.")
+    p.add_argument("--u", type=finite_float, help="input voltage [V] (required, or --input)")
+    p.add_argument("--input", type=finite_float, metavar="V",
+                   help="the drive's value (voltage [V], torque [N m] or speed [rad/s]; the "
+                   "same as --u on the reference set-up)")
     p.add_argument("--t-end", type=finite_float, required=True, help="final time [s]")
-    add_params(p)
+    add_system(p)
     p.add_argument("--method", choices=("event", "switch", "smooth"), default="event",
                    help="exact event-driven model (default), Leine's switch model, or smoothed")
     p.add_argument("--eps", type=finite_float, default=1e-3,
@@ -41,8 +56,10 @@ def _add_simulate(sub: Any) -> None:
                    help="output sampling rate [Hz] (default 100)")
     p.add_argument("--rtol", type=finite_float, default=1e-8, help="relative tolerance")
     p.add_argument("--atol", type=finite_float, default=1e-10, help="absolute tolerance")
-    p.add_argument("--x0", type=finite_float, nargs=3, metavar=("ALPHA", "OMEGA_U", "OMEGA_L"),
-                   help="initial twist [rad] and velocities [rad/s] (default: rest)")
+    p.add_argument("--x0", type=finite_float, nargs="+", metavar="X",
+                   help="initial twists [rad] then speeds [rad/s]: ALPHA OMEGA_U OMEGA_L on "
+                   "the reference set-up, 2N - 1 numbers for a rig of N inertias (default: "
+                   "rest)")
     p.add_argument("--out", metavar="traj.csv", help="write the samples as CSV")
     p.add_argument("--plot", metavar="traj.png", help="write a figure (.png, .svg, .pdf)")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
@@ -51,7 +68,12 @@ def _add_simulate(sub: Any) -> None:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from ..simulation import simulate
 
-    traj = simulate(load_params(args.params), args.u, args.t_end, x0=args.x0,
+    u = fixed_input(args)
+    if u is None:
+        raise InputError("the following arguments are required: --u (or --input)")
+    system = load_system(args)
+    check_outputs(args.out, figures=[args.plot])
+    traj = simulate(system, u, args.t_end, x0=args.x0,
                     method=args.method, rtol=args.rtol, atol=args.atol, rate=args.rate,
                     eps=args.eps)
     return emit(traj, files=[(args.out, traj.to_csv)], plot=args.plot, quiet=args.quiet,
@@ -89,15 +111,70 @@ def _cmd_params_write(args: argparse.Namespace) -> int:
     return 0
 
 
-# -- equilibria ----------------------------------------------------------------------------
+# -- equilibria and diagram: the parameter, its range and the fixed input -------------------
+def _add_parameter(p: argparse.ArgumentParser, what: str) -> None:
+    """``--u-min/--u-max`` (the voltage range), ``--param PATH``, ``--range A B`` and
+    ``--input U`` of equilibria and diagram."""
+    add_voltage_range(p, explicit=True)
+    p.add_argument("--param", metavar="PATH", help=f"compute the {what} in this parameter "
+                   "path (default: the input; e.g. bit.normal_force, T_sl), at the fixed "
+                   "input --input")
+    p.add_argument("--range", type=finite_float, nargs=2, metavar=("A", "B"),
+                   help="range of --param (in its unit; for the input the same as --u-min "
+                   "--u-max); required with --rig or another --param")
+    p.add_argument("--input", type=finite_float, metavar="U",
+                   help="the fixed input (drive's value) of a --param other than the input")
+
+
+def _parameter(args: argparse.Namespace, system: Parameters | Rig
+               ) -> tuple[ParameterPath, tuple[float, float], float | None]:
+    """The path of ``--param`` on ``system``, its range and the fixed input (None for the
+    input path).
+
+    Raises
+    ------
+    InputError
+        For an unknown path, a range given twice or missing, ``--input`` with the input path
+        or a parameter path without ``--input``.
+    """
+    from ..paths import ParameterPath
+
+    name = args.param if args.param is not None else ("input" if args.rig else "u")
+    path = ParameterPath.on(system, name)
+    explicit = args.u_min is not None or args.u_max is not None
+    if args.range is not None and explicit:
+        raise InputError("give the range as --range A B or as --u-min/--u-max, not both")
+    if path.is_input:
+        if args.input is not None:
+            raise InputError("--input is the fixed input of a --param other than the input; "
+                             "the range of the input is --range A B")
+        if args.range is not None:
+            lo, hi = args.range
+        elif args.rig is not None and not explicit:
+            raise InputError("--rig needs the range of the input: --range A B (in the rig's "
+                             "input unit, see stickslip rig show)")
+        else:
+            lo, hi = voltage_range(args)
+        return path, (lo, hi), None
+    if explicit:
+        raise InputError(f"--u-min/--u-max are the voltage range; the range of --param {name} "
+                         "is --range A B")
+    if args.range is None:
+        raise InputError(f"--param {name} needs its range: --range A B")
+    if args.input is None:
+        raise InputError(f"--param {name} needs the fixed input: --input U")
+    return path, (args.range[0], args.range[1]), args.input
+
+
 def _add_equilibria(sub: Any) -> None:
     p = add_command(sub, "equilibria", _cmd_equilibria,
                     help="equilibria, their stability and Hopf points",
                     description="The equilibrium branch (equilibrium set and isolated "
                     "equilibria) over a voltage range, with the sticking threshold, the "
-                    "interval of unstable equilibria and the Hopf points.")
-    add_params(p)
-    add_voltage_range(p)
+                    "interval of unstable equilibria and the Hopf points; with --rig or "
+                    "--param, of any rig in any parameter path.")
+    add_system(p)
+    _add_parameter(p, "equilibria")
     p.add_argument("--points", type=int, default=400, help="samples along the branch")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
     p.add_argument("--plot", metavar="FILE", help="write a figure (.png, .svg, .pdf)")
@@ -105,25 +182,40 @@ def _add_equilibria(sub: Any) -> None:
 
 def _cmd_equilibria(args: argparse.Namespace) -> int:
     from ..analysis.equilibrium_branch import equilibrium_branch
+    from ..analysis.equilibrium_continuation import equilibria_along
 
-    branch = equilibrium_branch(load_params(args.params), args.u_min, args.u_max,
-                                n_points=args.points)
+    system = load_system(args)
+    path, (lo, hi), u = _parameter(args, system)
+    check_outputs(args.json, figures=[args.plot])
+    if u is None:
+        branch = equilibrium_branch(system, lo, hi, n_points=args.points)
+    else:
+        from ..analysis.continuation import ContinuationOptions
+
+        # steps in units of the parameter: scale its axis so that the range looks like the 5 V
+        # of the reference branch, as the diagram does (newtons would take steps of 0.01 N)
+        scale = 5.0 / (hi - lo) if hi > lo else 1.0
+        branch = equilibria_along(system, path.name, (lo, hi), u=u,
+                                  n_grid=max(40, args.points // 4),
+                                  options=ContinuationOptions(ds=0.01, ds_max=0.1,
+                                                              weights=(1.0, scale)))
     # the command has no --quiet: the table goes to stdout unless it went to --json
-    return emit(branch, json=args.json, plot=args.plot, quiet=bool(args.json))
+    return emit(branch, json=args.json, extra=_named(path), plot=args.plot,
+                quiet=bool(args.json))
 
 
-# -- diagram -------------------------------------------------------------------------------
 def _add_diagram(sub: Any) -> None:
     p = add_command(sub, "diagram", _cmd_diagram,
                     help="the bifurcation diagram (equilibria and limit cycles)",
                     description="Equilibrium branch and all limit-cycle branches (from the "
                     "Hopf points, through the onset and end of stick-slip) with their "
-                    "special points; the paper's Figure 7.")
-    add_params(p)
-    add_voltage_range(p)
-    p.add_argument("--seed", type=finite_float, action="append", default=[], metavar="U",
-                   help="also seed a cycle branch from a simulated steady state at U [V] "
-                   "(repeatable)")
+                    "special points; the paper's Figure 7. With --rig or --param, of any rig "
+                    "in any parameter path.")
+    add_system(p)
+    _add_parameter(p, "diagram")
+    p.add_argument("--seed", type=finite_float, action="append", default=[], metavar="VALUE",
+                   help="also seed a cycle branch from a simulated steady state at this value "
+                   "of the parameter (U [V] by default; repeatable)")
     p.add_argument("--json", metavar="FILE", help="write the diagram as JSON")
     p.add_argument("--plot", metavar="FILE", help="write Figure 7 (.png, .svg, .pdf)")
     p.add_argument("--quiet", action="store_true", help="no progress display or summary")
@@ -132,7 +224,18 @@ def _add_diagram(sub: Any) -> None:
 def _cmd_diagram(args: argparse.Namespace) -> int:
     from ..analysis.diagram import DiagramOptions, bifurcation_diagram
 
-    diagram = bifurcation_diagram(load_params(args.params), args.u_min, args.u_max,
-                                  options=DiagramOptions(seeds=tuple(args.seed)),
+    system = load_system(args)
+    path, (lo, hi), u = _parameter(args, system)
+    check_outputs(args.json, figures=[args.plot])
+    # the input by its canonical name "u" (a seeded branch in "input" fails in the library)
+    diagram = bifurcation_diagram(system, lo, hi, parameter="u" if u is None else path.name,
+                                  u=u, options=DiagramOptions(seeds=tuple(args.seed)),
                                   quiet=args.quiet)
-    return emit(diagram, json=args.json, plot=args.plot, quiet=args.quiet)
+    return emit(diagram, json=args.json, extra=_named(path), plot=args.plot,
+                quiet=args.quiet)
+
+
+def _named(path: ParameterPath) -> dict[str, str] | None:
+    """The JSON key ``parameter`` as the user named the input (``input``), where the result
+    calls it ``u``; None otherwise."""
+    return {"parameter": path.name} if path.is_input and path.name != "u" else None

@@ -11,11 +11,15 @@ from ..errors import InputError
 from ._common import (
     add_command,
     add_params,
+    add_system,
     add_voltage_range,
+    check_outputs,
     emit,
     finite_float,
+    fixed_input,
     grid,
     load_params,
+    load_system,
     values,
 )
 
@@ -36,17 +40,21 @@ def _add_sweep(sub: Any) -> None:
                     help="brute-force sweep of steady states (up/down, maps)",
                     description="Apply each voltage (or parameter value), wait for the "
                     "steady state, classify it and step on, as on the rig; transitions are "
-                    "refined. With --param and a voltage range: a 2-D behaviour map.")
-    add_params(p)
+                    "refined. With --param and a voltage range: a 2-D behaviour map. With "
+                    "--rig: any rig, swept in --param (default: the input) over --values.")
+    add_system(p)
     add_voltage_range(p)
     p.add_argument("--step", type=finite_float, default=0.05, help="voltage step [V]")
     p.add_argument("--direction", choices=("up", "down", "both"), default="both",
                    help="sweep direction(s) (default both: reveals coexistence)")
     p.add_argument("--param", metavar="NAME", help="also sweep this parameter (2-D map), or "
-                   "only it at the fixed voltage --u")
+                   "only it at the fixed voltage --u; with --rig any parameter path, "
+                   "default input")
     p.add_argument("--values", nargs="+", metavar="V", help="values of --param: numbers or "
                    "one start:stop:step")
     p.add_argument("--u", type=finite_float, help="fixed voltage [V] for a 1-D sweep of --param")
+    p.add_argument("--input", type=finite_float, metavar="U", help="the fixed input (drive's "
+                   "value) for a 1-D sweep of --param; the same as --u")
     p.add_argument("--refine", type=finite_float, default=1e-3, metavar="TOL",
                    help="refine transitions to this width (0: off; default 1e-3)")
     p.add_argument("--t-max", type=finite_float, default=3000.0,
@@ -72,13 +80,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from ..sweep.grid import sweep_map
     from ..sweep.steady_state import SteadyStateOptions
 
-    params = load_params(args.params)
+    params = load_system(args)
+    fixed = fixed_input(args)
     if args.resume and not args.out:
         raise InputError("--resume needs --out (the store lives beside the output file)")
-    if (args.param is None) != (args.values is None):
+    if (args.param is None) != (args.values is None) and not (args.rig and args.values):
         raise InputError("--param and --values go together")
-    if not (args.step > 0 and args.u_max > args.u_min):
+    rig_values = None
+    if args.rig:
+        rig_values = _rig_sweep(args, params, fixed)
+    elif not (args.step > 0 and args.u_max > args.u_min):
         raise InputError("need --step > 0 and --u-max > --u-min")
+    check_outputs(args.out, args.json, figures=[args.plot])
     store = Path(args.out + ".store.jsonl") if args.out else None
     options = SweepOptions(steady_state=SteadyStateOptions(t_max=args.t_max),
                            refine_tol=args.refine)
@@ -87,14 +100,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                                   resume=args.resume, quiet=args.quiet)
     try:
         result: SweepResult | SweepMap
-        if args.param and args.u is None:
+        if rig_values is not None:
+            name, swept, u = rig_values
+            result = sweep(params, swept, parameter=name, u=u, direction=args.direction,
+                           **common)
+        elif args.param and fixed is None:
             # a map holds one direction per cell: the default "both" runs the up sweeps only
             result = sweep_map(params, grid(args.u_min, args.u_max, args.step), args.param,
                                values(args.values),
                                direction="up" if args.direction == "both" else args.direction,
                                **common)
         elif args.param:
-            result = sweep(params, values(args.values), parameter=args.param, u=args.u,
+            result = sweep(params, values(args.values), parameter=args.param, u=fixed,
                            direction=args.direction, **common)
         else:
             result = sweep(params, grid(args.u_min, args.u_max, args.step),
@@ -106,11 +123,47 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         """The sweep over the continuation diagram, computed only when drawn."""
         from ..analysis.diagram import bifurcation_diagram
 
-        diagram = bifurcation_diagram(params, args.u_min, args.u_max, quiet=True)
+        if rig_values is not None:
+            name, swept, u = rig_values
+            diagram = bifurcation_diagram(params, swept[0], swept[-1], parameter=name, u=u,
+                                          quiet=True)
+        else:
+            diagram = bifurcation_diagram(params, args.u_min, args.u_max, quiet=True)
         result.plot(path, diagram=diagram)
 
+    overlay = args.overlay and (rig_values is not None or not args.param)
     return emit(result, files=[(args.out, result.to_csv)], json=args.json, plot=args.plot,
-                draw=overlaid if args.overlay and not args.param else None, quiet=args.quiet)
+                draw=overlaid if overlay else None, quiet=args.quiet)
+
+
+def _rig_sweep(args: argparse.Namespace, system: Any, fixed: float | None
+               ) -> tuple[str, list[float], float | None]:
+    """``(path, values, fixed input)`` of a sweep with ``--rig``: ``--param`` (default the
+    input) over ``--values`` (the voltage grid of --u-min, --u-max and --step is the
+    reference set-up's).
+
+    Raises
+    ------
+    InputError
+        For no ``--values``, an unknown path, a parameter path without ``--input`` or the
+        input path with it.
+    """
+    from ..paths import ParameterPath
+
+    if args.values is None:
+        raise InputError("--rig needs the swept values: --values V ... or start:stop:step "
+                         "(of --param, default the input, in its unit)")
+    name = args.param or "input"
+    path = ParameterPath.on(system, name)
+    if path.is_input:
+        if fixed is not None:
+            raise InputError("--input/--u is the fixed input of a sweep in another parameter; "
+                             "the swept values of the input are --values")
+        return name, values(args.values), None
+    if fixed is None:
+        raise InputError(f"--param {name} needs the fixed input: --input U (a 2-D map over the "
+                         "input is available for the reference set-up without --rig)")
+    return name, values(args.values), fixed
 
 
 # -- friction studies ----------------------------------------------------------------------
