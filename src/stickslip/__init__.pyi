@@ -21,6 +21,7 @@ from .analysis.equilibrium_branch import EquilibriumBranch as EquilibriumBranch
 from .analysis.equilibrium_branch import equilibrium_branch as equilibrium_branch
 from .analysis.equilibrium_continuation import EquilibriumContinuation as EquilibriumContinuation
 from .analysis.equilibrium_continuation import continue_equilibria as continue_equilibria
+from .analysis.equilibrium_continuation import equilibria_along as equilibria_along
 from .analysis.hopf import HopfPoint as HopfPoint
 from .analysis.periodic import PeriodicOrbit as PeriodicOrbit
 from .analysis.periodic import ShootingOptions as ShootingOptions
@@ -46,6 +47,7 @@ from .experiment import compare_steady_state as compare_steady_state
 from .experiment import experimental_diagram as experimental_diagram
 from .experiment import load_conditions as load_conditions
 from .friction import AsymmetricCoulombViscousFriction as AsymmetricCoulombViscousFriction
+from .friction import BitRockFriction as BitRockFriction
 from .friction import CoulombFriction as CoulombFriction
 from .friction import CustomFriction as CustomFriction
 from .friction import ExtendedStribeckFriction as ExtendedStribeckFriction
@@ -67,6 +69,10 @@ from .paths import ParameterPath as ParameterPath
 from .report.reproduce import ReproduceResult as ReproduceResult
 from .report.reproduce import ReproduceSettings as ReproduceSettings
 from .report.reproduce import reproduce as reproduce
+from .rig import Drive as Drive
+from .rig import Inertia as Inertia
+from .rig import Rig as Rig
+from .rig import Spring as Spring
 from .simulation import Event as Event
 from .simulation import Flow as Flow
 from .simulation import FlowResult as FlowResult

@@ -60,6 +60,13 @@ TABLE_1_PATHS: dict[str, str] = {
     "delta_sl": "lower.friction.delta", "b_l": "lower.friction.b",
 }
 
+#: what a friction-law coefficient measures, by name (for its unit); others are levels
+_LAW_UNIT_KINDS: dict[str, str] = {
+    "omega_s": "speed", "v_s": "speed", "low_velocity": "speed", "knee_omega": "speed",
+    "knee_width": "speed", "delta": "none", "b": "slope", "db": "slope", "viscous": "slope",
+    "low_slope": "slope", "knee_slope": "slope", "b1": "inverse speed",
+    "b2": "inverse speed", "b3": "inverse speed squared"}
+
 _UNITS: dict[str, str] = {"J": "kg m^2/rad", "damping": "N m s/rad", "normal_force": "N",
                           "radius": "m", "scale": "-", "k": "N m/rad", "c": "N m s/rad",
                           "k_m": "N m/V"}
@@ -328,13 +335,19 @@ class Rig:
         return out
 
     def unit(self, path: str) -> str:
-        """SI unit of the number at ``path``."""
+        """SI unit of the number at ``path`` (a friction coefficient's by its kind: a torque
+        level in N m, or a dimensionless coefficient when the element is scaled by a normal
+        force and radius; speeds in rad/s; slopes per rad/s)."""
         path = self.aliases().get(path, path)
         last = path.rsplit(".", 1)[-1]
         if path.startswith(tuple(f"{n}.friction." for n in self.names)) and last != "scale":
             inertia = self.inertias[self.index(path.split(".")[0])]
             scaled = inertia.normal_force is not None or inertia.radius is not None
-            return "-" if scaled else "law unit"
+            level = "-" if scaled else "N m"
+            kind = _LAW_UNIT_KINDS.get(last, "level")
+            return {"level": level, "speed": "rad/s", "none": "-",
+                    "slope": f"{level} s/rad" if scaled else "N m s/rad",
+                    "inverse speed": "s/rad", "inverse speed squared": "s^2/rad^2"}[kind]
         return _UNITS.get(last, "-")
 
     def get(self, path: str) -> float:

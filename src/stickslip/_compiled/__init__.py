@@ -15,11 +15,18 @@ Three decorators, chosen per function for speed *and* compile time (measured on 
     Compiled without the numba runtime (``_nrt=False``): no reference counting at all. For
     functions that never allocate arrays (they only read and write arrays they are given).
     ``_nrt`` is a private numba option; the test suite exercises every such function.
+
+Compile time is budgeted (a fresh install compiles once, in about 20 s): only the hot path,
+the vector field inside the Runge-Kutta stages and the friction branch of the event-driven
+model there, is inlined; every other use calls one compiled copy (:func:`with_globals` makes
+the inlined variant from the same source). LLVM runs at level 2, which is as fast here.
 """
 
 from __future__ import annotations
 
 import hashlib
+import os
+import types
 from pathlib import Path
 from typing import Any
 
@@ -58,8 +65,27 @@ def _invalidate_stale_cache() -> None:
 
 _invalidate_stale_cache()
 
+# LLVM at optimisation level 2 instead of numba's default 3: the kernels run as fast (measured:
+# 300 s of the reference set-up in the same time within noise) and the first compilation takes
+# about 18 s instead of about 27 s. A user's own NUMBA_OPT setting is respected.
+if "NUMBA_OPT" not in os.environ:
+    numba.config.OPT = type(numba.config.OPT)(2)  # type: ignore[attr-defined]
+
 _numba_jit: Any = _njit
 
 kernel: Any = _numba_jit(cache=True)
 inlined: Any = _numba_jit(cache=True, inline="always")
 leaf: Any = _numba_jit(cache=True, _nrt=False)
+
+
+def with_globals(func: Any, **replacements: Any) -> Any:
+    """A copy of the Python function ``func`` whose global names in ``replacements`` refer to
+    other objects: the same source compiled twice, e.g. once calling a friction branch and
+    once with it inlined (see :mod:`stickslip._compiled.model`)."""
+    namespace = dict(func.__globals__)
+    namespace.update(replacements)
+    copy = types.FunctionType(func.__code__, namespace, func.__name__, func.__defaults__,
+                              func.__closure__)
+    copy.__qualname__ = func.__qualname__
+    copy.__module__ = func.__module__
+    return copy

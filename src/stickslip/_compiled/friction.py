@@ -49,7 +49,7 @@ import math
 import numpy as np
 
 from .._codes import LAW_BIT_ROCK, LAW_PYTHON, LAW_STRIBECK, LAW_TABULATED, STRIBECK_BLOCK
-from . import inlined, kernel
+from . import inlined, kernel, leaf
 
 # the kind codes under their historical names here (one definition, in stickslip._codes)
 KIND_STRIBECK = LAW_STRIBECK
@@ -163,7 +163,7 @@ def _bit_rock_magnitude(coef, off, x):
     return m, dm
 
 
-@inlined
+@leaf
 def branch_torque(kind, coef, off, v, side):
     """Torque [N m] and slope [N m s/rad] of the slip branch ``side`` (+1/-1) at v [rad/s]
     of the law whose coefficients start at ``coef[off]``.
@@ -186,7 +186,7 @@ def branch_torque(kind, coef, off, v, side):
     return math.nan, math.nan
 
 
-@inlined
+@leaf
 def static_limits(kind, coef, off):
     """Magnitudes ``(negative, positive)`` [N m] of the static interval [-neg, pos]."""
     if kind == KIND_STRIBECK:
@@ -196,6 +196,12 @@ def static_limits(kind, coef, off):
     if kind == KIND_BIT_ROCK:
         return coef[off], coef[off]
     return math.nan, math.nan
+
+
+# the same branch and limits inlined where every step evaluates them (the hot path; see
+# _compiled/__init__)
+branch_torque_inlined = inlined(branch_torque.py_func)
+static_limits_inlined = inlined(static_limits.py_func)
 
 
 @kernel

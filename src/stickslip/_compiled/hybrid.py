@@ -128,9 +128,11 @@ def append_extrema(t, h, y, y_new, K, n, rc, modes, ri, ex_t, ex_v, ex_info, n_e
             grown_t = np.empty(2 * n_ex)
             grown_v = np.empty(2 * n_ex)
             grown_i = np.empty((2 * n_ex, 2), dtype=np.int32)
-            grown_t[:n_ex] = ex_t[:n_ex]
-            grown_v[:n_ex] = ex_v[:n_ex]
-            grown_i[:n_ex] = ex_info[:n_ex]
+            for k in range(n_ex):  # loops, not slices: no shape-check error paths to compile
+                grown_t[k] = ex_t[k]
+                grown_v[k] = ex_v[k]
+                grown_i[k, 0] = ex_info[k, 0]
+                grown_i[k, 1] = ex_info[k, 1]
             ex_t = grown_t
             ex_v = grown_v
             ex_info = grown_i
@@ -148,8 +150,10 @@ def push_event(ev_t, ev_info, n_ev, t, inertia, mode_from, mode_to):
     if n_ev == ev_t.shape[0]:
         grown_t = np.empty(2 * n_ev)
         grown_info = np.empty((2 * n_ev, 3), dtype=np.int32)
-        grown_t[:n_ev] = ev_t[:n_ev]
-        grown_info[:n_ev] = ev_info[:n_ev]
+        for k in range(n_ev):
+            grown_t[k] = ev_t[k]
+            for c in range(3):
+                grown_info[k, c] = ev_info[k, c]
         ev_t = grown_t
         ev_info = grown_info
     ev_t[n_ev] = t
@@ -176,6 +180,13 @@ def write_outputs(t_out, i_out, t, t_stop, h, y, y_new, K, n, rc, modes, ri, y_o
             modes_out[i_out, j] = modes[j]
         i_out += 1
     return i_out
+
+
+@leaf
+def _copy(src, dst, n):
+    """dst[:n] = src[:n] as a loop (a slice assignment compiles shape checks and messages)."""
+    for i in range(n):
+        dst[i] = src[i]
 
 
 @leaf
@@ -222,17 +233,18 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
     Returns
     -------
     status, t, y, modes, y_out, modes_out, n_out, ev_t, ev_info, n_ev, counters, ex_t, ex_v,
-    ex_info
+    ex_info, n_ex
         ``y`` is the final state (with sensitivities), ``modes`` the final modes, ``y_out`` the
-        states at ``t_out[:n_out]`` (2N columns), ``ev_info`` rows ``(inertia, from, to)``,
-        ``ex_info`` rows ``(inertia, MAXIMUM / MINIMUM)``.
+        states at ``t_out[:n_out]`` (2N columns), ``ev_t[:n_ev]``, ``ev_info[:n_ev]`` the mode
+        changes (rows ``(inertia, from, to)``), ``ex_*[:n_ex]`` the extrema (rows
+        ``(inertia, MAXIMUM / MINIMUM)``); the arrays may be longer than their counts.
     """
     n_in = ri[0]
     ns = n_state(ri)
     nx = n_free(ri)
     n = ns + (nx * (nx + 1) if with_var else 0)
     y = np.zeros(n)
-    y[:ns] = y0[:ns]
+    _copy(y0, y, ns)
     if with_var:
         for i in range(nx):
             y[ns + i * (nx + 1) + i] = 1.0
@@ -369,7 +381,7 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
                     ex_t, ex_v, ex_info, n_ex = append_extrema(t, h_e, y, y_new, K, n, rc,
                                                                modes, ri, ex_t, ex_v, ex_info,
                                                                n_ex)
-            y[:] = y_new
+            _copy(y_new, y, n)
             u = u_stage[6]
             for j in range(n_in):
                 old_modes[j] = modes[j]
@@ -405,13 +417,13 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
         if record_extrema:
             ex_t, ex_v, ex_info, n_ex = append_extrema(t, h, y, y_new, K, n, rc, modes, ri,
                                                        ex_t, ex_v, ex_info, n_ex)
-        y[:] = y_new
-        K[0, :] = K[6, :]
+        _copy(y_new, y, n)
+        _copy(K[6], K[0], n)
         t = t_new
         u = u_stage[6]
         zeno = 0
         if method == EVENT:
-            g_start[:] = g_end
+            _copy(g_end, g_start, n_guards)
         fac = FAC_MAX if err == 0.0 else min(FAC_MAX, max(FAC_MIN, SAFETY * err ** -0.2))
         h_next = h * fac
         if to_break and t < t_end:
@@ -432,6 +444,5 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
             counters[C_RHS] += 1
         h = h_next
 
-    return (status, t, y, modes, y_out, modes_out, i_out, ev_t[:n_ev].copy(),
-            ev_info[:n_ev].copy(), n_ev, counters, ex_t[:n_ex].copy(), ex_v[:n_ex].copy(),
-            ex_info[:n_ex].copy())
+    return (status, t, y, modes, y_out, modes_out, i_out, ev_t, ev_info, n_ev, counters, ex_t,
+            ex_v, ex_info, n_ex)

@@ -49,8 +49,11 @@ from __future__ import annotations
 import math
 
 from .._codes import EVENT, INFER_MODE, SLIP_NEG, SLIP_POS, STICK, SWITCH
-from . import inlined, leaf
-from .friction import branch_torque, static_limits
+from . import inlined, leaf, with_globals
+from .friction import branch_torque, branch_torque_inlined, static_limits, static_limits_inlined
+
+# the branch the event-driven model evaluates: called here, inlined in the hot copy below
+event_branch_torque = branch_torque
 
 NO_FRICTION = 0  # law kind of an inertia without a friction element
 
@@ -169,7 +172,7 @@ def friction_acceleration(method, mode, kind, lc, off, scale, omega, T_applied, 
     if method == EVENT:
         if mode == STICK:
             return 0.0, 0.0, 0.0
-        torque, slope = branch_torque(kind, lc, off, omega, mode)
+        torque, slope = event_branch_torque(kind, lc, off, omega, mode)
         return (T_applied - scale * torque) / J, -scale * slope / J, 1.0 / J
     if method == SWITCH:
         if abs(omega) > width:
@@ -241,10 +244,12 @@ def rhs(y, modes, rf, ri, lc, u, method, width, with_var, dy):
                 dy[base + w0 * (nx + 1) + col] = 0.0
 
 
-# The same vector field inlined at numba-IR level into the Runge-Kutta step: calls across
-# compiled functions pay atomic reference counting on every array argument, which dominated
-# the run time; inlining it everywhere instead made compilation minutes long.
-rhs_inlined = inlined(rhs.py_func)
+# The same vector field inlined at numba-IR level into the Runge-Kutta step, with the friction
+# branch of the event-driven model inlined too: the hot path. Everywhere else the vector field
+# and the branch are called (inlining them everywhere made compilation minutes long).
+rhs_inlined = inlined(with_globals(
+    rhs.py_func, friction_acceleration=inlined(with_globals(
+        friction_acceleration.py_func, event_branch_torque=branch_torque_inlined))))
 
 
 # -- guards -------------------------------------------------------------------------------------
@@ -270,7 +275,9 @@ def guard_value(k, y, modes, rf, ri, lc, u):
     return t_app + scale * neg
 
 
-_guard_value_inlined = inlined(guard_value.py_func)
+# every step evaluates all guards: the hot copy inlines the static limits
+_guard_value_inlined = inlined(with_globals(guard_value.py_func,
+                                            static_limits=static_limits_inlined))
 
 
 @leaf

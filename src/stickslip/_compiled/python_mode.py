@@ -82,9 +82,19 @@ def python_version(kernel: Any, overrides: Mapping[str, Callable[..., Any]]
     kernel : numba dispatcher
         A ``@njit`` function.
     overrides : mapping
-        Global name -> Python callable, applied at every level of the call tree.
+        Name -> Python callable, applied at every level of the call tree to the globals of
+        that name and to every compiled function of that name, whatever it is bound to.
     """
     rebuilt: dict[Any, Callable[..., Any]] = {}
+
+    def replacement(name: str, obj: Any) -> Callable[..., Any] | None:
+        # by the global name, or by the compiled function's own name: a hot copy of a
+        # function bound under another name (e.g. an inlined friction branch) is overridden too
+        if name in overrides:
+            return overrides[name]
+        if isinstance(obj, CPUDispatcher) and obj.py_func.__name__ in overrides:
+            return overrides[obj.py_func.__name__]
+        return None
 
     def reaches_override(func: Any, seen: set[Any]) -> bool:
         py = func.py_func
@@ -92,9 +102,9 @@ def python_version(kernel: Any, overrides: Mapping[str, Callable[..., Any]]
             return False
         seen.add(py)
         for name in py.__code__.co_names:
-            if name in overrides:
-                return True
             obj = py.__globals__.get(name)
+            if replacement(name, obj) is not None:
+                return True
             if isinstance(obj, CPUDispatcher) and reaches_override(obj, seen):
                 return True
         return False
@@ -108,10 +118,11 @@ def python_version(kernel: Any, overrides: Mapping[str, Callable[..., Any]]
                                   py.__closure__)
         rebuilt[py] = copy
         for name in py.__code__.co_names:
-            if name in overrides:
-                namespace[name] = overrides[name]
-                continue
             obj = namespace.get(name)
+            override = replacement(name, obj)
+            if override is not None:
+                namespace[name] = override
+                continue
             if isinstance(obj, CPUDispatcher) and reaches_override(obj, set()):
                 namespace[name] = rebuild(obj)
         return copy

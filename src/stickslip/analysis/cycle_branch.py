@@ -294,7 +294,9 @@ def start_point(problem: CycleProblem, orbit: PeriodicOrbit, direction: NDArray[
 
     The orbit's continuation parameter is its ``u`` when the problem continues in u, else
     the problem's current value of the parameter."""
-    p0 = orbit.value if problem.parameter == orbit.parameter else problem.path.get(
+    same = problem.parameter == orbit.parameter or (
+        problem.path.is_input and ParameterPath(orbit.parameter).is_input)
+    p0 = orbit.value if same else problem.path.get(
         problem.params, problem.u)
     y = np.concatenate([orbit.x0, [orbit.period, p0]])
     ev = problem.evaluate(y)

@@ -100,6 +100,12 @@ class BifurcationDiagram(ResultBase):
     parameter: str = "u"
     u: float | None = None
 
+    @property
+    def axis_label(self) -> str:
+        """Label of the parameter axis: ``"input voltage u [V]"`` on the reference set-up,
+        else the path and its unit (e.g. ``"bit.normal_force [N]"``)."""
+        return _axis_label(self.params, self.parameter)
+
     def point(self, label: str) -> SpecialPoint:
         """The special point with this label (e.g. ``"E"``)."""
         for sp in self.special_points:
@@ -293,6 +299,7 @@ def label_special_points(points: list[SpecialPoint]) -> list[SpecialPoint]:
     """Labels in the paper's style (see the module docstring), sorted by u."""
     points = sorted(points, key=lambda sp: sp.value)
     used = {sp.label for sp in points if sp.label}
+    taken = set(used)
     letters = [c for c in "DEFGHIJKLMNOPQRSTUVWXYZ" if c not in used]
     counters: dict[str, int] = {}
     prefixes: dict[str, str] = {PointKind.FOLD: "F", PointKind.FOLD_CYCLE: "F",
@@ -306,15 +313,30 @@ def label_special_points(points: list[SpecialPoint]) -> list[SpecialPoint]:
         if sp.kind == PointKind.DISCONTINUOUS_FOLD and letters:
             label = letters.pop(0)
         elif sp.kind in (PointKind.HOPF, PointKind.STICKING_THRESHOLD):
-            prefix = "H" if sp.kind == PointKind.HOPF else "A"
-            counters[prefix] = counters.get(prefix, 0) + 1
-            label = f"{prefix}{counters[prefix]}"
+            label = _next_label("H" if sp.kind == PointKind.HOPF else "A", counters, taken)
         else:
             prefix = prefixes.get(sp.kind, "X")
-            counters[prefix] = counters.get(prefix, 0) + 1
-            label = f"{prefix}{counters[prefix]}"
+            label = _next_label(prefix, counters, taken)
         out.append(dataclasses.replace(sp, label=label))
     return out
+
+
+def _axis_label(params: Parameters | Rig, parameter: str) -> str:
+    path = ParameterPath(parameter)
+    if path.is_input and isinstance(params, Parameters):
+        return "input voltage u [V]"
+    name = "input" if path.is_input else path.name
+    return f"{name} [{path.unit(params)}]"
+
+
+def _next_label(prefix: str, counters: dict[str, int], taken: set[str]) -> str:
+    """The next free label ``<prefix><k>`` (labels given before are skipped)."""
+    while True:
+        counters[prefix] = counters.get(prefix, 0) + 1
+        label = f"{prefix}{counters[prefix]}"
+        if label not in taken:
+            taken.add(label)
+            return label
 
 
 def _on_branch(orbit: PeriodicOrbit, branch: CycleBranch, tol: float = 1e-3) -> bool:

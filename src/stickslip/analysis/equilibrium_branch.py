@@ -166,14 +166,17 @@ class EquilibriumBranch(ResultBase):
     def summary(self) -> str:
         """A readable table of the special points."""
         path = ParameterPath(self.parameter)
-        name = "u" if path.is_input and isinstance(self.params, Parameters) else path.name
+        name = path.name
+        if path.is_input:
+            name = "u" if isinstance(self.params, Parameters) else "input"
         unit = path.unit(self.params)
         lines = [f"equilibria for {name} in [{self.u_min:g}, {self.u_max:g}] {unit} "
                  f"({self.values.size} samples)"]
         if path.is_input:
-            lines.append(f"  equilibrium set for u in [{self.sticking_thresholds[0]:.10g}, "
-                         f"{self.sticking_thresholds[1]:.10g}] V (sticking threshold "
-                         f"u_s = {self.sticking_threshold_u:.10g} V)")
+            lines.append(f"  equilibrium set for {name} in "
+                         f"[{self.sticking_thresholds[0]:.10g}, "
+                         f"{self.sticking_thresholds[1]:.10g}] {unit} (sticking threshold "
+                         f"u_s = {self.sticking_threshold_u:.10g} {unit})")
         if self.end:
             lines.append(f"  continued until: {self.end}")
         if self.unstable_omega_intervals:

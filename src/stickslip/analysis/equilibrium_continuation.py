@@ -9,6 +9,7 @@ a2 a1 - a0 = 0) and folds (dp/ds = 0) are located by bisection on the arclength.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -145,6 +146,10 @@ def equilibria_along(params: Parameters | Rig, parameter: str, p_range: tuple[fl
     if not (isinstance(n_grid, int) and n_grid >= 4):
         raise InputError(f"n_grid = {n_grid!r} must be an integer >= 4")
     grid = np.linspace(lo, hi, n_grid)
+    if options.weights is None:
+        # steps are in the parameter's units: scale its axis so that the range counts as 5
+        # (the reference diagram's 0-5 V); newtons would otherwise crawl across thousands
+        options = dataclasses.replace(options, weights=(1.0, 5.0 / (hi - lo)))
     points: list[BranchPoint] = []
     special: list[SpecialPoint] = []
     reasons: list[str] = []

@@ -76,7 +76,7 @@ def plot_diagram(diagram: Diagram, path: str | Path | None = None) -> Any:
             ax.set_ylim(-0.1 * top, 1.6 * top)
         else:
             ax.set_xlim(diagram.u_min, diagram.u_max)
-        ax.set_xlabel("input voltage u [V]")
+        ax.set_xlabel(diagram.axis_label)
         ax.set_ylabel(r"$\omega_l$ [rad/s]")
         ax.set_title(title)
         ax.grid(alpha=0.3)

@@ -127,11 +127,16 @@ def save_fit_figures(result: FitResult, directory: Path) -> list[Path]:
     save_figure(fig, files[0])
     save_figure(fig_r, files[1])
     fig_f, (ax_u, ax_l) = new_figure(1, 2, figsize=(11, 4))
-    draw_friction_curves(ax_u, {"upper disc (fitted)": result.params.upper_friction()},
-                         omega_max=3.0, both_sides=True)
+    params = result.params
+    upper_law = getattr(params, "upper_friction", None)
+    lower_law = getattr(params, "lower_friction", None)
+    if upper_law is None or lower_law is None:  # save_figures converts or refuses rigs
+        raise TypeError("the friction figure draws the reference set-up's two laws")
+    draw_friction_curves(ax_u, {"upper disc (fitted)": upper_law()}, omega_max=3.0,
+                         both_sides=True)
     lower = "lower disc (fitted)"
     marks = result.friction_characteristics.get("lower")
-    draw_friction_curves(ax_l, {lower: result.params.lower_friction()}, omega_max=8.0,
+    draw_friction_curves(ax_l, {lower: lower_law()}, omega_max=8.0,
                          both_sides=True, marks={lower: marks} if marks is not None else None)
     ax_u.set_title("upper disc friction", fontsize=10)
     ax_l.set_title("lower disc friction", fontsize=10)

@@ -7,7 +7,8 @@ signature (:func:`stickslip._compiled.hybrid.integrate`) and its outputs into a 
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import sys
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,6 +37,25 @@ class KernelResult(NamedTuple):
     ex_info: NDArray[np.int32]
 
 
+_announced = False
+
+
+def _announce_compilation(kernel: Any) -> None:
+    """Say once on stderr that the kernels are being compiled (the first run after an
+    install or upgrade waits for it, and a silent wait looks like a hang)."""
+    global _announced
+    if _announced:
+        return
+    _announced = True
+    try:  # numba's cache index of the integrator: empty when it must be compiled
+        compiled = bool(kernel._cache._cache_file._load_index())
+    except Exception:  # a numba without this layout: say nothing rather than guess
+        return
+    if not compiled:
+        print("stickslip: compiling the numerical kernels once (about 20 s; they are cached "
+              "for later runs)", file=sys.stderr, flush=True)
+
+
 def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: float,
                signal: InputSignal, t_out: NDArray[np.float64], *, method: str = "event",
                eps: float = 0.0, options: SolverOptions = SolverOptions(),
@@ -50,6 +70,7 @@ def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: 
     """
     from .._compiled.hybrid import integrate
 
+    _announce_compilation(integrate)
     kernel = model.dispatch(integrate,
                             input_at=signal.checked_func() if signal.is_callable else None)
     given = np.full(model.n, INFER_MODE, dtype=np.int64) if modes0 is None else \
@@ -62,9 +83,9 @@ def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: 
                  float(options.rtol), float(options.atol), float(options.h_max),
                  int(options.max_steps), METHOD_CODES[method], float(eps), bool(with_var),
                  bool(record_extrema))
-    (status, t, y, modes, y_out, modes_out, n_out, ev_t, ev_info, _, counters, ex_t, ex_v,
-     ex_info) = out
+    (status, t, y, modes, y_out, modes_out, n_out, ev_t, ev_info, n_ev, counters, ex_t, ex_v,
+     ex_info, n_ex) = out
     return KernelResult(int(status), float(t), y, tuple(int(m) for m in modes), y_out[:n_out],
-                        modes_out[:n_out], ev_t, ev_info,
+                        modes_out[:n_out], ev_t[:n_ev].copy(), ev_info[:n_ev].copy(),
                         dict(zip(COUNTER_NAMES, (int(c) for c in counters), strict=True)),
-                        ex_t, ex_v, ex_info)
+                        ex_t[:n_ex].copy(), ex_v[:n_ex].copy(), ex_info[:n_ex].copy())

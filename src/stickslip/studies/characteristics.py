@@ -43,8 +43,12 @@ def characteristics(law: FrictionLaw, omega_max: float | None = None) -> Frictio
     grid = np.geomspace(1e-6, 1e3, 20001)
     torque, slope = law.branch_arrays(grid, 1)
     i_min = int(np.argmin(torque))
-    if i_min == 0 or slope[i_min - 1] >= 0 or i_min == grid.size - 1:
+    if i_min == 0 or slope[i_min - 1] >= 0:
         w_min, t_min = 0.0, float(law.branch_arrays(np.array([0.0]), 1)[0][0])
+    elif i_min == grid.size - 1 or slope[i_min + 1] <= 0:
+        # no interior minimum on the grid (a law without viscous friction decreases towards
+        # its Coulomb level): the lowest sampled point stands for it
+        w_min, t_min = float(grid[i_min]), float(torque[i_min])
     else:
         w_min = brentq(lambda w: float(law.branch_arrays(np.array([w]), 1)[1][0]),
                        grid[i_min - 1], grid[i_min + 1], xtol=1e-14)
