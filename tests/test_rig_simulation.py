@@ -788,3 +788,36 @@ def test_monodromy_through_stick_and_breakaway_against_finite_differences(case):
         saltation = np.outer(tail.monodromy @ jump, dtimes[1])
         assert np.max(np.abs(saltation)) > 1e3 * tol
         assert np.max(np.abs(M + saltation - fd)) > 1e3 * tol  # ... without the jump
+
+
+def test_a_long_chain_records_every_breakaway_beyond_the_preallocated_event_rows():
+    """Seventy inertias with Coulomb friction under a surface torque larger than their summed
+    static levels break away one after another down the chain (the top slips from the start):
+    a stick -> slip+ event for each of the 69 others (with the later mode changes more than the
+    kernel's first 64 event rows; 70 inertias need more room than that before the first step),
+    in chain order, each at a state where that inertia's applied torque (written out
+    independently) reaches its static level.
+
+    Catches: events lost or overwritten when the event arrays grow (the kernel loop pauses
+    for room and resumes), a resumed loop that restarts from a stale time or step, breakaways
+    out of order.
+    """
+    n = 70
+    law = CoulombFriction(static=0.1, kinetic=0.1)
+    rig = chain("long", [Inertia(f"m{j}", 1.0, friction=law) for j in range(n)],
+                [Spring(100.0, 1.0)] * (n - 1))
+    traj = simulate(rig, 10.0, 15.0, rate=200, rtol=1e-10, atol=1e-12)
+    assert traj.success
+    assert traj.modes[0, 0] == 1 and np.all(traj.modes[0, 1:] == 0)  # the top slips at once
+    firsts = []
+    for j in range(1, n):
+        times = traj.event_times(f"m{j}", "slip+")
+        assert times.size >= 1, f"m{j} never broke away"
+        firsts.append(times[0])
+    assert np.all(np.diff(firsts) > 0)
+    assert len(traj.events) >= n - 1
+    flow = Flow(rig, 10.0, SolverOptions(rtol=1e-10, atol=1e-12))
+    for j in (1, 2, n // 2, n - 1):
+        res = flow.evolve(np.zeros(2 * n - 1), float(firsts[j - 1]))
+        tq = applied_torques(rig, res.x[None, :n - 1], res.x[None, n - 1:], 10.0)[0, j]
+        assert tq == pytest.approx(0.1, rel=1e-8)

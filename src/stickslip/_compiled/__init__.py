@@ -20,6 +20,9 @@ Compile time is budgeted (a fresh install compiles once, in about 20 s): only th
 the vector field inside the Runge-Kutta stages and the friction branch of the event-driven
 model there, is inlined; every other use calls one compiled copy (:func:`with_globals` makes
 the inlined variant from the same source). LLVM runs at level 2, which is as fast here.
+Constants passed to a compiled callee are typed values (``np.int64(-1)``, ``np.bool_(False)``,
+never a bare ``-1`` or ``False``, also as the first value of a variable passed on): numba
+compiles the callee once more for every literal argument value it sees.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from . import kernel, leaf
+from . import inlined, leaf
 from .inputs import input_at
 from .model import n_state, rhs, rhs_inlined
 
@@ -52,6 +52,15 @@ _D4 = -10690763975.0 / 1880347072.0
 _D5 = 701980252875.0 / 199316789632.0
 _D6 = -1453857185.0 / 822651844.0
 _D7 = 69997945.0 / 29380423.0
+
+
+@inlined
+def step_factor(err):
+    """Factor on the step size after a step with error norm ``err`` (order-5 controller,
+    clipped to [FAC_MIN, FAC_MAX]); err ** -0.2 as exp(-0.2 log err), cheaper than pow."""
+    if err == 0.0:
+        return FAC_MAX
+    return min(FAC_MAX, max(FAC_MIN, SAFETY * math.exp(-0.2 * math.log(err))))
 
 
 @leaf
@@ -119,7 +128,7 @@ def dense_component(rc, theta, i):
     return rc[0, i] + theta * p, p + theta * dp
 
 
-@kernel
+@leaf
 def initial_step(y, f, h_max, rtol, atol, n, modes, rf, ri, lc, u, method,
                  width, with_var, y_tmp, f_tmp):
     """Starting step size (Hairer, Norsett & Wanner, sec. II.4)."""

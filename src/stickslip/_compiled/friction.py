@@ -70,6 +70,19 @@ def _ramp(y, w):
 
 
 @inlined
+def _power(r, delta):
+    """r ** delta for r >= 0, delta > 0: exact for the common exponents 1 and 2, else
+    exp(delta log r) (pow is the most expensive operation of the vector field)."""
+    if delta == 1.0:
+        return r
+    if delta == 2.0:
+        return r * r
+    if r == 0.0:
+        return 0.0
+    return math.exp(delta * math.log(r))
+
+
+@inlined
 def _stribeck_magnitude(coef, off, x):
     """M(x) and M'(x) of a Stribeck-family block starting at ``off``."""
     zero = coef[off + 1]
@@ -87,7 +100,7 @@ def _stribeck_magnitude(coef, off, x):
     drop = zero - coulomb
     if drop != 0.0:
         r = abs(x) / v_s
-        r_delta = r ** delta
+        r_delta = _power(r, delta)
         e = math.exp(-r_delta)
         # d|x|/dx = sign(x); at x = 0 the one-sided slope of the own side
         sign = 1.0 if x >= 0.0 else -1.0

@@ -65,14 +65,12 @@ from .._codes import (
 )
 from . import kernel, leaf
 from .dopri5 import (
-    FAC_MAX,
-    FAC_MIN,
-    SAFETY,
     dense_coefficients,
     dense_eval,
     dp5_step,
     initial_step,
     stage_inputs,
+    step_factor,
 )
 from .inputs import input_at
 from .locate import (
@@ -97,14 +95,14 @@ from .model import (
 )
 
 
-@kernel
+@leaf
 def append_extrema(t, h, y, y_new, K, n, rc, modes, ri, ex_t, ex_v, ex_info, n_ex):
     """Append the local extrema of every inertia's velocity inside the step [t, t + h].
 
     An extremum of a moving inertia's velocity is where its acceleration (K[0] at the start,
     K[6] at the end of the step) changes sign; it is located on the dense output. Rows of
-    ``ex_info`` are ``(inertia, MAXIMUM / MINIMUM)``. Returns the (possibly grown) arrays and
-    count.
+    ``ex_info`` are ``(inertia, MAXIMUM / MINIMUM)``. The arrays have room for N more rows
+    (:func:`_advance` makes sure of it); returns the new count.
     """
     have_rc = False
     for j in range(ri[0]):
@@ -124,43 +122,42 @@ def append_extrema(t, h, y, y_new, K, n, rc, modes, ri, ex_t, ex_v, ex_info, n_e
             dense_coefficients(y, y_new, K, h, n, rc)
             have_rc = True
         theta, value = locate_extremum(rc, row)
-        if n_ex == ex_t.shape[0]:
-            grown_t = np.empty(2 * n_ex)
-            grown_v = np.empty(2 * n_ex)
-            grown_i = np.empty((2 * n_ex, 2), dtype=np.int32)
-            for k in range(n_ex):  # loops, not slices: no shape-check error paths to compile
-                grown_t[k] = ex_t[k]
-                grown_v[k] = ex_v[k]
-                grown_i[k, 0] = ex_info[k, 0]
-                grown_i[k, 1] = ex_info[k, 1]
-            ex_t = grown_t
-            ex_v = grown_v
-            ex_info = grown_i
         ex_t[n_ex] = t + theta * h
         ex_v[n_ex] = value
         ex_info[n_ex, 0] = j
         ex_info[n_ex, 1] = extremum
         n_ex += 1
-    return ex_t, ex_v, ex_info, n_ex
+    return n_ex
 
 
-@kernel
+@leaf
 def push_event(ev_t, ev_info, n_ev, t, inertia, mode_from, mode_to):
-    """Append a mode change, growing the arrays by doubling; returns (ev_t, ev_info, n_ev)."""
-    if n_ev == ev_t.shape[0]:
-        grown_t = np.empty(2 * n_ev)
-        grown_info = np.empty((2 * n_ev, 3), dtype=np.int32)
-        for k in range(n_ev):
-            grown_t[k] = ev_t[k]
-            for c in range(3):
-                grown_info[k, c] = ev_info[k, c]
-        ev_t = grown_t
-        ev_info = grown_info
+    """Append a mode change (the arrays have room, see :func:`_advance`); the new count."""
     ev_t[n_ev] = t
     ev_info[n_ev, 0] = inertia
     ev_info[n_ev, 1] = mode_from
     ev_info[n_ev, 2] = mode_to
-    return ev_t, ev_info, n_ev + 1
+    return n_ev + 1
+
+
+@kernel
+def _grown(times, info, count):
+    """``(times, info)`` copied into arrays of twice the length (rows ``info[:count]``)."""
+    grown_t = np.empty(2 * times.shape[0])
+    grown_info = np.empty((2 * times.shape[0], info.shape[1]), dtype=np.int32)
+    for k in range(count):  # loops, not slices: no shape-check error paths to compile
+        grown_t[k] = times[k]
+        for c in range(info.shape[1]):
+            grown_info[k, c] = info[k, c]
+    return grown_t, grown_info
+
+
+@kernel
+def _grown_values(values, count):
+    grown = np.empty(2 * values.shape[0])
+    for k in range(count):
+        grown[k] = values[k]
+    return grown
 
 
 @leaf
@@ -254,11 +251,9 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
     modes_out = np.empty((n_out_total, n_in), dtype=np.int8)
     ev_t = np.empty(64)
     ev_info = np.empty((64, 3), dtype=np.int32)
-    n_ev = 0
     ex_t = np.empty(64)
     ex_v = np.empty(64)
     ex_info = np.empty((64, 2), dtype=np.int32)
-    n_ex = 0
 
     K = np.empty((7, n))
     y_new = np.empty(n)
@@ -290,7 +285,7 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
         initial_modes(y, u, modes0, rf, ri, lc, modes)
         zero_stuck_rows(y, modes, ri, with_var)
 
-    i_out = 0
+    i_out = np.int64(0)
     while i_out < n_out_total and t_out[i_out] <= t:
         _store_samples(y, modes, ri, i_out, y_out, modes_out)
         i_out += 1
@@ -302,9 +297,68 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
     if method == EVENT:
         guard_values(y, modes, rf, ri, lc, u, g_start)
 
+    sf = np.empty(2)
+    sf[_T] = t
+    sf[_H] = h
+    si = np.zeros(_N_INT, dtype=np.int64)
+    si[_SEGMENT] = segment
+    si[_I_OUT] = i_out
+    si[_STATUS] = OK
+    # the loop runs without the numba runtime (no reference counting in the hot path); it
+    # stops when the event or extremum arrays may fill up, and they are grown here
+    while not _advance(sf, si, y, t_end, modes, rf, ri, lc, u_times, u_values, t_out, rtol,
+                       atol, h_max, max_steps, method, width, with_var, record_extrema, K,
+                       y_new, y_tmp, rc, tmp, f_minus, f_plus, grad, u_stage, g_start, g_end,
+                       old_modes, changed, y_out, modes_out, ev_t, ev_info, ex_t, ex_v,
+                       ex_info, counters):
+        if si[_N_EV] + n_in + 1 > ev_t.shape[0]:
+            ev_t, ev_info = _grown(ev_t, ev_info, si[_N_EV])
+        if si[_N_EX] + n_in > ex_t.shape[0]:
+            ex_v = _grown_values(ex_v, si[_N_EX])
+            ex_t, ex_info = _grown(ex_t, ex_info, si[_N_EX])
+    return (si[_STATUS], sf[_T], y, modes, y_out, modes_out, si[_I_OUT], ev_t, ev_info,
+            si[_N_EV], counters, ex_t, ex_v, ex_info, si[_N_EX])
+
+
+# loop state of _advance kept between its calls: floats (time, next step) and integers
+_T, _H = 0, 1
+_SEGMENT, _ZENO, _I_OUT, _N_EV, _N_EX, _STATUS = 0, 1, 2, 3, 4, 5
+_N_INT = 6
+
+
+@leaf
+def _advance(sf, si, y, t_end, modes, rf, ri, lc, u_times, u_values, t_out, rtol, atol, h_max,
+             max_steps, method, width, with_var, record_extrema, K, y_new, y_tmp, rc, tmp,
+             f_minus, f_plus, grad, u_stage, g_start, g_end, old_modes, changed, y_out,
+             modes_out, ev_t, ev_info, ex_t, ex_v, ex_info, counters):
+    """The step loop of :func:`integrate`, from the state in ``sf``/``si`` to ``t_end``.
+
+    Returns True when the integration ended (``si[_STATUS]`` says how), False when the event
+    or extremum arrays might not hold what the next step records (the caller grows them and
+    calls again; the loop state is saved in ``sf`` and ``si``).
+    """
+    n_in = ri[0]
+    ns = n_state(ri)
+    nx = n_free(ri)
+    n = ns + (nx * (nx + 1) if with_var else 0)
+    n_seg = u_times.shape[0]
+    n_guards = 2 * n_in
+    t = sf[_T]
+    h = sf[_H]
+    segment = si[_SEGMENT]
+    zeno = si[_ZENO]
+    i_out = si[_I_OUT]
+    n_ev = si[_N_EV]
+    n_ex = si[_N_EX]
+    u = input_at(t, u_times, u_values, segment)
     status = OK
-    zeno = 0
+    finished = True
     while t < t_end:
+        # room for what one step records: one event plus releases of every element on an
+        # input jump, and one extremum per inertia
+        if n_ev + n_in + 1 > ev_t.shape[0] or (record_extrema and n_ex + n_in > ex_t.shape[0]):
+            finished = False
+            break
         if counters[C_STEPS] + counters[C_REJECTED] >= max_steps:
             status = MAX_STEPS
             break
@@ -333,13 +387,13 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
             continue
         if err > 1.0:
             counters[C_REJECTED] += 1
-            h *= max(FAC_MIN, SAFETY * err ** -0.2)
+            h *= step_factor(err)
             continue
         counters[C_STEPS] += 1
         t_new = t_break if to_break else t + h
 
         # ---- event detection: the earliest guard crossing in the step ----------------------
-        k_event = -1
+        k_event = np.int64(-1)
         theta_event = 2.0
         if method == EVENT:
             guard_values(y_new, modes, rf, ri, lc, u_stage[6], g_end)
@@ -378,9 +432,8 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
                 i_out = write_outputs(t_out, i_out, t, t_e, h_e, y, y_new, K, n, rc, modes, ri,
                                       y_out, modes_out, tmp)
                 if record_extrema:
-                    ex_t, ex_v, ex_info, n_ex = append_extrema(t, h_e, y, y_new, K, n, rc,
-                                                               modes, ri, ex_t, ex_v, ex_info,
-                                                               n_ex)
+                    n_ex = append_extrema(t, h_e, y, y_new, K, n, rc, modes, ri, ex_t, ex_v,
+                                          ex_info, n_ex)
             _copy(y_new, y, n)
             u = u_stage[6]
             for j in range(n_in):
@@ -396,8 +449,8 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
                 zeno = 0
             t = t_e
             if modes[j_event] != old_modes[j_event]:
-                ev_t, ev_info, n_ev = push_event(ev_t, ev_info, n_ev, t_e, j_event,
-                                                 old_modes[j_event], modes[j_event])
+                n_ev = push_event(ev_t, ev_info, n_ev, t_e, j_event, old_modes[j_event],
+                                  modes[j_event])
                 counters[C_EVENTS] += 1
             if zeno > MAX_ZENO:
                 status = CHATTERING
@@ -415,8 +468,8 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
         i_out = write_outputs(t_out, i_out, t, t_new, h, y, y_new, K, n, rc, modes, ri, y_out,
                               modes_out, tmp)
         if record_extrema:
-            ex_t, ex_v, ex_info, n_ex = append_extrema(t, h, y, y_new, K, n, rc, modes, ri,
-                                                       ex_t, ex_v, ex_info, n_ex)
+            n_ex = append_extrema(t, h, y, y_new, K, n, rc, modes, ri, ex_t, ex_v, ex_info,
+                                  n_ex)
         _copy(y_new, y, n)
         _copy(K[6], K[0], n)
         t = t_new
@@ -424,8 +477,7 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
         zeno = 0
         if method == EVENT:
             _copy(g_end, g_start, n_guards)
-        fac = FAC_MAX if err == 0.0 else min(FAC_MAX, max(FAC_MIN, SAFETY * err ** -0.2))
-        h_next = h * fac
+        h_next = h * step_factor(err)
         if to_break and t < t_end:
             h_next = max(h_next, h_wanted)
             segment += 1
@@ -436,13 +488,19 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
                 release_on_input_jump(y, modes, rf, ri, lc, u, changed)
                 for j in range(n_in):
                     if changed[j] == STICK:
-                        ev_t, ev_info, n_ev = push_event(ev_t, ev_info, n_ev, t, j, STICK,
-                                                         modes[j])
+                        n_ev = push_event(ev_t, ev_info, n_ev, t, j, changed[j], modes[j])
                         counters[C_EVENTS] += 1
                 guard_values(y, modes, rf, ri, lc, u, g_start)
             rhs(y, modes, rf, ri, lc, u, method, width, with_var, K[0])
             counters[C_RHS] += 1
         h = h_next
 
-    return (status, t, y, modes, y_out, modes_out, i_out, ev_t, ev_info, n_ev, counters, ex_t,
-            ex_v, ex_info, n_ex)
+    sf[_T] = t
+    sf[_H] = h
+    si[_SEGMENT] = segment
+    si[_ZENO] = zeno
+    si[_I_OUT] = i_out
+    si[_N_EV] = n_ev
+    si[_N_EX] = n_ex
+    si[_STATUS] = status
+    return finished

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 from .._codes import C_EVENT_ITER, C_RHS
-from . import inlined, kernel, leaf
+from . import inlined, leaf
 from .dopri5 import dense_component, dense_eval, dp5_step, stage_inputs
 from .inputs import input_at
 from .model import guard_gradient, guard_value, n_free, n_state
@@ -175,9 +175,11 @@ def _hidden_minimum(rc, grad, nx):
 def dips(k, g_start, K, modes, rf, ri, grad):
     """True if guard k is positive at the step start, decreasing there and increasing at the
     end: its minimum lies inside the step (a cheap test before any dense output)."""
+    if not g_start > 0.0:
+        return False
     guard_gradient(k, modes, rf, ri, grad)
     nx = n_free(ri)
-    return g_start > 0.0 and _rate(grad, K, 0, nx) < 0.0 and _rate(grad, K, 6, nx) > 0.0
+    return _rate(grad, K, 0, nx) < 0.0 and _rate(grad, K, 6, nx) > 0.0
 
 
 @leaf
@@ -197,7 +199,7 @@ def hidden_crossing(k, rc, t, h, modes, rf, ri, lc, u_times, u_values,
     return theta if g_min < 0.0 else -1.0
 
 
-@kernel
+@leaf
 def event_step(k, t, y, h_full, theta, K, u_stage, n, modes, rf, ri, lc,
                u_times, u_values, segment, method, width, with_var, rtol, atol, y_new, y_tmp,
                grad, counters):

@@ -48,6 +48,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .._codes import EVENT, INFER_MODE, SLIP_NEG, SLIP_POS, STICK, SWITCH
 from . import inlined, leaf, with_globals
 from .friction import branch_torque, branch_torque_inlined, static_limits, static_limits_inlined
@@ -145,7 +147,7 @@ def applied_torque_gradient(j, rf, ri, grad, sign):
 
 @inlined
 def friction_acceleration(method, mode, kind, lc, off, scale, omega, T_applied, J, width):
-    """Angular acceleration of one inertia [rad/s^2] and its partial derivatives.
+    """Angular acceleration of one inertia [rad/s^2], with what its derivatives need.
 
     Parameters
     ----------
@@ -164,34 +166,37 @@ def friction_acceleration(method, mode, kind, lc, off, scale, omega, T_applied, 
 
     Returns
     -------
-    acc, dacc_domega, dacc_dT : float
-        Acceleration, its derivative w.r.t. omega, and w.r.t. T_applied.
+    acc, dtorque_domega, free : float
+        The acceleration; the derivative of the net torque w.r.t. omega [N m s/rad]; 1.0 if
+        the acceleration follows T_applied, 0.0 if it is held (stick). The derivatives of the
+        acceleration are ``dtorque_domega / J`` and ``free / J``: they are divided by J only
+        where the sensitivities need them (each division sits on the hot path).
     """
     if kind == NO_FRICTION:
-        return T_applied / J, 0.0, 1.0 / J
+        return T_applied / J, 0.0, 1.0
     if method == EVENT:
         if mode == STICK:
             return 0.0, 0.0, 0.0
         torque, slope = event_branch_torque(kind, lc, off, omega, mode)
-        return (T_applied - scale * torque) / J, -scale * slope / J, 1.0 / J
+        return (T_applied - scale * torque) / J, -scale * slope, 1.0
     if method == SWITCH:
         if abs(omega) > width:
             side = 1 if omega > 0.0 else -1
             torque, slope = branch_torque(kind, lc, off, omega, side)
-            return (T_applied - scale * torque) / J, -scale * slope / J, 1.0 / J
+            return (T_applied - scale * torque) / J, -scale * slope, 1.0
         neg, pos = static_limits(kind, lc, off)
         if -scale * neg <= T_applied <= scale * pos:
             return 0.0, 0.0, 0.0  # stick band: friction balances the applied torque
         limit = scale * pos if T_applied > scale * pos else -scale * neg
-        return (T_applied - limit) / J, 0.0, 1.0 / J
+        return (T_applied - limit) / J, 0.0, 1.0
     # SMOOTH: blend the two branches with weights (1 +/- tanh(omega / width)) / 2
     s = math.tanh(omega / width)
-    t_pos, d_pos = branch_torque(kind, lc, off, omega, 1)
-    t_neg, d_neg = branch_torque(kind, lc, off, omega, -1)
+    t_pos, d_pos = branch_torque(kind, lc, off, omega, np.int64(1))
+    t_neg, d_neg = branch_torque(kind, lc, off, omega, np.int64(-1))
     torque = 0.5 * (1.0 + s) * t_pos + 0.5 * (1.0 - s) * t_neg
     slope = (0.5 * (1.0 + s) * d_pos + 0.5 * (1.0 - s) * d_neg
              + 0.5 * (t_pos - t_neg) * (1.0 - s * s) / width)
-    return (T_applied - scale * torque) / J, -scale * slope / J, 1.0 / J
+    return (T_applied - scale * torque) / J, -scale * slope, 1.0
 
 
 # -- the vector field ---------------------------------------------------------------------------
@@ -201,19 +206,35 @@ def rhs(y, modes, rf, ri, lc, u, method, width, with_var, dy):
     n = ri[0]
     w0 = n - 1
     nx = 2 * n - 1
-    for i in range(n - 1):
-        dy[i] = y[w0 + i + 1] - y[w0 + i]
+    # one pass down the chain: each spring's torque is computed once and used on both of its
+    # inertias (T_app,j as in applied_torque, in the same order of operations)
+    tau_above = 0.0
     for j in range(n):
+        omega = y[w0 + j]
+        tau = 0.0
+        if j < n - 1:
+            dy[j] = y[w0 + j + 1] - omega
+            tau = rf[1 + 2 * n + j] * y[j] + rf[3 * n + j] * (y[w0 + j + 1] - omega)
         if j == 0 and ri[1] != 0:  # kinematic top: held at the input between steps
             dy[w0] = 0.0
+            tau_above = tau
             continue
+        t_app = 0.0
+        if j == 0:
+            t_app = rf[0] * u
+        t_app -= rf[1 + n + j] * omega
+        t_app += tau
+        t_app -= tau_above
+        tau_above = tau
         kind, off = law_of(ri, j)
-        t_app = applied_torque(j, y, u, rf, ri)
-        acc, dacc_dw, dacc_dT = friction_acceleration(method, modes[j], kind, lc, off,
-                                                      friction_scale(rf, ri, j), y[w0 + j],
-                                                      t_app, inertia_J(rf, ri, j), width)
+        J = inertia_J(rf, ri, j)
+        acc, dtorque_dw, free = friction_acceleration(method, modes[j], kind, lc, off,
+                                                      friction_scale(rf, ri, j), omega,
+                                                      t_app, J, width)
         dy[w0 + j] = acc
         if with_var:
+            dacc_dw = dtorque_dw / J
+            dacc_dT = free / J
             # row j of dX/dt = A X + [0 | B]: the tangent of T_app (springs, damping, drive)
             # times dacc/dT, plus the friction slope on the own speed
             base = 2 * n
@@ -338,10 +359,10 @@ def apply_transition(k, y, modes, rf, ri, lc, u, method, width, with_var, f_minu
     else:
         new = SLIP_POS if k % 2 == 0 else SLIP_NEG
     if with_var:
-        rhs(y, modes, rf, ri, lc, u, method, width, False, f_minus)
+        rhs(y, modes, rf, ri, lc, u, method, width, np.bool_(False), f_minus)
     modes[j] = new
     if with_var:
-        rhs(y, modes, rf, ri, lc, u, method, width, False, f_plus)
+        rhs(y, modes, rf, ri, lc, u, method, width, np.bool_(False), f_plus)
         modes[j] = old
         dg_du = guard_gradient(k, modes, rf, ri, grad)
         modes[j] = new

@@ -127,8 +127,11 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
     twists = run.states_out[:, :n - 1]
     speeds = run.states_out[:, n - 1:2 * n - 1]
     top = run.states_out[:, 2 * n - 1]
-    angles = np.column_stack([top, top[:, None] + np.cumsum(twists, axis=1)]) if n > 1 \
-        else top[:, None].copy()
+    angles = np.empty((t_samples.shape[0], n))  # theta_0 = top, theta_j = top + sum of twists
+    angles[:, 0] = top
+    if n > 1:
+        np.cumsum(twists, axis=1, out=angles[:, 1:])
+        angles[:, 1:] += top[:, None]
     if method == "event":
         modes = run.modes_out.copy()
     else:

@@ -54,6 +54,8 @@ class InputSignal:
         func = self.func
         if func is not None:
             return np.vectorize(lambda s: _checked_call(func, s), otypes=[float])(t_arr)
+        if self.values.shape[0] == 1:
+            return np.full(t_arr.shape, self.values[0])
         index = np.searchsorted(self.times, t_arr, side="right") - 1
         return self.values[np.clip(index, 0, self.values.shape[0] - 1)]
 
