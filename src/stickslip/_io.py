@@ -1,12 +1,15 @@
 """Atomic file output: write to a temporary file beside the target, then rename.
 
 A reader (or a resumed run) never sees a half-written file: either the old content or the
-complete new one.
+complete new one. A symbolic link is followed (the file it names is replaced, the link stays);
+a target that is not a regular file (``/dev/stdout``, a pipe, a device) is written directly,
+since renaming over it would replace the device with a file.
 """
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -40,6 +43,20 @@ def atomic_write(path: Path, write: Callable[[IO[Any]], object], *, binary: bool
         If the directory does not exist or is not writable.
     """
     path = Path(path)
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        mode = None  # a new file (or a dangling link, replaced like a new file)
+    if mode is not None and not stat.S_ISREG(mode):
+        if stat.S_ISDIR(mode):
+            raise InputError(f"cannot write {path}: it is a directory")
+        stream: IO[Any] = (open(path, "wb") if binary else
+                           open(path, "w", encoding="utf-8", newline=""))
+        with stream:
+            write(stream)
+        return
+    if mode is not None:
+        path = Path(os.path.realpath(path))
     directory = path.parent
     if not directory.is_dir():
         raise InputError(f"cannot write {path}: directory {directory} does not exist")
