@@ -14,9 +14,10 @@ import math
 
 import numpy as np
 
+from .._codes import EVENT
 from . import inlined, leaf
 from .inputs import input_at
-from .model import n_state, rhs, rhs_inlined
+from .model import n_state, rhs, rhs_inlined, rhs_inlined_two
 
 SAFETY = 0.9
 FAC_MIN = 0.2
@@ -77,9 +78,12 @@ def dp5_step(y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var,
             for j in range(s):
                 acc += _A[s, j] * K[j, i]
             y_tmp[i] = y[i] + h * acc
-        # one call site, so the inlined vector field is compiled once
-        rhs_inlined(y_tmp, modes, rf, ri, lc, u_stage[s], method, width,
-                    with_var, K[s])
+        # one call site per copy of the inlined vector field (each is compiled once)
+        if ri[0] == 2 and method == EVENT and not with_var:
+            rhs_inlined_two(y_tmp, modes, rf, ri, lc, u_stage[s], method, width, with_var,
+                            K[s])
+        else:
+            rhs_inlined(y_tmp, modes, rf, ri, lc, u_stage[s], method, width, with_var, K[s])
     for i in range(n):
         y_new[i] = y_tmp[i]  # the last stage is evaluated at the 5th-order solution (FSAL)
     acc = 0.0

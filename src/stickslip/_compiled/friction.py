@@ -211,9 +211,19 @@ def static_limits(kind, coef, off):
     return math.nan, math.nan
 
 
-# the same branch and limits inlined where every step evaluates them (the hot path; see
-# _compiled/__init__)
-branch_torque_inlined = inlined(branch_torque.py_func)
+@inlined
+def branch_torque_hot(kind, coef, off, v, side):
+    """:func:`branch_torque` for the hot path (the Runge-Kutta stages, see _compiled/__init__):
+    the Stribeck family (the laws of the built-in rigs) inlined, other kinds called, which
+    keeps the inlined code and its compilation small."""
+    if kind == KIND_STRIBECK:
+        s = 1.0 if side > 0 else -1.0
+        m, dm = _stribeck_magnitude(coef, off if side > 0 else off + STRIBECK_BLOCK, s * v)
+        return s * m, dm
+    return branch_torque(kind, coef, off, v, side)
+
+
+# the static limits inlined where every step evaluates them (all guards after each step)
 static_limits_inlined = inlined(static_limits.py_func)
 
 

@@ -52,7 +52,7 @@ import numpy as np
 
 from .._codes import EVENT, INFER_MODE, SLIP_NEG, SLIP_POS, STICK, SWITCH
 from . import inlined, leaf, with_globals
-from .friction import branch_torque, branch_torque_inlined, static_limits, static_limits_inlined
+from .friction import branch_torque, branch_torque_hot, static_limits, static_limits_inlined
 
 # the branch the event-driven model evaluates: called here, inlined in the hot copy below
 event_branch_torque = branch_torque
@@ -146,6 +146,18 @@ def applied_torque_gradient(j, rf, ri, grad, sign):
 
 
 @inlined
+def event_acceleration(method, mode, kind, lc, off, scale, omega, T_applied, J, width):
+    """:func:`friction_acceleration` of the event-driven model (any ``method`` without
+    friction); the same arguments and returns."""
+    if kind == NO_FRICTION:
+        return T_applied / J, 0.0, 1.0
+    if mode == STICK:
+        return 0.0, 0.0, 0.0
+    torque, slope = event_branch_torque(kind, lc, off, omega, mode)
+    return (T_applied - scale * torque) / J, -scale * slope, 1.0
+
+
+@inlined
 def friction_acceleration(method, mode, kind, lc, off, scale, omega, T_applied, J, width):
     """Angular acceleration of one inertia [rad/s^2], with what its derivatives need.
 
@@ -172,13 +184,9 @@ def friction_acceleration(method, mode, kind, lc, off, scale, omega, T_applied, 
         acceleration are ``dtorque_domega / J`` and ``free / J``: they are divided by J only
         where the sensitivities need them (each division sits on the hot path).
     """
-    if kind == NO_FRICTION:
-        return T_applied / J, 0.0, 1.0
-    if method == EVENT:
-        if mode == STICK:
-            return 0.0, 0.0, 0.0
-        torque, slope = event_branch_torque(kind, lc, off, omega, mode)
-        return (T_applied - scale * torque) / J, -scale * slope, 1.0
+    if kind == NO_FRICTION or method == EVENT:
+        return event_acceleration(method, mode, kind, lc, off, scale, omega, T_applied, J,
+                                  width)
     if method == SWITCH:
         if abs(omega) > width:
             side = 1 if omega > 0.0 else -1
@@ -203,9 +211,8 @@ def friction_acceleration(method, mode, kind, lc, off, scale, omega, T_applied, 
 @leaf
 def rhs(y, modes, rf, ri, lc, u, method, width, with_var, dy):
     """Right-hand side ``dy = f(y)`` of the state (and sensitivities if ``with_var``)."""
-    n = ri[0]
+    n = n_inertias(ri)
     w0 = n - 1
-    nx = 2 * n - 1
     # one pass down the chain: each spring's torque is computed once and used on both of its
     # inertias (T_app,j as in applied_torque, in the same order of operations)
     tau_above = 0.0
@@ -233,44 +240,87 @@ def rhs(y, modes, rf, ri, lc, u, method, width, with_var, dy):
                                                       t_app, J, width)
         dy[w0 + j] = acc
         if with_var:
-            dacc_dw = dtorque_dw / J
-            dacc_dT = free / J
-            # row j of dX/dt = A X + [0 | B]: the tangent of T_app (springs, damping, drive)
-            # times dacc/dT, plus the friction slope on the own speed
-            base = 2 * n
-            for col in range(nx + 1):
-                dt = 0.0
-                if j == 0 and ri[1] == 0 and col == nx:
-                    dt = rf[0]
-                dt -= rf[1 + n + j] * y[base + (w0 + j) * (nx + 1) + col]
-                if j < n - 1:
-                    dt += (rf[1 + 2 * n + j] * y[base + j * (nx + 1) + col]
-                           + rf[3 * n + j] * (y[base + (w0 + j + 1) * (nx + 1) + col]
-                                              - y[base + (w0 + j) * (nx + 1) + col]))
-                if j > 0:
-                    dt -= (rf[1 + 2 * n + j - 1] * y[base + (j - 1) * (nx + 1) + col]
-                           + rf[3 * n + j - 1] * (y[base + (w0 + j) * (nx + 1) + col]
-                                                  - y[base + (w0 + j - 1) * (nx + 1) + col]))
-                dy[base + (w0 + j) * (nx + 1) + col] = (
-                    dacc_dT * dt + dacc_dw * y[base + (w0 + j) * (nx + 1) + col])
+            speed_sensitivity_row(j, y, rf, ri, dtorque_dw / J, free / J, dy)
     dy[2 * n - 1] = y[w0]
     if with_var:
-        base = 2 * n
-        for i in range(n - 1):
-            for col in range(nx + 1):
-                dy[base + i * (nx + 1) + col] = (y[base + (w0 + i + 1) * (nx + 1) + col]
-                                                 - y[base + (w0 + i) * (nx + 1) + col])
-        if ri[1] != 0:
-            for col in range(nx + 1):
-                dy[base + w0 * (nx + 1) + col] = 0.0
+        twist_sensitivity_rows(y, ri, dy)
+
+
+@inlined
+def speed_sensitivity_row(j, y, rf, ri, dacc_dw, dacc_dT, dy):
+    """Row of inertia j's speed in dX/dt = A X + [0 | B]: the tangent of T_app (springs,
+    damping, drive) times dacc/dT, plus the friction slope on the own speed."""
+    n = ri[0]
+    w0 = n - 1
+    nx = 2 * n - 1
+    base = 2 * n
+    for col in range(nx + 1):
+        dt = 0.0
+        if j == 0 and ri[1] == 0 and col == nx:
+            dt = rf[0]
+        dt -= rf[1 + n + j] * y[base + (w0 + j) * (nx + 1) + col]
+        if j < n - 1:
+            dt += (rf[1 + 2 * n + j] * y[base + j * (nx + 1) + col]
+                   + rf[3 * n + j] * (y[base + (w0 + j + 1) * (nx + 1) + col]
+                                      - y[base + (w0 + j) * (nx + 1) + col]))
+        if j > 0:
+            dt -= (rf[1 + 2 * n + j - 1] * y[base + (j - 1) * (nx + 1) + col]
+                   + rf[3 * n + j - 1] * (y[base + (w0 + j) * (nx + 1) + col]
+                                          - y[base + (w0 + j - 1) * (nx + 1) + col]))
+        dy[base + (w0 + j) * (nx + 1) + col] = (
+            dacc_dT * dt + dacc_dw * y[base + (w0 + j) * (nx + 1) + col])
+
+
+@inlined
+def twist_sensitivity_rows(y, ri, dy):
+    """Rows of the twists in dX/dt (differences of speed rows) and the held kinematic top."""
+    n = ri[0]
+    w0 = n - 1
+    nx = 2 * n - 1
+    base = 2 * n
+    for i in range(n - 1):
+        for col in range(nx + 1):
+            dy[base + i * (nx + 1) + col] = (y[base + (w0 + i + 1) * (nx + 1) + col]
+                                             - y[base + (w0 + i) * (nx + 1) + col])
+    if ri[1] != 0:
+        for col in range(nx + 1):
+            dy[base + w0 * (nx + 1) + col] = 0.0
 
 
 # The same vector field inlined at numba-IR level into the Runge-Kutta step, with the friction
 # branch of the event-driven model inlined too: the hot path. Everywhere else the vector field
 # and the branch are called (inlining them everywhere made compilation minutes long).
+_hot_event_acceleration = inlined(with_globals(event_acceleration.py_func,
+                                               event_branch_torque=branch_torque_hot))
 rhs_inlined = inlined(with_globals(
     rhs.py_func, friction_acceleration=inlined(with_globals(
-        friction_acceleration.py_func, event_branch_torque=branch_torque_inlined))))
+        friction_acceleration.py_func, event_acceleration=_hot_event_acceleration))))
+
+
+@inlined
+def _two_inertias(ri):
+    return 2
+
+
+@inlined
+def _no_speed_row(j, y, rf, ri, dacc_dw, dacc_dT, dy):
+    return
+
+
+@inlined
+def _no_twist_rows(y, ri, dy):
+    return
+
+
+# ... and once more for the commonest hot path, a chain of two inertias (the reference set-up)
+# under the event-driven model without sensitivities: with N known, LLVM unrolls the chain and
+# folds its indices, a quarter of the run time (300 s of the reference set-up: 4.9 -> 3.7 ms)
+# for about a second more of compilation (kept small: no sensitivity rows, no switch or
+# smooth model in this copy)
+rhs_inlined_two = inlined(with_globals(rhs.py_func, n_inertias=_two_inertias,
+                                       friction_acceleration=_hot_event_acceleration,
+                                       speed_sensitivity_row=_no_speed_row,
+                                       twist_sensitivity_rows=_no_twist_rows))
 
 
 # -- guards -------------------------------------------------------------------------------------
