@@ -105,9 +105,9 @@ def test_all_features_toml_round_trip(tmp_path):
 def test_description_with_a_line_break_round_trips(tmp_path):
     """A description of two lines must come back from the file it is written to.
 
-    Fails today (bug): ``_io.toml_value`` escapes only backslashes and double quotes, so a
-    newline is written raw into a basic TOML string, which TOML forbids: ``Rig.from_toml``
-    then rejects the file written by ``Rig.to_toml`` ("Illegal character '\\n'").
+    Guards a fixed bug: ``_io.toml_value`` escaped only backslashes and double quotes, so a
+    newline went raw into a basic TOML string, which TOML forbids, and ``Rig.from_toml``
+    rejected the file ``Rig.to_toml`` had written ("Illegal character '\\n'").
     """
     rig = all_features_rig("two lines:\nthe second one")
     rig.to_toml(tmp_path / "rig.toml")
@@ -294,8 +294,7 @@ def test_bad_rig_file_is_one_line_naming_file_element_and_field(tmp_path, case):
         assert word in message, (word, message)
 
 
-# Springs and friction laws: the element must be named too. These fail today (bugs, see the
-# docstrings): the file is named but not which spring, or not which inertia and field.
+# Springs and friction laws: the element must be named too, not only the file.
 BAD_ELEMENTS = {
     "zero_k": (edit("k = 1080.0", "k = 0.0"), r"spring ?2\b", "k"),
     "negative_k": (edit("k = 1080.0", "k = -1080.0"), r"spring ?2\b", "k"),
@@ -318,20 +317,9 @@ def test_bad_spring_or_law_in_a_rig_file_names_the_element(tmp_path, case):
     level: one line naming the file, the element (``spring 2`` / ``spring2``, or the inertia
     ``bit``) and the field.
 
-    Bugs (fail today):
-
-    * springs: ``Spring.__post_init__`` (src/stickslip/rig.py) names its field ``spring.k`` /
-      ``spring.c`` and ``Rig.from_dict`` re-raises it with the file only, so the message does
-      not say which of the three springs is wrong (``parameter spring.k = 0.0 is invalid:
-      must be > 0 (in FILE)``);
-    * laws: ``Rig.from_dict`` builds the law with ``friction_law_from_dict(..., source=
-      f"{label}: friction")``, but that function turns only ``TypeError`` into a message with
-      its source; the law's own ``ParameterError`` escapes to the outer ``except
-      ParameterError`` of ``from_dict``, which keeps the field and appends only the file:
-      the inertia is lost, and for the Stribeck family (``_StribeckFamily._validate`` in
-      src/stickslip/friction.py) the field is the internal branch array, not ``T_s`` /
-      ``static`` (``parameter stribeck (positive direction) = [-0.8, -0.8, 0.5, ...] is
-      invalid: slip torque levels must be >= 0 (dissipative) (in FILE)``).
+    Guards two bugs fixed in 3eea0ce: a spring's error named only ``spring.k`` (not which of
+    the springs), and a friction law's own ``ParameterError`` lost the inertia and, for the
+    Stribeck family, named the internal branch array instead of ``T_s`` / ``static``.
     """
     text, element, field = BAD_ELEMENTS[case]
     path = tmp_path / f"{case}.toml"

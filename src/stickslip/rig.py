@@ -509,12 +509,8 @@ class Rig:
             drive_data = _table(data["drive"], f"{source}: [drive]")
             _keys(drive_data, {"kind", "k_m"}, {"kind"}, f"{source}: [drive]")
             drive = Drive(str(drive_data["kind"]), drive_data.get("k_m"))
-            raw_inertias = data["inertia"]
-            if not isinstance(raw_inertias, list):
-                raise InputError(f"{source}: inertia must be an array of tables "
-                                 "([[inertia]] sections)")
             inertias = []
-            for k, raw in enumerate(raw_inertias, start=1):
+            for k, raw in enumerate(_array_of_tables(data, "inertia", source), start=1):
                 item = _table(raw, f"{source}: inertia {k}")
                 label = f"{source}: inertia {k} ({item.get('name', '?')!s})"
                 _keys(item, {"name", "J", "damping", "friction", "normal_force", "radius",
@@ -528,12 +524,8 @@ class Rig:
                     friction=law, normal_force=item.get("normal_force"),
                     radius=item.get("radius"),
                     friction_scale=item.get("friction_scale", 1.0)))
-            raw_springs = data.get("spring", [])
-            if not isinstance(raw_springs, list):
-                raise InputError(f"{source}: spring must be an array of tables "
-                                 "([[spring]] sections)")
             springs = []
-            for k, raw in enumerate(raw_springs, start=1):
+            for k, raw in enumerate(_array_of_tables(data, "spring", source), start=1):
                 item = _table(raw, f"{source}: spring {k}")
                 _keys(item, {"k", "c"}, {"k"}, f"{source}: spring {k}")
                 try:
@@ -639,6 +631,14 @@ def unknown_path(path: Any, rig: Rig) -> str:
     hint = f"; nearest: {', '.join(near)}" if near else ""
     return (f"unknown parameter path {path!r} on rig {rig.name!r}{hint} (stickslip rig show "
             f"{rig.name} lists them)")
+
+
+def _array_of_tables(data: dict, key: str, source: str) -> list:
+    """The ``[[key]]`` sections of a rig file (an empty list when absent)."""
+    value = data.get(key, [])
+    if not isinstance(value, list):
+        raise InputError(f"{source}: {key} must be an array of tables ([[{key}]] sections)")
+    return value
 
 
 def _table(value: Any, where: str) -> Mapping[str, Any]:
