@@ -633,7 +633,7 @@ def unknown_path(path: Any, rig: Rig) -> str:
             f"{rig.name} lists them)")
 
 
-def _array_of_tables(data: dict, key: str, source: str) -> list:
+def _array_of_tables(data: Mapping[str, Any], key: str, source: str) -> list[Any]:
     """The ``[[key]]`` sections of a rig file (an empty list when absent)."""
     value = data.get(key, [])
     if not isinstance(value, list):
