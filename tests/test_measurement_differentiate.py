@@ -25,12 +25,13 @@ import pytest
 from stickslip.errors import InputError
 from stickslip.measurement import (
     default_window,
+    differentiate,
     estimate_noise_std,
     estimate_quantum,
     velocity_error_bounds,
     velocity_from_angle,
 )
-from stickslip.measurement.differentiate import _local_fit_derivative
+from stickslip.measurement.differentiate import SavitzkyGolay
 
 
 def reference_weights(n: int, window: int, order: int, h: float) -> np.ndarray:
@@ -181,13 +182,59 @@ def test_order_four_removes_the_cubic_bias():
 
 
 def test_nonuniform_path_equals_the_filter_on_a_uniform_grid():
+    """The per-sample local fits (the path of irregular grids), forced onto a uniform grid,
+    against scipy's savgol_filter (mode "interp"), an independent implementation."""
+    from scipy.signal import savgol_filter
+
     rng = np.random.default_rng(4)
     t = np.arange(0, 3.0, 1e-3)
     theta = np.cumsum(rng.normal(0.0, 1e-3, t.size))
     for window, order in ((21, 2), (35, 3), (9, 4)):
-        np.testing.assert_allclose(_local_fit_derivative(t, theta, window, order),
-                                   velocity_from_angle(t, theta, window=window, order=order),
+        weights = differentiate._local_fit_weights(t, window, order, 0, t.size)
+        np.testing.assert_allclose(differentiate._apply_local_weights(weights, theta, window),
+                                   savgol_filter(theta, window, order, deriv=1, delta=1e-3,
+                                                 mode="interp"),
                                    rtol=1e-8, atol=1e-8)
+
+
+@pytest.mark.parametrize("window,order", [(5, 1), (31, 2), (101, 2), (41, 3), (61, 4)])
+def test_prepared_filter_equals_savgol_filter_far_from_zero(window, order):
+    """The prepared uniform filter against scipy's savgol_filter, on angles 1000 rad from zero
+    (many turns: the rounding of the weights' sum must not reach the velocity)."""
+    from scipy.signal import savgol_filter
+
+    rng = np.random.default_rng(7)
+    t = np.arange(0, 4.0, 2e-3)
+    theta = 1000.0 + np.sin(3.0 * t) + rng.normal(0.0, 1e-3, t.size)
+    prepared = SavitzkyGolay(t, window, order)
+    assert prepared.uniform
+    expected = savgol_filter(theta - 1000.0, window, order, deriv=1, delta=2e-3, mode="interp")
+    np.testing.assert_allclose(prepared(theta), expected, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(prepared(theta - 1000.0), expected, rtol=0, atol=1e-10)
+
+
+def test_local_fits_on_an_irregular_grid_differentiate_a_quadratic_exactly():
+    """On any grid a least-squares quadratic reproduces a quadratic: omega = b + 2 c t at every
+    sample, ends included (closed form)."""
+    rng = np.random.default_rng(8)
+    t = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 3000))
+    theta = 700.0 + 2.5 * t - 0.8 * t ** 2
+    prepared = SavitzkyGolay(t, 25, 2)
+    assert not prepared.uniform
+    np.testing.assert_allclose(prepared(theta), 2.5 - 1.6 * t, rtol=0, atol=1e-8)
+
+
+def test_long_irregular_records_refit_in_chunks_with_the_same_result(monkeypatch):
+    rng = np.random.default_rng(9)
+    t = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 10_000))
+    theta = np.sin(2.0 * t) + rng.normal(0.0, 1e-3, t.size)
+    stored = SavitzkyGolay(t, 31, 2)(theta)
+    monkeypatch.setattr(differentiate, "MAX_STORED_WEIGHTS", 100)
+    chunked = SavitzkyGolay(t, 31, 2)
+    assert chunked._weights is None
+    np.testing.assert_allclose(chunked(theta), stored, rtol=0, atol=1e-10)
+    with pytest.raises(InputError, match="prepared for 10000 samples"):
+        chunked(theta[:-1])
 
 
 def test_estimate_quantum():

@@ -10,6 +10,9 @@ autocorrelation-consistent sandwich (Newey and West, Econometrica 55, 1987)::
 
 (the l = 0 term counted once), with L the lag at which the residual autocorrelation has fallen
 below 0.05 (:func:`correlation_lag`). For white errors it reduces to the classical estimate.
+The Bartlett weights are those of a box filter convolved with itself, so S is computed as
+B^T B / (L + 1) with B_t the sums of L + 1 consecutive scores (zero beyond the ends): the same
+number in O(n p^2) instead of O(n p^2 L) (L reaches thousands of samples at 1 kHz).
 How it performs on velocity and angle residuals is in ``docs/identification.md``.
 """
 
@@ -74,14 +77,24 @@ def hac_covariance(jac: NDArray[np.float64], residual: NDArray[np.float64],
         start += size
     lag = max(correlation_lag(residual[c], max((c.stop - c.start) // 4, 1)) for c in channels)
     scores = jac * residual[:, None]
-    meat = scores.T @ scores
-    for ell in range(1, lag + 1):
-        weight = 1.0 - ell / (lag + 1.0)
-        cross = np.zeros((p, p))
-        for c in channels:
-            a = scores[c]
-            if a.shape[0] > ell:
-                cross += a[ell:].T @ a[:-ell]
-        meat += weight * (cross + cross.T)
+    meat = np.zeros((p, p))
+    for c in channels:
+        sums = _running_sums(scores[c], lag + 1)
+        meat += sums.T @ sums
+    meat /= lag + 1.0
     scale = n / dof  # small-sample correction, as s^2 uses n - p
     return scale * bread @ meat @ bread, lag
+
+
+def _running_sums(scores: NDArray[np.float64], width: int) -> NDArray[np.float64]:
+    """Sums of ``width`` consecutive rows of ``scores`` (n, p), one per end position
+    t = 0 .. n + width - 2, the rows outside 0 .. n - 1 counted as zero: (n + width - 1, p).
+
+    Every pair of rows (t, t - l) with |l| < width then meets in exactly width - |l| of the
+    sums, so sum_t B_t B_t^T = sum_l (width - |l|) Gamma_l, the Bartlett-weighted sum."""
+    n, p = scores.shape
+    padded = np.zeros((n + 2 * width - 1, p))
+    padded[width:width + n] = scores
+    cumulative = np.cumsum(padded, axis=0)
+    sums: NDArray[np.float64] = cumulative[width:] - cumulative[:-width]
+    return sums

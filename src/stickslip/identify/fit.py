@@ -415,7 +415,7 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
         problem.check_units()
     limits = problem.parameter_bounds(bounds)
     lower, upper = problem.bounds(limits)
-    z0 = np.concatenate([np.ones(len(free)), np.zeros(problem.n_offsets)])
+    z0 = problem.start.copy()  # the initial values (signed), zero angle offsets
     check_identifiability(problem, z0, options)
     rng = np.random.default_rng(options.seed)
     runs = []
@@ -424,7 +424,8 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
         start = z0.copy()
         if k > 0:
             start[:len(free)] = np.clip(
-                np.exp(rng.uniform(-options.spread, options.spread, len(free))),
+                z0[:len(free)] * np.exp(rng.uniform(-options.spread, options.spread,
+                                                    len(free))),
                 lower[:len(free)] + 1e-12, upper[:len(free)] - 1e-12)
         sol = least_squares(problem.residual, start, jac=lambda z: problem.jacobian(z),
                             bounds=(lower, upper), method="trf", x_scale="jac",

@@ -97,7 +97,8 @@ def check_identifiability(problem: FitProblem, z: NDArray[np.float64], options: 
                                    "at all (no excitation?)", [])
     members = torque_scale_members(problem)
     if members:
-        direction = np.array([1.0 if n in members else 0.0 for n in free])
+        # scaling every member by one factor: along z itself (signed, as the start is)
+        direction = np.array([z[i] if n in members else 0.0 for i, n in enumerate(free)])
         change = _probe(problem, z, direction, sv[0])
         if change < options.rank_tol:
             raise IdentifiabilityError(

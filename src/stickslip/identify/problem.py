@@ -149,7 +149,8 @@ class FitProblem:
 
     def __init__(self, data: list[Any], initial: System, free: tuple[str, ...],
                  options: FitOptions, x0: Any = None) -> None:
-        from ..measurement import default_window, velocity_from_angle
+        from ..measurement import default_window
+        from ..measurement.differentiate import SavitzkyGolay
 
         self.data = data
         self.initial = initial
@@ -161,6 +162,8 @@ class FitProblem:
                 raise InputError(f"{name} has no value in the initial system (it is not set); "
                                  "give it one before freeing it")
         self.options = options
+        # the optimiser works on value / scale, about +/-1: the scale is the magnitude, so a
+        # negative initial value (an asymmetry term) starts at -1, not at +1
         self.scale = np.array([abs(value) or 1.0 for value in values])
         self.n_inertias, self.monitored, names = chain_layout(initial)
         if self.monitored == 0:
@@ -173,21 +176,26 @@ class FitProblem:
         self.evaluations = 0
         self.targets = []
         self.windows = []
+        self.filters: list[tuple[SavitzkyGolay, SavitzkyGolay]] = []
         for rec in data:
             if rec.u is None or rec.theta_u is None or rec.theta_l is None:
                 raise InputError(f"{rec.source}: identification needs the columns u, theta_u "
                                  "and theta_l")
             windows = (default_window(rec.t, rec.theta_u), default_window(rec.t, rec.theta_l))
             self.windows.append(windows)
+            # the filters depend on the times only: prepared once, applied at every evaluation
+            filters = (SavitzkyGolay(rec.t, windows[0]), SavitzkyGolay(rec.t, windows[1]))
+            self.filters.append(filters)
             if options.fit_to == "angles":
                 self.targets.append((rec.theta_u, rec.theta_l))
             else:
-                self.targets.append((velocity_from_angle(rec.t, rec.theta_u, window=windows[0]),
-                                     velocity_from_angle(rec.t, rec.theta_l, window=windows[1])))
+                self.targets.append((filters[0](rec.theta_u), filters[1](rec.theta_l)))
         self.x0 = None if x0 is None else self._checked_state(x0)
         # nuisance unknowns: offsets of theta_u(t0) and of the total twist per recording [rad]
         self.n_offsets = 2 * len(data) if options.fit_to == "angles" else 0
         self.offsets = np.zeros(self.n_offsets)
+        #: the optimiser's start: the initial values over their scales, zero offsets
+        self.start = np.concatenate([np.array(values) / self.scale, self.offsets])
 
     def _checked_state(self, x0: Any) -> NDArray[np.float64]:
         """``x0`` as 2N - 1 finite numbers, or an InputError naming the expected layout."""
@@ -301,18 +309,12 @@ class FitProblem:
         """What is compared with recording k: the angles, or their filtered derivatives."""
         if self.options.fit_to == "angles":
             return theta_u, theta_l
-        from ..measurement import velocity_from_angle
-
-        t = self.data[k].t
-        w_u, w_l = self.windows[k]
-        return (velocity_from_angle(t, theta_u, window=w_u),
-                velocity_from_angle(t, theta_l, window=w_l))
+        top, monitored = self.filters[k]
+        return top(theta_u), monitored(theta_l)
 
     def response(self, params: System, k: int, role: str = "fit") -> FitResponse:
         """Measured and simulated response to recording k with ``params`` (one simulation,
         with the current offsets)."""
-        from ..measurement import velocity_from_angle
-
         rec = self.data[k]
         theta_u, theta_l, omega_u, omega_l = self.simulate(params, rec, k)
         measured = np.array(self.targets[k])
@@ -321,8 +323,8 @@ class FitProblem:
         if self.quantity == "velocities":
             speeds = measured
         else:
-            speeds = np.array([velocity_from_angle(rec.t, theta, window=window)
-                               for theta, window in zip(angles, self.windows[k], strict=True)])
+            speeds = np.array([differentiate(theta) for theta, differentiate
+                               in zip(angles, self.filters[k], strict=True)])
         return FitResponse(
             name=rec.source, role=role, quantity=self.quantity, t=np.asarray(rec.t),
             measured=measured, simulated=simulated,

@@ -36,6 +36,8 @@ UNIFORM_RTOL = 1e-6
 MAX_ORDER = 6
 _MAX_DIVISOR = 16  # smallest step / count tried by estimate_quantum
 _CHUNK = 4096  # centres per batch of the non-uniform local fits (bounded memory)
+#: most weights (samples x window) a non-uniform grid keeps; beyond, each call refits in chunks
+MAX_STORED_WEIGHTS = 20_000_000
 
 
 def velocity_from_angle(t: ArrayLike, theta: ArrayLike, *, window: int | None = None,
@@ -76,17 +78,84 @@ def velocity_from_angle(t: ArrayLike, theta: ArrayLike, *, window: int | None = 
     order = _check_order(order)
     if window is None:
         window = default_window(t_arr, th, order=order, quantum=quantum, resolution=resolution)
-    else:
-        window = _check_window(window, order, t_arr.size)
-    steps = np.diff(t_arr)
-    h = float(np.median(steps))
-    if float(np.max(np.abs(steps - h))) <= UNIFORM_RTOL * h:
-        from scipy.signal import savgol_filter
+    return SavitzkyGolay(t_arr, window, order, checked=True)(th)
 
-        out: NDArray[np.float64] = savgol_filter(th, window, order, deriv=1, delta=h,
-                                                 mode="interp")
+
+class SavitzkyGolay:
+    """The Savitzky-Golay derivative on one time grid, prepared once and applied to many
+    angle series (identification differentiates the simulated angles at every evaluation).
+
+    Everything that depends only on the times and the window (the check of the grid, the
+    filter weights, the local fits at the ends, on a non-uniform grid the weights of every
+    sample) is computed here; a call costs one pass of a ``window``-tap filter over the
+    samples, O(n window), linear in the number of samples.
+
+    Parameters
+    ----------
+    t : array (n,)
+        Sample times [s], strictly increasing.
+    window : int
+        Odd number of samples N of the local fits, ``order + 1 <= N <= n``.
+    order : int
+        Degree of the local polynomial (1..6).
+
+    Calling the object with angles [rad] (n,) gives the velocities [rad/s] (n,); the same
+    numbers as :func:`velocity_from_angle` with this window (``mode="interp"`` of
+    ``scipy.signal.savgol_filter`` on a uniform grid: the first and last N // 2 samples take
+    the derivative of the polynomial fitted to the first or last N samples).
+    """
+
+    def __init__(self, t: ArrayLike, window: int, order: int = 2, *,
+                 checked: bool = False) -> None:
+        if checked:
+            t_arr = np.asarray(t, dtype=float)
+        else:
+            t_arr, _ = _check_signal(t, np.zeros(np.shape(t)))
+            order = _check_order(order)
+        self.window = _check_window(window, order, t_arr.size)
+        self.order = order
+        self.size = t_arr.size
+        steps = np.diff(t_arr)
+        h = float(np.median(steps))
+        self.uniform = float(np.max(np.abs(steps - h))) <= UNIFORM_RTOL * h
+        m = self.window // 2
+        if self.uniform:
+            # interior: one FIR filter; the ends: the derivative of the end fits at the first
+            # and last m samples, linear maps of the first and last N samples
+            self._taps = _interior_weights(self.window, order, h)[::-1].copy()
+            local = (np.arange(self.window) - m).astype(float) * h
+            self._head = _fit_derivative_weights(local, local[:m], order)
+            self._tail = _fit_derivative_weights(local, local[m + 1:], order)
+            self._weights = None
+        elif self.size * self.window <= MAX_STORED_WEIGHTS:
+            self._weights = _local_fit_weights(t_arr, self.window, order, 0, self.size)
+        else:  # a very long irregular record: keep the times, refit in chunks at each call
+            self._weights = None
+            self._t = t_arr
+
+    def __call__(self, theta: ArrayLike) -> NDArray[np.float64]:
+        th = np.asarray(theta, dtype=float)
+        if th.shape != (self.size,):
+            raise InputError(f"theta has shape {th.shape}; this differentiator was prepared "
+                             f"for {self.size} samples")
+        n, w, m = self.size, self.window, self.window // 2
+        if not self.uniform:
+            if self._weights is not None:
+                return _apply_local_weights(self._weights, th, w)
+            out = np.empty(n)
+            for lo in range(0, n, _CHUNK):
+                hi = min(n, lo + _CHUNK)
+                weights = _local_fit_weights(self._t, w, self.order, lo, hi)
+                starts = np.clip(np.arange(lo, hi) - m, 0, n - w)
+                out[lo:hi] = np.einsum("cn,cn->c", weights, _windows(th, w)[starts]) \
+                    - _offset_correction(weights, th[lo:hi])
+            return out
+        out = np.empty(n)
+        out[m:n - m] = np.convolve(th, self._taps, mode="valid") \
+            - _offset_correction(self._taps, th[m:n - m])
+        out[:m] = self._head @ th[:w] - _offset_correction(self._head, th[:m])
+        out[n - m:] = self._tail @ th[n - w:] - _offset_correction(self._tail, th[n - m:])
         return out
-    return _local_fit_derivative(t_arr, th, window, order)
 
 
 def velocity_error_bounds(window: int, dt: float, *, order: int = 2, quantum: float = 0.0,
@@ -215,27 +284,74 @@ def _interior_weights(window: int, order: int, h: float) -> NDArray[np.float64]:
     return weights
 
 
-def _local_fit_derivative(t: NDArray[np.float64], theta: NDArray[np.float64], window: int,
-                          order: int) -> NDArray[np.float64]:
-    """Least-squares polynomial on the ``window`` neighbours of every sample (any grid)."""
+def _fit_derivative_weights(tau: NDArray[np.float64], at: NDArray[np.float64], order: int
+                            ) -> NDArray[np.float64]:
+    """Rows mapping samples at local times ``tau`` [s] to the derivative, at the times ``at``,
+    of their least-squares polynomial of degree ``order``."""
+    scale = float(np.max(np.abs(tau))) or 1.0  # conditioning: local times in [-1, 1]
+    basis = np.vander(tau / scale, order + 1, increasing=True)
+    coefficients = np.linalg.pinv(basis)  # (order + 1, N): samples -> coefficients
+    powers = np.arange(1, order + 1)
+    slope = powers * (at[:, None] / scale) ** (powers - 1) / scale  # d/dt of t^p at ``at``
+    weights: NDArray[np.float64] = slope @ coefficients[1:]
+    return weights
+
+
+def _local_fit_weights(t: NDArray[np.float64], window: int, order: int, lo: int, hi: int
+                       ) -> NDArray[np.float64]:
+    """Derivative weights (hi - lo, window) of the local fits of the samples lo .. hi - 1 on
+    any grid: the row of sample c applies to the ``window`` samples starting at
+    ``clip(c - m, 0, n - window)``."""
     n = t.size
     m = window // 2
     scale = m * float(np.median(np.diff(t)))  # local times scaled to about [-1, 1]
     powers = np.arange(order + 1)
     offsets = np.arange(window)
-    out = np.empty(n)
-    for c0 in range(0, n, _CHUNK):
-        centres = np.arange(c0, min(n, c0 + _CHUNK))
+    weights = np.empty((hi - lo, window))
+    for c0 in range(lo, hi, _CHUNK):
+        centres = np.arange(c0, min(hi, c0 + _CHUNK))
         starts = np.clip(centres - m, 0, n - window)
-        idx = starts[:, None] + offsets[None, :]
-        tau = (t[idx] - t[centres][:, None]) / scale
-        y = theta[idx] - theta[centres][:, None]
+        tau = (t[starts[:, None] + offsets[None, :]] - t[centres][:, None]) / scale
         basis = tau[..., None] ** powers  # (c, N, order + 1)
         gram = np.einsum("cnp,cnq->cpq", basis, basis)
-        rhs = np.einsum("cnp,cn->cp", basis, y)
-        coef = np.linalg.solve(gram, rhs[..., None])[..., 0]
-        out[centres] = coef[:, 1] / scale
+        # the slope at the centre (tau = 0) is the coefficient of tau^1: row 1 of
+        # gram^-1 basis^T
+        unit = np.zeros((centres.size, order + 1, 1))
+        unit[:, 1, 0] = 1.0
+        row = np.linalg.solve(gram, unit)[..., 0]  # gram is symmetric
+        weights[centres - lo] = np.einsum("cp,cnp->cn", row, basis) / scale
+    return weights
+
+
+def _windows(theta: NDArray[np.float64], window: int) -> NDArray[np.float64]:
+    """The ``window``-sample stretches of ``theta``, one per start (a view, no copy)."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    view: NDArray[np.float64] = sliding_window_view(theta, window)
+    return view
+
+
+def _apply_local_weights(weights: NDArray[np.float64], theta: NDArray[np.float64],
+                         window: int) -> NDArray[np.float64]:
+    """sum_k weights[c, k] theta[start_c + k] for every sample c (see
+    :func:`_local_fit_weights`)."""
+    n = theta.size
+    m = window // 2
+    out = np.empty(n)
+    out[m:n - m] = np.einsum("cn,cn->c", weights[m:n - m], _windows(theta, window))
+    out[:m] = weights[:m] @ theta[:window]
+    out[n - m:] = weights[n - m:] @ theta[n - window:]
+    out -= _offset_correction(weights, theta)
     return out
+
+
+def _offset_correction(weights: NDArray[np.float64], theta: NDArray[np.float64]
+                       ) -> NDArray[np.float64]:
+    """What the rounding of the weights makes of the angles' offset: a derivative's weights
+    sum to zero in exact arithmetic, not in floating point, and angles far from zero (many
+    turns) would carry that rounding times |theta| into the velocity."""
+    correction: NDArray[np.float64] = weights.sum(axis=-1) * theta
+    return correction
 
 
 def _check_signal(t: ArrayLike, theta: ArrayLike
