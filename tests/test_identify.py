@@ -309,12 +309,15 @@ def test_failed_simulation_is_an_integration_error(quantised_record, monkeypatch
     assert str(info.value).startswith(f"{quantised_record.source}: the simulation")
     assert str(info.value).endswith(Status.MAX_STEPS.message)
     assert info.value.status == Status.MAX_STEPS and info.value.t < quantised_record.t[-1]
-    np.testing.assert_array_equal(problem.residual(np.array([1.0])),
+    # the optimiser's variables: the free value (scaled), then the pieces' nuisance offsets
+    np.testing.assert_array_equal(problem.residual(problem.start),
                                   np.full(2 * quantised_record.t.size, 1e3))
     monkeypatch.undo()
     outside = FitProblem([quantised_record], TRUE, ("T_cl",), FitOptions())
     too_large = 2.0 * TRUE.T_sl / TRUE.T_cl  # T_cl > T_sl is refused by Parameters
-    np.testing.assert_array_equal(outside.residual(np.array([too_large])),
+    z = outside.start.copy()
+    z[0] = too_large
+    np.testing.assert_array_equal(outside.residual(z),
                                   np.full(2 * quantised_record.t.size, 1e3))
 
 

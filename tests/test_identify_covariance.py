@@ -52,6 +52,7 @@ def test_a_negative_initial_value_starts_negative():
                                                           hold_max=3.0, seed=1),
                               10.0, sample_rate=100.0)
     problem = FitProblem([rec], Parameters.nominal(), ("dT_su", "db_u", "J_l"), FitOptions())
-    assert problem.start.tolist() == [-1.0, -1.0, 1.0]
+    assert problem.start[:3].tolist() == [-1.0, -1.0, 1.0]
+    assert not np.any(problem.start[3:])  # the nuisance offsets start at zero
     params = problem.params_of(problem.start)
     assert (params.dT_su, params.db_u, params.J_l) == (-0.00575, -0.0084, 0.0414)

@@ -20,9 +20,11 @@ torque, else slip in the direction of that torque).
 
 A guard that is exactly zero at the start of a mode (a disc just released from stick has zero
 velocity) is not an event; if it is negative at the end of the first step, the crossing is
-sought after the first positive dense-output sample, and a mode whose guard is never positive
-ends at once (zero duration). More than ``MAX_ZENO`` zero-duration events in a row stop the
-integration with status ``CHATTERING`` rather than hanging.
+sought after the first positive dense-output sample; if no sample is positive the step is
+retried 16 times shorter (a reversal through zero speed may slip for only ~1e-4 s), and a mode
+whose guard is not positive even on steps of 1e-10 s ends at once (zero duration). More than
+``MAX_ZENO`` zero-duration events in a row stop the integration with status ``CHATTERING``
+rather than hanging.
 
 Sensitivities (``with_var``)
 ----------------------------
@@ -323,6 +325,8 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
 # loop state of _advance kept between its calls: floats (time, next step) and integers
 _T, _H = 0, 1
 _SEGMENT, _ZENO, _I_OUT, _N_EV, _N_EX, _STATUS = 0, 1, 2, 3, 4, 5
+#: shortest step [s per s of time] tried before a mode that starts on its guard ends at once
+_EXCURSION_FLOOR = 1e-10
 _N_INT = 6
 
 
@@ -423,6 +427,16 @@ def _advance(sf, si, y, t_end, modes, rf, ri, lc, u_times, u_values, t_out, rtol
                     theta_event = theta
                     k_event = k
 
+        if k_event >= 0 and theta_event == 0.0 and not g_start[k_event] > 0.0 \
+                and h > _EXCURSION_FLOOR * max(1.0, abs(t)):
+            # a mode that starts on its guard and shows no positive sample in this step: its
+            # excursion may be shorter than a sixteenth of the step (a disc reversing through
+            # zero speed with the torque a hair above the static level slips for ~1e-4 s);
+            # a zero-duration event here would re-enter the same mode at the same state,
+            # forever. Retry with a shorter step; only below the floor is it zero duration.
+            counters[C_REJECTED] += 1
+            h *= 1.0 / 16.0
+            continue
         if k_event >= 0:
             h_e = event_step(k_event, t, y, h, theta_event, K, u_stage, n, modes, rf, ri, lc,
                              u_times, u_values, segment, method, width, with_var, rtol, atol,

@@ -41,7 +41,9 @@ def correlation_lag(series: NDArray[np.float64], limit: int) -> int:
 
 
 def hac_covariance(jac: NDArray[np.float64], residual: NDArray[np.float64],
-                   segment_sizes: list[int], dof: int) -> tuple[NDArray[np.float64], int]:
+                   segment_sizes: list[int], dof: int,
+                   extra_meat: NDArray[np.float64] | None = None
+                   ) -> tuple[NDArray[np.float64], int]:
     """Newey-West covariance of least-squares estimates for autocorrelated residuals.
 
     Parameters
@@ -56,6 +58,9 @@ def hac_covariance(jac: NDArray[np.float64], residual: NDArray[np.float64],
         Residual entries per recording.
     dof : int
         Residual degrees of freedom n - p (the small-sample factor n / dof).
+    extra_meat : array (p, p), optional
+        A known part of the error covariance, J^T Sigma J, added to the estimated one (the
+        encoder quantisation of angle residuals, :func:`quantisation_meat`).
 
     Returns
     -------
@@ -82,6 +87,8 @@ def hac_covariance(jac: NDArray[np.float64], residual: NDArray[np.float64],
         sums = _running_sums(scores[c], lag + 1)
         meat += sums.T @ sums
     meat /= lag + 1.0
+    if extra_meat is not None:
+        meat = meat + extra_meat
     scale = n / dof  # small-sample correction, as s^2 uses n - p
     return scale * bread @ meat @ bread, lag
 
@@ -98,3 +105,42 @@ def _running_sums(scores: NDArray[np.float64], width: int) -> NDArray[np.float64
     cumulative = np.cumsum(padded, axis=0)
     sums: NDArray[np.float64] = cumulative[width:] - cumulative[:-width]
     return sums
+
+
+def quantisation_meat(jac: NDArray[np.float64], dwell: NDArray[np.int64],
+                      quantum: NDArray[np.float64]) -> NDArray[np.float64]:
+    """J^T Sigma_q J of the quantisation error of angle residuals.
+
+    A recorded angle is floor(theta / q) q: its error is the same for every sample in which
+    the true angle stays on one count (a ``dwell``: thousands of samples while a disc
+    sticks), with variance q^2 / 12, and independent from one dwell to the next. The
+    Newey-West lag, chosen where the autocorrelation of all residuals falls below 0.05, misses
+    this long-range part when white noise dominates the autocorrelation; left out, it made
+    the standard errors of angle fits several times too small (docs/identification.md).
+
+    Parameters
+    ----------
+    jac : array (n, p)
+        Jacobian of the residuals.
+    dwell : array (n,) of int
+        Label of the dwell of every residual row, equal for consecutive rows on one count;
+        -1 for rows without quantisation.
+    quantum : array (n,)
+        Encoder count q [rad] of every row.
+
+    Returns
+    -------
+    array (p, p)
+        sum over dwells of (q^2 / 12) g g^T, g the sum of the dwell's Jacobian rows.
+    """
+    rows = np.flatnonzero(dwell >= 0)
+    if rows.size == 0:
+        return np.zeros((jac.shape[1], jac.shape[1]))
+    labels = dwell[rows]
+    # a new dwell wherever the label or the row sequence breaks
+    starts = np.flatnonzero(np.concatenate([[True], (np.diff(labels) != 0)
+                                            | (np.diff(rows) != 1)]))
+    sums = np.add.reduceat(jac[rows], starts, axis=0)
+    weights = quantum[rows[starts]] ** 2 / 12.0
+    meat: NDArray[np.float64] = (sums * weights[:, None]).T @ sums
+    return meat

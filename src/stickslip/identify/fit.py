@@ -29,6 +29,7 @@ heteroskedasticity and autocorrelation consistent covariance matrix", Econometri
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -44,7 +45,7 @@ from ..errors import IdentifiabilityError, InputError
 from ..params import UNITS, Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
-from .covariance import hac_covariance
+from .covariance import hac_covariance, quantisation_meat
 from .identifiability import TORQUE_SCALE_GROUP, check_identifiability
 from .problem import OFFSET_SCALE, FitProblem, System, canonical_path, chain_layout, is_signed
 from .response import DISCS, FitResponse, fit_percent
@@ -87,6 +88,19 @@ class FitOptions:
     check_units : bool
         Refuse data whose angles travel more than 4 times further (or less than a quarter as
         far) than the initial model predicts: the sign of angles in the wrong unit.
+    segment : float or None
+        Length [s] of the pieces a long recording is simulated in, each restarted from the
+        state measured at its start and refined by the fit (:mod:`.segments`; boundaries
+        moved into rest phases of the monitored inertia where possible). Records up to 1.5
+        segments stay one simulation; None: always one. Only on two-inertia systems (the
+        reference set-up, a top and a bit), whose whole state the two channels measure; on
+        longer chains every recording is one simulation. One simulation over a long record is
+        hypersensitive to the parameters (the phase of a limit cycle drifts, holds in the
+        unstable range amplify noise), and the fit then stalls far from the truth.
+    quantum : float or None
+        Encoder count [rad] for the quantisation term of the standard errors of angle fits
+        (:func:`~stickslip.identify.covariance.quantisation_meat`); default: declared by the
+        recording's metadata, else found in its angles, else none.
     """
 
     fit_to: str = "velocities"
@@ -98,6 +112,8 @@ class FitOptions:
     rtol: float = 1e-9
     seed: int = 0
     check_units: bool = True
+    segment: float | None = 20.0
+    quantum: float | None = None
 
     def __post_init__(self) -> None:
         if self.fit_to not in ("both", "angles", "velocities"):
@@ -107,6 +123,18 @@ class FitOptions:
             raise InputError("starts >= 1, max_evaluations >= 10 and rank_tol > 0 required")
         if any(w < 0 for w in self.weights) or not any(w > 0 for w in self.weights):
             raise InputError(f"weights {self.weights} must be >= 0 and not all zero")
+        if self.segment is not None and (isinstance(self.segment, bool)
+                                         or not isinstance(self.segment, (int, float))
+                                         or not math.isfinite(self.segment)
+                                         or self.segment <= 0):
+            raise InputError(f"segment = {self.segment!r} must be a positive number of "
+                             "seconds, or None (one simulation per recording)")
+        if self.quantum is not None and (isinstance(self.quantum, bool)
+                                         or not isinstance(self.quantum, (int, float))
+                                         or not math.isfinite(self.quantum)
+                                         or self.quantum <= 0):
+            raise InputError(f"quantum = {self.quantum!r} must be a positive encoder count "
+                             "in rad, or None (from the recording)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -439,13 +467,21 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
     jac = problem.jacobian(best.x, best.fun)
     sv = np.asarray(np.linalg.svd(jac, compute_uv=False), dtype=float)
     dof = max(best.fun.size - problem.size, 1)
-    sizes = [2 * rec.t.size for rec in records]
+    n = len(free)
+    # a nuisance the data do not see (the twist of a piece in which nothing slips) has a zero
+    # column: it is left out of the covariance instead of making it singular
+    norms = np.linalg.norm(jac, axis=0)
+    seen = np.concatenate([np.ones(n, dtype=bool), norms[n:] > 1e-9 * norms[:n].max()])
+    extra = None
+    if options.fit_to == "angles":  # the long-range part of the encoder quantisation
+        problem.set_offsets(best.x)
+        dwell, quantum = problem.quantisation_dwells(problem.params_of(best.x), options.quantum)
+        extra = quantisation_meat(jac[:, seen], dwell, quantum)
     try:
-        cov_z, _ = hac_covariance(jac, best.fun, sizes, dof)
+        cov_z, _ = hac_covariance(jac[:, seen], best.fun, problem.piece_sizes, dof, extra)
     except np.linalg.LinAlgError:
         raise IdentifiabilityError("the sensitivity matrix at the optimum is singular",
                                    list(free)) from None
-    n = len(free)
     cov = cov_z[:n, :n] * np.outer(problem.scale, problem.scale)
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     corr = cov / np.outer(np.where(se > 0, se, 1.0), np.where(se > 0, se, 1.0))

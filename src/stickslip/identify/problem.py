@@ -12,6 +12,7 @@ travel, the unit of the measured angles. See ``docs/identification.md`` for the 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -20,17 +21,28 @@ from numpy.typing import NDArray
 
 from .._codes import OK
 from ..errors import InputError, IntegrationError, ParameterError
+from ..measurement.differentiate import SavitzkyGolay
 from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import TABLE_1_PATHS, Rig
 from .response import DISCS, FitResponse, fit_percent
+from .segments import (
+    MONITORED_SPEED,
+    MONITORED_ZERO,
+    NUISANCE_SCALES,
+    THETA,
+    TOP_SPEED,
+    TWIST,
+    Piece,
+    split_recording,
+)
 
 if TYPE_CHECKING:
     from ..simulation.inputs import InputSignal
     from .fit import FitOptions
 
 #: scale of the nuisance angle offsets in the optimiser [rad]
-OFFSET_SCALE = 1e-3
+OFFSET_SCALE = NUISANCE_SCALES[TWIST]
 
 #: factors by which angles in a wrong unit travel further than in rad
 UNIT_FACTORS: dict[str, float] = {"deg": 180.0 / math.pi, "rev": 1.0 / (2.0 * math.pi),
@@ -150,7 +162,6 @@ class FitProblem:
     def __init__(self, data: list[Any], initial: System, free: tuple[str, ...],
                  options: FitOptions, x0: Any = None) -> None:
         from ..measurement import default_window
-        from ..measurement.differentiate import SavitzkyGolay
 
         self.data = data
         self.initial = initial
@@ -174,26 +185,48 @@ class FitProblem:
         #: the inertias of the two channels: (top, monitored)
         self.channels = (names[0], names[self.monitored])
         self.evaluations = 0
-        self.targets = []
         self.windows = []
-        self.filters: list[tuple[SavitzkyGolay, SavitzkyGolay]] = []
-        for rec in data:
+        #: what is simulated in one run: a whole recording, or a piece of a long one restarted
+        #: from the measured state (see :mod:`.segments`)
+        self.pieces: list[Piece] = []
+        for k, rec in enumerate(data):
             if rec.u is None or rec.theta_u is None or rec.theta_l is None:
                 raise InputError(f"{rec.source}: identification needs the columns u, theta_u "
                                  "and theta_l")
             windows = (default_window(rec.t, rec.theta_u), default_window(rec.t, rec.theta_l))
             self.windows.append(windows)
+            # a restart needs the whole state measured: both inertias of a two-inertia
+            # chain; on longer chains the inertias between the channels are not
+            self.pieces += split_recording(rec, k, windows, options.segment
+                                           if self.n_inertias == 2 else None,
+                                           options.fit_to == "angles")
+        self.targets = []
+        self.filters: list[tuple[SavitzkyGolay, SavitzkyGolay]] = []
+        self.slots = []  # index of each piece's first nuisance among the nuisances
+        self._first_piece = {}  # recording -> index of its first piece
+        count = 0
+        for piece in self.pieces:
+            rec, rows = data[piece.record], piece.rows
+            w_u, w_l = (min(w, piece.size - 1 + piece.size % 2) for w in
+                        self.windows[piece.record])
             # the filters depend on the times only: prepared once, applied at every evaluation
-            filters = (SavitzkyGolay(rec.t, windows[0]), SavitzkyGolay(rec.t, windows[1]))
+            filters = (SavitzkyGolay(rec.t[rows], w_u), SavitzkyGolay(rec.t[rows], w_l))
             self.filters.append(filters)
             if options.fit_to == "angles":
-                self.targets.append((rec.theta_u, rec.theta_l))
+                self.targets.append((rec.theta_u[rows], rec.theta_l[rows]))
             else:
-                self.targets.append((filters[0](rec.theta_u), filters[1](rec.theta_l)))
+                self.targets.append((filters[0](rec.theta_u[rows]),
+                                     filters[1](rec.theta_l[rows])))
+            self._first_piece.setdefault(piece.record, len(self.slots))
+            self.slots.append(count)
+            count += len(piece.nuisance)
         self.x0 = None if x0 is None else self._checked_state(x0)
-        # nuisance unknowns: offsets of theta_u(t0) and of the total twist per recording [rad]
-        self.n_offsets = 2 * len(data) if options.fit_to == "angles" else 0
+        #: nuisance unknowns, per piece (see :mod:`.segments`): twist offset, top angle offset
+        #: for angle residuals, the start speeds of a piece that starts in motion
+        self.n_offsets = count
         self.offsets = np.zeros(self.n_offsets)
+        self.nuisance_scale = np.array([NUISANCE_SCALES[kind] for piece in self.pieces
+                                        for kind in piece.nuisance])
         #: the optimiser's start: the initial values over their scales, zero offsets
         self.start = np.concatenate([np.array(values) / self.scale, self.offsets])
 
@@ -230,8 +263,14 @@ class FitProblem:
         return apply_paths(self.initial, self.paths, z[:n] * self.scale)
 
     def set_offsets(self, z: NDArray[np.float64]) -> None:
-        """Take the angle offsets [rad] from the optimiser variables ``z``."""
-        self.offsets = z[len(self.free):] * OFFSET_SCALE
+        """Take the nuisance offsets (rad, rad/s) from the optimiser variables ``z``."""
+        self.offsets = z[len(self.free):] * self.nuisance_scale
+
+    def _offset(self, piece: int, kind: str) -> float:
+        """The fitted offset ``kind`` of piece ``piece`` (0 if it has none)."""
+        kinds = self.pieces[piece].nuisance
+        return float(self.offsets[self.slots[piece] + kinds.index(kind)]) if kind in kinds \
+            else 0.0
 
     # -- model response ---------------------------------------------------------------------
     def twists(self, params: System, total: float) -> NDArray[np.float64]:
@@ -246,35 +285,58 @@ class FitProblem:
     def simulate(self, params: System, rec: Any, k: int = 0
                  ) -> tuple[NDArray[np.float64], ...]:
         """Model response at recording k's times: (theta_u, theta_l [rad], omega_u, omega_l
-        [rad/s]) of the top and the monitored inertia.
+        [rad/s]) of the top and the monitored inertia, its pieces joined.
 
         The recorded input is held between its change points (zero-order hold); the initial
         state is ``x0``, or rest with the recorded twist and angle (see the class), corrected
-        by the fitted offsets of recording k.
+        by the fitted offsets; a later piece of a long recording starts from the state measured
+        there (:mod:`.segments`), corrected by its offsets.
 
         Raises
         ------
         IntegrationError
             If the integrator stops before the last sample.
         """
+        parts = [self.simulate_piece(params, j, rec) for j, piece in enumerate(self.pieces)
+                 if piece.record == k]
+        return tuple(np.concatenate([part[c] for part in parts]) for c in range(4))
+
+    def simulate_piece(self, params: System, j: int, rec: Any = None
+                       ) -> tuple[NDArray[np.float64], ...]:
+        """The response over piece j alone (one simulation), as :meth:`simulate`."""
+        piece = self.pieces[j]
+        zero = self._offset(self._first_piece[piece.record], MONITORED_ZERO)
+        return self._run(params, piece, rec, self._offset(j, THETA), self._offset(j, TWIST),
+                         self._offset(j, TOP_SPEED), self._offset(j, MONITORED_SPEED), zero)
+
+    def _run(self, params: System, piece: Piece, rec: Any, d_theta: float, d_alpha: float,
+             d_top: float, d_low: float, zero: float) -> tuple[NDArray[np.float64], ...]:
+        """One simulation over ``piece`` from its (measured) start corrected by the offsets:
+        top angle, twist [rad], top and monitored speed [rad/s], monitored encoder zero
+        [rad]."""
         from ..simulation.inputs import as_input
 
-        change = np.flatnonzero(np.diff(rec.u) != 0.0) + 1
+        rec = self.data[piece.record] if rec is None else rec
+        t, u = rec.t[piece.rows], rec.u[piece.rows]
+        change = np.flatnonzero(np.diff(u) != 0.0) + 1
         index = np.concatenate([[0], change])
-        signal = as_input((rec.t[index], rec.u[index]), float(rec.t[0]))
-        d_theta, d_alpha = (self.offsets[2 * k], self.offsets[2 * k + 1]) if self.n_offsets \
-            else (0.0, 0.0)
+        signal = as_input((t[index], u[index]), float(t[0]))
         n, m = self.n_inertias, self.monitored
-        if self.x0 is not None:
+        if piece.first and self.x0 is not None:
             x0 = self.x0.copy()
             if d_alpha != 0.0:
                 x0[:n - 1] += self.twists(params, d_alpha)
-        else:  # at rest, with the recorded twist
-            x0 = np.concatenate([self.twists(params, rec.theta_l[0] - rec.theta_u[0]
-                                             + d_alpha), np.zeros(n)])
-        y = self._integrate(params, x0, rec.theta_u[0] + d_theta, signal, rec.t, rec.source)
+        else:  # the measured twist; at rest, or the measured speeds of a later piece
+            top = piece.top_speed + d_top
+            low = piece.monitored_speed + d_low
+            # between the two channels the speeds are not measured: linear along the chain
+            # (exact on two inertias); below the monitored inertia, its speed
+            speeds = np.full(n, low)
+            speeds[:m + 1] = np.linspace(top, low, m + 1)
+            x0 = np.concatenate([self.twists(params, piece.twist + d_alpha), speeds])
+        y = self._integrate(params, x0, piece.theta + d_theta, signal, t, rec.source)
         theta_top = y[:, 2 * n - 1]
-        theta_m = theta_top + np.sum(y[:, :m], axis=1)
+        theta_m = theta_top + np.sum(y[:, :m], axis=1) + zero
         return theta_top, theta_m, y[:, n - 1], y[:, n - 1 + m]
 
     def _integrate(self, params: System, x0: NDArray[np.float64], theta0: float,
@@ -304,27 +366,33 @@ class FitProblem:
         y: NDArray[np.float64] = run.states_out
         return y
 
-    def observed(self, k: int, theta_u: NDArray[np.float64], theta_l: NDArray[np.float64]
+    def observed(self, j: int, theta_u: NDArray[np.float64], theta_l: NDArray[np.float64]
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """What is compared with recording k: the angles, or their filtered derivatives."""
+        """What is compared over piece j: the angles, or their filtered derivatives."""
         if self.options.fit_to == "angles":
             return theta_u, theta_l
-        top, monitored = self.filters[k]
+        top, monitored = self.filters[j]
         return top(theta_u), monitored(theta_l)
 
     def response(self, params: System, k: int, role: str = "fit") -> FitResponse:
-        """Measured and simulated response to recording k with ``params`` (one simulation,
-        with the current offsets)."""
+        """Measured and simulated response to recording k with ``params`` (one simulation
+        per piece, with the current offsets), its pieces joined."""
         rec = self.data[k]
-        theta_u, theta_l, omega_u, omega_l = self.simulate(params, rec, k)
-        measured = np.array(self.targets[k])
-        simulated = np.array(self.observed(k, theta_u, theta_l))
+        mine = [j for j, piece in enumerate(self.pieces) if piece.record == k]
+        runs = [self.simulate_piece(params, j) for j in mine]
+        theta_u, theta_l, omega_u, omega_l = (np.concatenate([run[c] for run in runs])
+                                              for c in range(4))
+        measured = np.concatenate([np.array(self.targets[j]) for j in mine], axis=1)
+        simulated = np.concatenate([np.array(self.observed(j, run[0], run[1]))
+                                    for j, run in zip(mine, runs, strict=True)], axis=1)
         angles = np.array([rec.theta_u, rec.theta_l])
         if self.quantity == "velocities":
             speeds = measured
         else:
-            speeds = np.array([differentiate(theta) for theta, differentiate
-                               in zip(angles, self.filters[k], strict=True)])
+            speeds = np.concatenate([np.array([differentiate(rec_angle[self.pieces[j].rows])
+                                               for rec_angle, differentiate
+                                               in zip(angles, self.filters[j], strict=True)])
+                                     for j in mine], axis=1)
         return FitResponse(
             name=rec.source, role=role, quantity=self.quantity, t=np.asarray(rec.t),
             measured=measured, simulated=simulated,
@@ -334,44 +402,94 @@ class FitProblem:
             speeds_measured=speeds, speeds_simulated=np.array([omega_u, omega_l]))
 
     # -- least squares ----------------------------------------------------------------------
+    @property
+    def piece_sizes(self) -> list[int]:
+        """Residual entries per piece (its top then its monitored channel), in order."""
+        return [2 * piece.size for piece in self.pieces]
+
+    def _piece_residual(self, params: System, j: int) -> NDArray[np.float64]:
+        theta_u, theta_l, _, _ = self.simulate_piece(params, j)
+        sim_u, sim_l = self.observed(j, theta_u, theta_l)
+        target_u, target_l = self.targets[j]
+        w_u, w_l = self.options.weights
+        return np.concatenate([w_u * (sim_u - target_u), w_l * (sim_l - target_l)])
+
     def residual(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Weighted residuals (top then monitored inertia, per recording) at the variables
-        ``z``."""
+        """Weighted residuals at the variables ``z``: per piece (a whole recording unless
+        it is split, :mod:`.segments`), the top then the monitored inertia."""
         try:
             params = self.params_of(z)
             self.set_offsets(z)
-            parts = []
-            for k, (rec, (target_u, target_l)) in enumerate(zip(self.data, self.targets,
-                                                                strict=True)):
-                theta_u, theta_l, _, _ = self.simulate(params, rec, k)
-                sim_u, sim_l = self.observed(k, theta_u, theta_l)
-                w_u, w_l = self.options.weights
-                parts += [w_u * (sim_u - target_u), w_l * (sim_l - target_l)]
-            return np.concatenate(parts)
+            return np.concatenate([self._piece_residual(params, j)
+                                   for j in range(len(self.pieces))])
         except (ParameterError, IntegrationError):
             # outside the valid set (|dT_su| < T_su, T_c <= T_s, k > 0, ...) or a failed
             # simulation: a large, flat penalty steers the optimiser back
-            n = sum(2 * rec.t.size for rec in self.data)
-            return np.full(n, PENALTY)
+            return np.full(sum(self.piece_sizes), PENALTY)
 
     def jacobian(self, z: NDArray[np.float64], r0: NDArray[np.float64] | None = None,
                  step: float = 1e-6, central: bool = False) -> NDArray[np.float64]:
-        """Forward (or central) differences in the scaled parameters, relative ``step``."""
+        """Forward (or central) differences in the scaled variables, relative ``step``. A
+        nuisance of one piece moves that piece only: its column simulates the piece alone."""
         if r0 is None and not central:
             r0 = self.residual(z)
-        cols = []
+        n_free = len(self.free)
+        bounds = np.cumsum([0] + self.piece_sizes)
+        # the pieces a nuisance moves: its own, or (the encoder zero) its recording's
+        owner = [[k for k, other in enumerate(self.pieces) if other.record == piece.record]
+                 if kind == MONITORED_ZERO else [j]
+                 for j, piece in enumerate(self.pieces) for kind in piece.nuisance]
+        jac = np.zeros((int(bounds[-1]), z.size))
         for i in range(z.size):
             h = step * max(1.0, abs(z[i]))
-            zi = z.copy()
-            zi[i] += h
-            if central:
-                zj = z.copy()
-                zj[i] -= h
-                cols.append((self.residual(zi) - self.residual(zj)) / (2 * h))
+            if i < n_free:
+                forward = self.residual(_moved(z, i, h))
+                back = self.residual(_moved(z, i, -h)) if central else r0
+                assert back is not None
             else:
-                assert r0 is not None
-                cols.append((self.residual(zi) - r0) / h)
-        return np.column_stack(cols)
+                for j in owner[i - n_free]:
+                    rows = slice(int(bounds[j]), int(bounds[j + 1]))
+                    forward = self._nuisance_residual(_moved(z, i, h), j)
+                    back = self._nuisance_residual(_moved(z, i, -h), j) if central \
+                        else (r0[rows] if r0 is not None else None)
+                    assert back is not None
+                    jac[rows, i] = (forward - back) / ((1.0 + central) * h)
+                continue
+            jac[:, i] = (forward - back) / ((1.0 + central) * h)
+        self.set_offsets(z)
+        return jac
+
+    def _nuisance_residual(self, z: NDArray[np.float64], j: int) -> NDArray[np.float64]:
+        """The residual rows of piece j at ``z`` (penalty rows where it fails)."""
+        try:
+            params = self.params_of(z)
+            self.set_offsets(z)
+            return self._piece_residual(params, j)
+        except (ParameterError, IntegrationError):
+            return np.full(2 * self.pieces[j].size, PENALTY)
+
+    def quantisation_dwells(self, params: System, quantum: float | None
+                            ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        """Dwell labels and counts of every residual row, for the quantisation term of the
+        covariance (:func:`~stickslip.identify.covariance.quantisation_meat`): the rows on
+        which the model's angle (with ``params``, the current offsets) stays on one count of
+        the encoder share a label. ``quantum`` [rad]: the count; given, or declared by each
+        recording (:func:`encoder_quantum`); rows of recordings without one get -1."""
+        labels, counts, base = [], [], 0
+        for j, piece in enumerate(self.pieces):
+            q = quantum if quantum is not None else encoder_quantum(self.data[piece.record])
+            theta_u, theta_l, _, _ = self.simulate_piece(params, j)
+            for theta in (theta_u, theta_l):
+                if q is None:
+                    labels.append(np.full(theta.size, -1))
+                    counts.append(np.zeros(theta.size))
+                    continue
+                change = np.diff(np.floor(theta / q)) != 0
+                ids = base + np.cumsum(np.concatenate([[0], change]))
+                base = int(ids[-1]) + 1
+                labels.append(ids)
+                counts.append(np.full(theta.size, q))
+        return (np.concatenate(labels).astype(np.int64), np.concatenate(counts))
 
     # -- checks -----------------------------------------------------------------------------
     def parameter_bounds(self, bounds: dict[str, tuple[float, float]] | None = None
@@ -433,7 +551,12 @@ class FitProblem:
             Naming the recording, the column, the ratio and the likely unit.
         """
         for k, rec in enumerate(self.data):
-            theta_u, theta_l, _, _ = self.simulate(self.initial, rec, k)
+            # one run from the recording's start: restarts from measured states would carry
+            # the wrong unit into the model and hide it
+            whole = dataclasses.replace(self.pieces[self._first_piece[k]],
+                                        rows=slice(0, rec.t.size))
+            theta_u, theta_l, _, _ = self._run(self.initial, whole, rec, 0.0, 0.0, 0.0, 0.0,
+                                               0.0)
             for name, measured, simulated in (("theta_u", rec.theta_u, theta_u),
                                               ("theta_l", rec.theta_l, theta_l)):
                 model = float(np.sum(np.abs(np.diff(simulated))))
@@ -450,3 +573,26 @@ class FitProblem:
                     f"rad); are the angles in {unit} rather than rad? Declare the unit when "
                     "loading (or give initial parameters closer to the rig, or "
                     "FitOptions(check_units=False))")
+
+
+def _moved(z: NDArray[np.float64], i: int, h: float) -> NDArray[np.float64]:
+    moved = z.copy()
+    moved[i] += h
+    return moved
+
+
+def encoder_quantum(rec: Any) -> float | None:
+    """The encoder count [rad] a recording declares in its metadata (``quantum``, or
+    ``truth.quantum`` of a synthetic recording), else the count found in its angles
+    (:func:`~stickslip.measurement.estimate_quantum`; None for angles with noise on top)."""
+    from ..measurement import estimate_quantum
+
+    meta = rec.metadata or {}
+    truth = meta.get("truth")
+    for value in (meta.get("quantum"), truth.get("quantum") if isinstance(truth, dict)
+                  else None):
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0 \
+                and math.isfinite(value):
+            return float(value)
+    found = [estimate_quantum(rec.theta_u), estimate_quantum(rec.theta_l)]
+    return max(found) if all(q is not None for q in found) else None  # type: ignore[type-var]
