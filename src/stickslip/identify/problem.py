@@ -202,8 +202,8 @@ class FitProblem:
                                            options.fit_to == "angles")
         self.targets = []
         self.filters: list[tuple[SavitzkyGolay, SavitzkyGolay]] = []
-        self.slots = []  # index of each piece's first nuisance among the nuisances
-        self._first_piece = {}  # recording -> index of its first piece
+        self.slots: list[int] = []  # index of each piece's first nuisance among the nuisances
+        self._first_piece: dict[int, int] = {}  # recording -> index of its first piece
         count = 0
         for piece in self.pieces:
             rec, rows = data[piece.record], piece.rows
