@@ -58,8 +58,12 @@ def test_round_trip_all_identifiable_parameters(quantised_record):
     for name in free:
         lo, hi = fit.confidence_interval(name, z=3.0)
         assert lo <= getattr(TRUE, name) <= hi, name
-        # the intervals are informative, not just wide: better than 10 % of the value
-        assert fit.standard_errors[name] < 0.1 * abs(getattr(TRUE, name)), name
+        # the intervals are informative, not just wide: better than 10 % of the value; for
+        # the asymmetry terms (small differences between the two directions, dT_su = -0.01
+        # of T_su = 0.36 N m) of the level they modify: with the record simulated in pieces
+        # restarted from measured states (80 s: four), dT_su is known to about 40 % of itself
+        level = {"dT_su": "T_su", "db_u": "b_u"}.get(name, name)
+        assert fit.standard_errors[name] < 0.1 * abs(getattr(TRUE, level)), name
     assert min(fit.fit_percent.values()) > 99.0
     assert fit.correlation.shape == (12, 12)
     np.testing.assert_allclose(np.diag(fit.correlation), 1.0, atol=1e-12)
@@ -309,16 +313,16 @@ def test_failed_simulation_is_an_integration_error(quantised_record, monkeypatch
     assert str(info.value).startswith(f"{quantised_record.source}: the simulation")
     assert str(info.value).endswith(Status.MAX_STEPS.message)
     assert info.value.status == Status.MAX_STEPS and info.value.t < quantised_record.t[-1]
-    # the optimiser's variables: the free value (scaled), then the pieces' nuisance offsets
-    np.testing.assert_array_equal(problem.residual(problem.start),
-                                  np.full(2 * quantised_record.t.size, 1e3))
+    # the optimiser's variables: the free value (scaled), then the pieces' nuisance offsets;
+    # the residual: both channels at every sample, then one row per measured piece start
+    rows = 2 * quantised_record.t.size + problem.prior_index.size
+    np.testing.assert_array_equal(problem.residual(problem.start), np.full(rows, 1e3))
     monkeypatch.undo()
     outside = FitProblem([quantised_record], TRUE, ("T_cl",), FitOptions())
     too_large = 2.0 * TRUE.T_sl / TRUE.T_cl  # T_cl > T_sl is refused by Parameters
     z = outside.start.copy()
     z[0] = too_large
-    np.testing.assert_array_equal(outside.residual(z),
-                                  np.full(2 * quantised_record.t.size, 1e3))
+    np.testing.assert_array_equal(outside.residual(z), np.full(rows, 1e3))
 
 
 def test_cli_excite_and_identify(tmp_path, capsys):

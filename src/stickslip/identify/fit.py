@@ -45,7 +45,7 @@ from ..errors import IdentifiabilityError, InputError
 from ..params import UNITS, Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
-from .covariance import hac_covariance, quantisation_meat
+from .covariance import MISFIT_LIMIT, hac_covariance, measurement_covariance, misfit_ratio
 from .identifiability import TORQUE_SCALE_GROUP, check_identifiability
 from .problem import OFFSET_SCALE, FitProblem, System, canonical_path, chain_layout, is_signed
 from .response import DISCS, FitResponse, fit_percent
@@ -98,9 +98,19 @@ class FitOptions:
         hypersensitive to the parameters (the phase of a limit cycle drifts, holds in the
         unstable range amplify noise), and the fit then stalls far from the truth.
     quantum : float or None
-        Encoder count [rad] for the quantisation term of the standard errors of angle fits
+        Encoder count [rad] for the quantisation term of the standard errors
         (:func:`~stickslip.identify.covariance.quantisation_meat`); default: declared by the
         recording's metadata, else found in its angles, else none.
+    covariance : {"measurement", "newey-west"}
+        How the standard errors treat correlated residuals: from the structure of the
+        measurement errors (white angle noise estimated per channel, the encoder's
+        quantisation, the Savitzky-Golay filter of velocity residuals;
+        :func:`~stickslip.identify.covariance.measurement_covariance`, the default), or
+        Newey-West from the residuals' own autocorrelation (robust to other error structures,
+        conservative for velocities: about five times the actual spread). The measurement
+        covariance is used only where the model fits to the noise: residuals with more than
+        4 times the power the measurement noise explains (a wrong law, a parameter held at a
+        wrong value) get Newey-West, and the fit's message says so.
     """
 
     fit_to: str = "velocities"
@@ -114,6 +124,7 @@ class FitOptions:
     check_units: bool = True
     segment: float | None = 20.0
     quantum: float | None = None
+    covariance: str = "measurement"
 
     def __post_init__(self) -> None:
         if self.fit_to not in ("both", "angles", "velocities"):
@@ -129,6 +140,9 @@ class FitOptions:
                                          or self.segment <= 0):
             raise InputError(f"segment = {self.segment!r} must be a positive number of "
                              "seconds, or None (one simulation per recording)")
+        if self.covariance not in ("measurement", "newey-west"):
+            raise InputError(f"covariance = {self.covariance!r} must be 'measurement' or "
+                             "'newey-west'")
         if self.quantum is not None and (isinstance(self.quantum, bool)
                                          or not isinstance(self.quantum, (int, float))
                                          or not math.isfinite(self.quantum)
@@ -455,6 +469,9 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
                 z0[:len(free)] * np.exp(rng.uniform(-options.spread, options.spread,
                                                     len(free))),
                 lower[:len(free)] + 1e-12, upper[:len(free)] - 1e-12)
+        if len(problem.pieces) > len(records):
+            start[:len(free)] = _coarse_start(records, system, free, options, x0, limits,
+                                              start[:len(free)], problem)
         sol = least_squares(problem.residual, start, jac=lambda z: problem.jacobian(z),
                             bounds=(lower, upper), method="trf", x_scale="jac",
                             max_nfev=options.max_evaluations, xtol=1e-12, ftol=1e-14,
@@ -472,13 +489,21 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
     # column: it is left out of the covariance instead of making it singular
     norms = np.linalg.norm(jac, axis=0)
     seen = np.concatenate([np.ones(n, dtype=bool), norms[n:] > 1e-9 * norms[:n].max()])
-    extra = None
-    if options.fit_to == "angles":  # the long-range part of the encoder quantisation
-        problem.set_offsets(best.x)
-        dwell, quantum = problem.quantisation_dwells(problem.params_of(best.x), options.quantum)
-        extra = quantisation_meat(jac[:, seen], dwell, quantum)
     try:
-        cov_z, _ = hac_covariance(jac[:, seen], best.fun, problem.piece_sizes, dof, extra)
+        robust = options.covariance == "newey-west"
+        if not robust:
+            problem.set_offsets(best.x)
+            blocks = problem.error_blocks(problem.params_of(best.x), options.quantum)
+            ratio = misfit_ratio(best.fun, blocks)
+            robust = ratio > MISFIT_LIMIT
+            if robust:
+                messages.append(f"the residuals carry {ratio:.3g} times the power of the "
+                                "measurement noise (model misfit): standard errors by "
+                                "Newey-West")
+            else:
+                cov_z = measurement_covariance(jac[:, seen], best.fun, blocks, dof)
+        if robust:
+            cov_z, _ = hac_covariance(jac[:, seen], best.fun, problem.piece_sizes, dof)
     except np.linalg.LinAlgError:
         raise IdentifiabilityError("the sensitivity matrix at the optimum is singular",
                                    list(free)) from None
@@ -513,6 +538,38 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
         bounds=limits, friction_characteristics=_friction_characteristics(fitted),
         units={n: parameter_unit(system, n) for n in free},
         channels=dict(zip(DISCS, problem.channels, strict=True)))
+
+
+#: the coarse pass of a long fit: pieces this many times shorter, every COARSE_STRIDE-th
+#: sample, loose tolerances and at most COARSE_EVALUATIONS residuals
+COARSE_DIVISOR, COARSE_STRIDE, COARSE_EVALUATIONS = 4.0, 5, 40
+
+
+def _coarse_start(records: list[Any], system: System, free: tuple[str, ...],
+                  options: FitOptions, x0: Any, limits: dict[str, tuple[float, float]],
+                  start: NDArray[np.float64], problem: FitProblem) -> NDArray[np.float64]:
+    """Free parameters (scaled as in ``problem``) from a quick fit on pieces four times
+    shorter, at a fifth of the samples: the start of the fit of a long recording.
+
+    Even a 20-s piece can hold a hold in the unstable range or a coexistence of attractors
+    where, from 10 % off, the model's motion differs in kind from the measured one; the fit
+    then stalls (measured: 2 of 3 random 200-s records at 500 Hz). Pieces of 5 s keep every
+    simulation close to the measurement; this pass brings the parameters near enough for the
+    full fit to converge (a few per cent), at about a third of its cost."""
+    assert options.segment is not None  # only long recordings split into pieces get here
+    coarse = FitProblem(records, system, free,
+                        dataclasses.replace(options, segment=options.segment / COARSE_DIVISOR),
+                        x0, stride=COARSE_STRIDE)
+    low, high = coarse.bounds(limits)
+    z = coarse.start.copy()
+    z[:len(free)] = start
+    sol = least_squares(coarse.residual, z, jac=lambda v: coarse.jacobian(v),
+                        bounds=(low, high), method="trf", x_scale="jac",
+                        max_nfev=COARSE_EVALUATIONS, xtol=1e-6, ftol=1e-6, gtol=1e-8)
+    problem.evaluations += coarse.evaluations
+    values: NDArray[np.float64] = np.clip(sol.x[:len(free)], low[:len(free)],
+                                          high[:len(free)])
+    return values
 
 
 def _stats(responses: list[FitResponse]) -> dict[str, dict[str, float]]:

@@ -22,9 +22,11 @@ from numpy.typing import NDArray
 from .._codes import OK
 from ..errors import InputError, IntegrationError, ParameterError
 from ..measurement.differentiate import SavitzkyGolay
+from ..measurement.noise import second_difference_noise
 from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import TABLE_1_PATHS, Rig
+from .covariance import ErrorBlock
 from .response import DISCS, FitResponse, fit_percent
 from .segments import (
     MONITORED_SPEED,
@@ -34,6 +36,7 @@ from .segments import (
     TOP_SPEED,
     TWIST,
     Piece,
+    encoder_quantum,
     split_recording,
 )
 
@@ -41,6 +44,8 @@ if TYPE_CHECKING:
     from ..simulation.inputs import InputSignal
     from .fit import FitOptions
 
+#: finite-difference step of the nuisance offsets, in the optimiser's units (see jacobian)
+NUISANCE_STEP = 1e-2
 #: scale of the nuisance angle offsets in the optimiser [rad]
 OFFSET_SCALE = NUISANCE_SCALES[TWIST]
 
@@ -160,8 +165,12 @@ class FitProblem:
     """
 
     def __init__(self, data: list[Any], initial: System, free: tuple[str, ...],
-                 options: FitOptions, x0: Any = None) -> None:
+                 options: FitOptions, x0: Any = None, stride: int = 1) -> None:
         from ..measurement import default_window
+
+        #: residuals compared at every ``stride``-th sample only (the coarse first pass of a
+        #: long fit, see :func:`~stickslip.identify.fit.identify`); 1 for the fit itself
+        self.stride = int(stride)
 
         self.data = data
         self.initial = initial
@@ -227,6 +236,10 @@ class FitProblem:
         self.offsets = np.zeros(self.n_offsets)
         self.nuisance_scale = np.array([NUISANCE_SCALES[kind] for piece in self.pieces
                                         for kind in piece.nuisance])
+        #: standard deviation of the measured value each nuisance corrects (inf: unmeasured);
+        #: the measured ones add a residual offset / prior each, after the data's rows
+        self.prior = np.array([std for piece in self.pieces for std in piece.prior])
+        self.prior_index = np.flatnonzero(np.isfinite(self.prior) & (self.prior > 0))
         #: the optimiser's start: the initial values over their scales, zero offsets
         self.start = np.concatenate([np.array(values) / self.scale, self.offsets])
 
@@ -405,14 +418,15 @@ class FitProblem:
     @property
     def piece_sizes(self) -> list[int]:
         """Residual entries per piece (its top then its monitored channel), in order."""
-        return [2 * piece.size for piece in self.pieces]
+        return [2 * len(range(0, piece.size, self.stride)) for piece in self.pieces]
 
     def _piece_residual(self, params: System, j: int) -> NDArray[np.float64]:
         theta_u, theta_l, _, _ = self.simulate_piece(params, j)
         sim_u, sim_l = self.observed(j, theta_u, theta_l)
         target_u, target_l = self.targets[j]
         w_u, w_l = self.options.weights
-        return np.concatenate([w_u * (sim_u - target_u), w_l * (sim_l - target_l)])
+        k = self.stride
+        return np.concatenate([w_u * (sim_u - target_u)[::k], w_l * (sim_l - target_l)[::k]])
 
     def residual(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
         """Weighted residuals at the variables ``z``: per piece (a whole recording unless
@@ -421,11 +435,16 @@ class FitProblem:
             params = self.params_of(z)
             self.set_offsets(z)
             return np.concatenate([self._piece_residual(params, j)
-                                   for j in range(len(self.pieces))])
+                                   for j in range(len(self.pieces))] + [self._prior_rows()])
         except (ParameterError, IntegrationError):
             # outside the valid set (|dT_su| < T_su, T_c <= T_s, k > 0, ...) or a failed
             # simulation: a large, flat penalty steers the optimiser back
-            return np.full(sum(self.piece_sizes), PENALTY)
+            return np.full(sum(self.piece_sizes) + self.prior_index.size, PENALTY)
+
+    def _prior_rows(self) -> NDArray[np.float64]:
+        """The measured starts as data: each measured nuisance offset over its prior."""
+        rows: NDArray[np.float64] = self.offsets[self.prior_index] / self.prior[self.prior_index]
+        return rows
 
     def jacobian(self, z: NDArray[np.float64], r0: NDArray[np.float64] | None = None,
                  step: float = 1e-6, central: bool = False) -> NDArray[np.float64]:
@@ -439,9 +458,14 @@ class FitProblem:
         owner = [[k for k, other in enumerate(self.pieces) if other.record == piece.record]
                  if kind == MONITORED_ZERO else [j]
                  for j, piece in enumerate(self.pieces) for kind in piece.nuisance]
-        jac = np.zeros((int(bounds[-1]), z.size))
+        jac = np.zeros((int(bounds[-1]) + self.prior_index.size, z.size))
+        prior_row = {int(k): int(bounds[-1]) + r for r, k in enumerate(self.prior_index)}
         for i in range(z.size):
-            h = step * max(1.0, abs(z[i]))
+            # a nuisance moves the angles by z * (1e-3 rad or 1e-2 rad/s): a relative step of
+            # 1e-6 would move them by 1e-9 rad, below the integrator's own noise
+            # (rtol |theta|), and the column would be noise; its effect is nearly linear, so a
+            # step of 1e-2 (1e-5 rad) is both accurate and far above that noise
+            h = step * max(1.0, abs(z[i])) if i < n_free else max(step, NUISANCE_STEP)
             if i < n_free:
                 forward = self.residual(_moved(z, i, h))
                 back = self.residual(_moved(z, i, -h)) if central else r0
@@ -454,6 +478,9 @@ class FitProblem:
                         else (r0[rows] if r0 is not None else None)
                     assert back is not None
                     jac[rows, i] = (forward - back) / ((1.0 + central) * h)
+                k = i - n_free
+                if k in prior_row:  # d(offset / prior)/dz, exact
+                    jac[prior_row[k], i] = self.nuisance_scale[k] / self.prior[k]
                 continue
             jac[:, i] = (forward - back) / ((1.0 + central) * h)
         self.set_offsets(z)
@@ -466,30 +493,30 @@ class FitProblem:
             self.set_offsets(z)
             return self._piece_residual(params, j)
         except (ParameterError, IntegrationError):
-            return np.full(2 * self.pieces[j].size, PENALTY)
+            return np.full(self.piece_sizes[j], PENALTY)
 
-    def quantisation_dwells(self, params: System, quantum: float | None
-                            ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-        """Dwell labels and counts of every residual row, for the quantisation term of the
-        covariance (:func:`~stickslip.identify.covariance.quantisation_meat`): the rows on
-        which the model's angle (with ``params``, the current offsets) stays on one count of
-        the encoder share a label. ``quantum`` [rad]: the count; given, or declared by each
-        recording (:func:`encoder_quantum`); rows of recordings without one get -1."""
-        labels, counts, base = [], [], 0
+    def error_blocks(self, params: System, quantum: float | None) -> list[ErrorBlock]:
+        """How the measurement errors enter each channel of every piece, for the covariance
+        (:func:`~stickslip.identify.covariance.measurement_covariance`): the filter from
+        angles to residuals (velocities) or none (angles), and the model's angles (with
+        ``params`` and the current offsets) for the encoder's quantisation. ``quantum``
+        [rad]: the count; given, or declared by each recording (:func:`encoder_quantum`)."""
+        blocks, row = [], 0
         for j, piece in enumerate(self.pieces):
             q = quantum if quantum is not None else encoder_quantum(self.data[piece.record])
-            theta_u, theta_l, _, _ = self.simulate_piece(params, j)
-            for theta in (theta_u, theta_l):
-                if q is None:
-                    labels.append(np.full(theta.size, -1))
-                    counts.append(np.zeros(theta.size))
-                    continue
-                change = np.diff(np.floor(theta / q)) != 0
-                ids = base + np.cumsum(np.concatenate([[0], change]))
-                base = int(ids[-1]) + 1
-                labels.append(ids)
-                counts.append(np.full(theta.size, q))
-        return (np.concatenate(labels).astype(np.int64), np.concatenate(counts))
+            angles = self.simulate_piece(params, j)[:2]
+            rec = self.data[piece.record]
+            for channel, theta in enumerate(angles):
+                operator = self.filters[j][channel] if self.quantity == "velocities" else None
+                recorded = (rec.theta_u, rec.theta_l)[channel][piece.rows]
+                blocks.append(ErrorBlock(slice(row, row + piece.size), channel, operator,
+                                         theta, q, self.options.weights[channel],
+                                         data_noise=second_difference_noise(recorded) ** 2))
+                row += piece.size
+        if self.prior_index.size:  # the measured starts, already divided by their std
+            blocks.append(ErrorBlock(slice(row, row + self.prior_index.size), -1, None, None,
+                                     None, 1.0, variance=1.0))
+        return blocks
 
     # -- checks -----------------------------------------------------------------------------
     def parameter_bounds(self, bounds: dict[str, tuple[float, float]] | None = None
@@ -580,19 +607,3 @@ def _moved(z: NDArray[np.float64], i: int, h: float) -> NDArray[np.float64]:
     moved[i] += h
     return moved
 
-
-def encoder_quantum(rec: Any) -> float | None:
-    """The encoder count [rad] a recording declares in its metadata (``quantum``, or
-    ``truth.quantum`` of a synthetic recording), else the count found in its angles
-    (:func:`~stickslip.measurement.estimate_quantum`; None for angles with noise on top)."""
-    from ..measurement import estimate_quantum
-
-    meta = rec.metadata or {}
-    truth = meta.get("truth")
-    for value in (meta.get("quantum"), truth.get("quantum") if isinstance(truth, dict)
-                  else None):
-        if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0 \
-                and math.isfinite(value):
-            return float(value)
-    found = [estimate_quantum(rec.theta_u), estimate_quantum(rec.theta_l)]
-    return max(found) if all(q is not None for q in found) else None  # type: ignore[type-var]

@@ -27,13 +27,16 @@ Units: s, rad, rad/s.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.signal import savgol_coeffs
 
-from ..measurement.differentiate import DEFAULT_RESOLUTION, SavitzkyGolay
+from ..measurement.differentiate import DEFAULT_RESOLUTION, SavitzkyGolay, estimate_quantum
+from ..measurement.noise import second_difference_noise
 
 #: nuisance kinds: top angle offset, total twist offset [rad], top and monitored speed
 #: [rad/s], and the zero of the monitored channel's encoder [rad] (one per recording, held
@@ -45,6 +48,8 @@ MONITORED_ZERO = "monitored_zero"
 #: how a nuisance enters the optimiser: value = z * scale
 NUISANCE_SCALES = {THETA: 1e-3, TWIST: 1e-3, TOP_SPEED: 1e-2, MONITORED_SPEED: 1e-2,
                    MONITORED_ZERO: 1e-3}
+#: shortest rest phase [s] in which a piece may start with a disc at rest
+REST_MIN_DURATION = 1.0
 #: records up to this many segment lengths stay one piece
 ONE_PIECE_UP_TO = 1.5
 
@@ -67,6 +72,13 @@ class Piece:
         inertia [rad], their speeds [rad/s] (exactly 0 where at rest), top angle [rad].
     nuisance : tuple of str
         The refinements fitted for this piece (see the module docstring).
+    prior : tuple of float
+        Standard deviation of the measured value each refinement corrects ([rad] or
+        [rad/s]; inf for the encoder zero and the top angle, which the data do not measure):
+        the measurement enters the fit as one more residual, offset / prior, so that a
+        refinement moves the start only as far as the measured state allows (left free, the
+        twist of a piece that starts at rest wandered by a radian, traded against the
+        lower-disc torque scale, and biased it by 7 standard errors).
     """
 
     record: int
@@ -77,6 +89,7 @@ class Piece:
     monitored_speed: float
     theta: float
     nuisance: tuple[str, ...]
+    prior: tuple[float, ...] = ()
 
     @property
     def size(self) -> int:
@@ -113,21 +126,40 @@ def split_recording(rec: Any, index: int, windows: tuple[int, int], segment: flo
     n = t.size
     kinds_everywhere = ((THETA,) if angles else ()) + (TWIST,)
     first_kinds = kinds_everywhere + ((MONITORED_ZERO,) if angles else ())
+    quantum = encoder_quantum(rec)
+    q2 = 0.0 if quantum is None else quantum ** 2
+    noise = [second_difference_noise(rec.theta_u) ** 2, second_difference_noise(rec.theta_l) ** 2]
     starts = [0]
     smooth = None
     if segment is not None and t[-1] - t[0] > ONE_PIECE_UP_TO * segment:
         smooth = _smoothed_state(rec, windows)
-        starts = _boundaries(t, smooth[2], segment, resolution, min(windows))
-    if smooth is not None:
-        top_rest = _rest_phases(smooth[1], resolution, min(windows))
-        monitored_rest = _rest_phases(smooth[2], resolution, min(windows))
+        # still within two counts and six noise standard deviations: at rest
+        tolerance = [2.0 * math.sqrt(q2) + 6.0 * math.sqrt(v) for v in noise]
+        top_rest = _rest_phases(t, smooth[1], smooth[3], resolution, min(windows),
+                                tolerance[0])
+        monitored_rest = _rest_phases(t, smooth[2], smooth[3] + smooth[0], resolution,
+                                      min(windows), tolerance[1])
+        starts = _boundaries(t, monitored_rest, segment, min(windows))
+    h = float(np.median(np.diff(t)))
+    # how well the measurement knows each start (module docstring): raw samples for the
+    # first piece; smoothed angles and filtered speeds later (the quantisation of an angle at
+    # rest is not averaged away, so it is kept whole)
+    raw_twist = math.sqrt(noise[0] + noise[1] + q2 / 6.0)
+    smooth_gain = [float(np.sum(savgol_coeffs(w, 2, use="dot") ** 2)) for w in windows]
+    slope_gain = [float(np.sum(savgol_coeffs(w, 2, deriv=1, delta=h, use="dot") ** 2))
+                  for w in windows]
+    smooth_twist = math.sqrt(noise[0] * smooth_gain[0] + noise[1] * smooth_gain[1] + q2 / 6.0)
+    speed_prior = [math.sqrt((noise[c] + q2 / 12.0) * slope_gain[c]) for c in (0, 1)]
+    free = math.inf
     pieces = []
     for j, start in enumerate(starts):
         stop = starts[j + 1] if j + 1 < len(starts) else n
         if j == 0:
+            priors = {THETA: free, TWIST: raw_twist, MONITORED_ZERO: free}
             pieces.append(Piece(index, slice(0, stop), True, float(rec.theta_l[0]
                                                                     - rec.theta_u[0]),
-                                0.0, 0.0, float(rec.theta_u[0]), first_kinds))
+                                0.0, 0.0, float(rec.theta_u[0]), first_kinds,
+                                tuple(priors[kind] for kind in first_kinds)))
             continue
         assert smooth is not None
         twist, top, monitored, theta = (float(s[start]) for s in smooth)
@@ -135,23 +167,48 @@ def split_recording(rec: Any, index: int, windows: tuple[int, int], segment: flo
         monitored = 0.0 if monitored_rest[start] else monitored
         kinds = kinds_everywhere + ((TOP_SPEED,) if not top_rest[start] else ()) \
             + ((MONITORED_SPEED,) if not monitored_rest[start] else ())
+        priors = {THETA: free, TWIST: smooth_twist, TOP_SPEED: speed_prior[0],
+                  MONITORED_SPEED: speed_prior[1]}
         pieces.append(Piece(index, slice(start, stop), False, twist, top, monitored, theta,
-                            kinds))
+                            kinds, tuple(priors[kind] for kind in kinds)))
     return pieces
 
 
-def _rest_phases(speed: NDArray[np.float64], resolution: float, window: int
-                 ) -> NDArray[np.bool_]:
+def encoder_quantum(rec: Any) -> float | None:
+    """The encoder count [rad] a recording declares in its metadata (``quantum``, or
+    ``truth.quantum`` of a synthetic recording), else the count found in its angles
+    (:func:`~stickslip.measurement.estimate_quantum`; None for angles with noise on top)."""
+    meta = rec.metadata or {}
+    truth = meta.get("truth")
+    for value in (meta.get("quantum"), truth.get("quantum") if isinstance(truth, dict)
+                  else None):
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0 \
+                and math.isfinite(value):
+            return float(value)
+    found = [estimate_quantum(rec.theta_u), estimate_quantum(rec.theta_l)]
+    return max(q for q in found if q is not None) if all(q is not None for q in found) \
+        else None
+
+
+def _rest_phases(t: NDArray[np.float64], speed: NDArray[np.float64],
+                 angle: NDArray[np.float64], resolution: float, window: int,
+                 angle_tolerance: float) -> NDArray[np.bool_]:
     """Samples inside a rest phase: the measured speed within ``resolution`` of zero for at
-    least two filter windows (a disc that reverses through zero crosses that band in a few
-    samples; a stuck one stays), its first and last half window excluded (where the filter
-    still sees the motion)."""
+    least :data:`REST_MIN_DURATION` and two filter windows, and the smoothed angle moving by no
+    more than ``angle_tolerance`` over the phase; its first and last half window excluded
+    (where the filter still sees the motion). A disc that reverses through zero crosses the
+    speed band in a few samples; one that creeps at a few hundredths of a rad/s stays in the
+    band but drifts (taken for rest, it started a piece stuck and biased a fit by 13 standard
+    errors); a stuck one stays still."""
     band = np.abs(speed) <= resolution
     edges = np.flatnonzero(np.diff(np.concatenate([[0], band.astype(np.int8), [0]])))
     inside = np.zeros(speed.size, dtype=bool)
     for begin, end in edges.reshape(-1, 2):
-        if end - begin >= 2 * window:
-            inside[begin + window // 2:end - window // 2] = True
+        if end - begin < 2 * window or t[end - 1] - t[begin] < REST_MIN_DURATION:
+            continue
+        if float(np.ptp(angle[begin:end])) > angle_tolerance:
+            continue
+        inside[begin + window // 2:end - window // 2] = True
     return inside
 
 
@@ -171,12 +228,12 @@ def _smoothed_state(rec: Any, windows: tuple[int, int]) -> tuple[NDArray[np.floa
     return low - top, top_speed, monitored_speed, top
 
 
-def _boundaries(t: NDArray[np.float64], monitored_speed: NDArray[np.float64], segment: float,
-                resolution: float, window: int) -> list[int]:
+def _boundaries(t: NDArray[np.float64], monitored_rest: NDArray[np.bool_], segment: float,
+                window: int) -> list[int]:
     """Start samples of the pieces: near t0 + j segment, in the middle of the rest phase of
     the monitored inertia (:func:`_rest_phases`) closest to it within half a segment (if
     any), every piece at least half a segment and a window long."""
-    rest = _rest_phases(monitored_speed, resolution, window)
+    rest = monitored_rest
     edges = np.flatnonzero(np.diff(np.concatenate([[0], rest.astype(np.int8), [0]])))
     runs = edges.reshape(-1, 2)  # [begin, end) of every rest phase
     middles = (runs[:, 0] + runs[:, 1] - 1) // 2

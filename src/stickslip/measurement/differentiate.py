@@ -157,6 +157,52 @@ class SavitzkyGolay:
         out[n - m:] = self._tail @ th[n - w:] - _offset_correction(self._tail, th[n - m:])
         return out
 
+    def noise_gain(self) -> float:
+        """sum of the squared weights of all rows, trace(W W^T) [1/s^2]: white angle noise of
+        variance s^2 gives velocities whose variances sum to s^2 times this."""
+        if self.uniform:
+            n, m = self.size, self.window // 2
+            return float((n - 2 * m) * np.sum(self._taps ** 2) + np.sum(self._head ** 2)
+                         + np.sum(self._tail ** 2))
+        if self._weights is not None:
+            return float(np.sum(self._weights ** 2))
+        return float(sum(np.sum(_local_fit_weights(self._t, self.window, self.order, lo,
+                                                   min(self.size, lo + _CHUNK)) ** 2)
+                         for lo in range(0, self.size, _CHUNK)))
+
+    def transpose(self, values: ArrayLike) -> NDArray[np.float64]:
+        """W^T v for the linear map W (angles -> velocities) this object applies: how the
+        velocity residuals' sensitivities look in angle space, where the measurement errors
+        live (:func:`stickslip.identify.covariance.measurement_covariance`). ``values``:
+        (n,) or (n, p), columns mapped one by one."""
+        v = np.asarray(values, dtype=float)
+        if v.shape[0] != self.size:
+            raise InputError(f"values have {v.shape[0]} rows; this differentiator was prepared "
+                             f"for {self.size} samples")
+        if v.ndim == 2:
+            return np.column_stack([self.transpose(v[:, k]) for k in range(v.shape[1])]) \
+                if v.shape[1] else np.zeros((self.size, 0))
+        n, w, m = self.size, self.window, self.window // 2
+        out = np.zeros(n)
+        if self.uniform:
+            taps = self._taps[::-1]
+            out += np.convolve(v[m:n - m], taps, mode="full")
+            out[m:n - m] -= taps.sum() * v[m:n - m]
+            out[:w] += self._head.T @ v[:m]
+            out[:m] -= self._head.sum(axis=1) * v[:m]
+            out[n - w:] += self._tail.T @ v[n - m:]
+            out[n - m:] -= self._tail.sum(axis=1) * v[n - m:]
+            return out
+        for lo in range(0, n, _CHUNK):
+            hi = min(n, lo + _CHUNK)
+            weights = self._weights[lo:hi] if self._weights is not None \
+                else _local_fit_weights(self._t, w, self.order, lo, hi)
+            starts = np.clip(np.arange(lo, hi) - m, 0, n - w)
+            for k in range(w):
+                np.add.at(out, starts + k, weights[:, k] * v[lo:hi])
+            out[lo:hi] -= weights.sum(axis=1) * v[lo:hi]
+        return out
+
 
 def velocity_error_bounds(window: int, dt: float, *, order: int = 2, quantum: float = 0.0,
                           noise_std: float = 0.0) -> tuple[float, float]:
