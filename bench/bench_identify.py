@@ -93,7 +93,7 @@ def main() -> None:
     parser.add_argument("--rates", type=float, nargs="+",
                         default=[100.0, 200.0, 500.0, 1000.0, 2000.0])
     args = parser.parse_args()
-    timed_fit(record(10.0, 100.0))  # compile and warm up
+    timed_fit(record(40.0, 100.0))  # compile and warm up
 
     print(f"12 free parameters from 10 % off Table 1, {args.duration:g}-s records, velocity "
           "residuals")

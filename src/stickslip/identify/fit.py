@@ -8,12 +8,13 @@ parameter paths free; on a rig the recording's ``theta_u`` is the top inertia an
 the monitored one (the lowest with friction, the bit). :func:`identify` simulates the model
 with the recorded input (zero-order hold) from rest or a given ``x0``, compares the
 Savitzky-Golay velocities of measured and simulated angles (default; or the angles, or
-velocities then angles), estimates two nuisance angle offsets per recording for angle
-residuals, and minimises with scipy's bounded trust-region least squares
-(``least_squares(method="trf")``) from one or several starts. Before and after fitting,
-identifiability is checked (:mod:`~stickslip.identify.identifiability`); standard errors are
-Newey-West (:mod:`~stickslip.identify.covariance`), since quantised angles give autocorrelated
-residuals.
+velocities then angles), simulates long recordings in pieces restarted from the measured state
+(:mod:`~stickslip.identify.segments`, the starts refined as nuisance unknowns), and minimises
+with scipy's bounded trust-region least squares (``least_squares(method="trf")``) from one or
+several starts, after a coarse pass for long recordings. Before and after fitting,
+identifiability is checked (:mod:`~stickslip.identify.identifiability`); standard errors come
+from the structure of the measurement errors (white noise, encoder quantisation, the velocity
+filter; Newey-West where the residuals show model misfit; :mod:`~stickslip.identify.covariance`).
 
 The pieces: :class:`~stickslip.identify.problem.FitProblem` (residuals, bounds, unit check),
 :mod:`.identifiability`, :mod:`.covariance`, :class:`~stickslip.identify.response.FitResponse`

@@ -3,8 +3,11 @@
 :class:`FitProblem` holds the recordings, the system (:class:`~stickslip.Parameters` or any
 :class:`~stickslip.rig.Rig`) with its free parameter paths, and the measured targets, and
 evaluates the weighted residual vector for the optimiser's variables: the free parameters
-scaled by their initial values, then (for angle residuals) two nuisance angle offsets per
-recording in units of :data:`OFFSET_SCALE`. The model runs through the flow front end
+scaled by the magnitude of their initial values, then the nuisance offsets of the pieces the
+recordings are simulated in (:mod:`.segments`: the measured start of each piece, refined;
+the angle offsets of angle residuals), each in its unit of :data:`.segments.NUISANCE_SCALES`.
+The residual holds both channels of every piece, then one row per measured start (offset over
+its measurement error). The model runs through the flow front end
 (:class:`~stickslip.simulation.flow.Flow`). It also checks the bounds and, from the angle
 travel, the unit of the measured angles. See ``docs/identification.md`` for the method and
 :func:`~stickslip.identify.fit.identify` for the driver.
