@@ -30,7 +30,6 @@ heteroskedasticity and autocorrelation consistent covariance matrix", Econometri
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -43,6 +42,7 @@ from scipy.optimize import least_squares
 
 from .._result import ResultBase
 from ..errors import IdentifiabilityError, InputError
+from ..measurement.units import positive_number
 from ..params import UNITS, Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
@@ -135,21 +135,13 @@ class FitOptions:
             raise InputError("starts >= 1, max_evaluations >= 10 and rank_tol > 0 required")
         if any(w < 0 for w in self.weights) or not any(w > 0 for w in self.weights):
             raise InputError(f"weights {self.weights} must be >= 0 and not all zero")
-        if self.segment is not None and (isinstance(self.segment, bool)
-                                         or not isinstance(self.segment, (int, float))
-                                         or not math.isfinite(self.segment)
-                                         or self.segment <= 0):
-            raise InputError(f"segment = {self.segment!r} must be a positive number of "
-                             "seconds, or None (one simulation per recording)")
+        if self.segment is not None:
+            positive_number("FitOptions.segment [s]", self.segment)
         if self.covariance not in ("measurement", "newey-west"):
             raise InputError(f"covariance = {self.covariance!r} must be 'measurement' or "
                              "'newey-west'")
-        if self.quantum is not None and (isinstance(self.quantum, bool)
-                                         or not isinstance(self.quantum, (int, float))
-                                         or not math.isfinite(self.quantum)
-                                         or self.quantum <= 0):
-            raise InputError(f"quantum = {self.quantum!r} must be a positive encoder count "
-                             "in rad, or None (from the recording)")
+        if self.quantum is not None:
+            positive_number("FitOptions.quantum [rad]", self.quantum)
 
 
 @dataclass(frozen=True, eq=False)
