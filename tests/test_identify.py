@@ -364,3 +364,10 @@ def test_cli_identify_errors(tmp_path, capsys):
     code = main(["identify", "--data", str(good), "--free", "J_l,nonsense",
                  "--out", str(tmp_path / "x.toml")])
     assert code == 2 and "nonsense" in capsys.readouterr().err
+    for bad_segment in ("0", "-3", "nan", "soon"):
+        with pytest.raises(SystemExit) as info:
+            main(["identify", "--data", str(good), "--segment", bad_segment,
+                  "--out", str(tmp_path / "x.toml")])
+        assert info.value.code == 2
+        assert "--segment" in capsys.readouterr().err
+    assert not (tmp_path / "x.toml").exists()

@@ -49,6 +49,14 @@ def _add_identify(sub: Any) -> None:
     p.add_argument("--steady", nargs="+", metavar="FILE", help="constant-velocity steady-state "
                    "recordings: fit the lower-disc friction to them first (two-stage)")
     p.add_argument("--starts", type=int, default=1, help="number of starts (default 1)")
+    p.add_argument("--segment", type=_segment, default=20.0, metavar="SECONDS",
+                   help="simulate long recordings in pieces of this length [s], each from "
+                        "the state measured at its start (default 20; 'none': one "
+                        "simulation per recording)")
+    p.add_argument("--covariance", choices=("measurement", "newey-west"),
+                   default="measurement",
+                   help="standard errors from the measurement errors' structure (default) "
+                        "or Newey-West")
     p.add_argument("--fit-to", choices=("velocities", "angles", "both"),
                    default="velocities", help="residuals on velocities from the angles "
                    "(default), on the angles, or both in turn")
@@ -77,7 +85,8 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     validate = load_recording(args.validate) if args.validate else None
     steady = [load_recording(f) for f in args.steady] if args.steady else None
     result = identify(data, free=free, initial=initial, validate=validate, steady_states=steady,
-                      options=FitOptions(starts=args.starts, fit_to=args.fit_to))
+                      options=FitOptions(starts=args.starts, fit_to=args.fit_to,
+                                         segment=args.segment, covariance=args.covariance))
     return emit(result, files=[(args.out, result.params.to_toml)], json=args.json,
                 plot=args.report, draw=result.save_figures, quiet=args.quiet,
                 after=[f"  wrote {args.out}"])
@@ -155,3 +164,20 @@ def reference_parameters(system: Parameters | Rig, what: str) -> Parameters:
         raise InputError(f"{what} is not yet supported for rigs other than the reference "
                          f"set-up (rig {system.name!r}; --rig paper works, as does a rig of "
                          "its layout without damping or scaled friction)") from None
+
+
+def _segment(text: str) -> float | None:
+    """--segment: a positive number of seconds, or 'none'."""
+    import argparse
+    import math
+
+    if text.strip().lower() == "none":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds or 'none'") \
+            from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number of seconds")
+    return value
