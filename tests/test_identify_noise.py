@@ -51,11 +51,11 @@ def test_95_percent_intervals_cover_the_truth_over_repeated_recordings(kind):
     """20 recordings (40 s at 500 Hz, each its own excitation and noise; 2 pieces each):
     every parameter's 95 % interval holds the truth in at least 90 % of the repeats.
 
-    Measured (this commit): velocities 97.5 % of the 240 intervals (every parameter >= 90 %,
-    largest |z| 2.34, spread of z per parameter 0.64-1.00), angles 99.2 % (every parameter
-    >= 95 %, largest |z| 2.13). Before (start at +|value|, Newey-West, one simulation per
-    record) angle fits covered 50 %: the quantisation error, deterministic along the
-    trajectory, was missing from the covariance.
+    Measured (this commit): all 240 intervals hold the truth for both residual kinds (largest
+    |z| 1.76 for velocities, 1.73 for angles; spread of z per parameter 0.47-0.84 and
+    0.52-0.80: the errors are conservative by up to a factor 2). Before (start at +|value|,
+    Newey-West, one simulation per record) angle fits covered 50 %: the quantisation error,
+    deterministic along the trajectory, was missing from the covariance.
     """
     zs = np.array([_z(_fit(_record(seed, 40.0, 500.0), fit_to=kind)) for seed in range(20)])
     inside = np.abs(zs) < 1.96
@@ -85,8 +85,8 @@ def test_a_200_s_record_at_500_hz_converges_from_10_percent_off():
     disc (the phase of its cycles drifts); in 20-s pieces restarted from the measured state,
     after a coarse pass on 5-s pieces, the fit reaches the noise level (99.44 % and 99.63 %
     measured, the fits at the truth give the same) and the estimates lie near the truth
-    (largest |z| measured 2.93 here; on other records up to 4.4, in the weakly determined
-    lower-disc torque scale: see docs/identification.md, so the bound is 5)."""
+    (largest |z| measured 1.78 here, 0.47 to 2.77 on five other records; docs/
+    identification.md)."""
     record = _record(1, 200.0, 500.0)
     off = TRUTH.replace(**{name: 1.1 * getattr(TRUTH, name) for name in FREE})
     fit = _fit(record, initial=off)
@@ -94,6 +94,6 @@ def test_a_200_s_record_at_500_hz_converges_from_10_percent_off():
     for channel, percent in fit.fit_percent.items():
         assert percent > at_truth.fit_percent[channel] - 0.05
     assert fit.cost < 1.001 * at_truth.cost
-    assert np.all(np.abs(_z(fit)) < 5.0), dict(zip(FREE, _z(fit).round(2), strict=True))
+    assert np.all(np.abs(_z(fit)) < 3.0), dict(zip(FREE, _z(fit).round(2), strict=True))
     whole = _fit(record, initial=off, segment=None, max_evaluations=60)
     assert min(whole.fit_percent.values()) < 97.0  # one simulation: far from there

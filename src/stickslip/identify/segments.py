@@ -149,7 +149,14 @@ def split_recording(rec: Any, index: int, windows: tuple[int, int], segment: flo
     slope_gain = [float(np.sum(savgol_coeffs(w, 2, deriv=1, delta=h, use="dot") ** 2))
                   for w in windows]
     smooth_twist = math.sqrt(noise[0] * smooth_gain[0] + noise[1] * smooth_gain[1] + q2 / 6.0)
-    speed_prior = [math.sqrt((noise[c] + q2 / 12.0) * slope_gain[c]) for c in (0, 1)]
+    # the quantisation error of a filtered speed is deterministic along the angle and not
+    # white: it lies within the worst case B = (q/2) sum|w|, taken as spread uniformly over
+    # [-B, B] (std B / sqrt 3); as white q^2/12 it was too small, by 1.25 in rms over one
+    # record's starts, enough to bias the lower-disc torque scale by 4 standard errors
+    slope_bound = [float(np.sum(np.abs(savgol_coeffs(w, 2, deriv=1, delta=h, use="dot"))))
+                   for w in windows]
+    speed_prior = [math.sqrt(noise[c] * slope_gain[c] + q2 / 12.0 * slope_bound[c] ** 2)
+                   for c in (0, 1)]
     free = math.inf
     pieces = []
     for j, start in enumerate(starts):
