@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from stickslip import Parameters
+from stickslip import Parameters, simulate
 from stickslip.identify import FitOptions, FitProblem
 from stickslip.identify.covariance import hac_covariance
 from stickslip.measurement import RandomSteps, synthetic_recording
@@ -56,3 +56,29 @@ def test_a_negative_initial_value_starts_negative():
     assert not np.any(problem.start[3:])  # the nuisance offsets start at zero
     params = problem.params_of(problem.start)
     assert (params.dT_su, params.db_u, params.J_l) == (-0.00575, -0.0084, 0.0414)
+
+
+def test_a_long_recording_is_simulated_in_pieces_that_start_in_rest_phases():
+    """60 s of random steps: three pieces of about 20 s, each after the first starting where
+    the lower disc rests (its speed exactly zero in the model), covering every sample once;
+    the fit says so in its message."""
+    rec = synthetic_recording(Parameters.nominal(),
+                              RandomSteps(u_min=-3.0, u_max=3.0, hold_min=2.0, hold_max=6.0,
+                                          min_jump=0.5, seed=2), 60.0, sample_rate=200.0,
+                              counts_per_rev=4096, noise_std=1e-3, seed=3)
+    problem = FitProblem([rec], Parameters.nominal(), ("J_l",), FitOptions())
+    pieces = problem.pieces
+    assert len(pieces) == 3 and pieces[0].first and not pieces[1].first
+    assert [p.rows.start for p in pieces[1:]] == [p.rows.stop for p in pieces[:-1]]
+    assert pieces[-1].rows.stop == rec.t.size
+    truth = simulate(Parameters.nominal(), RandomSteps(
+        u_min=-3.0, u_max=3.0, hold_min=2.0, hold_max=6.0, min_jump=0.5, seed=2).samples(60.0),
+        60.0, rate=200.0, rtol=1e-10, atol=1e-13)
+    for piece in pieces:  # about 20 s: moved into a rest phase within half a segment
+        assert 10.0 <= rec.t[piece.rows.stop - 1] - rec.t[piece.rows.start] <= 30.0
+    for piece in pieces[1:]:
+        assert piece.monitored_speed == 0.0
+        assert truth.omega_l[piece.rows.start] == 0.0  # the lower disc is stuck there
+        assert abs(piece.twist - truth.alpha[piece.rows.start]) < 3e-3
+    single = FitProblem([rec], Parameters.nominal(), ("J_l",), FitOptions(segment=None))
+    assert len(single.pieces) == 1

@@ -517,6 +517,9 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
         validation = _stats(val_responses)
         responses += val_responses
     best_run = runs[int(np.argmin(np.array([r["cost"] for r in runs], dtype=float)))]
+    if len(problem.pieces) > len(records):
+        messages.append(f"simulated in {len(problem.pieces)} pieces of about "
+                        f"{options.segment:g} s, each from the state measured at its start")
     messages.append(f"best of {options.starts} start(s): {best_run['message']}")
     return FitResult(
         params=fitted, free=free,
