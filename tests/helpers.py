@@ -40,7 +40,9 @@ def require_chromium() -> str:
 
 def require_ufrj_data() -> Path:
     """The UFRJ recording (``../shared/data/ufrj-rig/175_completo.mat``), or skip with the
-    reason; with STICKSLIP_REQUIRE_DATA=1 (set by .ci/run) fail instead."""
+    reason: the measured data live outside the repository, and a clean checkout (as CI runs
+    it) does not have them. Where they must be present, STICKSLIP_REQUIRE_DATA=1 turns the
+    skip into a failure."""
     if not UFRJ_FILE.is_file():
         message = (f"the UFRJ recording is not at {UFRJ_FILE} (it lives outside the "
                    "repository, in ../shared/data/ufrj-rig; STICKSLIP_UFRJ_DATA points "

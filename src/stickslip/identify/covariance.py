@@ -18,6 +18,7 @@ How it performs on velocity and angle residuals is in ``docs/identification.md``
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -43,9 +44,7 @@ def correlation_lag(series: NDArray[np.float64], limit: int) -> int:
 
 
 def hac_covariance(jac: NDArray[np.float64], residual: NDArray[np.float64],
-                   segment_sizes: list[int], dof: int,
-                   extra_meat: NDArray[np.float64] | None = None
-                   ) -> tuple[NDArray[np.float64], int]:
+                   segment_sizes: list[int], dof: int) -> tuple[NDArray[np.float64], int]:
     """Newey-West covariance of least-squares estimates for autocorrelated residuals.
 
     Parameters
@@ -61,9 +60,6 @@ def hac_covariance(jac: NDArray[np.float64], residual: NDArray[np.float64],
         (the measured starts of the pieces), counted as such.
     dof : int
         Residual degrees of freedom n - p (the small-sample factor n / dof).
-    extra_meat : array (p, p), optional
-        A known part of the error covariance, J^T Sigma J, added to the estimated one (the
-        encoder quantisation of angle residuals, :func:`quantisation_meat`).
 
     Returns
     -------
@@ -92,8 +88,6 @@ def hac_covariance(jac: NDArray[np.float64], residual: NDArray[np.float64],
     meat /= lag + 1.0
     known = jac[start:]  # rows after the recordings': errors of unit variance (measured starts)
     meat += known.T @ known
-    if extra_meat is not None:
-        meat = meat + extra_meat
     scale = n / dof  # small-sample correction, as s^2 uses n - p
     return scale * bread @ meat @ bread, lag
 
@@ -288,8 +282,13 @@ class ErrorBlock:
         mapped = self.operator.transpose(jac) if self.operator is not None else jac
         return np.asarray(mapped, dtype=float) * self.weight
 
-    def quantisation_power(self) -> float:
-        """Expected squared quantisation error summed over the rows, weighted."""
+    @functools.cached_property
+    def _quantisation_power(self) -> float:
         if self.quantum is None or self.theta is None:
             return 0.0
         return self.weight ** 2 * quantisation_power(self.operator, self.theta, self.quantum)
+
+    def quantisation_power(self) -> float:
+        """Expected squared quantisation error summed over the rows, weighted (computed
+        once: 64 filtered waves)."""
+        return self._quantisation_power

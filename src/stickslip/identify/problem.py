@@ -504,9 +504,10 @@ class FitProblem:
         angles to residuals (velocities) or none (angles), and the model's angles (with
         ``params`` and the current offsets) for the encoder's quantisation. ``quantum``
         [rad]: the count; given, or declared by each recording (:func:`encoder_quantum`)."""
+        counts = [quantum if quantum is not None else encoder_quantum(rec) for rec in self.data]
         blocks, row = [], 0
         for j, piece in enumerate(self.pieces):
-            q = quantum if quantum is not None else encoder_quantum(self.data[piece.record])
+            q = counts[piece.record]
             angles = self.simulate_piece(params, j)[:2]
             rec = self.data[piece.record]
             for channel, theta in enumerate(angles):
