@@ -390,6 +390,16 @@ def _no_collapse(last: BranchPoint, new: BranchPoint) -> bool:
     return bool(new.data.amplitude > 1e-2 * last.data.amplitude)
 
 
+def _stays_on_leg(last: BranchPoint, new: BranchPoint) -> bool:
+    """Reject a pseudo-arclength step across a grazing (the sign of the grazing function
+    changes): at the corner of a discontinuous fold the two legs meet at a small angle, and
+    steps across it may land on either leg and zig-zag (at a lower friction scale the branch
+    turned back at E this way); the step is halved until it stalls at the corner, which
+    :func:`cross_grazing_corner` then crosses onto the other leg."""
+    return bool(_no_collapse(last, new)
+                and (new.data.grazing_function > 0) == (last.data.grazing_function > 0))
+
+
 def _near_grazing(orbit: PeriodicOrbit) -> bool:
     """The orbit is close to touching omega_l = 0 (from either side)."""
     if orbit.sticks:
@@ -397,7 +407,7 @@ def _near_grazing(orbit: PeriodicOrbit) -> bool:
     return 0.0 <= orbit.clearance < 0.05 * max(orbit.amplitude, 1e-12)
 
 
-def _solve_at_grazing_level(problem: CycleProblem, y_guess: NDArray[np.float64], level: float,
+def solve_at_corner_level(problem: CycleProblem, y_guess: NDArray[np.float64], level: float,
                             options: ContinuationOptions) -> tuple[NDArray[np.float64],
                                                                    Evaluation]:
     """The branch point where the corner coordinate (a smooth version of the grazing
@@ -443,7 +453,7 @@ def cross_grazing_corner(problem: CycleProblem, last: BranchPoint, previous: Bra
         raise ConvergenceError("the corner coordinate does not change near the grazing")
     # the incoming leg is smooth up to the grazing: a secant guess for c = 0
     dg_dy = (last.y - previous.y) / (g_last - g_prev)
-    y_g, ev_g = _solve_at_grazing_level(problem, last.y - g_last * dg_dy, 0.0, options)
+    y_g, ev_g = solve_at_corner_level(problem, last.y - g_last * dg_dy, 0.0, options)
     # then natural continuation in c onto the other leg, starting from the grazing orbit
     sign = 1.0 if g_last < 0 else -1.0
     step = 2e-3 * max(last.data.amplitude, 1e-9)
@@ -452,7 +462,7 @@ def cross_grazing_corner(problem: CycleProblem, last: BranchPoint, previous: Bra
     s = last.s + float(np.linalg.norm(w * (y_g - last.y)))
     for k in (1, 2, 3):
         guess = trail[-1] if len(trail) < 2 else 2 * trail[-1] - trail[-2]
-        y_new, ev = _solve_at_grazing_level(problem, guess, sign * k * step, options)
+        y_new, ev = solve_at_corner_level(problem, guess, sign * k * step, options)
         s += float(np.linalg.norm(w * (y_new - trail[-1])))
         points.append(BranchPoint(y_new, tangent_of(ev.jacobian, y_new - trail[-1], w), ev.data,
                                   s, 0))
@@ -537,7 +547,7 @@ def continue_cycles(params: Parameters | Rig, orbit: PeriodicOrbit, direction: N
     for _ in range(max_corners + 1):
         points, ending = continue_branch(problem, segment_start, options=options, stop=stop,
                                          on_point=lambda point: on_orbit(point.data),
-                                         accept=_no_collapse)
+                                         accept=_stays_on_leg)
         branch_points += points if not branch_points else points[1:]
         stalled = ending.reason is EndReason.STEP_TOO_SMALL
         if not (stalled and len(branch_points) >= 2 and _near_grazing(branch_points[-1].data)):
