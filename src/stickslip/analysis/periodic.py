@@ -229,11 +229,14 @@ def orbit_from_flow(u: float, x0: NDArray[np.float64], period: float, result: Fl
                     ) -> PeriodicOrbit:
     """The orbit record from a monodromy run (with extrema) over one period from x0;
     ``monitored`` is the inertia the diagram reports (1, the lower disc, on the reference
-    set-up), the top is inertia 0."""
+    set-up), the top is inertia 0. A run without the monodromy gives NaN multipliers (and an
+    orbit that is not stable): the extent and stick times of a difference quotient's run."""
     if result.monodromy is None:
-        raise InputError("orbit_from_flow needs a run with the monodromy")
-    mult = floquet_multipliers(result.monodromy)
-    trivial_error = float(np.min(np.abs(mult - 1.0)))
+        mult = np.full(x0.size, np.nan, dtype=complex)
+        trivial_error = math.nan
+    else:
+        mult = floquet_multipliers(result.monodromy)
+        trivial_error = float(np.min(np.abs(mult - 1.0)))
     n = (x0.size + 1) // 2
     m_row, top_row = n - 1 + monitored, n - 1
     stick_l = result.stick_duration(monitored, period)

@@ -149,7 +149,7 @@ class CurveOptions:
 
     ds: float = 0.005
     ds_min: float = 1e-6
-    ds_max: float = 0.025
+    ds_max: float = 0.05
     max_points: int = 400
     tol: float = 1e-9
     shooting: ShootingOptions = field(default_factory=ShootingOptions)
@@ -245,20 +245,32 @@ def _half(problem: PlaneProblem, start: BranchPoint, opts: ContinuationOptions,
 
 def _at_boundary(problem: PlaneProblem, a: BranchPoint, b: BranchPoint,
                  plane: ParameterPlane, opts: ContinuationOptions) -> BranchPoint:
-    """The curve point where the step a -> b crosses the map's boundary (one corrector at
-    the arclength where the chord crosses it; b itself if that fails)."""
+    """The curve point on the map's edge that the step a -> b crosses: a corrector holding
+    the crossing coordinate at the edge's value, from the chord's crossing (b itself if that
+    fails)."""
     sa, sb = plane.scaled(*problem.plane_point(a.y)), plane.scaled(*problem.plane_point(b.y))
-    fraction = 1.0
-    for i in range(2):
-        for edge in (0.0, 1.0):
+    fraction, axis, edge_value = 1.0, -1, 0.0
+    for i, bounds in enumerate((plane.x_range, plane.y_range)):
+        for edge, value in ((0.0, bounds[0]), (1.0, bounds[1])):
             if (sa[i] - edge) * (sb[i] - edge) < 0:
-                fraction = min(fraction, (edge - sa[i]) / (sb[i] - sa[i]))
-    ds = fraction * (b.s - a.s)
+                f = (edge - sa[i]) / (sb[i] - sa[i])
+                if f < fraction:
+                    fraction, axis, edge_value = f, i, value
+    if axis < 0:
+        return b
+    index = problem.size - 2 + axis
+    guess = a.y + fraction * (b.y - a.y)
+    anchor = guess.copy()
+    anchor[index] = edge_value
+    hold = np.zeros(guess.size)
+    hold[index] = 1.0 / np.asarray(opts.weights)[index] ** 2
     try:
-        y, ev, iterations = correct(problem, a.y + ds * a.tangent, a.y, a.tangent, ds, opts)
+        y, ev, iterations = correct(problem, guess, anchor, hold, 0.0, opts)
     except ConvergenceError:
         return b
-    return BranchPoint(y, b.tangent, ev.data, a.s + ds, iterations)
+    w = np.asarray(opts.weights)
+    return BranchPoint(y, tangent_of(ev.jacobian, a.tangent, w), ev.data,
+                       a.s + float(np.linalg.norm(w * (y - a.y))), iterations)
 
 
 def follow_curve(plane: ParameterPlane, problem: PlaneProblem, z0: NDArray[np.float64],

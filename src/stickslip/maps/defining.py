@@ -47,6 +47,7 @@ from ..analysis.periodic import (
     ShootingOptions,
     orbit_from_flow,
     scaled_residual,
+    section_value,
     shooting_system,
 )
 from ..errors import ConvergenceError, InputError
@@ -93,9 +94,11 @@ class PlaneProblem:
         return float(np.max(np.abs(residual)))
 
     def record(self, z: NDArray[np.float64], data: Any) -> dict[str, Any]:
-        """The JSON record of a curve point."""
+        """The JSON record of a curve point: ``x``, ``y`` and ``state``, the solution's own
+        unknowns (omega [rad/s] of an equilibrium; x0 (twists [rad], speeds [rad/s]) and the
+        period [s] of an orbit), from which the curve can be taken up again."""
         x, y = self.plane_point(z)
-        return {"x": x, "y": y}
+        return {"x": x, "y": y, "state": [float(v) for v in z[:self.n_state]]}
 
 
 def _torque_scale(chain: Chain, u: float) -> float:
@@ -229,6 +232,7 @@ class CycleCurveProblem(PlaneProblem):
         self.n_state = seed.size - 2
         self.nx = self.n_state - 1
         self.border: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._cache: tuple[NDArray[np.float64], bool, NDArray[np.float64]] | None = None
         if self.kind != PointKind.GRAZING:
             _, jac, _ = self._shoot(seed)
             u_, _, vt = np.linalg.svd(self._test_matrix(jac))
@@ -252,51 +256,99 @@ class CycleCurveProblem(PlaneProblem):
         rhs[m] = 1.0
         return float(np.linalg.solve(system, rhs)[m])
 
+    def _flow(self, z: NDArray[np.float64]) -> tuple[Flow, float]:
+        nx = self.nx
+        system, u = self.plane.at(*self.plane_point(z))
+        flow = Flow(system, u, self.shooting.solver)
+        if not (float(z[nx]) > 0 and z[flow.model.omega_index(flow.model.monitored)] != 0):
+            raise ConvergenceError(f"left the section's domain at z = {z.tolist()}")
+        return flow, u
+
     def _shoot(self, z: NDArray[np.float64]
                ) -> tuple[NDArray[np.float64], NDArray[np.float64], PeriodicOrbit]:
         """Shooting residual, its Jacobian in (x0, T, input) and the orbit at z."""
         nx = self.nx
         x0, period = z[:nx], float(z[nx])
-        x, y = self.plane_point(z)
-        system, u = self.plane.at(x, y)
-        flow = Flow(system, u, self.shooting.solver)
-        if not (period > 0 and x0[flow.model.omega_index(flow.model.monitored)] != 0):
-            raise ConvergenceError(f"left the section's domain at z = {z.tolist()}")
+        flow, u = self._flow(z)
         g, jac, dg_du, result, curvature = shooting_system(flow, x0, period)
         orbit = orbit_from_flow(u, x0, period, result, residual=scaled_residual(g, x0),
                                 parameter=self.plane.x.name, section_curvature=curvature,
                                 monitored=flow.model.monitored)
         return g, np.column_stack([jac, dg_du]), orbit
 
+    def _shoot_plain(self, z: NDArray[np.float64]
+                     ) -> tuple[NDArray[np.float64], PeriodicOrbit]:
+        """The shooting residual and the orbit's extent at z, without the monodromy (the
+        difference quotients of the grazing condition need no more)."""
+        nx = self.nx
+        x0, period = z[:nx], float(z[nx])
+        flow, u = self._flow(z)
+        result = flow.evolve(x0, period, record_extrema=True)
+        g = np.concatenate([result.x - x0, [section_value(flow, x0)]])
+        orbit = orbit_from_flow(u, x0, period, result, monitored=flow.model.monitored)
+        return g, orbit
+
     def _condition(self, jac: NDArray[np.float64], orbit: PeriodicOrbit) -> float:
         if self.kind == PointKind.GRAZING:
             return orbit.corner_coordinate / max(orbit.amplitude, 1e-12)
         return self._bordered(jac)
 
+    def _perturbed(self, z: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, bool]:
+        """Residual, condition and stick flag at a perturbed z (the bordered tests need the
+        monodromy, the grazing condition does not)."""
+        if self.kind == PointKind.GRAZING:
+            g, orbit = self._shoot_plain(z)
+            return g, self._condition(np.empty((0, 0)), orbit), orbit.sticks
+        g, jac, orbit = self._shoot(z)
+        return g, self._condition(jac, orbit), orbit.sticks
+
     def evaluate(self, z: NDArray[np.float64]) -> Evaluation:
         nx = self.nx
         g, jac, orbit = self._shoot(z)
         c = self._condition(jac, orbit)
-        full = np.zeros((nx + 2, z.size))
+        full = self._differences(z, g, c, orbit)
         full[:nx + 1, :nx + 1] = jac[:, :nx + 1]
-        for i in range(z.size):
-            h = 1e-7 * max(1.0, abs(float(z[i]))) if i <= nx else \
-                _step(float(z[i]), self.plane.widths[i - nx - 1])
-            g_h, jac_h, orbit_h = self._shoot(_shifted(z, i, h))
-            if orbit_h.sticks != orbit.sticks:
-                # the step crossed the grazing, where the flow has a corner: difference on
-                # the side of z, so that the Jacobian is that of z's own smooth piece and
-                # Newton converges quadratically onto the corner
-                h = -h
-                g_h, jac_h, orbit_h = self._shoot(_shifted(z, i, h))
-            full[nx + 1, i] = (self._condition(jac_h, orbit_h) - c) / h
-            if i > nx:
-                full[:nx + 1, i] = (g_h - g) / h
         # the input's column is exact (the flow's sensitivity to u)
         for i, path in ((nx + 1, self.plane.x), (nx + 2, self.plane.y)):
             if path.is_input:
                 full[:nx + 1, i] = jac[:, nx + 1]
         return Evaluation(np.concatenate([g, [c]]), full, orbit)
+
+    def _differences(self, z: NDArray[np.float64], g: NDArray[np.float64], c: float,
+                     orbit: PeriodicOrbit) -> NDArray[np.float64]:
+        """The difference-quotient part of the Jacobian (the condition's row, the plane's
+        columns), reused while z stays within 1e-3 (relative) of where it was computed and
+        on the same side of the grazing: the corrector's later iterations move z that little,
+        so they run as a chord method (one shooting each instead of n + 4) and still converge
+        to the same point, since the residual is exact."""
+        cached = self._cache
+        if cached is not None:
+            z_ref, sticks_ref, columns = cached
+            if sticks_ref == orbit.sticks and np.all(
+                    np.abs(z - z_ref) <= 1e-3 * np.maximum(1.0, np.abs(z_ref))):
+                return columns.copy()
+        full = self._difference_columns(z, g, c, orbit)
+        self._cache = (z.copy(), orbit.sticks, full.copy())
+        return full
+
+    def _difference_columns(self, z: NDArray[np.float64], g: NDArray[np.float64], c: float,
+                            orbit: PeriodicOrbit) -> NDArray[np.float64]:
+        nx = self.nx
+        full = np.zeros((nx + 2, z.size))
+        for i in range(z.size):
+            h = 1e-7 * max(1.0, abs(float(z[i]))) if i <= nx else \
+                _step(float(z[i]), self.plane.widths[i - nx - 1])
+            g_h, c_h, sticks_h = self._perturbed(_shifted(z, i, h))
+            if sticks_h != orbit.sticks:
+                # the step crossed the grazing, where the flow has a corner: difference on
+                # the side of z, so that the Jacobian is that of z's own smooth piece and
+                # Newton converges quadratically onto the corner
+                h = -h
+                g_h, c_h, sticks_h = self._perturbed(_shifted(z, i, h))
+            full[nx + 1, i] = (c_h - c) / h
+            if i > nx:
+                full[:nx + 1, i] = (g_h - g) / h
+        return full
 
     def residual_norm(self, z: NDArray[np.float64], residual: NDArray[np.float64]) -> float:
         return max(scaled_residual(residual[:-1], z[:self.nx]), abs(float(residual[-1])))

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from .._io import to_jsonable
 from .._progress import Progress
 from .._result import ResultBase
+from ..analysis.continuation import ContinuationOptions
 from ..analysis.diagram import BifurcationDiagram, DiagramOptions, bifurcation_diagram
 from ..errors import ConvergenceError, InputError, IntegrationError
 from ..params import Parameters
@@ -59,7 +60,8 @@ class MapOptions:
     curves : CurveOptions
         Continuation of the curves.
     diagram : DiagramOptions
-        The seed diagrams.
+        The seed diagrams (coarser steps than a diagram's defaults: they only supply the
+        seeds, whose special points are located to the same precision either way).
     seed_rows : int
         Seed diagrams: 1 (at the start value of y only) or 3 (and at both ends of the y range,
         to catch curves that do not cross the start value).
@@ -72,7 +74,9 @@ class MapOptions:
     """
 
     curves: CurveOptions = field(default_factory=CurveOptions)
-    diagram: DiagramOptions = field(default_factory=DiagramOptions)
+    diagram: DiagramOptions = field(default_factory=lambda: DiagramOptions(
+        continuation=ContinuationOptions(ds=0.01, ds_max=1.0, max_points=3000),
+        equilibrium_points=100))
     seed_rows: int = 3
     resolution: int = 240
     steady_state: SteadyStateOptions = field(

@@ -1,0 +1,237 @@
+"""Stability maps: two-parameter curves of special points, regions, the brute-force check.
+
+The reference map is the input voltage 0-8 V against the lower-disc friction scale 0.6-1.4
+(Table 1 otherwise). A scale s of the paper's Stribeck law equals the law with T_sl, T_cl and
+b_l multiplied by s (the law is linear in the three), which gives the independent references
+below: diagrams and the closed-form Hopf condition of plain :class:`Parameters`, without the
+rig's scale path.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from stickslip import Parameters
+from stickslip.analysis.continuation import correct
+from stickslip.analysis.diagram import bifurcation_diagram
+from stickslip.analysis.hopf import routh_hurwitz_margin
+from stickslip.cli import main
+from stickslip.errors import InputError
+from stickslip.maps.curves import FAMILIES, follow_curve, seed_problem
+from stickslip.maps.plane import ParameterPlane
+from stickslip.maps.regions import region_name
+from stickslip.maps.stability_map import MapOptions, stability_map
+
+P = Parameters.nominal()
+X, X_RANGE, Y, Y_RANGE = "u", (0.0, 8.0), "lower.friction.scale", (0.6, 1.4)
+
+
+def scaled(s: float) -> Parameters:
+    """Table 1 with the lower friction law scaled by s, written in Table 1's own numbers."""
+    return P.replace(T_sl=s * P.T_sl, T_cl=s * P.T_cl, b_l=s * P.b_l)
+
+
+@pytest.fixture(scope="module")
+def reference_map():
+    return stability_map(P, X, X_RANGE, Y, Y_RANGE, quiet=True)
+
+
+def test_reference_map_has_the_papers_curves(reference_map):
+    kinds = {c.label: c.kind for c in reference_map.curves}
+    assert kinds == {"A": "sticking_threshold", "B": "hopf", "C": "hopf",
+                     "D": "discontinuous_fold", "E": "discontinuous_fold"}
+    for curve in reference_map.curves:
+        # every curve crosses the map from the bottom edge to the top edge
+        assert [e.reason.value for e in curve.ends] == ["left_range", "left_range"]
+        assert sorted(e.y for e in curve.ends) == pytest.approx(list(Y_RANGE), abs=1e-9)
+        assert len(curve.points) >= 10
+
+
+@pytest.mark.parametrize("k", [3, 9])
+def test_curve_points_match_independent_one_parameter_diagrams(reference_map, k):
+    """Provenance: one-parameter diagrams in u of Table 1 with T_sl, T_cl, b_l scaled (no
+    scale path, no extended systems), at the curves' own ordinates. A map that mislabels
+    points or solves a wrong defining condition is off by far more than 1e-6 V."""
+    for curve in reference_map.curves:
+        point = curve.points[k]
+        diagram = bifurcation_diagram(scaled(point["y"]), 0.0, 8.0, quiet=True)
+        same = [sp.value for sp in diagram.special_points
+                if FAMILIES.get(sp.kind) == FAMILIES[curve.kind]]
+        assert same, f"no {curve.kind} in the diagram at scale {point['y']}"
+        assert min(abs(v - point["x"]) for v in same) < 1e-6, (curve.label, point)
+
+
+def test_hopf_curves_satisfy_the_closed_form_hopf_condition(reference_map):
+    """Provenance: the paper's Routh-Hurwitz condition a2 a1 - a0 = 0 (its (5)-(6)), solved
+    for omega by Brent's method at each point's scale, and u = (T_fu + T_fl)(omega) / k_m
+    there: the curve's voltage to 1e-8 V and its velocity to 1e-7 relative."""
+    for label in ("B", "C"):
+        for point in reference_map.curve(label).points:
+            p, w = scaled(point["y"]), point["omega"]
+            root = brentq(lambda v, p=p: float(routh_hurwitz_margin(p, np.array([v]))[0]),
+                          w * 0.99, w * 1.01, xtol=1e-15)
+            torque = p.upper_friction().slip_torque(root) + p.lower_friction().slip_torque(root)
+            assert point["x"] == pytest.approx(float(torque) / p.k_m, abs=1e-8)
+            assert w == pytest.approx(root, rel=1e-7)
+            assert point["criticality"] == "subcritical"  # the paper's B and C
+
+
+def test_sticking_threshold_curve_is_the_static_capacity():
+    """Provenance: u_s = (T_su + dT_su + s T_sl) / k_m, the end of the equilibrium set."""
+    m = stability_map(P, X, X_RANGE, Y, Y_RANGE, kinds=("sticking_threshold",),
+                      options=MapOptions(seed_rows=1), quiet=True)
+    (curve,) = m.curves
+    for point in curve.points:
+        assert point["x"] == pytest.approx(
+            (P.T_su + P.dT_su + point["y"] * P.T_sl) / P.k_m, rel=1e-10)
+
+
+def test_a_curve_followed_from_either_end_is_the_same_curve():
+    """E followed from a seed at scale 1.25 (so it runs down through 0.8) and from a seed at
+    0.75 (running up through 1.2): corrected at the same ordinates, both give the same
+    voltage, to the corrector's precision."""
+    plane = ParameterPlane.of(P, X, X_RANGE, Y, Y_RANGE)
+    curves = {}
+    for s in (0.75, 1.25):
+        system, _, _ = plane.line(s)
+        diagram = bifurcation_diagram(system, 0.0, 8.0, quiet=True)
+        (e,) = [sp for sp in diagram.special_points if sp.kind == "discontinuous_fold"
+                and sp.value > 1.0]
+        problem, z0 = seed_problem(plane, diagram, e, s, MapOptions().curves.shooting)
+        (curve,) = follow_curve(plane, problem, z0, "E")
+        curves[s] = (problem, curve)
+    for y in (0.8, 1.2):
+        found = []
+        for problem, curve in curves.values():
+            near = min(curve.points, key=lambda p: abs(p["y"] - y))
+            z = np.array([*near["state"], near["x"], y])
+            hold = np.zeros(z.size)
+            hold[-1] = 1.0
+            opts = MapOptions().curves
+            from stickslip.analysis.continuation import ContinuationOptions
+
+            z, _, _ = correct(problem, z, z, hold / problem.weights(z)[-1] ** 2, 0.0,
+                              ContinuationOptions(tol=opts.tol, weights=problem.weights(z)))
+            found.append(z[-2])
+        assert found[0] == pytest.approx(found[1], abs=1e-8)
+
+
+def test_regions_are_named_by_what_is_stable_there(reference_map):
+    """At scale 1 the paper's diagram: permanent stick below A, stick-slip only between B and
+    C, coexistence between C and E (its Figure 7 and the experiments' hysteresis), the stable
+    equilibrium only above E."""
+    raster = reference_map.regions
+    assert raster.name_at(0.05, 1.0) == "permanent_stick"
+    assert raster.name_at(1.0, 1.0) == "stick_slip"
+    assert raster.name_at(2.8, 1.0) == "coexistence"
+    assert raster.name_at(6.0, 1.0) == "stable_equilibrium"
+    names = {r["name"] for r in raster.regions}
+    assert names <= {"permanent_stick", "stable_equilibrium", "stick_slip", "coexistence"}
+
+
+def test_lower_normal_force_moves_the_hopf_points_down_and_shrinks_coexistence(reference_map):
+    """The paper's section 5 (12.2 N against 20.5 N): lower normal force, lower Hopf
+    voltages; and here the coexistence interval C-E at scale 0.6 is narrower than at 1."""
+    def x_at(label, y):
+        points = reference_map.curve(label).points
+        return min(points, key=lambda p: abs(p["y"] - y))["x"]
+
+    for label in ("B", "C"):
+        assert x_at(label, 0.6) < x_at(label, 1.0)
+    assert x_at("E", 0.6) - x_at("C", 0.6) < x_at("E", 1.0) - x_at("C", 1.0)
+
+
+def test_brute_force_grid_agrees_away_from_the_curves():
+    """Up/down sweeps on a 40 x 4 grid name every cell that no curve crosses as the curves'
+    regions do (a wrong region name or a misplaced curve shows as a disagreement). The
+    sweeps step by 0.2 V: steps of 0.67 V throw the stick-slip cycle into the equilibrium's
+    basin in the coexistence region, a limit of chained sweeps, not of the map."""
+    m = stability_map(P, X, X_RANGE, Y, Y_RANGE, grid=(40, 4),
+                      options=MapOptions(seed_rows=1), quiet=True)
+    g = m.grid
+    assert g.compared >= 120 and g.compared + g.excluded == 160
+    assert g.disagree == 0, g.disagreements
+    # the grid itself sees all three vibrating/non-vibrating behaviours
+    assert {"stick_slip", "coexistence", "stable_equilibrium"} <= {n for row in g.names
+                                                                  for n in row}
+
+
+def test_region_names_cover_the_attractor_sets():
+    assert region_name({"rest"}) == "permanent_stick"
+    assert region_name({"equilibrium", "stick_slip"}) == "coexistence"
+    assert region_name({"rest", "stick_slip"}) == "coexistence"
+    assert region_name({"stick_slip"}) == "stick_slip"
+    assert region_name({"cycle"}) == "vibration_without_stick"
+    assert region_name(set()) == "no_stable_state"
+
+
+@pytest.mark.parametrize("args, message", [
+    (("u", (0, 8), "u", (0, 1)), "must differ"),
+    (("u", (0, 8), "input", (0, 1)), "must differ"),
+    (("u", (1, 1), Y, Y_RANGE), "not empty"),
+    (("u", (0, float("nan")), Y, Y_RANGE), "finite"),
+    (("u", (0, 8), "lower.friction.scal", Y_RANGE), "did you mean"),
+    (("k_theta", (0.05, 0.1), Y, Y_RANGE), "fixed input"),
+])
+def test_bad_planes_are_refused(args, message):
+    with pytest.raises(InputError, match=message):
+        ParameterPlane.of(P, *args)
+
+
+def test_cli_map_writes_curves_and_regions(tmp_path, capsys):
+    out, fig = tmp_path / "m.json", tmp_path / "m.png"
+    code = main(["map", "--x", "u", "--x-range", "0", "8", "--y", Y, "--y-range", "0.6",
+                 "1.4", "--kinds", "hopf,sticking_threshold", "--seed-rows", "1",
+                 "--json", str(out), "--plot", str(fig), "--quiet"])
+    assert code == 0
+    data = json.loads(out.read_text())
+    assert {c["kind"] for c in data["curves"]} == {"hopf", "sticking_threshold"}
+    for c in data["curves"]:
+        assert {"x", "y"} <= set(c["points"][0]) and len(c["ends"]) == 2
+    assert {r["name"] for r in data["regions"]} >= {"permanent_stick", "stable_equilibrium"}
+    assert fig.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--x", "u", "--x-range", "0", "8", "--y", "u", "--y-range", "0", "1"], "must differ"),
+    (["--x", "u", "--x-range", "2", "1", "--y", Y, "--y-range", "0.6", "1.4"], "increasing"),
+    (["--x", "u", "--x-range", "0", "8", "--y", "nope", "--y-range", "0.6", "1.4"],
+     "unknown parameter path"),
+    (["--x", "u", "--x-range", "0", "8", "--y", Y, "--y-range", "0.6", "1.4", "--kinds",
+      "period_doubling", "--seed-rows", "1"], "no point of kind period_doubling"),
+    (["--x", "u", "--x-range", "0", "8", "--y", Y, "--y-range", "0.6", "1.4", "--grid", "1",
+      "5"], "--grid"),
+])
+def test_cli_map_bad_input_is_one_line_and_exit_2(argv, message, capsys, tmp_path):
+    out = tmp_path / "m.json"
+    code = main(["map", *argv, "--json", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_cli_map_failed_curve_is_exit_1_with_the_rest_written(tmp_path, capsys, monkeypatch):
+    from stickslip.errors import ConvergenceError
+    from stickslip.maps import stability_map as module
+
+    real = module.follow_curve
+
+    def failing(plane, problem, z0, label, **kw):
+        if problem.kind == "hopf":
+            raise ConvergenceError("planted failure")
+        return real(plane, problem, z0, label, **kw)
+
+    monkeypatch.setattr(module, "follow_curve", failing)
+    out = tmp_path / "m.json"
+    code = main(["map", "--x", "u", "--x-range", "0", "8", "--y", Y, "--y-range", "0.6", "1.4",
+                 "--kinds", "hopf,sticking_threshold", "--seed-rows", "1", "--json", str(out),
+                 "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 1 and "planted failure" in err
+    data = json.loads(out.read_text())
+    assert [c["kind"] for c in data["curves"]] == ["sticking_threshold"]
+    assert any("planted failure" in f for f in data["failures"])
