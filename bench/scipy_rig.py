@@ -397,6 +397,11 @@ class ScipyFlow:
             self.method = method
         self.chain = ChainModel(system, self.u)
         self.signal = type("Signal", (), {"values": np.array([self.u])})()
+        # the layout only (sizes, indices, which inertias have friction), which the steady-
+        # state algorithm reads; the integration stays scipy's
+        from stickslip.model import CompiledModel
+
+        self.model = CompiledModel.of(system)
 
     @classmethod
     def using(cls, method: str) -> type[ScipyFlow]:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq, minimize_scalar
 
-from stickslip import bifurcation_diagram, equilibria, equilibrium_branch
+from stickslip import Parameters, bifurcation_diagram, equilibria, equilibrium_branch
 from stickslip.studies.characteristics import characteristics
 from stickslip.studies.friction_families import invariant_errors, study_family
 from stickslip.studies.friction_study import run_study
@@ -171,3 +171,47 @@ def test_sweep_finds_cycles_without_stick_for_a_supercritical_b(nominal):
     state = settle(member.params, u)
     assert state.regime == "cycle"
     assert state.omega_l_min > 0 and math.isfinite(state.period)
+
+
+def test_study_widens_the_range_until_stick_slip_ends():
+    """The viscous study's member with half the viscous friction ends stick-slip above 5 V
+    (the paper: lower viscous friction moves E up); the study widens its range and finds E
+    there, and says so; the other members keep the requested 5 V."""
+    result = run_study(Parameters.nominal(), "viscous", quiet=True)
+    by_name = dict(zip((m.name for m in result.members), result.diagrams, strict=True))
+    lower = by_name["lower viscous friction"]
+    assert lower.u_max > 5.0 and not lower.stick_slip_beyond_range
+    assert lower.point("E").value > 5.0 > by_name["nominal"].point("E").value
+    assert by_name["nominal"].u_max == 5.0
+    assert "range widened" in result.summary()
+    member = result.to_dict()["members"][1]
+    assert member["range"] == [0.0, lower.u_max] and all(
+        not e["stick_slip_beyond"] for e in member["ends"])
+
+
+def test_study_labels_follow_the_nominal_points():
+    """Labels are the nominal member's for the same points: the end of stick-slip is E in
+    every member (the member with positive low-speed damping has no D: its stick-slip begins
+    at a grazing), and the only Hopf point of the member with negative low-speed damping
+    (near the nominal C, 1.685 V) is C, not B."""
+    result = run_study(Parameters.nominal(), "low-velocity", quiet=True)
+    for diagram in result.diagrams:
+        ends = [sp for sp in diagram.special_points if sp.kind == "discontinuous_fold"
+                and sp.value > 1.0]
+        assert [sp.label for sp in ends] == ["E"]
+    negative = result.diagrams[2]
+    (hopf,) = [sp for sp in negative.special_points if sp.kind == "hopf"]
+    assert hopf.label == "C" and abs(hopf.value - result.diagrams[0].point("C").value) < 0.01
+    assert len({sp.label for sp in negative.special_points}) == len(negative.special_points)
+
+
+def test_diagram_says_when_stick_slip_leaves_its_range():
+    """E lies at 3.834 V: a diagram up to 3 V ends its stick-slip branch at the range's edge
+    while sticking, and its result and summary say that the end is not in the diagram."""
+    short = bifurcation_diagram(Parameters.nominal(), 0.0, 3.0, quiet=True)
+    assert short.stick_slip_beyond_range
+    assert any(e["stick_slip_beyond"] and e["reason"] == "left_range"
+               for e in short.to_dict()["ends"])
+    assert "stick-slip goes on beyond" in short.summary()
+    full = bifurcation_diagram(Parameters.nominal(), 0.0, 5.0, quiet=True)
+    assert not full.stick_slip_beyond_range

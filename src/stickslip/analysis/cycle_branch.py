@@ -262,6 +262,12 @@ def _special_point(kind: str, at: BranchPoint, before: BranchPoint, after: Branc
             "multipliers_before": [[m.real, m.imag] for m in before.data.multipliers],
             "multipliers_after": [[m.real, m.imag] for m in after.data.multipliers],
             "parameter": orbit.parameter}
+    sticking = [p.data for p in (before, after) if p.data.sticks]
+    if kind in (PointKind.DISCONTINUOUS_FOLD, PointKind.GRAZING) and len(sticking) == 1:
+        # which side of the point the stick-slip cycles of the branch lie on, in increasing
+        # value: the role of the point (the paper's D begins stick-slip, E ends it) whatever
+        # the direction the branch was followed in
+        info["stick_slip"] = "ends" if sticking[0].value < orbit.value else "begins"
     return SpecialPoint(kind, orbit.value, orbit.omega_l_max, "", change, info,
                         parameter=orbit.parameter)
 

@@ -26,7 +26,7 @@ from ..model import CompiledModel
 from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
-from ..vocabulary import PointKind
+from ..vocabulary import EndReason, PointKind
 from .continuation import ContinuationOptions
 from .cycle_branch import CycleBranch, continue_cycles, hopf_cycle
 from .equilibrium_branch import EquilibriumBranch, equilibrium_branch
@@ -106,6 +106,36 @@ class BifurcationDiagram(ResultBase):
         else the path and its unit (e.g. ``"bit.normal_force [N]"``)."""
         return _axis_label(self.params, self.parameter)
 
+    @property
+    def ends(self) -> list[dict[str, Any]]:
+        """How every cycle branch ended: ``branch`` (1-based), ``reason`` (an
+        :class:`~stickslip.vocabulary.EndReason` value), ``message``, ``value`` (the parameter
+        at its last orbit), ``sticks`` (that orbit's lower disc sticks) and
+        ``stick_slip_beyond``: the branch left the range while its cycles stick, so stick-slip
+        goes on beyond the range and its end is not in this diagram."""
+        out = []
+        for i, branch in enumerate(self.cycles, start=1):
+            last = branch.orbits[-1]
+            out.append({"branch": i, "reason": branch.end_reason.value, "message": branch.end,
+                        "value": last.value, "sticks": bool(last.sticks),
+                        "stick_slip_beyond": bool(branch.end_reason is EndReason.LEFT_RANGE
+                                                  and last.sticks)})
+        return out
+
+    @property
+    def stick_slip_beyond_range(self) -> bool:
+        """True if a stick-slip branch leaves the range (see :attr:`ends`)."""
+        return any(e["stick_slip_beyond"] for e in self.ends)
+
+    def relabelled_like(self, reference: BifurcationDiagram) -> BifurcationDiagram:
+        """This diagram with its special points labelled after ``reference``'s (a diagram of
+        a neighbouring system, e.g. the nominal member of a study): see
+        :func:`match_labels`."""
+        width = max(self.u_max - self.u_min, 1e-300)
+        special = match_labels(list(self.special_points), list(reference.special_points),
+                               width)
+        return _with_points(self, special)
+
     def point(self, label: str) -> SpecialPoint:
         """The special point with this label (e.g. ``"E"``)."""
         for sp in self.special_points:
@@ -127,7 +157,7 @@ class BifurcationDiagram(ResultBase):
                 "hopf": eq["hopf"], "parameters": self.params.to_dict(),
                 "elapsed_seconds": self.elapsed, "failures": list(self.failures),
                 "parameter": self.parameter, "range": [self.u_min, self.u_max],
-                "input": self.u}
+                "input": self.u, "ends": self.ends}
 
     def to_dataframe(self) -> pd.DataFrame:
         """Long table: one row per branch point (branch index, kind, u, omega_l min/max,
@@ -170,6 +200,12 @@ class BifurcationDiagram(ResultBase):
                          f"ended: {c.end}")
         for failure in self.failures:
             lines.append(f"  not computed: {failure}")
+        for end in self.ends:
+            if end["stick_slip_beyond"]:
+                lines.append(f"  stick-slip goes on beyond {name} = {end['value']:.6g} {unit}: "
+                             f"cycle branch {end['branch']} left the range while sticking, "
+                             "so the end of stick-slip is not in this diagram (widen the "
+                             "range)")
         head = f"{name} [{unit}]"
         lines.append(f"  {'label':<6}{'kind':<20}{head:>14}{'omega_l [rad/s]':>17}  "
                      "stability change")
@@ -269,15 +305,51 @@ def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: flo
                         on_orbit=on_orbit))
                 except (ConvergenceError, IntegrationError) as exc:
                     failures.append(f"cycle branch seeded at {name} = {seed:g} {unit}: {exc}")
-    special = label_special_points(list(eq.special_points)
-                                   + [sp for b in branches for sp in b.special_points])
+    diagram = BifurcationDiagram(params, float(u_min), float(u_max), eq, tuple(branches),
+                                 (), elapsed=time.perf_counter() - started,
+                                 failures=tuple(failures), parameter=parameter,
+                                 u=None if u is None else float(u))
+    return _with_points(diagram, label_special_points(
+        list(eq.special_points) + [sp for b in branches for sp in b.special_points]))
+
+
+def _with_points(diagram: BifurcationDiagram, special: list[SpecialPoint]
+                 ) -> BifurcationDiagram:
+    """The diagram with these (labelled) special points, also on its cycle branches."""
+    special = sorted(special, key=lambda sp: sp.value)
     labelled = {(sp.kind, sp.value): sp for sp in special}
     branches = [dataclasses.replace(b, special_points=tuple(
-        labelled[(sp.kind, sp.value)] for sp in b.special_points)) for b in branches]
-    return BifurcationDiagram(params, float(u_min), float(u_max), eq, tuple(branches),
-                              tuple(special), elapsed=time.perf_counter() - started,
-                              failures=tuple(failures), parameter=parameter,
-                              u=None if u is None else float(u))
+        labelled.get((sp.kind, sp.value), sp) for sp in b.special_points))
+        for b in diagram.cycles]
+    return dataclasses.replace(diagram, cycles=tuple(branches), special_points=tuple(special))
+
+
+def _role(sp: SpecialPoint) -> tuple[str, str]:
+    """What a point is, whatever its value: its kind and, for grazings and discontinuous
+    folds, whether stick-slip begins or ends there (in increasing value)."""
+    return sp.kind, str(sp.info.get("stick_slip", ""))
+
+
+def match_labels(points: list[SpecialPoint], reference: list[SpecialPoint], width: float
+                 ) -> list[SpecialPoint]:
+    """``points`` labelled after ``reference``: each takes the label of the nearest
+    reference point of the same role (kind, and onset or end of stick-slip), one to one,
+    nearest pairs first (then the same kind when no role matches); the rest get fresh labels
+    that no reference point uses. So the end of stick-slip is E in every member of a study
+    even where the member has no D, and a study member's only Hopf point near the nominal C
+    is C, not B. ``width`` scales the distances (the parameter range)."""
+    assigned: dict[int, str] = {}
+    used: set[int] = set()
+    for key in (_role, lambda sp: sp.kind):
+        pairs = sorted((abs(p.value - r.value) / width, i, j)
+                       for i, p in enumerate(points) for j, r in enumerate(reference)
+                       if r.label and key(p) == key(r))
+        for _, i, j in pairs:
+            if i not in assigned and j not in used:
+                assigned[i] = reference[j].label
+                used.add(j)
+    cleared = [dataclasses.replace(p, label=assigned.get(i, "")) for i, p in enumerate(points)]
+    return label_special_points(cleared, reserved={r.label for r in reference if r.label})
 
 
 def _hopf_points(params: Parameters | Rig, eq: EquilibriumBranch, path: ParameterPath,
@@ -295,10 +367,12 @@ def _hopf_points(params: Parameters | Rig, eq: EquilibriumBranch, path: Paramete
     return out
 
 
-def label_special_points(points: list[SpecialPoint]) -> list[SpecialPoint]:
-    """Labels in the paper's style (see the module docstring), sorted by u."""
+def label_special_points(points: list[SpecialPoint], reserved: set[str] | frozenset[str] = (
+        frozenset())) -> list[SpecialPoint]:
+    """Labels in the paper's style (see the module docstring), sorted by u; points that have
+    a label keep it, and no new label is one of ``reserved``."""
     points = sorted(points, key=lambda sp: sp.value)
-    used = {sp.label for sp in points if sp.label}
+    used = {sp.label for sp in points if sp.label} | set(reserved)
     taken = set(used)
     letters = [c for c in "DEFGHIJKLMNOPQRSTUVWXYZ" if c not in used]
     counters: dict[str, int] = {}
