@@ -35,10 +35,11 @@ EXPECTED = ["index.html", "data/table1.json", "data/table1.toml", "data/diagram.
             "data/sweep.csv", "data/experimental_diagram.json",
             "data/experimental_diagram.csv", "data/time_series.json", "data/summary.json",
             "data/study_low-velocity.json", "data/study_negative-damping.json",
-            "data/study_viscous.json"] + [
+            "data/study_viscous.json", "data/stability_map.json"] + [
     f"figures/{name}.{ext}" for name in
     ("fig05_friction", "fig07_diagram", "fig08_low-velocity", "fig09_negative-damping",
-     "fig10_viscous", "fig11a_sweep", "fig11b_synthetic_experiment", "fig12_time_series")
+     "fig10_viscous", "fig_map_scale", "fig11a_sweep", "fig11b_synthetic_experiment",
+     "fig12_time_series")
     for ext in ("png", "svg")]
 
 
@@ -85,6 +86,20 @@ def test_synthetic_results_are_labelled_and_consistent(quick_run: Path):
     assert page.count("SYNTHETIC DATA, NOT MEASURED") >= 2
 
 
+def test_report_has_the_stability_map(quick_run: Path):
+    """The map of 0-8 V x friction scale 0.6-1.4 with the curves of A-E, each crossing
+    from the lowest to the highest scale, and the coexistence region between C and E."""
+    data = json.loads((quick_run / "data" / "stability_map.json").read_text())
+    assert data["x"] == "u" and data["y"] == "lower.friction.scale"
+    assert data["x_range"] == [0.0, 8.0] and data["y_range"] == [0.6, 1.4]
+    assert sorted(c["label"] for c in data["curves"]) == ["A", "B", "C", "D", "E"]
+    assert all([e["reason"] for e in c["ends"]] == ["left_range", "left_range"]
+               for c in data["curves"])
+    assert "coexistence" in {r["name"] for r in data["regions"]}
+    page = (quick_run / "index.html").read_text()
+    assert "Stability map" in page and "coexistence interval C-E" in page
+
+
 def test_html_references_only_existing_files(quick_run: Path):
     page = (quick_run / "index.html").read_text()
     refs = referenced_files(page)
@@ -101,7 +116,7 @@ def test_report_renders_in_a_browser(quick_run: Path):
     chromium = require_chromium()
     check = check_rendering(quick_run / "index.html", chromium=chromium)
     assert check.status == "ok", check
-    assert check.images_total == 8 and check.images_loaded == 8
+    assert check.images_total == 9 and check.images_loaded == 9
     assert "reproduced" in check.title
 
 

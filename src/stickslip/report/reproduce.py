@@ -6,6 +6,9 @@ Regenerates, for the parameter set of the paper's Table 1:
 2. the nominal bifurcation diagram (Figures 7a and 7b) with its special points, tabulated
    next to what the paper states;
 3. the three friction studies of section 4.2 (Figures 8, 9 and 10);
+3a. the stability map of the input voltage (0-8 V) against the lower-disc friction scale
+   (0.6-1.4, the simplest model of a changed normal force): the curves of A-E followed by
+   two-parameter continuation and the regions between them;
 4. a brute-force up/down sweep of simulated steady states over the continuation diagram, and
    an experimental diagram built from SYNTHETIC recordings (the measurement model: encoder
    quantisation and noise) in the style of Figure 11;
@@ -65,6 +68,8 @@ class ReproduceSettings:
         Voltage step [V] and hold time [s] of the synthetic steady-state experiment.
     sample_rate, counts_per_rev, noise_std : float
         Measurement model of the synthetic recordings [Hz, counts, rad].
+    map_u_max, map_scale : float, (float, float)
+        The stability map's voltage range [0, map_u_max] [V] and friction-scale range.
     """
 
     u_max: float = 5.0
@@ -75,6 +80,8 @@ class ReproduceSettings:
     counts_per_rev: float = 4000.0
     noise_std: float = 2e-4
     seed: int = 3
+    map_u_max: float = 8.0
+    map_scale: tuple[float, float] = (0.6, 1.4)
 
     @classmethod
     def quick(cls) -> ReproduceSettings:
@@ -177,7 +184,7 @@ def reproduce(out: str | Path, *, quick: bool = False, quiet: bool = False,
     result = ReproduceResult(out=out)
     context: dict[str, Any] = {"settings": settings, "params": params, "quick": quick}
     stages = [("parameters", _stage_parameters), ("diagram", _stage_diagram),
-              ("studies", _stage_studies), ("sweep", _stage_sweep),
+              ("studies", _stage_studies), ("map", _stage_map), ("sweep", _stage_sweep),
               ("synthetic experiment", _stage_experiment), ("time series", _stage_series)]
     with Progress("reproduce", total=len(stages), quiet=quiet, unit="stages") as progress:
         for name, stage in stages:
@@ -256,6 +263,19 @@ def _stage_studies(ctx: dict[str, Any], w: _Writer) -> None:
     ctx["studies"] = studies
 
 
+def _stage_map(ctx: dict[str, Any], w: _Writer) -> None:
+    from ..maps.stability_map import MapOptions, stability_map
+
+    settings: ReproduceSettings = ctx["settings"]
+    options = MapOptions(seed_rows=1, resolution=160) if ctx["quick"] else MapOptions()
+    result = stability_map(ctx["params"], "u", (0.0, settings.map_u_max),
+                           "lower.friction.scale", settings.map_scale, options=options,
+                           quiet=True)
+    ctx["map"] = result
+    w.json("stability_map", result.to_dict())
+    ctx["fig_map"] = w.figure(result.plot(None), "fig_map_scale")
+
+
 def _stage_sweep(ctx: dict[str, Any], w: _Writer) -> None:
     import numpy as np
 
@@ -310,6 +330,47 @@ def _stage_series(ctx: dict[str, Any], w: _Writer) -> None:
 
 
 # -- the report ----------------------------------------------------------------------------
+def _write_map_section(report: Any, ctx: dict[str, Any]) -> None:
+    """The stability map: figure, the curves at three friction scales, the regions."""
+    result = ctx["map"]
+    lo, hi = result.plane.y_range
+    report.section("Stability map: input voltage x lower friction scale", anchor="map")
+    report.paragraph(
+        "Every special point of the nominal diagram (A the sticking threshold, B and C the "
+        "Hopf points, D and E the discontinuous folds where stick-slip begins and ends) "
+        "followed as a curve in the plane of the input voltage and a scale s of the lower "
+        f"disc's friction torque ({lo:g}-{hi:g}; s = 1 is Table 1 at the nominal 20.5 N, a "
+        "lower s models a lower normal force): pseudo-arclength continuation of each point's "
+        "defining system (the equilibrium with Re(lambda) = 0 for B and C; the shooting "
+        "equations with the orbit touching omega_l = 0 for D and E), not recomputed "
+        "diagrams. The regions between the curves are named from what is stable there. The "
+        "paper's experiments at lower normal force (12.2 N against 20.5 N) found the Hopf "
+        "points at lower voltages and a smaller coexistence region; the map shows how far "
+        "each point moves.")
+    report.figure(ctx["fig_map"][0], "The curves A-E over the named regions.",
+                  svg=ctx["fig_map"][1])
+
+    def x_at(curve: Any, y: float) -> float:
+        return float(min(curve.points, key=lambda p: abs(p["y"] - y))["x"])
+
+    scales = (lo, 1.0, hi) if lo < 1.0 < hi else (lo, hi)
+    rows = [[c.label, c.kind, *(x_at(c, y) for y in scales),
+             "; ".join(e.reason.value for e in c.ends)] for c in result.curves]
+    report.table(["label", "kind", *(f"u at s = {y:g} [V]" for y in scales), "ends"], rows,
+                 caption="Where each curve crosses three friction scales (nearest point of "
+                 "the curve).")
+    labels = {c.label for c in result.curves}
+    if {"C", "E"} <= labels:
+        c, e = result.curve("C"), result.curve("E")
+        report.paragraph("Width of the coexistence interval C-E: " + ", ".join(
+            f"{x_at(e, y) - x_at(c, y):.3f} V at s = {y:g}" for y in scales) + ".")
+    report.table(["region", "share of the map", "representative point (u [V], s)"],
+                 [[r["name"].replace("_", " "), f"{100 * r['area_fraction']:.1f} %",
+                   f"({r['x']:.3g}, {r['y']:.3g})"] for r in result.regions.regions
+                  if r["area_fraction"] >= 0.001])
+    report.links([("stability map (JSON)", "data/stability_map.json")])
+
+
 def _versions() -> dict[str, str]:
     import matplotlib
     import numba
@@ -416,6 +477,8 @@ def _write_report(ctx: dict[str, Any], w: _Writer) -> None:
                 points.append([member.name, sp.label, sp.kind, sp.u, sp.omega_l])
         report.table(["curve", "label", "kind", "u [V]", "omega_l [rad/s]"], points)
         report.links([(f"{study} study (JSON)", f"data/study_{study}.json")])
+
+    _write_map_section(report, ctx)
 
     report.section("Brute-force sweep and synthetic experiment (Figure 11 style)",
                    anchor="sweep")
