@@ -235,3 +235,58 @@ def test_cli_map_failed_curve_is_exit_1_with_the_rest_written(tmp_path, capsys, 
     data = json.loads(out.read_text())
     assert [c["kind"] for c in data["curves"]] == ["sticking_threshold"]
     assert any("planted failure" in f for f in data["failures"])
+
+
+def test_generalised_hopf_point_where_b_turns_supercritical():
+    """The paper's 4.2.1: enough positive damping at very low speed makes B supercritical.
+    Along B in (u, low_slope) the first Lyapunov coefficient changes sign at a generalised
+    Hopf point; there l1 vanishes (to 1e-6 of its nominal value), B is subcritical below it
+    and supercritical above."""
+    from stickslip.analysis.hopf import first_lyapunov_coefficient
+    from stickslip.rig import Rig
+    from stickslip.studies.friction_families import study_family
+
+    member = study_family(P, "low-velocity")[1].params  # low_slope 0.1
+    rig = Rig.from_parameters(member)
+    m = stability_map(rig, "input", (0.0, 1.0), "lower.friction.low_slope", (0.0, 0.1),
+                      kinds=("hopf",), options=MapOptions(seed_rows=1), quiet=True)
+    (curve,) = m.curves
+    (gh,) = curve.special_points
+    assert gh.kind == "generalised_hopf" and 0.0 < gh.y < 0.1
+    system, _ = m.plane.at(gh.x, gh.y)
+    l1, _ = first_lyapunov_coefficient(system, gh.info["omega"])
+    nominal_l1, _ = first_lyapunov_coefficient(P, reference_omega_b())
+    assert abs(l1) < 1e-6 * abs(nominal_l1)
+    for point in curve.points:
+        expected = "subcritical" if point["y"] < gh.y else "supercritical"
+        if abs(point["y"] - gh.y) > 1e-6:
+            assert point["criticality"] == expected
+
+
+def reference_omega_b() -> float:
+    """omega at the nominal B (the slower Hopf point of Table 1)."""
+    from stickslip.analysis.hopf import hopf_velocities
+
+    return min(hopf_velocities(P, np.geomspace(1e-3, 10, 4001)))
+
+
+def test_map_of_a_field_rig_in_weight_on_bit():
+    """The 4-DOF oilwell string over surface torque x weight on bit: its threshold curve is
+    the bit's static capacity W R mu_s / G (closed form), and its second Hopf curve ends
+    where the equilibrium speed reaches zero, on the sticking threshold (it meets A)."""
+    from stickslip.rig import Rig
+
+    rig = Rig.load("oilwell-4dof")
+    m = stability_map(rig, "input", (5000.0, 20000.0), "bit.normal_force", (5e4, 1.5e5),
+                      kinds=("hopf", "sticking_threshold", "fold"),
+                      options=MapOptions(seed_rows=1, resolution=120), quiet=True)
+    threshold = [c for c in m.curves if c.kind == "sticking_threshold"]
+    (a,) = threshold
+    bit = rig.inertias[-1]
+    for point in a.points:
+        capacity = point["y"] * bit.radius * bit.friction.static_interval()[1]
+        assert point["x"] == pytest.approx(capacity / rig.drive.gain, rel=1e-9)
+    ends = [e for c in m.curves if c.kind == "hopf" for e in c.ends
+            if e.reason.value == "lost_point"]
+    assert ends and all(e.meets == a.label for e in ends)
+    assert "permanent_stick" in {r["name"] for r in m.regions.regions}

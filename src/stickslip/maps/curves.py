@@ -234,8 +234,13 @@ def _half(problem: PlaneProblem, start: BranchPoint, opts: ContinuationOptions,
     except (ConvergenceError, IntegrationError, InputError) as exc:
         return [start], CurveEndReason.LOST, str(exc)
     if ending.reason is EndReason.LEFT_RANGE:
-        points[-1] = _at_boundary(problem, points[-2], points[-1], plane, opts)
-        return points, CurveEndReason.LEFT_RANGE, ending.message
+        edge = _at_boundary(problem, points[-2], points[-1], plane, opts)
+        if edge is None:  # the step started on the edge (a seed on it): it ends there
+            points.pop()
+        else:
+            points[-1] = edge
+        x, y = problem.plane_point(points[-1].y)
+        return points, CurveEndReason.LEFT_RANGE, f"left the map at ({x:.6g}, {y:.6g})"
     if ending.message == "closed":
         return points, CurveEndReason.CLOSED, "returned to its start (a closed curve)"
     if ending.reason is EndReason.STEP_TOO_SMALL:
@@ -244,10 +249,10 @@ def _half(problem: PlaneProblem, start: BranchPoint, opts: ContinuationOptions,
 
 
 def _at_boundary(problem: PlaneProblem, a: BranchPoint, b: BranchPoint,
-                 plane: ParameterPlane, opts: ContinuationOptions) -> BranchPoint:
+                 plane: ParameterPlane, opts: ContinuationOptions) -> BranchPoint | None:
     """The curve point on the map's edge that the step a -> b crosses: a corrector holding
-    the crossing coordinate at the edge's value, from the chord's crossing (b itself if that
-    fails)."""
+    the crossing coordinate at the edge's value, from the chord's crossing (else bisection on
+    the step); None when a itself lies on the edge."""
     sa, sb = plane.scaled(*problem.plane_point(a.y)), plane.scaled(*problem.plane_point(b.y))
     fraction, axis, edge_value = 1.0, -1, 0.0
     for i, bounds in enumerate((plane.x_range, plane.y_range)):
@@ -257,20 +262,30 @@ def _at_boundary(problem: PlaneProblem, a: BranchPoint, b: BranchPoint,
                 if f < fraction:
                     fraction, axis, edge_value = f, i, value
     if axis < 0:
-        return b
+        return None
     index = problem.size - 2 + axis
     guess = a.y + fraction * (b.y - a.y)
     anchor = guess.copy()
     anchor[index] = edge_value
     hold = np.zeros(guess.size)
     hold[index] = 1.0 / np.asarray(opts.weights)[index] ** 2
+    w = np.asarray(opts.weights)
     try:
         y, ev, iterations = correct(problem, guess, anchor, hold, 0.0, opts)
+        moved = float(np.linalg.norm(w * (y - guess)))
+        if plane.inside(*problem.plane_point(y), margin=1e-9) and moved <= b.s - a.s:
+            return BranchPoint(y, tangent_of(ev.jacobian, a.tangent, w), ev.data,
+                               a.s + float(np.linalg.norm(w * (y - a.y))), iterations)
     except ConvergenceError:
-        return b
-    w = np.asarray(opts.weights)
-    return BranchPoint(y, tangent_of(ev.jacobian, a.tangent, w), ev.data,
-                       a.s + float(np.linalg.norm(w * (y - a.y))), iterations)
+        pass
+    # the held corrector went elsewhere (another sheet of the solutions): bisect on the step's
+    # own arclength instead, to the edge within 1e-10 of the step
+
+    def beyond(point: BranchPoint) -> float:
+        sx, sy = plane.scaled(*problem.plane_point(point.y))
+        return max(-sx, sx - 1.0, -sy, sy - 1.0)
+
+    return locate_on_step(problem, a, b, beyond, options=opts, xtol=1e-10)
 
 
 def follow_curve(plane: ParameterPlane, problem: PlaneProblem, z0: NDArray[np.float64],

@@ -143,6 +143,7 @@ class _EquilibriumCurve(PlaneProblem):
     def __init__(self, plane: ParameterPlane, seed: NDArray[np.float64]) -> None:
         super().__init__(plane)
         chain, u = self._chain(seed)
+        self.side = 1.0 if float(seed[0]) > 0 else -1.0
         self.scale = _torque_scale(chain, u)
         self.slope_scale = float(np.sum(np.abs(chain.load_slopes(float(seed[0]))))) + 1e-12
 
@@ -160,8 +161,10 @@ class _EquilibriumCurve(PlaneProblem):
 
     def _residual(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
         omega = float(z[0])
-        if not omega > 0 and not omega < 0:
-            raise InputError("the curve reached omega = 0 (the equilibrium set)")
+        if not omega * self.side > 0:
+            # beyond lies the mirror image (speeds of the other sign): the point is lost
+            raise ConvergenceError("the equilibrium speed reached 0: the curve ends on the "
+                                   "equilibrium set")
         chain, u = self._chain(z)
         return np.array([self._balance(chain, u, omega), self._condition(chain, omega)])
 

@@ -35,7 +35,8 @@ from .plane import ParameterPlane
 
 #: region names: what is stable there
 REGION_NAMES: tuple[str, ...] = ("permanent_stick", "stable_equilibrium", "stick_slip",
-                                 "coexistence", "vibration_without_stick", "no_stable_state")
+                                 "coexistence", "rest_or_equilibrium",
+                                 "vibration_without_stick", "no_stable_state")
 
 #: attractor names (the elements of a region's ``attractors``)
 ATTRACTORS = ("rest", "equilibrium", "stick_slip", "cycle")
@@ -46,7 +47,9 @@ _FROM_REGIME = {Regime.STICKING.value: "rest", Regime.EQUILIBRIUM.value: "equili
 
 def region_name(attractors: Iterable[str]) -> str:
     """The name (:data:`REGION_NAMES`) of a set of attractors: a stable rest state (the set
-    or an equilibrium) with a stable vibration is ``coexistence``."""
+    or an equilibrium) with a stable vibration is ``coexistence``; the rest set with a stable
+    turning equilibrium (below the sticking threshold of a chain whose equilibria fold back)
+    is ``rest_or_equilibrium``."""
     found = set(attractors)
     at_rest = found & {"rest", "equilibrium"}
     vibrating = found & {"stick_slip", "cycle"}
@@ -56,6 +59,8 @@ def region_name(attractors: Iterable[str]) -> str:
         return "stick_slip"
     if "cycle" in found:
         return "vibration_without_stick"
+    if {"rest", "equilibrium"} <= found:
+        return "rest_or_equilibrium"
     if "equilibrium" in found:
         return "stable_equilibrium"
     if "rest" in found:

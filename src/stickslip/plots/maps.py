@@ -16,6 +16,7 @@ if TYPE_CHECKING:
 #: colour of each region name
 REGION_COLORS = {"permanent_stick": "#bdbdbd", "stable_equilibrium": "#c6dbef",
                  "stick_slip": "#fcbba1", "coexistence": "#dadaeb",
+                 "rest_or_equilibrium": "#d9d9d9",
                  "vibration_without_stick": "#c7e9c0", "no_stable_state": "#ffeda0"}
 
 #: line style of each curve kind
