@@ -35,8 +35,8 @@ import numpy as np
 
 import stickslip.sweep.steady_state as steady_state
 from stickslip import Parameters
+from stickslip.maps.assemble import compare_with_grid, grid_points, stability_map
 from stickslip.maps.plane import ParameterPlane
-from stickslip.maps.stability_map import compare_with_grid, grid_points, stability_map
 from stickslip.simulation import simulate
 from stickslip.sweep.chained import SweepOptions
 from stickslip.sweep.executors import ProcessExecutor, SerialExecutor

@@ -16,8 +16,8 @@ import pytest
 from stickslip.cli import build_parser, main
 
 #: the subcommands of ``stickslip``, in the order of the README's command list
-DOCUMENTED = ("simulate", "params", "equilibria", "diagram", "sweep", "study", "identify",
-              "excite", "experiment", "reproduce")
+DOCUMENTED = ("simulate", "params", "equilibria", "diagram", "sweep", "study", "map",
+              "identify", "excite", "experiment", "reproduce")
 #: the commands that have subcommands of their own
 NESTED = {"params": ("show", "write"),
           "experiment": ("diagram", "compare", "analyze", "conditions")}

@@ -21,10 +21,10 @@ from stickslip.analysis.diagram import bifurcation_diagram
 from stickslip.analysis.hopf import routh_hurwitz_margin
 from stickslip.cli import main
 from stickslip.errors import InputError
+from stickslip.maps.assemble import MapOptions, stability_map
 from stickslip.maps.curves import FAMILIES, follow_curve, seed_problem
 from stickslip.maps.plane import ParameterPlane
 from stickslip.maps.regions import region_name
-from stickslip.maps.stability_map import MapOptions, stability_map
 
 P = Parameters.nominal()
 X, X_RANGE, Y, Y_RANGE = "u", (0.0, 8.0), "lower.friction.scale", (0.6, 1.4)
@@ -216,7 +216,7 @@ def test_cli_map_bad_input_is_one_line_and_exit_2(argv, message, capsys, tmp_pat
 
 def test_cli_map_failed_curve_is_exit_1_with_the_rest_written(tmp_path, capsys, monkeypatch):
     from stickslip.errors import ConvergenceError
-    from stickslip.maps import stability_map as module
+    from stickslip.maps import assemble as module
 
     real = module.follow_curve
 

@@ -57,6 +57,9 @@ from .friction import TabulatedFriction as TabulatedFriction
 from .identify import FitOptions as FitOptions
 from .identify import FitResult as FitResult
 from .identify import identify as identify
+from .maps import MapOptions as MapOptions
+from .maps import StabilityMap as StabilityMap
+from .maps import stability_map as stability_map
 from .measurement import Chirp as Chirp
 from .measurement import Multisine as Multisine
 from .measurement import RandomSteps as RandomSteps

@@ -52,7 +52,7 @@ def add_commands(sub: Any) -> None:
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
-    from ..maps.stability_map import MapOptions, stability_map
+    from ..maps.assemble import MapOptions, stability_map
     from ..sweep.executors import make_executor
 
     system = load_system(args)

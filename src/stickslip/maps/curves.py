@@ -407,7 +407,7 @@ def _grazing_runs(problem: CycleCurveProblem, points: list[BranchPoint],
 
 
 def _turns_along(problem: CycleCurveProblem, points: list[BranchPoint],
-                 opts: ContinuationOptions, stride: int = 6) -> list[float]:
+                 opts: ContinuationOptions, stride: int = 8) -> list[float]:
     """The fold test of :func:`~stickslip.maps.defining.grazing_turns` along a curve: at
     every ``stride``-th point and the last, and at every point between two samples whose
     signs differ (the test is costly and changes sign rarely); NaN where not evaluated or

@@ -11,7 +11,7 @@ import numpy as np
 from ._common import new_figure, save_figure
 
 if TYPE_CHECKING:
-    from ..maps.stability_map import StabilityMap
+    from ..maps.assemble import StabilityMap
 
 #: colour of each region name
 REGION_COLORS = {"permanent_stick": "#bdbdbd", "stable_equilibrium": "#c6dbef",
@@ -47,8 +47,16 @@ def plot_stability_map(result: StabilityMap, path: str | Path | None = None) -> 
 
     fig, ax = new_figure(figsize=(8, 6))
     raster = result.regions
-    names = [[raster.regions[k]["name"] if k >= 0 else "" for k in row]
-             for row in raster.labels]
+    labels = np.asarray(raster.labels)
+    if np.any(labels >= 0) and np.any(labels < 0):
+        # the cells under the curves take the nearest region's colour (the curves are drawn
+        # over them), so that the picture has no white seams
+        from scipy import ndimage
+
+        index = ndimage.distance_transform_edt(labels < 0, return_distances=False,
+                                               return_indices=True)
+        labels = labels[index[0], index[1]]
+    names = [[raster.regions[k]["name"] if k >= 0 else "" for k in row] for row in labels]
     if result.grid is None:
         _background(ax, names, raster.x, raster.y, 1.0)
     else:

@@ -264,7 +264,7 @@ def _stage_studies(ctx: dict[str, Any], w: _Writer) -> None:
 
 
 def _stage_map(ctx: dict[str, Any], w: _Writer) -> None:
-    from ..maps.stability_map import MapOptions, stability_map
+    from ..maps.assemble import MapOptions, stability_map
 
     settings: ReproduceSettings = ctx["settings"]
     options = MapOptions(seed_rows=1, resolution=160) if ctx["quick"] else MapOptions()

@@ -1,5 +1,5 @@
-"""Stability maps: the curves where stick-slip begins and ends in two parameters, and the
-regions between them.
+"""A stability map assembled: the curves where stick-slip begins and ends in two
+parameters, and the regions between them.
 
 :func:`stability_map` computes one-parameter diagrams in x at a few values of y (the
 system's own value of y, or the middle of the range, and both ends of the y range), follows
@@ -28,9 +28,11 @@ from .._progress import Progress
 from .._result import ResultBase
 from ..analysis.continuation import ContinuationOptions
 from ..analysis.diagram import BifurcationDiagram, DiagramOptions, bifurcation_diagram
+from ..analysis.periodic import ShootingOptions
 from ..errors import ConvergenceError, InputError, IntegrationError
 from ..params import Parameters
 from ..rig import Rig
+from ..simulation.flow import SolverOptions
 from ..sweep.chained import SweepOptions
 from ..sweep.executors import Executor
 from ..sweep.steady_state import SteadyStateOptions
@@ -60,8 +62,9 @@ class MapOptions:
     curves : CurveOptions
         Continuation of the curves.
     diagram : DiagramOptions
-        The seed diagrams (coarser steps than a diagram's defaults: they only supply the
-        seeds, whose special points are located to the same precision either way).
+        The seed diagrams: coarser steps and tolerances (1e-7, integrator rtol 1e-8) than a
+        diagram's defaults, since they only supply the seeds; every seed is corrected onto
+        its extended system at the curves' own tolerances before it is followed.
     seed_rows : int
         Seed diagrams: 1 (at the start value of y only) or 3 (and at both ends of the y range,
         to catch curves that do not cross the start value).
@@ -75,7 +78,8 @@ class MapOptions:
 
     curves: CurveOptions = field(default_factory=CurveOptions)
     diagram: DiagramOptions = field(default_factory=lambda: DiagramOptions(
-        continuation=ContinuationOptions(ds=0.01, ds_max=1.0, max_points=3000),
+        continuation=ContinuationOptions(ds=0.01, ds_max=1.0, max_points=3000, tol=1e-7),
+        shooting=ShootingOptions(tol=1e-7, solver=SolverOptions(rtol=1e-8, atol=1e-10)),
         equilibrium_points=100))
     seed_rows: int = 3
     resolution: int = 240
