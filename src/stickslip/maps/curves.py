@@ -370,13 +370,15 @@ def _grazing_runs(problem: CycleCurveProblem, points: list[BranchPoint],
              for m in _fill_nearest(turns)]
     curves: list[BoundaryCurve] = []
     start_index = 0
+    carry: list[dict[str, Any]] = []
     begin = _end(first, records[0])
     run = 0
     seed_x = seed["x"]
     for i in range(1, len(points) + 1):
         if i < len(points) and kinds[i] == kinds[start_index]:
             continue
-        run_records = records[start_index:i]
+        run_records = [*carry, *records[start_index:i]]
+        carry = []
         special: list[CodimensionTwoPoint] = []
         if i < len(points):
             a, b = points[i - 1], points[i]
@@ -387,12 +389,14 @@ def _grazing_runs(problem: CycleCurveProblem, points: list[BranchPoint],
             except (ConvergenceError, IntegrationError, InputError):
                 rec = records[i]
             run_records = [*run_records, rec]
+            carry = [rec]  # the next run starts at the same point
             corner = CodimensionTwoPoint("grazing_fold", rec["x"], rec["y"],
                                          {"omega": rec["omega"]})
             special.append(corner)
             end = CurveEnd(CurveEndReason.CHANGES_KIND, corner.x, corner.y,
-                           "a smooth fold of cycles meets the grazing: the discontinuous "
-                           "fold turns into a plain grazing here")
+                           "a smooth fold of cycles meets the grazing here (a grazing fold): "
+                           "on one side the grazing is a discontinuous fold, on the other a "
+                           "plain grazing")
         else:
             end = _end(last, records[-1])
         has_seed = any(abs(r["x"] - seed_x) <= 1e-12 * max(1.0, abs(seed_x))

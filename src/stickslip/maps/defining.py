@@ -354,7 +354,12 @@ class CycleCurveProblem(PlaneProblem):
         return full
 
     def residual_norm(self, z: NDArray[np.float64], residual: NDArray[np.float64]) -> float:
-        return max(scaled_residual(residual[:-1], z[:self.nx]), abs(float(residual[-1])))
+        # the grazing condition is computed to about 1e-8 of the amplitude near its zero (its
+        # stick-time part comes from located events and the difference quotients switch
+        # sides there), so it counts a tenth: a corrector at tol 1e-9 would stall on its noise
+        weight = 0.1 if self.kind == PointKind.GRAZING else 1.0
+        return max(scaled_residual(residual[:-1], z[:self.nx]),
+                   weight * abs(float(residual[-1])))
 
     def record(self, z: NDArray[np.float64], data: Any) -> dict[str, Any]:
         orbit: PeriodicOrbit = data
@@ -370,7 +375,7 @@ def _shifted(z: NDArray[np.float64], i: int, h: float) -> NDArray[np.float64]:
 
 
 def grazing_turns(problem: CycleCurveProblem, z: NDArray[np.float64],
-                  options: ContinuationOptions, relative: float = 2e-3) -> float:
+                  options: ContinuationOptions, relative: float = 1e-5) -> float:
     """At a grazing orbit z: positive if the one-parameter branch in x (y fixed) turns back
     there (a discontinuous fold), negative if it passes on (a plain grazing).
 

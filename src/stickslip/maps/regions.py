@@ -9,7 +9,9 @@ boundary):
 - each isolated equilibrium, stable if all its eigenvalues lie in the left half plane,
 - the steady states reached by simulation from rest and from the fastest equilibrium with
   the monitored inertia (the bit, the lower disc) suddenly stopped, a large disturbance
-  that falls into stick-slip wherever stick-slip is stable,
+  that falls into stick-slip wherever stick-slip is stable; where a run does not settle in
+  time (a cycle with a multiplier near 1 is approached slowly), the cycle is found by
+  shooting from the simulation and its Floquet multipliers decide,
 
 and the names are those of :data:`REGION_NAMES`. The curves decide where regions change;
 one simulation pair per region (not per cell) decides what each region is.
@@ -27,6 +29,7 @@ from scipy import ndimage
 
 from ..analysis.chain import Chain
 from ..analysis.equilibria import equilibria
+from ..analysis.periodic import periodic_orbit_from_simulation
 from ..errors import ConvergenceError, InputError, IntegrationError
 from ..sweep.steady_state import SteadyStateOptions, settle
 from ..vocabulary import Regime
@@ -93,15 +96,31 @@ def attractors_at(plane: ParameterPlane, x: float, y: float,
         braked = np.array(fastest.state, dtype=float)
         braked[chain.omega_index(chain.monitored)] = 0.0
         starts.append(braked)
+    unsettled = False
     for x0 in starts:
         try:
             state = settle(system, u, x0, options=options)
         except (IntegrationError, ConvergenceError) as exc:
             notes.append(f"simulation at ({x:.6g}, {y:.6g}) failed: {exc}")
             continue
-        if not state.converged:
-            notes.append(f"no steady state within {options.t_max:g} s at ({x:.6g}, {y:.6g})")
+        unsettled |= not state.converged
         found |= attractors_from_regimes([state.regime])
+    if unsettled:
+        # a cycle whose multiplier is close to 1 (near a Hopf point or a grazing) is reached
+        # too slowly for the simulation's verdict: shooting from the simulated state finds
+        # it, and its multipliers tell whether it is stable
+        try:
+            orbit = periodic_orbit_from_simulation(system, u)
+        except (IntegrationError, ConvergenceError, InputError) as exc:
+            notes.append(f"no steady state within {options.t_max:g} s at ({x:.6g}, {y:.6g}), "
+                         f"and no cycle by shooting: {exc}")
+        else:
+            if orbit.stable:
+                found.add("stick_slip" if orbit.sticks else "cycle")
+            notes.append(f"at ({x:.6g}, {y:.6g}) the simulation did not settle within "
+                         f"{options.t_max:g} s; shooting found a "
+                         f"{'stable' if orbit.stable else 'unstable'} cycle "
+                         f"{'with' if orbit.sticks else 'without'} stick")
     return found, notes
 
 
