@@ -327,3 +327,19 @@ def test_fold_of_cycles_joins_the_generalised_hopf_and_the_grazing_fold():
         folds = [sp.value for sp in diagram.special_points if sp.kind == "fold_cycle"]
         assert folds and min(abs(v - point["x"]) for v in folds) < 1e-6
     assert m.regions.name_at(0.1874, 0.0072) == "vibration_without_stick"
+
+
+def test_cli_map_grid_resumes_from_its_store(tmp_path, capsys):
+    """The grid's steady states are stored as they finish; a second run with --resume
+    recomputes none of them and names every cell alike."""
+    store, first, second = tmp_path / "g.jsonl", tmp_path / "a.json", tmp_path / "b.json"
+    common = ["map", "--x", "u", "--x-range", "0", "8", "--y", Y, "--y-range", "0.6", "1.4",
+              "--kinds", "hopf,sticking_threshold", "--seed-rows", "1", "--grid", "10", "2",
+              "--workers", "1", "--store", str(store), "--quiet"]
+    assert main([*common, "--json", str(first)]) == 0
+    assert main([*common, "--resume", "--json", str(second)]) == 0
+    a, b = (json.loads(p.read_text())["grid"] for p in (first, second))
+    assert a["computed"] == 40 and b["computed"] == 0 and b["reused"] == 40
+    assert a["names"] == b["names"]
+    assert main(["map", "--x", "u", "--x-range", "0", "8", "--y", Y, "--y-range", "0.6",
+                 "1.4", "--resume", "--quiet"]) == 2

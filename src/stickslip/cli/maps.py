@@ -46,6 +46,10 @@ def add_commands(sub: Any) -> None:
                    "or the address of a scheduler")
     p.add_argument("--workers", type=int, help="worker processes for the grid (default: all "
                    "cores; 1: in-process)")
+    p.add_argument("--store", metavar="FILE.jsonl", help="store the grid's steady states in "
+                   "this file as they finish (for --resume)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted --grid from "
+                   "its --store (nothing finished is recomputed)")
     p.add_argument("--json", metavar="FILE", help="write curves and regions as JSON")
     p.add_argument("--plot", metavar="FILE", help="write the map (.png, .svg, .pdf)")
     p.add_argument("--quiet", action="store_true", help="no progress display or summary")
@@ -65,9 +69,15 @@ def _cmd_map(args: argparse.Namespace) -> int:
         if not kinds:
             raise InputError("--kinds names no kind")
     grid = tuple(args.grid) if args.grid else None
+    if (args.store or args.resume) and grid is None:
+        raise InputError("--store and --resume belong to --grid")
+    if args.resume and not args.store:
+        raise InputError("--resume needs --store (the file the grid was stored in)")
+    check_outputs(args.store)
     executor = make_executor(args.scheduler, args.workers) if grid else None
     result = stability_map(system, args.x, tuple(args.x_range), args.y, tuple(args.y_range),
                            u=args.input, kinds=kinds, grid=grid, executor=executor,
+                           grid_store=args.store, resume=args.resume,
                            options=MapOptions(seed_rows=args.seed_rows,
                                               resolution=args.resolution),
                            quiet=args.quiet)

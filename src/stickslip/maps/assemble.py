@@ -124,7 +124,9 @@ class GridComparison:
         return {"x": self.x.tolist(), "y": self.y.tolist(), "names": self.names,
                 "compared": self.compared, "disagree": self.disagree,
                 "excluded": self.excluded, "disagreements": self.disagreements,
-                "elapsed_seconds": self.sweep.counters.get("elapsed")}
+                "elapsed_seconds": self.sweep.counters.get("elapsed"),
+                "computed": self.sweep.counters.get("computed"),
+                "reused": self.sweep.counters.get("reused")}
 
 
 @dataclass(frozen=True, eq=False)
@@ -271,6 +273,7 @@ def _meets(plane: ParameterPlane, curves: list[BoundaryCurve], tol: float
 def stability_map(system: Parameters | Rig, x: str, x_range: Any, y: str, y_range: Any, *,
                   u: float | None = None, kinds: tuple[str, ...] | None = None,
                   grid: tuple[int, int] | None = None, executor: Executor | None = None,
+                  grid_store: str | Path | None = None, resume: bool = False,
                   options: MapOptions = MapOptions(), quiet: bool = False) -> StabilityMap:
     """The stability map of ``system`` over x in ``x_range`` and y in ``y_range`` (paths and
     units as in :class:`~stickslip.maps.plane.ParameterPlane`; ``u`` the fixed input when
@@ -278,7 +281,8 @@ def stability_map(system: Parameters | Rig, x: str, x_range: Any, y: str, y_rang
 
     ``kinds`` restricts the curves to these point kinds (default: every kind the seed
     diagrams find); ``grid = (nx, ny)`` adds the brute-force comparison, run on
-    ``executor``.
+    ``executor``, its steady states stored in ``grid_store`` (JSON lines) as they finish so
+    that an interrupted grid continues with ``resume=True``.
 
     Raises
     ------
@@ -368,7 +372,8 @@ def stability_map(system: Parameters | Rig, x: str, x_range: Any, y: str, y_rang
         if grid is not None:
             t0 = time.perf_counter()
             comparison = compare_with_grid(plane, curves, regions, grid, executor=executor,
-                                           steady_state=options.steady_state, quiet=True)
+                                           steady_state=options.steady_state, quiet=quiet,
+                                           store_path=grid_store, resume=resume)
             timings["grid"] = time.perf_counter() - t0
     return StabilityMap(plane, tuple(curves), regions, tuple(seeds), tuple(diagrams),
                         tuple(failures), comparison, time.perf_counter() - began, timings)
@@ -394,9 +399,11 @@ def compare_with_grid(plane: ParameterPlane, curves: list[BoundaryCurve],
                       regions: RegionRaster, grid: tuple[int, int], *,
                       executor: Executor | None = None,
                       steady_state: SteadyStateOptions = SteadyStateOptions(t_max=1500.0),
-                      quiet: bool = True) -> GridComparison:
+                      quiet: bool = True, store_path: str | Path | None = None,
+                      resume: bool = False) -> GridComparison:
     """Up/down sweeps of the input on an nx-by-ny grid of cell centres, each cell named by
-    the attractors both directions found, compared with the curves' regions."""
+    the attractors both directions found, compared with the curves' regions (the sweeps
+    stored in ``store_path`` and resumable as :func:`~stickslip.sweep.grid.sweep_map`)."""
     from ..sweep.grid import sweep_map
 
     _check_grid(plane, grid)
@@ -407,7 +414,7 @@ def compare_with_grid(plane: ParameterPlane, curves: list[BoundaryCurve],
     other = plane.y if plane.x.is_input else plane.x
     sweep = sweep_map(plane.system, swept, other.name, rows, direction="both",
                       options=SweepOptions(steady_state=steady_state, refine_tol=0.0),
-                      executor=executor, quiet=quiet)
+                      executor=executor, quiet=quiet, store_path=store_path, resume=resume)
     found: dict[tuple[int, int], list[str]] = {}
     for r, points in enumerate(sweep.rows):
         for point in points:
