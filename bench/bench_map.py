@@ -35,7 +35,7 @@ import numpy as np
 
 import stickslip.sweep.steady_state as steady_state
 from stickslip import Parameters
-from stickslip.maps.assemble import compare_with_grid, grid_points, stability_map
+from stickslip.maps.assemble import MapOptions, compare_with_grid, grid_points, stability_map
 from stickslip.maps.plane import ParameterPlane
 from stickslip.simulation import simulate
 from stickslip.sweep.chained import SweepOptions
@@ -65,6 +65,13 @@ def main() -> None:
           f"{len(result.regions.regions)} regions); "
           + ", ".join(f"{k} {v:.2f} s" for k, v in result.timings.items()))
 
+    began = time.perf_counter()
+    single = stability_map(p, X, X_RANGE, Y, Y_RANGE, options=MapOptions(seed_rows=1),
+                           quiet=True)
+    t_single = time.perf_counter() - began
+    print(f"  with one seed row (--seed-rows 1): {t_single:.2f} s "
+          f"({len(single.curves)} curves)")
+
     plane = ParameterPlane.of(p, X, X_RANGE, Y, Y_RANGE)
     began = time.perf_counter()
     grid = compare_with_grid(plane, list(result.curves), result.regions,
@@ -72,7 +79,8 @@ def main() -> None:
     t_grid = time.perf_counter() - began
     print(f"brute-force grid {args.cells} x {args.cells}, up and down, one process: "
           f"{t_grid:.1f} s; ratio {t_grid / t_map:.1f}x; {grid.disagree} of {grid.compared} "
-          f"cells named differently from the curves ({grid.excluded} crossed by a curve)")
+          f"cells named differently from the curves ({grid.excluded} crossed by a curve); "
+          f"{t_grid / t_single:.1f}x the one-seed-row map")
     if args.workers > 1:
         executor = ProcessExecutor(args.workers)
         began = time.perf_counter()
