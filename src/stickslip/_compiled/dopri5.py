@@ -70,7 +70,11 @@ def dp5_step(y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var,
     """One Dormand-Prince step of length h from y (``K[0] = f(y)`` on entry).
 
     Fills ``K[1:7]`` (``K[6] = f(y_new)``, first-same-as-last) and ``y_new``; returns the
-    RMS error norm of the 2N states (twists, speeds, top angle; <= 1 means acceptable).
+    RMS error norm of the 2N states (twists, speeds, top angle; <= 1 means acceptable), or
+    with ``with_var`` the larger of it and the RMS error norm of the sensitivities (scale
+    ``atol + rtol max(1, |S|)``): where the state barely moves (at an equilibrium, in a long
+    stick phase) its own error allows steps far beyond what the variational equations
+    resolve, and the monodromy would be off by tens of per cent.
     """
     for s in range(1, 7):
         for i in range(n):
@@ -94,7 +98,17 @@ def dp5_step(y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var,
             e += _E[j] * K[j, i]
         scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
         acc += (h * e / scale) ** 2
-    return math.sqrt(acc / ns)
+    err = math.sqrt(acc / ns)
+    if with_var and n > ns:
+        acc = 0.0
+        for i in range(ns, n):
+            e = 0.0
+            for j in range(7):
+                e += _E[j] * K[j, i]
+            scale = atol + rtol * max(1.0, abs(y[i]), abs(y_new[i]))
+            acc += (h * e / scale) ** 2
+        err = max(err, math.sqrt(acc / (n - ns)))
+    return err
 
 
 @leaf
