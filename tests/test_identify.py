@@ -137,8 +137,13 @@ def test_standard_errors_are_honest_for_white_noise():
 
 
 def test_standard_errors_cover_the_truth_for_quantised_angles():
-    # velocity residuals from quantised encoders: the errors are conservative, never too small
-    # (95 % intervals must hold the truth at least 95 % of the time)
+    """Velocity residuals from quantised encoders: the errors are conservative, never too
+    small (95 % intervals must hold the truth at least 95 % of the time). A plain
+    (J^T J)^-1 s^2 covariance fails this test (planted: the quantisation's correlated error
+    is then missing). Here the errors overestimate the scatter about fivefold (z spread 0.17
+    over these five recordings), so halved errors would still pass: the 20-recording test of
+    ``test_identify_noise.py``, which asks 90 % coverage of every parameter, is the one that
+    catches them (planted: both its kinds fail)."""
     excitation = RandomSteps(u_min=-3.0, u_max=3.0, hold_min=2.0, hold_max=6.0,
                              dac_rate=100.0, min_jump=0.5, seed=2)
     zs = []
