@@ -223,14 +223,24 @@ def _half(problem: PlaneProblem, start: BranchPoint, opts: ContinuationOptions,
         x, y = problem.plane_point(b.y)
         if not plane.inside(x, y):
             return Ending(EndReason.LEFT_RANGE, f"left the map at ({x:.6g}, {y:.6g})")
+        gone = problem.vanishes(b.data, start.data)
+        if gone:
+            return Ending(EndReason.AMPLITUDE, gone)
         if len(points) > 8 and _scaled_distance(plane, (x, y), origin) < 0.6 * opts.ds_max \
                 and b.s > 10 * opts.ds_max:
             return Ending(EndReason.MAX_POINTS, "closed")
         return None
 
+    w = np.asarray(opts.weights)
+
+    def near(last: BranchPoint, new: BranchPoint) -> bool:
+        """The corrector lands near its predictor: the arclength condition is a hyperplane, on
+        which Newton can also converge to a far-away solution of the extended system."""
+        return float(np.linalg.norm(w * (new.y - last.y))) <= 2.0 * (new.s - last.s)
+
     try:
         points, ending = continue_branch(problem, start, options=opts, stop=stop,
-                                         on_point=lambda point: on_point())
+                                         on_point=lambda point: on_point(), accept=near)
     except (ConvergenceError, IntegrationError, InputError) as exc:
         return [start], CurveEndReason.LOST, str(exc)
     if ending.reason is EndReason.LEFT_RANGE:
@@ -245,6 +255,8 @@ def _half(problem: PlaneProblem, start: BranchPoint, opts: ContinuationOptions,
         return points, CurveEndReason.CLOSED, "returned to its start (a closed curve)"
     if ending.reason is EndReason.STEP_TOO_SMALL:
         return points, CurveEndReason.LOST, f"the point is lost: {ending.message}"
+    if ending.reason is EndReason.AMPLITUDE:
+        return points, CurveEndReason.LOST, ending.message
     return points, CurveEndReason.MAX_POINTS, ending.message
 
 

@@ -93,6 +93,11 @@ class PlaneProblem:
     def residual_norm(self, z: NDArray[np.float64], residual: NDArray[np.float64]) -> float:
         return float(np.max(np.abs(residual)))
 
+    def vanishes(self, data: Any, seed: Any) -> str:
+        """Why the point is gone at a curve point with ``data`` (the seed's ``seed``), or ""
+        while it is there."""
+        return ""
+
     def record(self, z: NDArray[np.float64], data: Any) -> dict[str, Any]:
         """The JSON record of a curve point: ``x``, ``y`` and ``state``, the solution's own
         unknowns (omega [rad/s] of an equilibrium; x0 (twists [rad], speeds [rad/s]) and the
@@ -352,6 +357,21 @@ class CycleCurveProblem(PlaneProblem):
             if i > nx:
                 full[:nx + 1, i] = (g_h - g) / h
         return full
+
+    def vanishes(self, data: Any, seed: Any) -> str:
+        """The cycles shrink to an equilibrium (below 2 % of the seed's amplitude): the curve
+        ends at a Hopf point of the equilibria (a fold of cycles at a generalised Hopf point),
+        where shooting degenerates."""
+        if data.amplitude < 0.02 * seed.amplitude:
+            return (f"the cycles shrink to an equilibrium (amplitude {data.amplitude:.2g} "
+                    "rad/s): the curve ends on a Hopf point")
+        if self.kind != PointKind.GRAZING and data.sticks != seed.sticks:
+            # past the grazing the orbit is of the other kind, and its fold (or period
+            # doubling) belongs to another smooth system: the curve ends on the grazing
+            return ("the orbit reaches omega_l = 0: the curve ends on a grazing (a grazing "
+                    "fold)" if not seed.sticks else "the orbit stops sticking: the curve "
+                    "ends on a grazing")
+        return ""
 
     def residual_norm(self, z: NDArray[np.float64], residual: NDArray[np.float64]) -> float:
         # the grazing condition is computed to about 1e-8 of the amplitude near its zero (its
