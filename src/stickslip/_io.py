@@ -155,3 +155,43 @@ def toml_value(value: Any) -> str:
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot write {type(value).__name__} to TOML")
+
+
+def read_text_file(path: Path, what: str) -> str:
+    """The UTF-8 text of the regular file at ``path``.
+
+    Raises
+    ------
+    InputError
+        Naming ``what`` and the file: missing or unreadable, not a regular file (a folder, a
+        FIFO that would block), or not UTF-8 (with the offset of the first bad byte).
+    """
+    try:
+        info = path.stat()
+    except OSError as exc:
+        raise InputError(f"cannot read {what} {path}: {exc.strerror}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{what} {path} is not a regular file")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read {what} {path}: {exc.strerror}") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{what} {path} is not UTF-8 text: byte 0x{raw[exc.start]:02x} at "
+                         f"offset {exc.start} (save the file as UTF-8)") from None
+
+
+def read_toml(path: Path, what: str) -> dict[str, Any]:
+    """The TOML table of the file at ``path`` (:func:`read_text_file`), with one
+    :class:`InputError` naming ``what`` and the file for text that is not TOML (including
+    arrays nested too deep to parse)."""
+    import tomllib
+
+    text = read_text_file(path, what)
+    try:
+        return tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, RecursionError) as exc:
+        reason = "nested too deeply" if isinstance(exc, RecursionError) else str(exc)
+        raise InputError(f"{what} {path} is not valid TOML: {reason}") from None

@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ._io import atomic_write_text, toml_float, toml_value
+from ._io import atomic_write_text, read_toml, toml_float, toml_value
 from .errors import InputError, ParameterError
 from .friction import (
     AsymmetricCoulombViscousFriction,
@@ -249,15 +248,7 @@ class Parameters:
             If a value breaks a validation rule.
         """
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise InputError(f"cannot read parameter file {path}: {exc.strerror}") from None
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"parameter file {path} is not valid TOML: {exc}") from None
-        return cls.from_dict(data, source=str(path))
+        return cls.from_dict(read_toml(path, "parameter file"), source=str(path))
 
     def to_toml(self, path: str | Path) -> None:
         """Write as TOML (atomically), with the unit of every value as a comment."""
@@ -292,7 +283,11 @@ def _as_finite_float(name: str, value: Any) -> float:
                 raise TypeError
         except TypeError:
             raise ParameterError(name, value, "must be a real number") from None
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ParameterError(name, "<an integer>", "is too large for a floating-point "
+                             "number") from None
     if not math.isfinite(value):
         raise ParameterError(name, value, "must be finite (not NaN or infinite)")
     return value

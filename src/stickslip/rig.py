@@ -30,13 +30,12 @@ import dataclasses
 import difflib
 import math
 import re
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from ._io import atomic_write_text, toml_float, toml_value
+from ._io import atomic_write_text, read_toml, toml_float, toml_value
 from .errors import InputError, ParameterError
 from .friction import (
     AsymmetricCoulombViscousFriction,
@@ -543,19 +542,7 @@ class Rig:
     def from_toml(cls, path: str | Path) -> Rig:
         """Load a rig file (see :meth:`to_toml` for the format)."""
         path = Path(path)
-        try:
-            raw = path.read_bytes()
-        except OSError as exc:
-            raise InputError(f"cannot read rig file {path}: {exc.strerror}") from None
-        try:
-            text = raw.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise InputError(f"rig file {path} is not UTF-8 text (byte {exc.start})") from None
-        try:
-            data = tomllib.loads(text)
-        except (tomllib.TOMLDecodeError, RecursionError) as exc:
-            raise InputError(f"rig file {path} is not valid TOML: {exc}") from None
-        return cls.from_dict(data, source=str(path))
+        return cls.from_dict(read_toml(path, "rig file"), source=str(path))
 
     def to_toml_string(self) -> str:
         """The rig as an editable TOML text, with units as comments."""

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 from typing import NoReturn
 
@@ -63,8 +64,55 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(argv[0] if argv and argv[0] in _SEPARATE else None)
     args = parser.parse_args(argv)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        code = _run(args)
+    _report_warnings(args, caught)
+    return code
+
+
+def _report_warnings(args: argparse.Namespace, caught: list[warnings.WarningMessage]) -> None:
+    """Each distinct warning as one line on stderr (``stickslip CMD: warning: ...``), none
+    with ``--quiet``: Python's own format takes two lines per warning, with source code."""
+    if getattr(args, "quiet", False):
+        return
+    seen: set[str] = set()
+    for item in caught:
+        text = " ".join(str(item.message).split())
+        if text not in seen:
+            seen.add(text)
+            print(f"stickslip {args.command}: warning: {text}", file=sys.stderr)
+
+
+#: output options of the commands: files (checked before any work) and folders (each command
+#: checks its own: they may exist)
+_OUTPUT_FILES = ("out", "json", "csv", "store")
+_OUTPUT_FOLDERS = ("report",)
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Every output path of a command, before it computes anything: an empty path (a shell
+    variable that was not set) is an error, not a silently skipped output; files must be
+    writable names and figures ``--plot`` .png, .svg or .pdf (:func:`._common.check_outputs`).
+    ``reproduce --out`` is a folder."""
+    from ..errors import InputError
+    from ._common import check_outputs
+
+    names = [*_OUTPUT_FILES, *_OUTPUT_FOLDERS, "plot"]
+    for name in names:
+        if getattr(args, name, None) == "":
+            raise InputError(f"--{name} is an empty path (give a file name)")
+    files = [getattr(args, n, None) for n in _OUTPUT_FILES
+             if not (n == "out" and args.command == "reproduce")]
+    check_outputs(*(f for f in files if isinstance(f, str)),
+                  figures=[p for p in [getattr(args, "plot", None)] if isinstance(p, str)])
+
+
+def _run(args: argparse.Namespace) -> int:
+    """The command's handler, with stickslip's errors turned into one line and an exit code."""
     handler: Handler = args.handler
     try:
+        _check_outputs(args)
         return handler(args)
     except StickslipError as exc:
         print(f"stickslip {args.command}: error: {exc}", file=sys.stderr)

@@ -32,12 +32,11 @@ Units: normal force [N], temperature [degC], everything else as in Table 1.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .._io import to_jsonable
+from .._io import read_toml, to_jsonable
 from .._result import ResultBase
 from ..errors import InputError, ParameterError
 from ..params import Parameters
@@ -116,12 +115,7 @@ def load_conditions(path: str | Path) -> list[Condition]:
         For an unreadable file, a missing or unknown key, a wrong type, or a missing file.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such registry file") from None
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise InputError(f"{path}: not a readable TOML registry: {exc}") from None
+    data = read_toml(path, "registry")
     table = data.get("conditions")
     if not isinstance(table, dict) or not table:
         raise InputError(f"{path}: no [conditions.NAME] tables")

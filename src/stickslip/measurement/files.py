@@ -292,6 +292,9 @@ class _CsvTable(_Table):
             raise DataError(f"{self.path}: malformed CSV: {exc}") from None
         except pd.errors.EmptyDataError:
             raise DataError(f"{self.path}: the file has no header row") from None
+        except UnicodeDecodeError as exc:
+            raise DataError(f"{self.path}: not UTF-8 text: a bad byte at offset {exc.start} "
+                            "of a data line (save the file as UTF-8)") from None
         frame.columns = [str(name).strip() for name in frame.columns]
         return frame
 
@@ -324,7 +327,7 @@ class _CsvTable(_Table):
             elif body.lower().startswith("metadata:"):
                 try:
                     meta = json.loads(body[len("metadata:"):])
-                except json.JSONDecodeError as exc:
+                except ValueError as exc:  # malformed JSON, or a number beyond the int limit
                     warnings.warn(f"{self.path}: the '# metadata:' comment is not valid JSON "
                                   f"({exc}); kept as a comment", MeasurementWarning,
                                   stacklevel=4)

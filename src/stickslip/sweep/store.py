@@ -76,9 +76,9 @@ class ResultStore:
             raise InputError(f"the results store {path} is empty; run without --resume")
         try:
             header = json.loads(lines[0])
-        except json.JSONDecodeError:
+        except (json.JSONDecodeError, RecursionError, ValueError):
             raise InputError(f"{path} is not a stickslip results store") from None
-        if header.get("format") != FORMAT:
+        if not isinstance(header, dict) or header.get("format") != FORMAT:
             raise InputError(f"{path} is not a stickslip results store")
         if header.get("config") != self.fingerprint:
             raise InputError(f"the results store {path} belongs to a different sweep "
@@ -88,8 +88,10 @@ class ResultStore:
         for number, line in enumerate(lines[1:], start=2):
             try:
                 entry = json.loads(line)
+                if not isinstance(entry, dict) or not isinstance(entry["result"], dict):
+                    raise TypeError("not an entry")
                 self.results[str(entry["key"])] = entry["result"]
-            except (json.JSONDecodeError, KeyError, TypeError):
+            except (json.JSONDecodeError, KeyError, TypeError, RecursionError, ValueError):
                 if number == len(lines):
                     # cut off by an interruption: that task is recomputed
                     valid = raw.rfind(b"\n", 0, max(valid - 1, 0)) + 1 if raw.endswith(
