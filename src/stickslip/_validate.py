@@ -25,16 +25,16 @@ def finite_number(name: str, value: Any) -> float:
     try:
         number = float(value)
     except OverflowError:
-        raise InputError(f"{name} = {_short(value)} is too large for a floating-point "
+        raise InputError(f"{name} = {short_repr(value)} is too large for a floating-point "
                          "number") from None
     except (TypeError, ValueError):
-        raise InputError(f"{name} = {_short(value)} must be a number") from None
+        raise InputError(f"{name} = {short_repr(value)} must be a number") from None
     if not math.isfinite(number):
-        raise InputError(f"{name} = {_short(value)} must be finite")
+        raise InputError(f"{name} = {short_repr(value)} must be finite")
     return number
 
 
-def _short(value: Any, limit: int = 60) -> str:
+def short_repr(value: Any, limit: int = 60) -> str:
     """``repr(value)``, shortened for one-line messages (a 400-digit integer, a long list)."""
     try:
         text = repr(value)

@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._codes import LAW_BIT_ROCK, LAW_PYTHON, LAW_STRIBECK, LAW_TABULATED
+from ._validate import short_repr
 from .errors import InputError, ParameterError
 
 #: kind codes of the compiled kernels (defined once in ``stickslip._codes``; layouts in
@@ -211,10 +212,23 @@ def _finite_fields(law: Any) -> None:
         value = getattr(law, f.name)
         if isinstance(value, tuple):
             continue
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
-                value):
-            raise ParameterError(f"{law.kind}.{f.name}", value, "must be a finite number")
-        object.__setattr__(law, f.name, float(value))
+        object.__setattr__(law, f.name, _finite(f"{law.kind}.{f.name}", value))
+
+
+def _finite(name: str, value: Any) -> float:
+    """``value`` as a finite float, or a :class:`ParameterError` naming ``name`` (booleans,
+    strings, NaN and integers too large for a float included)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterError(name, value if isinstance(value, (str, bool)) else
+                             short_repr(value), "must be a finite number")
+    try:
+        number = float(value)
+    except OverflowError:
+        raise ParameterError(name, "<an integer>", "is too large for a floating-point "
+                             "number") from None
+    if not math.isfinite(number):
+        raise ParameterError(name, number, "must be a finite number")
+    return number
 
 
 def _non_negative(law: Any, *names: str) -> None:
@@ -556,6 +570,18 @@ class TabulatedFriction(FrictionLaw):
         if self.interpolation not in ("pchip", "spline"):
             raise ParameterError("tabulated.interpolation", self.interpolation,
                                  "must be 'pchip' or 'spline'")
+        for name in ("static", "negative_static"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _finite(f"tabulated.{name}", getattr(self, name)))
+        for name in ("omega", "torque", "negative_omega", "negative_torque"):
+            values = getattr(self, name)
+            if values is None:
+                continue
+            if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+                raise ParameterError(f"tabulated.{name}", short_repr(values),
+                                     "must be a list of numbers")
+            object.__setattr__(self, name, tuple(_finite(f"tabulated.{name}[{i}]", v)
+                                                 for i, v in enumerate(values)))
         blocks = []
         for name, x, y, s in (("positive", self.omega, self.torque, self.static),
                               ("negative", self.negative_omega or self.omega,
@@ -683,9 +709,12 @@ def friction_law_from_dict(data: Mapping[str, Any], *, source: str = "friction l
     InputError
         For an unknown ``kind`` or unknown/missing keys.
     """
+    if not isinstance(data, Mapping):
+        raise InputError(f"{source}: a friction law is a table with a 'kind' and its "
+                         f"coefficients, not {type(data).__name__} {short_repr(data)}")
     kind = data.get("kind")
-    if kind not in _LAWS:
-        raise InputError(f"{source}: unknown friction law kind {kind!r}; "
+    if not isinstance(kind, str) or kind not in _LAWS:
+        raise InputError(f"{source}: unknown friction law kind {short_repr(kind)}; "
                          f"known: {', '.join(sorted(_LAWS))}")
     cls = _LAWS[kind]
     names = [f.name for f in fields(cls) if f.init]  # type: ignore[arg-type]
@@ -700,7 +729,7 @@ def friction_law_from_dict(data: Mapping[str, Any], *, source: str = "friction l
     values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in data.items() if k != "kind"}
     try:
         return cls(**values)
-    except TypeError as exc:
-        raise InputError(f"{source}: {exc}") from None
     except ParameterError as exc:
         raise ParameterError(f"{source}: {exc.field}", exc.value, exc.rule) from None
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InputError(f"{source}: {exc}") from None
