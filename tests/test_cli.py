@@ -96,7 +96,7 @@ def test_params_write_and_show(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv,match", [
     (["simulate", "--u", "nan", "--t-end", "3"], "not a finite number"),
-    (["simulate", "--u", "1", "--t-end", "-3"], "t_end"),
+    (["simulate", "--u", "1", "--t-end", "-3"], "--t-end: -3 must be > 0"),
     (["simulate", "--u", "1", "--t-end", "3", "--method", "rk4"], "invalid choice"),
     (["simulate", "--u", "1", "--t-end", "3", "--params", "/nonexistent.toml"], "cannot read"),
     (["simulate", "--t-end", "3"], "--u"),

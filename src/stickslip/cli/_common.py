@@ -52,6 +52,69 @@ def finite_float(text: str) -> float:
     return value
 
 
+#: work limits of the commands (model time [s], samples, points, starts, workers), checked
+#: before any work; STICKSLIP_WORK_LIMIT=<factor> raises them all on purpose
+WORK_LIMITS = {"model_time": 1e6, "samples": 2e7, "points": 1e6, "starts": 1000,
+               "workers": 256}
+
+
+def work_factor() -> float:
+    """The factor of STICKSLIP_WORK_LIMIT (>= 1; 1 when unset or not a number)."""
+    import os
+
+    try:
+        factor = float(os.environ.get("STICKSLIP_WORK_LIMIT", "1"))
+    except ValueError:
+        return 1.0
+    return factor if factor >= 1 and factor == factor and factor != float("inf") else 1.0
+
+
+def within_budget(what: str, amount: float, kind: str, advice: str) -> None:
+    """Refuse work beyond the limit of ``kind`` (:data:`WORK_LIMITS`) with a line saying what
+    to change.
+
+    Raises
+    ------
+    InputError
+        If ``amount`` (also NaN or infinite) exceeds the limit.
+    """
+    limit = WORK_LIMITS[kind] * work_factor()
+    if not amount <= limit:
+        raise InputError(f"{what} would be {amount:.3g}, beyond the limit of {limit:.3g}: "
+                         f"{advice} (STICKSLIP_WORK_LIMIT=<factor> raises the limits on "
+                         "purpose)")
+
+
+def bounded(kind: str, *, integer: bool = False, low: float = 0.0, inclusive: bool = False,
+            option: str = "") -> Callable[[str], Any]:
+    """argparse type: a finite number above ``low`` (or at it, when ``inclusive``) and within
+    the work limit of ``kind`` (None: no upper limit), as an int with ``integer``."""
+    def parse(text: str) -> Any:
+        if integer:
+            try:
+                value: Any = int(text)
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        else:
+            value = finite_float(text)
+        if not (value >= low if inclusive else value > low):
+            raise argparse.ArgumentTypeError(f"{text} must be {'>=' if inclusive else '>'} "
+                                             f"{low:g}")
+        if kind:
+            limit = WORK_LIMITS[kind] * work_factor()
+            if value > limit:
+                raise argparse.ArgumentTypeError(
+                    f"{text} is beyond the limit of {limit:.3g} (STICKSLIP_WORK_LIMIT="
+                    "<factor> raises the limits on purpose)")
+        return value
+
+    return parse
+
+
+#: ``--workers``: a whole number of processes from 1 to the work limit
+WORKERS = bounded("workers", integer=True, low=1, inclusive=True)
+
+
 def add_command(sub: Any, name: str, handler: Handler, *, help: str,
                 description: str | None = None) -> argparse.ArgumentParser:
     """A subcommand ``name`` of ``sub`` (argparse's subparsers) run by ``handler``.
@@ -206,15 +269,17 @@ def values(text: list[str]) -> list[float]:
     """
     if len(text) == 1 and ":" in text[0]:
         try:
-            start, stop, step = (float(v) for v in text[0].split(":"))
-        except ValueError:
-            raise InputError(f"--values {text[0]!r}: expected start:stop:step") from None
+            start, stop, step = (finite_float(v) for v in text[0].split(":"))
+        except (ValueError, argparse.ArgumentTypeError):
+            raise InputError(f"--values {text[0]!r}: expected start:stop:step, three finite "
+                             "numbers") from None
         if not step > 0 or stop < start:
             raise InputError(f"--values {text[0]!r}: need step > 0 and stop >= start")
         return grid(start, stop, step)
+    within_budget("the number of values", len(text), "points", "give fewer values")
     try:
-        return [float(v) for v in text]
-    except ValueError as exc:
+        return [finite_float(v) for v in text]
+    except argparse.ArgumentTypeError as exc:
         raise InputError(f"--values: {exc}") from None
 
 
@@ -223,7 +288,10 @@ def grid(start: float, stop: float, step: float) -> list[float]:
     relative 1e-9 of a step); rounded to 12 decimals so that ``0.1 * 3`` prints as 0.3."""
     import math
 
-    n = math.floor((stop - start) / step + 1e-9) + 1
+    count = (stop - start) / step + 1e-9
+    within_budget("the number of values", count + 1, "points",
+                  "use a larger step or a shorter range")
+    n = math.floor(count) + 1
     return [round(start + i * step, 12) for i in range(n)]
 
 

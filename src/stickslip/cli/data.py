@@ -11,10 +11,12 @@ from ._common import (
     add_command,
     add_system,
     add_voltage_range,
+    bounded,
     check_outputs,
     emit,
     finite_float,
     load_system,
+    within_budget,
 )
 
 if TYPE_CHECKING:
@@ -48,7 +50,8 @@ def _add_identify(sub: Any) -> None:
     add_system(p, params=None)
     p.add_argument("--steady", nargs="+", metavar="FILE", help="constant-velocity steady-state "
                    "recordings: fit the lower-disc friction to them first (two-stage)")
-    p.add_argument("--starts", type=int, default=1, help="number of starts (default 1)")
+    p.add_argument("--starts", type=bounded("starts", integer=True, low=1, inclusive=True),
+                   default=1, help="number of starts (default 1)")
     p.add_argument("--segment", type=_segment, default=20.0, metavar="SECONDS",
                    help="simulate long recordings in pieces of this length [s], each from "
                         "the state measured at its start (default 20; 'none': one "
@@ -102,11 +105,11 @@ def _add_excite(sub: Any) -> None:
     add_system(p, params_help="parameters (default: Table 1)")
     p.add_argument("--out", required=True, metavar="FILE.csv")
     p.add_argument("--signal", choices=("steps", "multisine", "chirp"), default="steps")
-    p.add_argument("--duration", type=finite_float, default=60.0, help="length [s]")
+    p.add_argument("--duration", type=bounded("model_time"), default=60.0, help="length [s]")
     add_voltage_range(p, u_max=3.0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--synthetic", action="store_true", help="simulate and measure it")
-    p.add_argument("--rate", type=finite_float, default=200.0, help="sample rate [Hz]")
+    p.add_argument("--rate", type=bounded("samples"), default=200.0, help="sample rate [Hz]")
     p.add_argument("--counts-per-rev", type=finite_float, default=4000.0,
                    help="encoder resolution for --synthetic (0: none)")
     p.add_argument("--noise", type=finite_float, default=1e-4, help="angle noise [rad]")
@@ -119,6 +122,8 @@ def _cmd_excite(args: argparse.Namespace) -> int:
     from ..measurement.excitation import write_plan
 
     params = reference_parameters(load_system(args), "excite")
+    within_budget("the samples (--duration x --rate)", args.duration * args.rate, "samples",
+                  "lower --rate or --duration")
     check_outputs(args.out)
     if args.signal == "steps":
         spec: Any = RandomSteps(u_min=args.u_min, u_max=args.u_max, hold_min=2.0, hold_max=6.0,

@@ -8,7 +8,15 @@ import sys
 from typing import Any
 
 from ..errors import ConvergenceError, InputError
-from ._common import add_command, add_system, check_outputs, emit, finite_float, load_system
+from ._common import (
+    WORKERS,
+    add_command,
+    add_system,
+    check_outputs,
+    emit,
+    finite_float,
+    load_system,
+)
 
 
 def add_commands(sub: Any) -> None:
@@ -44,7 +52,7 @@ def add_commands(sub: Any) -> None:
                    help="raster cells per axis of the regions (default 240)")
     p.add_argument("--scheduler", metavar="local|ADDRESS", help="run the grid on Dask: 'local' "
                    "or the address of a scheduler")
-    p.add_argument("--workers", type=int, help="worker processes for the grid (default: all "
+    p.add_argument("--workers", type=WORKERS, help="worker processes for the grid (default: all "
                    "cores; 1: in-process)")
     p.add_argument("--store", metavar="FILE.jsonl", help="store the grid's steady states in "
                    "this file as they finish (for --resume)")

@@ -12,6 +12,7 @@ from ._common import (
     add_params,
     add_system,
     add_voltage_range,
+    bounded,
     check_outputs,
     emit,
     finite_float,
@@ -19,6 +20,7 @@ from ._common import (
     load_params,
     load_system,
     voltage_range,
+    within_budget,
 )
 
 if TYPE_CHECKING:
@@ -46,13 +48,14 @@ def _add_simulate(sub: Any) -> None:
     p.add_argument("--input", type=finite_float, metavar="V",
                    help="the drive's value (voltage [V], torque [N m] or speed [rad/s]; the "
                    "same as --u on the reference set-up)")
-    p.add_argument("--t-end", type=finite_float, required=True, help="final time [s]")
+    p.add_argument("--t-end", type=bounded("model_time"), required=True,
+                   help="final time [s] (> 0)")
     add_system(p)
     p.add_argument("--method", choices=("event", "switch", "smooth"), default="event",
                    help="exact event-driven model (default), Leine's switch model, or smoothed")
-    p.add_argument("--eps", type=finite_float, default=1e-3,
+    p.add_argument("--eps", type=bounded("", low=1e-9, inclusive=True), default=1e-3,
                    help="band / smoothing width [rad/s] for switch and smooth (default 1e-3)")
-    p.add_argument("--rate", type=finite_float, default=100.0,
+    p.add_argument("--rate", type=bounded("samples"), default=100.0,
                    help="output sampling rate [Hz] (default 100)")
     p.add_argument("--rtol", type=finite_float, default=1e-8, help="relative tolerance")
     p.add_argument("--atol", type=finite_float, default=1e-10, help="absolute tolerance")
@@ -73,6 +76,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise InputError("the following arguments are required: --u (or --input)")
     system = load_system(args)
     check_outputs(args.out, figures=[args.plot])
+    within_budget("the output samples (--t-end x --rate)", args.t_end * args.rate, "samples",
+                  "lower --rate or --t-end")
     traj = simulate(system, u, args.t_end, x0=args.x0,
                     method=args.method, rtol=args.rtol, atol=args.atol, rate=args.rate,
                     eps=args.eps)
@@ -175,7 +180,8 @@ def _add_equilibria(sub: Any) -> None:
                     "--param, of any rig in any parameter path.")
     add_system(p)
     _add_parameter(p, "equilibria")
-    p.add_argument("--points", type=int, default=400, help="samples along the branch")
+    p.add_argument("--points", type=bounded("points", integer=True, low=2, inclusive=True),
+                   default=400, help="samples along the branch")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
     p.add_argument("--plot", metavar="FILE", help="write a figure (.png, .svg, .pdf)")
 

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
 from ._common import (
+    WORKERS,
     add_command,
     add_params,
     add_system,
@@ -26,6 +27,7 @@ from ._common import (
 if TYPE_CHECKING:
     from ..sweep.chained import SweepResult
     from ..sweep.grid import SweepMap
+
 
 
 def add_commands(sub: Any) -> None:
@@ -61,7 +63,7 @@ def _add_sweep(sub: Any) -> None:
                    help="longest simulation per steady state [s]")
     p.add_argument("--scheduler", metavar="local|ADDRESS", help="run on Dask: 'local' starts a "
                    "LocalCluster, else the address of a scheduler (tcp://host:8786)")
-    p.add_argument("--workers", type=int, help="worker processes (default: all cores; 1: "
+    p.add_argument("--workers", type=WORKERS, help="worker processes (default: all cores; 1: "
                    "in-process)")
     p.add_argument("--out", metavar="FILE.csv", help="write the steady states as CSV; results "
                    "are stored incrementally in FILE.csv.store.jsonl for --resume")

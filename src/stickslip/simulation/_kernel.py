@@ -13,7 +13,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .._codes import INFER_MODE
+from .._codes import INFER_MODE, NONFINITE
+from ..errors import IntegrationError
 from ..model import CompiledModel
 from ..vocabulary import COUNTER_NAMES, METHOD_CODES
 from .inputs import InputSignal
@@ -77,12 +78,20 @@ def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: 
         np.asarray(modes0, dtype=np.int64)
     if given.shape != (model.n,):
         raise ValueError(f"modes0 must hold one mode per inertia ({model.n}), not {given.shape}")
-    out = kernel(np.ascontiguousarray(y0, dtype=np.float64), float(t0), float(t_end), given,
-                 *model.kernel_args(), signal.times,
-                 signal.values, np.ascontiguousarray(t_out, dtype=np.float64),
-                 float(options.rtol), float(options.atol), float(options.h_max),
-                 int(options.max_steps), METHOD_CODES[method], float(eps), bool(with_var),
-                 bool(record_extrema))
+    try:
+        out = kernel(np.ascontiguousarray(y0, dtype=np.float64), float(t0), float(t_end),
+                     given, *model.kernel_args(), signal.times,
+                     signal.values, np.ascontiguousarray(t_out, dtype=np.float64),
+                     float(options.rtol), float(options.atol), float(options.h_max),
+                     int(options.max_steps), METHOD_CODES[method], float(eps), bool(with_var),
+                     bool(record_extrema))
+    except (ZeroDivisionError, FloatingPointError, OverflowError) as exc:
+        # the arithmetic broke down (states or rates beyond the float range): a failed
+        # integration, not an internal error
+        raise IntegrationError(f"the integration from t = {t0:g} s broke down ({exc}): the "
+                               "state or its rates left the floating-point range (initial "
+                               f"state {np.array2string(np.asarray(y0), precision=3)})",
+                               status=int(NONFINITE), t=float(t0)) from None
     (status, t, y, modes, y_out, modes_out, n_out, ev_t, ev_info, n_ev, counters, ex_t, ex_v,
      ex_info, n_ex) = out
     return KernelResult(int(status), float(t), y, tuple(int(m) for m in modes), y_out[:n_out],
