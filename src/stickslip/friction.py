@@ -701,6 +701,34 @@ _LAWS: dict[str, type[FrictionLaw]] = {
 }
 
 
+#: speeds [rad/s] at which :func:`check_finite` probes a law (both directions)
+_PROBE_SPEEDS = np.concatenate([[0.0], np.geomspace(1e-9, 1e4, 40)])
+
+
+def check_finite(law: FrictionLaw, where: str) -> None:
+    """Refuse a law whose torque, slope or static levels are not finite numbers at the speeds
+    a rig meets (0 to 1e4 rad/s, both directions): valid coefficients can still overflow
+    (a Stribeck exponent of 1e308), and every analysis would then fail deep inside.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``where`` and the first speed at which the law is not finite.
+    """
+    lo, hi = law.static_interval()
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ParameterError(where, (lo, hi), "gives static levels that are not finite")
+    for side in (1, -1):
+        with np.errstate(all="ignore"):
+            torque, slope = law.branch_arrays(_PROBE_SPEEDS, side)
+        bad = ~(np.isfinite(torque) & np.isfinite(slope))
+        if np.any(bad):
+            omega = float(side * _PROBE_SPEEDS[int(np.argmax(bad))])
+            raise ParameterError(where, law.kind, f"gives a friction torque or slope that is "
+                                 f"not finite at omega = {omega:g} rad/s (coefficients too "
+                                 "extreme for double precision)")
+
+
 def friction_law_from_dict(data: Mapping[str, Any], *, source: str = "friction law") -> FrictionLaw:
     """Build a law from its dict (as written by ``to_dict``), e.g. a TOML table.
 

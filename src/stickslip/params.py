@@ -248,7 +248,14 @@ class Parameters:
             If a value breaks a validation rule.
         """
         path = Path(path)
-        return cls.from_dict(read_toml(path, "parameter file"), source=str(path))
+        from .rig import Rig  # the rig layer builds on this one
+
+        params = cls.from_dict(read_toml(path, "parameter file"), source=str(path))
+        try:
+            Rig.from_parameters(params).check_finite()
+        except ParameterError as exc:
+            raise ParameterError(exc.field, exc.value, f"{exc.rule} (in {path})") from None
+        return params
 
     def to_toml(self, path: str | Path) -> None:
         """Write as TOML (atomically), with the unit of every value as a comment."""

@@ -542,7 +542,19 @@ class Rig:
     def from_toml(cls, path: str | Path) -> Rig:
         """Load a rig file (see :meth:`to_toml` for the format)."""
         path = Path(path)
-        return cls.from_dict(read_toml(path, "rig file"), source=str(path))
+        rig = cls.from_dict(read_toml(path, "rig file"), source=str(path))
+        rig.check_finite()
+        return rig
+
+    def check_finite(self) -> None:
+        """Refuse a rig whose friction laws overflow at the speeds it meets
+        (:func:`stickslip.friction.check_finite`; run on every rig read from a file or
+        changed by the CLI, not on each of the thousands built inside a continuation)."""
+        from .friction import check_finite
+
+        for inertia in self.inertias:
+            if inertia.friction is not None:
+                check_finite(inertia.friction, f"inertia {inertia.name!r}.friction")
 
     def to_toml_string(self) -> str:
         """The rig as an editable TOML text, with units as comments."""

@@ -217,6 +217,8 @@ def load_system(args: argparse.Namespace, *, params: str = "params") -> Paramete
             system, _ = path.set(system, None, value)
         except InputError as exc:
             raise InputError(f"--set {name}={value:g}: {exc}") from None
+    if args.settings:
+        (system if isinstance(system, Rig) else Rig.from_parameters(system)).check_finite()
     return system
 
 

@@ -18,7 +18,7 @@ from ..errors import IntegrationError
 from ..model import CompiledModel
 from ..vocabulary import COUNTER_NAMES, METHOD_CODES
 from .inputs import InputSignal
-from .options import SolverOptions
+from .options import SolverOptions, step_budget
 
 
 class KernelResult(NamedTuple):
@@ -83,7 +83,8 @@ def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: 
                      given, *model.kernel_args(), signal.times,
                      signal.values, np.ascontiguousarray(t_out, dtype=np.float64),
                      float(options.rtol), float(options.atol), float(options.h_max),
-                     int(options.max_steps), METHOD_CODES[method], float(eps), bool(with_var),
+                     step_budget(options, t_end - t0), METHOD_CODES[method], float(eps),
+                     bool(with_var),
                      bool(record_extrema))
     except (ZeroDivisionError, FloatingPointError, OverflowError) as exc:
         # the arithmetic broke down (states or rates beyond the float range): a failed

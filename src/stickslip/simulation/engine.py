@@ -121,7 +121,8 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
     message = Status.describe(run.status)
     if run.status != OK and raise_on_failure:
         raise IntegrationError(f"simulation stopped at t = {run.t_final:.9g} s of {t_end:g} s: "
-                               f"{message}", status=run.status, t=run.t_final)
+                               f"{flow.diagnose(run.status, run.x, run.modes)}",
+                               status=run.status, t=run.t_final)
     n = model.n
     t_samples = run.t_out
     twists = run.states_out[:, :n - 1]

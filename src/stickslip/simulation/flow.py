@@ -13,6 +13,7 @@ drive's unit (u [V] on the reference set-up).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,7 +28,7 @@ from ..rig import Rig
 from ..vocabulary import METHOD_CODES, Status
 from ._kernel import run_kernel
 from .inputs import InputSignal, as_input
-from .options import SolverOptions
+from .options import STEP_BUDGET_BASE, STEP_BUDGET_RATE, SolverOptions
 
 _NO_SAMPLES = np.empty(0)
 
@@ -196,8 +197,8 @@ class Flow:
                          modes0=modes0, with_var=with_var, record_extrema=record_extrema)
         if res.status != OK and raise_on_failure:
             raise IntegrationError(f"flow over T = {T:.6g} s stopped at t = {res.t:.6g} s: "
-                                   f"{Status.describe(res.status)}", status=res.status,
-                                   t=res.t)
+                                   f"{self.diagnose(res.status, res.y[:nx], res.modes)}",
+                                   status=res.status, t=res.t)
         monodromy = dx_du = None
         ns = self.model.n_state
         if with_var:
@@ -209,6 +210,27 @@ class Flow:
                           res.ev_info, res.ex_t, res.ex_value, res.ex_info, res.counters,
                           float(res.y[ns - 1]), samples[:n], res.y_out, res.modes_out,
                           res.status, res.t)
+
+    def diagnose(self, status: int, x: Any, modes: Any) -> str:
+        """What a failed run's status means, and for a step budget used up, why: the fastest
+        rate of the linearisation at the state where it stopped (an explicit integrator's
+        steps stay below about 3 / rate), or tight tolerances if the rig is not stiff."""
+        message = Status.describe(status)
+        if status != Status.MAX_STEPS:
+            return message
+        try:
+            rates = np.abs(np.linalg.eigvals(self.jacobian(x, modes)))
+            fastest = float(np.max(rates[np.isfinite(rates)])) if rates.size else math.nan
+        except (np.linalg.LinAlgError, ValueError, InputError):
+            fastest = math.nan
+        budget = (f"the step budget ({STEP_BUDGET_BASE:.0e} + {STEP_BUDGET_RATE:.0e} steps "
+                  "per second of model time, or max_steps) ran out")
+        if math.isfinite(fastest) and fastest > 1e4:
+            return (f"{message}: {budget}; the rig is stiff, its fastest rate is "
+                    f"{fastest:.3g} 1/s (steps below about {3 / fastest:.2g} s): soften its "
+                    "stiffest spring or raise its smallest inertia, or shorten the run")
+        return (f"{message}: {budget} at rtol = {self.options.rtol:g}, atol = "
+                f"{self.options.atol:g}; loosen the tolerances or shorten the run")
 
     def evolve(self, x0: Any, T: float, *, t0: float = 0.0, t_out: Any = None,
                record_extrema: bool = False, modes0: Any = None, theta_u0: float = 0.0,

@@ -19,7 +19,10 @@ class SolverOptions:
     h_max : float
         Largest step [s].
     max_steps : int
-        Limit on accepted + rejected steps.
+        Limit on accepted + rejected steps; every run is also held to the step budget
+        ``STEP_BUDGET_BASE + STEP_BUDGET_RATE * T`` for T seconds of model time (100 000 +
+        200 000 per second: a stiff rig fails in a fraction of a second, with a diagnosis,
+        instead of running for an hour; the reference set-up takes about 20 steps per second).
     """
 
     rtol: float = 1e-8
@@ -36,3 +39,15 @@ class SolverOptions:
             raise InputError(f"h_max = {self.h_max!r} must be > 0")
         if not (isinstance(self.max_steps, int) and self.max_steps > 0):
             raise InputError(f"max_steps = {self.max_steps!r} must be a positive integer")
+
+
+#: the step budget of a run over T seconds of model time: STEP_BUDGET_BASE + STEP_BUDGET_RATE T
+STEP_BUDGET_BASE = 100_000
+STEP_BUDGET_RATE = 200_000.0
+
+
+def step_budget(options: SolverOptions, span: float) -> int:
+    """The step limit of a run over ``span`` seconds: ``options.max_steps`` or the budget,
+    whichever is smaller."""
+    budget = STEP_BUDGET_BASE + STEP_BUDGET_RATE * max(float(span), 0.0)
+    return int(min(float(options.max_steps), budget))
