@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from .errors import InputError
+from .errors import InputError, WrongTypeError
 
 
 def finite_number(name: str, value: Any) -> float:
@@ -21,14 +21,16 @@ def finite_number(name: str, value: Any) -> float:
     reported as such.
     """
     if isinstance(value, bool):
-        raise InputError(f"{name} = {value!r} must be a number, not a boolean")
+        raise WrongTypeError(f"{name} = {value!r} must be a number, not a boolean")
+    if isinstance(value, (str, bytes)):
+        raise WrongTypeError(f"{name} = {short_repr(value)} must be a number, not text")
     try:
         number = float(value)
     except OverflowError:
         raise InputError(f"{name} = {short_repr(value)} is too large for a floating-point "
                          "number") from None
     except (TypeError, ValueError):
-        raise InputError(f"{name} = {short_repr(value)} must be a number") from None
+        raise WrongTypeError(f"{name} = {short_repr(value)} must be a number") from None
     if not math.isfinite(number):
         raise InputError(f"{name} = {short_repr(value)} must be finite")
     return number
@@ -41,3 +43,23 @@ def short_repr(value: Any, limit: int = 60) -> str:
     except ValueError:  # ints beyond the interpreter's str-conversion limit
         return f"<{type(value).__name__} too long to print>"
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def finite_array(name: str, values: Any) -> Any:
+    """``values`` as a 1-D float array of finite numbers, or one error naming ``name``
+    (:class:`WrongTypeError` for text or other non-numbers, :class:`InputError` for NaN or
+    infinite entries)."""
+    import numpy as np
+
+    if isinstance(values, (str, bytes)):
+        raise WrongTypeError(f"{name} = {short_repr(values)} must be numbers, not text")
+    try:
+        array = np.asarray(values, dtype=float)
+    except OverflowError:
+        raise InputError(f"{name}: a value is too large for a floating-point number") from None
+    except (TypeError, ValueError):
+        raise WrongTypeError(f"{name} = {short_repr(values)} must be numbers") from None
+    array = np.atleast_1d(array)
+    if array.ndim != 1 or not np.all(np.isfinite(array)):
+        raise InputError(f"{name} must be a 1-D list of finite numbers")
+    return array

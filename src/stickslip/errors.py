@@ -41,6 +41,11 @@ class ParameterError(InputError):
         super().__init__(f"parameter {field} = {value!r} is invalid: {rule}")
 
 
+class WrongTypeError(InputError, TypeError):
+    """An argument of the wrong type (a string where a number belongs, None for a system):
+    both an :class:`InputError` (one line, exit 2 from the CLI) and a ``TypeError``."""
+
+
 class DataError(InputError):
     """A data file that is malformed or inconsistent (names the file, column and row)."""
 

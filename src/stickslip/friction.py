@@ -321,6 +321,10 @@ class StribeckFriction(_StribeckFamily):
     def __post_init__(self) -> None:
         _finite_fields(self)
         _non_negative(self, "T_s", "T_c")
+        if not self.T_s >= self.T_c:
+            raise ParameterError("stribeck.T_s", self.T_s, f"must be >= T_c = {self.T_c!r} "
+                                 "(static friction at least the Coulomb level, as T_sl >= "
+                                 "T_cl of Table 1)")
         self._validate()
 
     def branches(self) -> tuple[StribeckBranch, StribeckBranch]:

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._result import ResultBase
+from .._validate import finite_number
 from ..errors import InputError
 from ..params import Parameters
 from ..paths import ParameterPath
@@ -209,7 +210,7 @@ def equilibrium_branch(params: Parameters | Rig, u_min: float = 0.0, u_max: floa
     InputError
         For a non-finite or empty range, or too few points.
     """
-    u_min, u_max = float(u_min), float(u_max)
+    u_min, u_max = finite_number("u_min", u_min), finite_number("u_max", u_max)
     if not (math.isfinite(u_min) and math.isfinite(u_max) and u_min < u_max):
         raise InputError(f"u range [{u_min!r}, {u_max!r}] V must be finite with u_min < u_max")
     if not (isinstance(n_points, int) and n_points >= 10):

@@ -72,16 +72,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _report_warnings(args: argparse.Namespace, caught: list[warnings.WarningMessage]) -> None:
-    """Each distinct warning as one line on stderr (``stickslip CMD: warning: ...``), none
-    with ``--quiet``: Python's own format takes two lines per warning, with source code."""
-    if getattr(args, "quiet", False):
+    """The distinct warnings as one summary line on stderr (``stickslip CMD: warning: A;
+    B``), none with ``--quiet``: Python's own format takes two lines per warning, with source
+    code."""
+    if getattr(args, "quiet", False) or not caught:
         return
-    seen: set[str] = set()
-    for item in caught:
-        text = " ".join(str(item.message).split())
-        if text not in seen:
-            seen.add(text)
-            print(f"stickslip {args.command}: warning: {text}", file=sys.stderr)
+    texts = list(dict.fromkeys(" ".join(str(item.message).split()) for item in caught))
+    print(f"stickslip {args.command}: warning: {'; '.join(texts)}", file=sys.stderr)
 
 
 #: output options of the commands: files (checked before any work) and folders (each command

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._validate import finite_number
 from ..errors import InputError
 
 
@@ -83,9 +84,7 @@ def as_input(u: Any, t0: float = 0.0) -> InputSignal:
     if callable(u):
         return InputSignal(np.array([t0]), np.array([math.nan]), func=u)
     if isinstance(u, (int, float, np.integer, np.floating)) and not isinstance(u, bool):
-        value = float(u)
-        if not math.isfinite(value):
-            raise InputError(f"input voltage u = {value!r} must be finite")
+        value = finite_number("input u", u)
         return InputSignal(np.array([t0]), np.array([value]))
     expected = ("input u must be a number, a callable u(t), or samples (t_k, u_k) (a pair of "
                 "arrays or an (n, 2) array)")

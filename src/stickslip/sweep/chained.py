@@ -33,6 +33,7 @@ from .._compat import renamed_fields
 from .._io import atomic_write
 from .._progress import Progress
 from .._result import ResultBase
+from .._validate import finite_array
 from ..errors import InputError
 from ..params import Parameters
 from ..paths import ParameterPath
@@ -374,7 +375,7 @@ def sweep(params: Parameters | Rig, values: Any, *, direction: str = "up", param
     InputError
         For invalid values, directions, parameter names or a store of another sweep.
     """
-    values = np.asarray(values, dtype=float)
+    values = finite_array("sweep values", values)
     if values.ndim != 1 or values.size < 1 or not np.all(np.isfinite(values)):
         raise InputError("sweep values must be a non-empty 1-D array of finite numbers")
     if values.size > 1 and not np.all(np.diff(values) > 0):
