@@ -67,7 +67,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         code = _run(args)
-    _report_warnings(args, caught)
+    if code == 0:  # a failed command says one line: its error
+        _report_warnings(args, caught)
     return code
 
 

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from .._io import to_jsonable
 from .._result import ResultBase
+from .._validate import finite_number
 from ..errors import DataError, InputError
 from ..vocabulary import Regime
 from .diagram import lower_speed
@@ -194,10 +195,15 @@ def compare_steady_state(recording: Recording, params: Parameters, *,
         w_l = float(omega[i0])
         x0 = np.array([recording.theta_l[i0] - recording.theta_u[i0], float(omega_u[i0]),
                        0.0 if abs(w_l) <= measured.stick_threshold else w_l])
-    if span is None:
-        span = 4 * measured.period if measured.vibrating else 10.0
     available = float(t[-1] - t[i0])
-    span = float(min(span, available))
+    if span is None:
+        span = min(4 * measured.period if measured.vibrating else 10.0, available)
+    else:
+        span = finite_number("span", span)
+        if not 0 < span <= available * (1 + 1e-9):
+            raise InputError(f"span = {span:g} s must be > 0 and at most the {available:.4g} s "
+                             f"of {recording.source} from the compared start")
+    span = float(span)
     if not span > 5 * dt:
         raise DataError(f"{recording.source}: the analysed part ({available:.3g} s) is too "
                         "short to compare")

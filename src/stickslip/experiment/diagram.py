@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from .._io import atomic_write_text, to_jsonable
 from .._result import ResultBase
+from .._validate import finite_number
 from ..errors import DataError, InputError
 from ..vocabulary import Regime
 from ._regime import RegimeMixin
@@ -320,6 +321,13 @@ def experimental_diagram(recordings: Any, *, voltage_tol: float = 0.02,
     """
     from .._progress import Progress
 
+    voltage_tol = finite_number("voltage_tol [V]", voltage_tol)
+    min_duration = finite_number("min_duration [s]", min_duration)
+    if not voltage_tol > 0:
+        raise InputError(f"voltage_tol = {voltage_tol:g} V must be > 0 (the band within which "
+                         "a voltage counts as constant)")
+    if not min_duration >= 0:
+        raise InputError(f"min_duration = {min_duration:g} s must be >= 0")
     records = load_recordings(recordings)
     pieces = []
     methods = set()

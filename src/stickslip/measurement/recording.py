@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._validate import finite_number
 from ..errors import DataError, InputError
 from .units import COLUMN_QUANTITIES, SI_UNITS
 
@@ -215,7 +216,9 @@ class Recording:
         InputError
             If fewer than 2 samples fall in the window.
         """
-        t0, t1 = float(t0), float(t1)
+        t0, t1 = finite_number("window start t0", t0), finite_number("window end t1", t1)
+        if not t1 > t0:
+            raise InputError(f"window [{t0:g}, {t1:g}] s must end after it starts")
         i0 = int(np.searchsorted(self.t, t0, side="left"))
         i1 = int(np.searchsorted(self.t, t1, side="right"))
         if i1 - i0 < 2:

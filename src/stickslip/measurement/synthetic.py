@@ -106,8 +106,9 @@ def synthetic_recording(params: Parameters, excitation: Any, duration: float, *,
     q: float | None = None
     if counts_per_rev is not None:
         cpr = _nonnegative("counts_per_rev", counts_per_rev)
-        if not cpr > 0:
-            raise InputError(f"counts_per_rev = {counts_per_rev!r} must be > 0")
+        if not cpr >= 1:
+            raise InputError(f"counts_per_rev = {counts_per_rev!r} must be >= 1 (counts per "
+                             "revolution of the encoder)")
         q = 2.0 * math.pi / cpr
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
         raise InputError(f"seed = {seed!r} must be an integer or None")
