@@ -31,13 +31,13 @@ Units: normal force [N], temperature [degC], everything else as in Table 1.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .._io import read_toml, to_jsonable
 from .._result import ResultBase
+from .._validate import finite_number
 from ..errors import InputError, ParameterError
 from ..params import Parameters
 
@@ -146,12 +146,8 @@ def load_conditions(path: str | Path) -> list[Condition]:
         numbers = {}
         for key in ("normal_force", "temperature"):
             value = entry.get(key)
-            if value is not None and (isinstance(value, bool)
-                                      or not isinstance(value, (int, float))
-                                      or not math.isfinite(value)):
-                raise InputError(f"{where}: {key} = {value!r} must be a number "
-                                 f"[{DESCRIPTORS[key]}]")
-            numbers[key] = None if value is None else float(value)
+            numbers[key] = None if value is None else finite_number(
+                f"{where}: {key} [{DESCRIPTORS[key]}]", value)
         if numbers["normal_force"] is not None and numbers["normal_force"] < 0:
             raise InputError(f"{where}: normal_force = {numbers['normal_force']} N must be >= 0")
         texts = {}
