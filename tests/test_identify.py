@@ -18,7 +18,6 @@ from stickslip.errors import IdentifiabilityError, InputError, IntegrationError
 from stickslip.identify import FitOptions, FitProblem, FitResponse, identify
 from stickslip.identify.steady_friction import lower_friction_points
 from stickslip.measurement import (
-    MeasurementWarning,
     RandomSteps,
     Recording,
     synthetic_recording,
@@ -360,10 +359,14 @@ def test_cli_identify_errors(tmp_path, capsys):
 
     bad = tmp_path / "bad.csv"
     bad.write_text("t,u,theta_u\n" + "".join(f"{0.01 * i},1,0\n" for i in range(20)))
-    with pytest.warns(MeasurementWarning, match="theta_u is constant"):
+    # the constant theta_u warns, but a failed command says one line, its error: the CLI
+    # keeps the warning to itself (issue 18)
+    with warnings.catch_warnings(record=True) as escaped:
+        warnings.simplefilter("always")
         code = main(["identify", "--data", str(bad), "--out", str(tmp_path / "x.toml")])
     err = capsys.readouterr().err
     assert code == 2 and "theta_l" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1 and not escaped
     good = tmp_path / "good.csv"
     assert main(["excite", "--out", str(good), "--synthetic", "--duration", "20"]) == 0
     code = main(["identify", "--data", str(good), "--free", "J_l,nonsense",
