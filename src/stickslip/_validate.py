@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from .errors import InputError, WrongTypeError
+from .errors import InputError, ParameterError, WrongTypeError
 
 
 def finite_number(name: str, value: Any) -> float:
@@ -63,3 +63,22 @@ def finite_array(name: str, values: Any) -> Any:
     if array.ndim != 1 or not np.all(np.isfinite(array)):
         raise InputError(f"{name} must be a 1-D list of finite numbers")
     return array
+
+
+def finite_parameter(name: str, value: Any) -> float:
+    """A physical parameter ``value`` as a finite float, or a :class:`ParameterError` naming
+    ``name``: booleans, text and other non-numbers, NaN and infinities, and integers too large
+    for a float (numpy scalars are numbers)."""
+    import numpy as np
+
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterError(name, value if isinstance(value, (str, bool)) else
+                             short_repr(value), "must be a real number")
+    try:
+        number = float(value)
+    except OverflowError:
+        raise ParameterError(name, "<an integer>", "is too large for a floating-point "
+                             "number") from None
+    if not math.isfinite(number):
+        raise ParameterError(name, number, "must be finite (not NaN or infinite)")
+    return number

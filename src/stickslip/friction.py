@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._codes import LAW_BIT_ROCK, LAW_PYTHON, LAW_STRIBECK, LAW_TABULATED
-from ._validate import short_repr
+from ._validate import finite_parameter, short_repr
 from .errors import InputError, ParameterError
 
 #: kind codes of the compiled kernels (defined once in ``stickslip._codes``; layouts in
@@ -212,23 +212,7 @@ def _finite_fields(law: Any) -> None:
         value = getattr(law, f.name)
         if isinstance(value, tuple):
             continue
-        object.__setattr__(law, f.name, _finite(f"{law.kind}.{f.name}", value))
-
-
-def _finite(name: str, value: Any) -> float:
-    """``value`` as a finite float, or a :class:`ParameterError` naming ``name`` (booleans,
-    strings, NaN and integers too large for a float included)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(name, value if isinstance(value, (str, bool)) else
-                             short_repr(value), "must be a finite number")
-    try:
-        number = float(value)
-    except OverflowError:
-        raise ParameterError(name, "<an integer>", "is too large for a floating-point "
-                             "number") from None
-    if not math.isfinite(number):
-        raise ParameterError(name, number, "must be a finite number")
-    return number
+        object.__setattr__(law, f.name, finite_parameter(f"{law.kind}.{f.name}", value))
 
 
 def _non_negative(law: Any, *names: str) -> None:
@@ -576,7 +560,8 @@ class TabulatedFriction(FrictionLaw):
                                  "must be 'pchip' or 'spline'")
         for name in ("static", "negative_static"):
             if getattr(self, name) is not None:
-                object.__setattr__(self, name, _finite(f"tabulated.{name}", getattr(self, name)))
+                value = finite_parameter(f"tabulated.{name}", getattr(self, name))
+                object.__setattr__(self, name, value)
         for name in ("omega", "torque", "negative_omega", "negative_torque"):
             values = getattr(self, name)
             if values is None:
@@ -584,7 +569,7 @@ class TabulatedFriction(FrictionLaw):
             if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
                 raise ParameterError(f"tabulated.{name}", short_repr(values),
                                      "must be a list of numbers")
-            object.__setattr__(self, name, tuple(_finite(f"tabulated.{name}[{i}]", v)
+            object.__setattr__(self, name, tuple(finite_parameter(f"tabulated.{name}[{i}]", v)
                                                  for i, v in enumerate(values)))
         blocks = []
         for name, x, y, s in (("positive", self.omega, self.torque, self.static),

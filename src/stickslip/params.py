@@ -12,13 +12,13 @@ disc (see :mod:`stickslip.friction`); by default the laws are built from the num
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ._io import atomic_write_text, read_toml, toml_float, toml_value
+from ._validate import finite_parameter
 from .errors import InputError, ParameterError
 from .friction import (
     AsymmetricCoulombViscousFriction,
@@ -117,7 +117,7 @@ class Parameters:
 
     def __post_init__(self) -> None:
         for name in TABLE_FIELDS:
-            object.__setattr__(self, name, _as_finite_float(name, getattr(self, name)))
+            object.__setattr__(self, name, finite_parameter(name, getattr(self, name)))
         for name in ("J_u", "J_l", "k_m", "k_theta", "omega_sl", "delta_sl"):
             if not getattr(self, name) > 0.0:
                 raise ParameterError(name, getattr(self, name), "must be > 0")
@@ -279,22 +279,3 @@ class Parameters:
         return [(name, getattr(self, name), unit, meaning) for name, unit, meaning in TABLE_1]
 
 
-def _as_finite_float(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        try:
-            import numpy as np
-
-            if isinstance(value, np.floating | np.integer):
-                value = float(value)
-            else:
-                raise TypeError
-        except TypeError:
-            raise ParameterError(name, value, "must be a real number") from None
-    try:
-        value = float(value)
-    except OverflowError:
-        raise ParameterError(name, "<an integer>", "is too large for a floating-point "
-                             "number") from None
-    if not math.isfinite(value):
-        raise ParameterError(name, value, "must be finite (not NaN or infinite)")
-    return value
