@@ -277,5 +277,3 @@ class Parameters:
     def table(self) -> list[tuple[str, float, str, str]]:
         """Rows ``(name, value, unit, meaning)`` of Table 1 for display."""
         return [(name, getattr(self, name), unit, meaning) for name, unit, meaning in TABLE_1]
-
-
