@@ -22,6 +22,13 @@ def run(argv: list[str]) -> int:
         return int(exc.code or 0)
 
 
+def error_lines(err: str) -> list[str]:
+    """The lines of stderr but the one-time notice of a fresh install that the kernels are
+    being compiled (progress information, printed before any work, not part of an error)."""
+    return [line for line in err.strip().splitlines()
+            if line and not line.startswith("stickslip: compiling")]
+
+
 def params_file(tmp_path: Path, name: str, value: str | None = None, extra: bytes = b"") -> str:
     text = Parameters.nominal().to_toml_string()
     if value is not None:
@@ -77,7 +84,7 @@ def test_reproducer_gives_one_line(name, tmp_path, capsys):
     code = run(build(tmp_path))
     err = capsys.readouterr().err
     assert code == expected, err
-    assert len(err.strip().splitlines()) == 1 and message in err, err
+    assert len(error_lines(err)) == 1 and message in err, err
     assert "internal error" not in err and "Traceback" not in err
     assert not (tmp_path / "o.csv").exists() and not (tmp_path / "e.csv").exists()
     assert time.perf_counter() - began < 30  # bounded work, not a hang (a generous bound)

@@ -53,7 +53,10 @@ def one_line_promise(code: int, err: str) -> None:
     assert "Traceback" not in err and "internal error" not in err, err
     if code != 0:
         assert code in (1, 2), (code, err)
-        assert len(err.strip().splitlines()) == 1, err
+        # one line, besides the one-time notice of a fresh install that compiles its kernels
+        lines = [line for line in err.strip().splitlines()
+                 if not line.startswith("stickslip: compiling")]
+        assert len(lines) == 1, err
 
 
 @pytest.fixture(scope="module")
