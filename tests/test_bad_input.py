@@ -29,6 +29,16 @@ def error_lines(err: str) -> list[str]:
             if line and not line.startswith("stickslip: compiling")]
 
 
+def huge_times(tmp_path: Path) -> str:
+    """A recording whose times are near 1e300 s (a wrong column): it would set every
+    simulation of the fit to run for 1e292 s."""
+    rows = "".join(f"{1e300 + k * 1e290!r},{1.0 if k < 100 else 2.0},{0.01 * k},{0.02 * k}\n"
+                   for k in range(200))
+    path = tmp_path / "big.csv"
+    path.write_text("t,u,theta_u,theta_l\n" + rows)
+    return str(path)
+
+
 def params_file(tmp_path: Path, name: str, value: str | None = None, extra: bytes = b"") -> str:
     text = Parameters.nominal().to_toml_string()
     if value is not None:
@@ -72,6 +82,8 @@ CASES = {
     "bad figure after a good --out": (lambda d: ["simulate", "--u", "1", "--t-end", "2",
                                                  "--out", str(d / "o.csv"), "--plot",
                                                  str(d / "fig.xyz")], ".png", 2),
+    "times near 1e300": (lambda d: ["identify", "--data", huge_times(d), "--out",
+                                    str(d / "f.toml"), "--free", "J_l"], "beyond", 2),
     "encoder below one count": (lambda d: ["excite", "--out", str(d / "e.csv"), "--synthetic",
                                            "--counts-per-rev", "1e-320"], "counts_per_rev", 2),
 }

@@ -325,8 +325,14 @@ def _as_column(source: str, name: str, value: Any) -> NDArray[np.float64]:
     return view
 
 
+#: largest |t| [s] and longest record [s] a recording may hold
+MAX_TIME = 1e9
+MAX_DURATION = 1e7
+
+
 def check_increasing(source: str, label: str, t: NDArray[np.float64]) -> None:
-    """Refuse sample times [s] that do not increase strictly.
+    """Refuse sample times [s] that do not increase strictly, or that lie beyond
+    :data:`MAX_TIME` or span more than :data:`MAX_DURATION`.
 
     Raises
     ------
@@ -340,6 +346,17 @@ def check_increasing(source: str, label: str, t: NDArray[np.float64]) -> None:
         raise DataError(f"{source}: column {label}, row {k + 1}: time does not increase "
                         f"strictly (t = {float(t[k])!r} s after t = {float(t[k - 1])!r} s "
                         f"at row {k})")
+    # a record of a rig spans seconds to days: times beyond 1e9 s (32 years) or a record longer
+    # than 1e7 s are a wrong unit or column, and would set every simulation of it to run for
+    # that long
+    far = np.flatnonzero(np.abs(t) > MAX_TIME)
+    if far.size:
+        k = int(far[0])
+        raise DataError(f"{source}: column {label}, row {k + 1}: t = {float(t[k]):.3g} s lies "
+                        f"beyond +-{MAX_TIME:.0e} s (a wrong unit or column?)")
+    if t[-1] - t[0] > MAX_DURATION:
+        raise DataError(f"{source}: column {label} spans {float(t[-1] - t[0]):.3g} s, more than "
+                        f"the {MAX_DURATION:.0e} s a recording may (a wrong unit or column?)")
 
 
 def __getattr__(name: str) -> Any:
