@@ -113,6 +113,7 @@ def _add_excite(sub: Any) -> None:
     p.add_argument("--counts-per-rev", type=finite_float, default=4000.0,
                    help="encoder resolution for --synthetic (0: none)")
     p.add_argument("--noise", type=finite_float, default=1e-4, help="angle noise [rad]")
+    p.add_argument("--quiet", action="store_true", help="no line saying what was written")
 
 
 def _cmd_excite(args: argparse.Namespace) -> int:
@@ -140,12 +141,15 @@ def _cmd_excite(args: argparse.Namespace) -> int:
                                   counts_per_rev=args.counts_per_rev or None,
                                   noise_std=args.noise, seed=args.seed)
         rec.to_csv(args.out)
-        print(f"wrote synthetic recording {args.out} ({rec.n_samples} samples, "
-              f"{args.signal} excitation; SYNTHETIC data, not measured)")
+        if not args.quiet:
+            print(f"wrote synthetic recording {args.out} ({rec.n_samples} samples, "
+                  f"{args.signal} excitation; SYNTHETIC data, not measured)")
     else:
         t_k, u_k = spec.samples(args.duration)
         write_plan(args.out, (t_k, u_k), label=f"{args.signal}, seed {args.seed}")
-        print(f"wrote excitation plan {args.out} ({len(t_k)} levels over {args.duration:g} s)")
+        if not args.quiet:
+            print(f"wrote excitation plan {args.out} ({len(t_k)} levels over "
+                  f"{args.duration:g} s)")
     return 0
 
 

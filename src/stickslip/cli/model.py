@@ -184,6 +184,8 @@ def _add_equilibria(sub: Any) -> None:
                    default=400, help="samples along the branch")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
     p.add_argument("--plot", metavar="FILE", help="write a figure (.png, .svg, .pdf)")
+    p.add_argument("--quiet", action="store_true", help="no summary (the table is also left "
+                   "out when --json is given)")
 
 
 def _cmd_equilibria(args: argparse.Namespace) -> int:
@@ -205,9 +207,9 @@ def _cmd_equilibria(args: argparse.Namespace) -> int:
                                   n_grid=max(40, args.points // 4),
                                   options=ContinuationOptions(ds=0.01, ds_max=0.1,
                                                               weights=(1.0, scale)))
-    # the command has no --quiet: the table goes to stdout unless it went to --json
+    # the table goes to stdout unless it went to --json (or --quiet)
     return emit(branch, json=args.json, extra=_named(path), plot=args.plot,
-                quiet=bool(args.json))
+                quiet=bool(args.json) or args.quiet)
 
 
 def _add_diagram(sub: Any) -> None:

@@ -444,7 +444,9 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
             if not free:
                 raise InputError("after the steady-state stage no free parameters are left "
                                  "for the dynamic data")
-    _check_data(records, system, free)
+    # weak data warn, and the warnings change what the estimates mean: they also go into the
+    # fit's message (in its JSON), so that they survive --quiet and a log without stderr
+    messages += [f"data: {w}" for w in _check_data(records, system, free)]
     problem = FitProblem(records, system, free, options, x0)
     if options.check_units:
         problem.check_units()
@@ -636,11 +638,13 @@ def _friction_characteristics(system: System) -> dict[str, FrictionCharacteristi
     return out
 
 
-def _check_data(records: list[Any], initial: System, free: tuple[str, ...] = ()) -> None:
+def _check_data(records: list[Any], initial: System, free: tuple[str, ...] = ()
+                ) -> list[str]:
     """Refuse data that cannot excite the dynamics (fatal excitation problems); warn about
-    weak data. The checks that need the physics (break-away, time scales) run on the
-    reference layout only; on other rigs only those of the data themselves, and the warning
-    that the input never changes sign only if an asymmetry term is free."""
+    weak data, and return the warnings' texts. The checks that need the physics (break-away,
+    time scales) run on the reference layout only; on other rigs only those of the data
+    themselves, and the warning that the input never changes sign only if an asymmetry term
+    is free."""
     from ..measurement import ExcitationIssue, MeasurementWarning, excitation_problems
 
     reference: Parameters | None
@@ -651,6 +655,7 @@ def _check_data(records: list[Any], initial: System, free: tuple[str, ...] = ())
             reference = initial.to_parameters()
         except InputError:
             reference = None
+    weak: list[str] = []
     for rec in records:
         missing = [c for c in ("u", "theta_u", "theta_l") if getattr(rec, c) is None]
         if missing:
@@ -669,3 +674,5 @@ def _check_data(records: list[Any], initial: System, free: tuple[str, ...] = ())
             raise InputError(f"{rec.source} cannot identify the model: " + "; ".join(fatal))
         for problem in problems:
             warnings.warn(f"{rec.source}: {problem.message}", MeasurementWarning, stacklevel=3)
+            weak.append(f"{rec.source}: {problem.message}")
+    return weak
