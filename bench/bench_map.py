@@ -36,7 +36,6 @@ import numpy as np
 import stickslip.sweep.steady_state as steady_state
 from stickslip import Parameters
 from stickslip.maps.assemble import MapOptions, compare_with_grid, grid_points, stability_map
-from stickslip.maps.plane import ParameterPlane
 from stickslip.simulation import simulate
 from stickslip.sweep.chained import SweepOptions
 from stickslip.sweep.executors import ProcessExecutor, SerialExecutor
@@ -72,7 +71,7 @@ def main() -> None:
     print(f"  with one seed row (--seed-rows 1): {t_single:.2f} s "
           f"({len(single.curves)} curves)")
 
-    plane = ParameterPlane.of(p, X, X_RANGE, Y, Y_RANGE)
+    plane = result.plane
     began = time.perf_counter()
     grid = compare_with_grid(plane, list(result.curves), result.regions,
                              (args.cells, args.cells), executor=SerialExecutor())

@@ -9,10 +9,14 @@ from pathlib import Path
 
 import pytest
 
-from stickslip import Parameters, bifurcation_diagram, equilibrium_branch, simulate, sweep
+from stickslip import Parameters, bifurcation_diagram, equilibrium_branch, simulate
 from stickslip.cli import main
 from stickslip.errors import InputError, WrongTypeError
 from stickslip.friction import StribeckFriction, friction_law_from_dict
+
+# not ``stickslip.sweep``: once the subpackage stickslip.sweep is imported, that name is the
+# subpackage, not the function (a known collision of the lazy exports, see the closing note)
+from stickslip.sweep.chained import sweep
 
 
 def run(argv: list[str]) -> int:

@@ -104,7 +104,7 @@ class BifurcationDiagram(ResultBase):
     def axis_label(self) -> str:
         """Label of the parameter axis: ``"input voltage u [V]"`` on the reference set-up,
         else the path and its unit (e.g. ``"bit.normal_force [N]"``)."""
-        return _axis_label(self.params, self.parameter)
+        return axis_label(self.params, self.parameter)
 
     @property
     def ends(self) -> list[dict[str, Any]]:
@@ -395,7 +395,9 @@ def label_special_points(points: list[SpecialPoint], reserved: set[str] | frozen
     return out
 
 
-def _axis_label(params: Parameters | Rig, parameter: str) -> str:
+def axis_label(params: Parameters | Rig, parameter: str) -> str:
+    """Axis label of a parameter path: ``input voltage u [V]`` on the reference set-up,
+    else the path and its unit."""
     path = ParameterPath(parameter)
     if path.is_input and isinstance(params, Parameters):
         return "input voltage u [V]"

@@ -12,7 +12,6 @@ from ._common import (
     add_system,
     add_voltage_range,
     bounded,
-    check_outputs,
     emit,
     finite_float,
     load_system,
@@ -82,7 +81,6 @@ def _cmd_identify(args: argparse.Namespace) -> int:
                          "lists the paths)")
     if isinstance(initial, Rig) and args.report:
         reference_parameters(initial, "--report (the friction figures of the two discs)")
-    check_outputs(args.out, args.json)
     free = [n.strip() for n in (args.free or DEFAULT_FREE).split(",") if n.strip()]
     data = load_recording(args.data)
     validate = load_recording(args.validate) if args.validate else None
@@ -125,7 +123,6 @@ def _cmd_excite(args: argparse.Namespace) -> int:
     params = reference_parameters(load_system(args), "excite")
     within_budget("the samples (--duration x --rate)", args.duration * args.rate, "samples",
                   "lower --rate or --duration")
-    check_outputs(args.out)
     if args.signal == "steps":
         spec: Any = RandomSteps(u_min=args.u_min, u_max=args.u_max, hold_min=2.0, hold_max=6.0,
                                 dac_rate=100.0, seed=args.seed)

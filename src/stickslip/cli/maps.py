@@ -12,7 +12,6 @@ from ._common import (
     WORKERS,
     add_command,
     add_system,
-    check_outputs,
     emit,
     finite_float,
     load_system,
@@ -68,7 +67,6 @@ def _cmd_map(args: argparse.Namespace) -> int:
     from ..sweep.executors import make_executor
 
     system = load_system(args)
-    check_outputs(args.json, figures=[args.plot])
     if not 8 <= args.resolution <= 4000:
         raise InputError(f"--resolution must lie in [8, 4000], not {args.resolution}")
     kinds = None
@@ -81,7 +79,6 @@ def _cmd_map(args: argparse.Namespace) -> int:
         raise InputError("--store and --resume belong to --grid")
     if args.resume and not args.store:
         raise InputError("--resume needs --store (the file the grid was stored in)")
-    check_outputs(args.store)
     executor = make_executor(args.scheduler, args.workers) if grid else None
     result = stability_map(system, args.x, tuple(args.x_range), args.y, tuple(args.y_range),
                            u=args.input, kinds=kinds, grid=grid, executor=executor,

@@ -13,7 +13,6 @@ from ._common import (
     add_system,
     add_voltage_range,
     bounded,
-    check_outputs,
     emit,
     finite_float,
     fixed_input,
@@ -75,7 +74,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if u is None:
         raise InputError("the following arguments are required: --u (or --input)")
     system = load_system(args)
-    check_outputs(args.out, figures=[args.plot])
     within_budget("the output samples (--t-end x --rate)", args.t_end * args.rate, "samples",
                   "lower --rate or --t-end")
     traj = simulate(system, u, args.t_end, x0=args.x0,
@@ -194,7 +192,6 @@ def _cmd_equilibria(args: argparse.Namespace) -> int:
 
     system = load_system(args)
     path, (lo, hi), u = _parameter(args, system)
-    check_outputs(args.json, figures=[args.plot])
     if u is None:
         branch = equilibrium_branch(system, lo, hi, n_points=args.points)
     else:
@@ -234,7 +231,6 @@ def _cmd_diagram(args: argparse.Namespace) -> int:
 
     system = load_system(args)
     path, (lo, hi), u = _parameter(args, system)
-    check_outputs(args.json, figures=[args.plot])
     # the input by its canonical name "u" (a seeded branch in "input" fails in the library)
     diagram = bifurcation_diagram(system, lo, hi, parameter="u" if u is None else path.name,
                                   u=u, options=DiagramOptions(seeds=tuple(args.seed)),

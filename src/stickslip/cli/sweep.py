@@ -14,7 +14,6 @@ from ._common import (
     add_params,
     add_system,
     add_voltage_range,
-    check_outputs,
     emit,
     finite_float,
     fixed_input,
@@ -93,7 +92,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         rig_values = _rig_sweep(args, params, fixed)
     elif not (args.step > 0 and args.u_max > args.u_min):
         raise InputError("need --step > 0 and --u-max > --u-min")
-    check_outputs(args.out, args.json, figures=[args.plot])
     store = Path(args.out + ".store.jsonl") if args.out else None
     options = SweepOptions(steady_state=SteadyStateOptions(t_max=args.t_max),
                            refine_tol=args.refine)

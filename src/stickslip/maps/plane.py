@@ -120,10 +120,10 @@ class ParameterPlane:
         return -margin <= sx <= 1 + margin and -margin <= sy <= 1 + margin
 
     def axis_label(self, axis: str) -> str:
-        path = self.x if axis == "x" else self.y
-        if path.is_input and isinstance(self.system, Parameters):
-            return "input voltage u [V]"
-        return path.label(self.system)
+        """The label of axis ``"x"`` or ``"y"`` (as the diagrams label theirs)."""
+        from ..analysis.diagram import axis_label
+
+        return axis_label(self.system, (self.x if axis == "x" else self.y).name)
 
     def to_dict(self) -> dict[str, Any]:
         return {"x": self.x.name, "y": self.y.name, "x_range": list(self.x_range),

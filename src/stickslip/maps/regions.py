@@ -137,10 +137,8 @@ class RegionRaster:
 
     def name_at(self, x: float, y: float) -> str | None:
         """The region name at (x, y), None on a curve."""
-        i = int(np.clip(np.searchsorted(self.x, x) - 0, 0, self.x.size - 1))
-        j = int(np.clip(np.searchsorted(self.y, y) - 0, 0, self.y.size - 1))
-        i = min((i, max(i - 1, 0)), key=lambda k: abs(self.x[k] - x))
-        j = min((j, max(j - 1, 0)), key=lambda k: abs(self.y[k] - y))
+        i = int(np.argmin(np.abs(self.x - x)))  # the cell whose centre is nearest
+        j = int(np.argmin(np.abs(self.y - y)))
         index = int(self.labels[j, i])
         return None if index < 0 else str(self.regions[index]["name"])
 
