@@ -29,7 +29,9 @@ from stickslip.vocabulary import (
 
 
 def test_mode_names_and_codes_are_inverse():
-    assert {Mode(code).label for code in MODE_NAMES} == {"slip+", "slip-", "stick"}
+    # friction modes, and a controlled top drive's clip modes (issue 15)
+    assert {Mode(code).label for code in MODE_NAMES} == {"slip+", "slip-", "stick",
+                                                         "clip-high", "clip-low"}
     for name, code in MODE_CODES.items():
         assert Mode.from_label(name) == code and MODE_NAMES[code] == name
     assert codes.INFER_MODE not in MODE_NAMES

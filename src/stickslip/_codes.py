@@ -13,6 +13,10 @@ STICK = 0
 SLIP_POS = 1
 SLIP_NEG = -1
 INFER_MODE = 2  # "choose the mode from the velocity and the static rule" (an argument only)
+# modes of a controlled top drive (slot 0): its motor torque clipped at the upper or lower limit
+# (unclipped it is SLIP_POS); see stickslip._compiled.model
+CLIP_HIGH = 3
+CLIP_LOW = 4
 
 # model variants
 EVENT = 0  # exact set-valued model with located mode changes

@@ -74,11 +74,21 @@ class CompiledModel:
             blocks.append(np.asarray(coef, dtype=np.float64))
             size += int(np.asarray(coef).size)
         lc = np.concatenate(blocks) if blocks else np.zeros(1)
-        ri = np.array([n, 1 if rig.drive.kinematic else 0, *kinds, *offsets], dtype=np.int64)
-        rf = np.array([rig.drive.gain, *(i.J for i in rig.inertias),
+        drive = rig.drive
+        block: list[float] = []
+        n_c = 0
+        if drive.controlled:
+            a, b, c, d, d_acc = drive.controller.state_space(rig.inertias[0].J,
+                                                             drive.impedance)
+            n_c = a.shape[0]
+            assert drive.tau_max is not None
+            block = [drive.tau_min, drive.tau_max, d_acc, *a.ravel(), *b.ravel(), *c, *d]
+        ri = np.array([n, 1 if drive.kinematic else 0, *kinds, *offsets, n_c,
+                       1 if drive.controlled else 0, rig.monitored], dtype=np.int64)
+        rf = np.array([drive.gain, *(i.J for i in rig.inertias),
                        *(i.damping for i in rig.inertias), *(s.k for s in rig.springs),
-                       *(s.c for s in rig.springs), *(i.torque_scale for i in rig.inertias)],
-                      dtype=np.float64)
+                       *(s.c for s in rig.springs), *(i.torque_scale for i in rig.inertias),
+                       *block], dtype=np.float64)
         return cls(rf, ri, np.ascontiguousarray(lc, dtype=np.float64), rig.names, rig.monitored)
 
     @classmethod
@@ -102,14 +112,29 @@ class CompiledModel:
         return int(self.ri[0])
 
     @property
+    def n_controller(self) -> int:
+        """Controller states M of a controlled top drive (0 otherwise)."""
+        return int(self.ri[2 + 2 * self.n])
+
+    @property
+    def controlled(self) -> bool:
+        """True if the top is a top drive under a speed controller."""
+        return bool(self.ri[3 + 2 * self.n])
+
+    @property
     def n_state(self) -> int:
-        """Integrated states (twists, speeds, top angle): 2N."""
-        return 2 * self.n
+        """Integrated states (twists, speeds, controller states, top angle): 2N + M."""
+        return 2 * self.n + self.n_controller
 
     @property
     def n_x(self) -> int:
-        """States of the sensitivity matrix (twists and speeds): 2N - 1."""
-        return 2 * self.n - 1
+        """States of the sensitivity matrix (twists, speeds, controller states): 2N - 1 + M."""
+        return 2 * self.n - 1 + self.n_controller
+
+    @property
+    def controller_slice(self) -> slice:
+        """Where the controller states sit in a state x."""
+        return slice(2 * self.n - 1, 2 * self.n - 1 + self.n_controller)
 
     @property
     def kinematic(self) -> bool:
@@ -205,12 +230,29 @@ class CompiledModel:
         return dy[self.n_state:].reshape(nx, nx + 1)[:, :nx].copy()
 
     def applied_torques(self, x: Any, u: float) -> NDArray[np.float64]:
-        """Non-friction torque on every inertia [N m] at state x (twists, speeds)."""
+        """Non-friction torque on every inertia [N m] at state x (twists, speeds; a controlled
+        top's motor torque clipped to its limits)."""
         from ._compiled.model import applied_torque
 
         y = self._state(x)
-        return np.array([applied_torque(j, y, float(u), self.rf, self.ri)
-                         for j in range(self.n)])
+        out = np.array([applied_torque(j, y, float(u), self.rf, self.ri)
+                        for j in range(self.n)])
+        if self.controlled:
+            out[0] += self.motor_torque(x, u)
+        return out
+
+    def torque_demand(self, x: Any, u: float) -> float:
+        """A controlled top's unclipped motor-torque demand [N m] at state x, set-point u."""
+        from ._compiled.model import torque_demand
+
+        if not self.controlled:
+            raise InputError("only a controlled drive has a torque demand")
+        return float(torque_demand(self._state(x), float(u), self.rf, self.ri))
+
+    def motor_torque(self, x: Any, u: float) -> float:
+        """A controlled top's motor torque [N m]: the demand clipped to [tau_min, tau_max]."""
+        base = 5 * self.n - 1
+        return float(np.clip(self.torque_demand(x, u), self.rf[base], self.rf[base + 1]))
 
     def rest_modes(self, x: Any, u: float) -> tuple[int, ...]:
         """The mode each inertia takes at zero velocity under the applied torques at x: stick
@@ -235,7 +277,7 @@ def slip_modes(x: Any) -> tuple[int, ...]:
     analyses evaluate an inertia that is about to move forwards)."""
     x = np.asarray(x, dtype=float)
     n = (x.size + 1) // 2
-    return tuple(SLIP_POS if w >= 0.0 else SLIP_NEG for w in x[n - 1:])
+    return tuple(SLIP_POS if w >= 0.0 else SLIP_NEG for w in x[n - 1:2 * n - 1])
 
 
 def jacobian(system: Parameters | Rig, x: Any, u: float) -> NDArray[np.float64]:

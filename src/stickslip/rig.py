@@ -7,7 +7,10 @@ neighbours (stiffness and damping), and a drive on the top inertia whose value i
 
 * ``voltage``: torque k_m u on the top (the reference set-up's DC motor), u [V];
 * ``torque``: torque T_m = u on the top, u [N m];
-* ``speed``: the top follows the imposed speed u [rad/s] (kinematic; a measured top speed).
+* ``speed``: the top follows the imposed speed u [rad/s] (kinematic; a measured top speed);
+* ``controlled``: a top drive under speed control with set-point u [rad/s]: the motor torque
+  comes from a controller (:mod:`stickslip.control`: stiff PI, SoftTorque, ZTorque, your own
+  state-space system), clipped to [tau_min, tau_max]; the controller's states join the state.
 
 A friction element's torque is ``W R scale mu(omega)`` with ``mu`` any law of
 :mod:`stickslip.friction`, W the normal force [N] and R the radius [m] when given (the law's
@@ -17,11 +20,14 @@ simplest model of a changed normal force).
 Every number of a rig is addressed by a *parameter path* (:mod:`stickslip.paths`):
 ``<inertia>.J``, ``<inertia>.damping``, ``<inertia>.normal_force``, ``<inertia>.radius``,
 ``<inertia>.friction.<coefficient>``, ``<inertia>.friction.scale``, ``spring<i>.k``,
-``spring<i>.c`` (i = 1 .. N - 1, top to bottom), ``drive.<field>``, and ``input``. On the
+``spring<i>.c`` (i = 1 .. N - 1, top to bottom), ``drive.<field>`` (``drive.k_m``; on a
+controlled drive ``drive.tau_max``, ``drive.impedance`` and the controller's gains
+``drive.K_p``, ``drive.K_i``, ``drive.f_t``, ...), and ``input``. On the
 reference layout (inertias ``upper`` and ``lower``) the Table 1 names are aliases.
 
 Rigs are read from and written to TOML (``Rig.from_toml``, ``Rig.to_toml``); built-in rigs are
-``paper`` (Table 1) and ``oilwell-4dof`` (``docs/rigs.md``). Units: SI with radians.
+``paper`` (Table 1), ``oilwell-4dof`` and ``oilwell-4dof-topdrive`` (``docs/rigs.md``).
+Units: SI with radians.
 """
 
 from __future__ import annotations
@@ -45,9 +51,10 @@ from .friction import (
 )
 from .params import Parameters
 
-DRIVE_KINDS: tuple[str, ...] = ("voltage", "torque", "speed")
+DRIVE_KINDS: tuple[str, ...] = ("voltage", "torque", "speed", "controlled")
 #: unit of the input for each drive kind
-INPUT_UNITS: dict[str, str] = {"voltage": "V", "torque": "N m", "speed": "rad/s"}
+INPUT_UNITS: dict[str, str] = {"voltage": "V", "torque": "N m", "speed": "rad/s",
+                               "controlled": "rad/s"}
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 #: Table 1 name -> rig path on the reference layout (see :meth:`Rig.aliases`)
@@ -68,7 +75,10 @@ _LAW_UNIT_KINDS: dict[str, str] = {
 
 _UNITS: dict[str, str] = {"J": "kg m^2/rad", "damping": "N m s/rad", "normal_force": "N",
                           "radius": "m", "scale": "-", "k": "N m/rad", "c": "N m s/rad",
-                          "k_m": "N m/V"}
+                          "k_m": "N m/V", "tau_max": "N m", "tau_min": "N m",
+                          "impedance": "N m s/rad", "K_p": "N m s/rad", "K_i": "N m/rad",
+                          "f_t": "Hz", "J_comp": "kg m^2/rad", "TF": "-", "T_hp": "s",
+                          "T_lp": "s"}
 
 
 def _number(where: str, name: str, value: Any) -> float:
@@ -172,11 +182,31 @@ class Spring:
 
 @dataclass(frozen=True)
 class Drive:
-    """The drive on the top inertia: ``kind`` in :data:`DRIVE_KINDS`; ``k_m`` [N m/V] the
-    motor constant of a ``voltage`` drive."""
+    """The drive on the top inertia: ``kind`` in :data:`DRIVE_KINDS`.
+
+    Attributes
+    ----------
+    kind : str
+        ``voltage``, ``torque``, ``speed`` or ``controlled`` (see the module docstring).
+    k_m : float or None
+        Motor constant [N m/V] of a ``voltage`` drive.
+    controller : stickslip.control.Controller or None
+        The speed controller of a ``controlled`` drive (a top drive).
+    tau_max, tau_min : float
+        The motor torque's limits [N m] (``controlled``): tau_max > 0, tau_min < tau_max
+        (default 0: the motor does not brake).
+    impedance : float or None
+        Characteristic torsional impedance Z of the drill pipe [N m s/rad] (``controlled``;
+        from a pipe's geometry with :func:`stickslip.control.pipe_impedance`); the tuning
+        rules of the stiff, soft and ztorque controllers need it.
+    """
 
     kind: str
     k_m: float | None = None
+    controller: Any = None
+    tau_max: float | None = None
+    tau_min: float = 0.0
+    impedance: float | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in DRIVE_KINDS:
@@ -192,10 +222,40 @@ class Drive:
         elif self.k_m is not None:
             raise ParameterError("drive.k_m", self.k_m, f"only a voltage drive has a motor "
                                  f"constant, not a {self.kind} drive")
+        if self.kind != "controlled":
+            for name in ("controller", "tau_max", "impedance"):
+                if getattr(self, name) is not None:
+                    raise ParameterError(f"drive.{name}", getattr(self, name),
+                                         f"only a controlled drive (a top drive under speed "
+                                         f"control) has it, not a {self.kind} drive")
+            return
+        from .control.controllers import Controller
+
+        if not isinstance(self.controller, Controller):
+            raise ParameterError("drive.controller", self.controller, "a controlled drive "
+                                 "needs a stickslip.control.Controller (pi, stiff, soft, "
+                                 "ztorque or linear)")
+        if self.tau_max is None:
+            raise ParameterError("drive.tau_max", None, "a controlled drive needs the motor "
+                                 "torque limit tau_max [N m]")
+        object.__setattr__(self, "tau_max", _number("drive", "tau_max", self.tau_max))
+        object.__setattr__(self, "tau_min", _number("drive", "tau_min", self.tau_min))
+        assert self.tau_max is not None
+        if not self.tau_max > 0:
+            raise ParameterError("drive.tau_max", self.tau_max, "must be > 0")
+        if not self.tau_min < self.tau_max:
+            raise ParameterError("drive.tau_min", self.tau_min, f"must be below tau_max = "
+                                 f"{self.tau_max:g} N m")
+        if self.impedance is not None:
+            object.__setattr__(self, "impedance", _number("drive", "impedance",
+                                                          self.impedance))
+            if not self.impedance > 0:
+                raise ParameterError("drive.impedance", self.impedance, "must be > 0")
 
     @property
     def gain(self) -> float:
-        """Torque on the top per unit of input: k_m (voltage), 1 (torque), 0 (speed)."""
+        """Torque on the top per unit of input: k_m (voltage), 1 (torque), 0 (speed; and a
+        controlled drive, whose torque comes from its controller)."""
         if self.kind == "voltage":
             assert self.k_m is not None
             return self.k_m
@@ -207,12 +267,38 @@ class Drive:
         return self.kind == "speed"
 
     @property
+    def controlled(self) -> bool:
+        """True for a top drive under a speed controller."""
+        return self.kind == "controlled"
+
+    @property
     def input_unit(self) -> str:
         return INPUT_UNITS[self.kind]
 
     def fields(self) -> tuple[str, ...]:
         """The numeric fields of this drive (parameter paths ``drive.<field>``)."""
-        return ("k_m",) if self.kind == "voltage" else ()
+        if self.kind == "voltage":
+            return ("k_m",)
+        if self.kind == "controlled":
+            own = ("tau_max", "tau_min") + (("impedance",) if self.impedance is not None
+                                            else ())
+            return own + self.controller.tuning_fields()
+        return ()
+
+    def value(self, name: str, J_top: float) -> float:
+        """The number in effect at ``drive.<name>`` (a controller gain given by its tuning
+        rule included; ``J_top`` the top inertia [kg m^2/rad])."""
+        if self.kind == "controlled" and name in self.controller.tuning_fields():
+            return self.controller.value(name, J_top, self.impedance)
+        return float(getattr(self, name))
+
+    def with_value(self, name: str, value: float) -> Drive:
+        """A copy with ``drive.<name>`` set (a controller gain set explicitly)."""
+        if self.kind == "controlled" and name in self.controller.tuning_fields():
+            return dataclasses.replace(self, controller=dataclasses.replace(
+                self.controller, **{name: value}))
+        changes: dict[str, Any] = {name: value}
+        return dataclasses.replace(self, **changes)
 
 
 @dataclass(frozen=True)
@@ -264,6 +350,10 @@ class Rig:
                 raise ParameterError(f"rig {self.name!r}.springs", spring, "must be Spring")
         if not isinstance(self.drive, Drive):
             raise ParameterError(f"rig {self.name!r}.drive", self.drive, "must be a Drive")
+        if self.drive.controlled and self.inertias[0].friction is not None:
+            raise ParameterError(f"inertia {self.inertias[0].name!r}.friction", "a law",
+                                 "the top of a controlled drive is the top drive itself: put "
+                                 "friction on the inertias below it")
         if self.drive.kinematic:
             if len(self.inertias) < 2:
                 raise ParameterError(f"rig {self.name!r}.drive", "speed",
@@ -361,6 +451,8 @@ class Rig:
                 return float(getattr(law, sub))
             value = getattr(target, name)
             return math.nan if value is None else float(value)
+        if isinstance(target, Drive):
+            return target.value(name, self.inertias[0].J)
         return float(getattr(target, name))
 
     def replace_path(self, path: str, value: float) -> Rig:
@@ -392,7 +484,7 @@ class Rig:
             springs = (self.springs[:i] + (dataclasses.replace(target, **{name: value}),)
                        + self.springs[i + 1:])
             return dataclasses.replace(self, springs=springs)
-        return dataclasses.replace(self, drive=dataclasses.replace(target, **{name: value}))
+        return dataclasses.replace(self, drive=target.with_value(name, value))
 
     def _resolve(self, path: str) -> tuple[Any, str, str]:
         """(element, field, sub-field) of a path, or an InputError with the nearest paths."""
@@ -475,10 +567,7 @@ class Rig:
         out: dict[str, Any] = {"name": self.name}
         if self.description:
             out["description"] = self.description
-        drive: dict[str, Any] = {"kind": self.drive.kind}
-        if self.drive.k_m is not None:
-            drive["k_m"] = self.drive.k_m
-        out["drive"] = drive
+        out["drive"] = _drive_to_dict(self.drive)
         items = []
         for i in self.inertias:
             item: dict[str, Any] = {"name": i.name, "J": i.J}
@@ -505,9 +594,8 @@ class Rig:
         _keys(data, {"name", "description", "drive", "inertia", "spring"}, {"drive", "inertia"},
               source)
         try:
-            drive_data = _table(data["drive"], f"{source}: [drive]")
-            _keys(drive_data, {"kind", "k_m"}, {"kind"}, f"{source}: [drive]")
-            drive = Drive(str(drive_data["kind"]), drive_data.get("k_m"))
+            drive = _drive_from_dict(_table(data["drive"], f"{source}: [drive]"),
+                                     f"{source}: [drive]")
             inertias = []
             for k, raw in enumerate(_array_of_tables(data, "inertia", source), start=1):
                 item = _table(raw, f"{source}: inertia {k}")
@@ -564,9 +652,14 @@ class Rig:
         if self.description:
             lines.append(f"description = {toml_value(self.description)}")
         lines += ["", "[drive]", f"kind = {toml_value(self.drive.kind)}  # voltage (input u "
-                  "[V]), torque (input [N m]) or speed (input [rad/s])"]
-        if self.drive.k_m is not None:
-            lines.append(f"k_m = {toml_float(self.drive.k_m)}  # [N m/V] motor constant")
+                  "[V]), torque (input [N m]), speed or controlled (input [rad/s])"]
+        for key, value in _drive_to_dict(self.drive).items():
+            if key == "kind":
+                continue
+            unit = _UNITS.get(key)
+            note = f"  # [{unit}]" if unit else ""
+            text = toml_float(value) if isinstance(value, float) else toml_value(value)
+            lines.append(f"{key} = {text}{note}")
         for i in self.inertias:
             lines += ["", "[[inertia]]", f"name = {toml_value(i.name)}",
                       f"J = {toml_float(i.J)}  # [kg m^2/rad]",
@@ -612,6 +705,53 @@ class Rig:
                 s = self.springs[j]
                 lines.append(f"     spring{j + 1}: k = {s.k:g} N m/rad, c = {s.c:g} N m s/rad")
         return "\n".join(lines)
+
+
+def _drive_from_dict(data: Mapping[str, Any], where: str) -> Drive:
+    """A drive from its ``[drive]`` table (a controlled drive's controller keys included;
+    a ``[drive.pipe]`` table gives the impedance from the pipe's geometry)."""
+    from .control.controllers import CONTROLLER_KEYS, Controller, pipe_impedance
+
+    own = {"kind", "k_m", "tau_max", "tau_min", "impedance", "pipe"}
+    _keys(data, own | set(CONTROLLER_KEYS), {"kind"}, where)
+    kind = str(data["kind"])
+    has_controller = [k for k in data if k not in ("kind", "k_m")]
+    if kind != "controlled":
+        if has_controller:
+            raise ParameterError(f"drive.{has_controller[0]}", data[has_controller[0]],
+                                 f"only a controlled drive (a top drive under speed control) "
+                                 f"has it, not a {kind} drive")
+        return Drive(kind, data.get("k_m"))
+    impedance = data.get("impedance")
+    if "pipe" in data:
+        if impedance is not None:
+            raise ParameterError("drive.pipe", "a pipe", "give the impedance or the pipe, "
+                                 "not both")
+        pipe = _table(data["pipe"], f"{where}.pipe")
+        _keys(pipe, {"outer_diameter", "inner_diameter", "shear_modulus", "density"},
+              {"outer_diameter", "inner_diameter"}, f"{where}.pipe")
+        impedance = pipe_impedance(**pipe)
+    if "controller" not in data:
+        raise ParameterError("drive.controller", None, "a controlled drive needs a controller "
+                             "(pi, stiff, soft, ztorque or linear)")
+    controller = Controller.from_dict(data, where)
+    return Drive(kind, data.get("k_m"), controller=controller, tau_max=data.get("tau_max"),
+                 tau_min=data.get("tau_min", 0.0), impedance=impedance)
+
+
+def _drive_to_dict(drive: Drive) -> dict[str, Any]:
+    """The ``[drive]`` table of a drive (the inverse of :func:`_drive_from_dict`)."""
+    out: dict[str, Any] = {"kind": drive.kind}
+    if drive.k_m is not None:
+        out["k_m"] = drive.k_m
+    if drive.controlled:
+        out["tau_max"] = drive.tau_max
+        if drive.tau_min != 0.0:
+            out["tau_min"] = drive.tau_min
+        if drive.impedance is not None:
+            out["impedance"] = drive.impedance
+        out.update(drive.controller.to_dict())
+    return out
 
 
 def _law_numbers(law: FrictionLaw) -> list[str]:
@@ -682,6 +822,29 @@ def _oilwell_4dof() -> Rig:
                     "Chen 2018); input: surface torque T_m [N m]")
 
 
-BUILTIN_RIGS = {"paper": _paper, "oilwell-4dof": _oilwell_4dof}
+#: pipe of the top-drive variant: 5 1/2 in x 4.778 in (21.9 lb/ft) steel drill pipe [m]
+TOPDRIVE_PIPE = {"outer_diameter": 0.1397, "inner_diameter": 0.121361}
+#: its motor torque limit [N m]: a typical continuous rating of a top drive for 5 1/2 in pipe
+#: (derived, not published with the rig; the LQR of the reference peaks at 18.7 kN m)
+TOPDRIVE_TAU_MAX = 50_000.0
+
+
+def _oilwell_4dof_topdrive() -> Rig:
+    """``oilwell-4dof`` under a top drive: the rotary table (J_TD = 930 kg m^2, its damping
+    425 N m s/rad) driven by a stiff PI speed controller (K_p = 50 Z, K_i = 5 J_TD, Z of a
+    5 1/2 in pipe), motor torque clipped to [0, 50 kN m]; input: the set-point [rad/s]."""
+    from .control.controllers import Controller, pipe_impedance
+
+    base = _oilwell_4dof()
+    drive = Drive("controlled", controller=Controller("stiff"), tau_max=TOPDRIVE_TAU_MAX,
+                  impedance=pipe_impedance(**TOPDRIVE_PIPE))
+    return dataclasses.replace(
+        base, name="oilwell-4dof-topdrive", drive=drive,
+        description="4-DOF oilwell drill string under a top drive with a stiff PI speed "
+                    "controller (Z of a 5 1/2 in pipe); input: set-point speed [rad/s]")
+
+
+BUILTIN_RIGS = {"paper": _paper, "oilwell-4dof": _oilwell_4dof,
+                "oilwell-4dof-topdrive": _oilwell_4dof_topdrive}
 
 __all__ = ["BUILTIN_RIGS", "DRIVE_KINDS", "Drive", "Inertia", "Rig", "Spring", "TABLE_1_PATHS"]

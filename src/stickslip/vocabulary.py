@@ -24,6 +24,9 @@ class Mode(IntEnum):
     STICK = _codes.STICK
     SLIP_POS = _codes.SLIP_POS
     SLIP_NEG = _codes.SLIP_NEG
+    #: a controlled top drive's motor torque held at its upper or lower limit (slot 0)
+    CLIP_HIGH = _codes.CLIP_HIGH
+    CLIP_LOW = _codes.CLIP_LOW
 
     @property
     def label(self) -> str:
@@ -36,7 +39,8 @@ class Mode(IntEnum):
 
 
 MODE_NAMES: dict[int, str] = {_codes.SLIP_POS: "slip+", _codes.SLIP_NEG: "slip-",
-                              _codes.STICK: "stick"}
+                              _codes.STICK: "stick", _codes.CLIP_HIGH: "clip-high",
+                              _codes.CLIP_LOW: "clip-low"}
 MODE_CODES: dict[str, int] = {name: code for code, name in MODE_NAMES.items()}
 
 

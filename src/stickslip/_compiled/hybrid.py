@@ -55,6 +55,7 @@ from .._codes import (
     C_ZERO_DURATION,
     CHATTERING,
     EVENT,
+    INFER_MODE,
     MAX_STEPS,
     MAX_ZENO,
     MAXIMUM,
@@ -501,7 +502,7 @@ def _advance(sf, si, y, t_end, modes, rf, ri, lc, u_times, u_values, t_out, rtol
                 # a jump of the input may break a stuck element free at once (a time event)
                 release_on_input_jump(y, modes, rf, ri, lc, u, changed)
                 for j in range(n_in):
-                    if changed[j] == STICK:
+                    if changed[j] != INFER_MODE:
                         n_ev = push_event(ev_t, ev_info, n_ev, t, j, changed[j], modes[j])
                         counters[C_EVENTS] += 1
                 guard_values(y, modes, rf, ri, lc, u, g_start)

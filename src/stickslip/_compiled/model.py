@@ -4,13 +4,15 @@ of the dynamics, used by simulation and every analysis.
 A rig is a chain of N inertias, top (index 0) to bottom, joined by N - 1 springs, with a drive
 on the top inertia and friction elements on any of them (:mod:`stickslip.rig`). The state is
 
-    y = (alpha_0 .. alpha_{N-2}, omega_0 .. omega_{N-1}, theta_0)
+    y = (alpha_0 .. alpha_{N-2}, omega_0 .. omega_{N-1}, z_0 .. z_{M-1}, theta_0)
 
-with alpha_i = theta_{i+1} - theta_i the twist of spring i [rad], omega_j the speeds [rad/s]
-and theta_0 the angle of the top [rad] (integrated for the output only). For the two discs of
+with alpha_i = theta_{i+1} - theta_i the twist of spring i [rad], omega_j the speeds [rad/s],
+z the M states of a speed controller on the top (``controlled`` drive; M = 0 otherwise) and
+theta_0 the angle of the top [rad] (integrated for the output only). For the two discs of
 the reference set-up this is (alpha, omega_u, omega_l, theta_u). With ``with_var`` the
-n_x x (n_x + 1) sensitivity matrix ``X = d(alpha, omega) / d(alpha_0, omega_0, input)`` follows
-row-major (n_x = 2N - 1; the last column is the sensitivity to a constant offset of the input).
+n_x x (n_x + 1) sensitivity matrix ``X = d(alpha, omega, z) / d(alpha_0, omega_0, z_0, input)``
+follows row-major (n_x = 2N - 1 + M; the last column is the sensitivity to a constant offset of
+the input).
 
 Equations of inertia j, with T_app,j its non-friction torque (drive on the top, springs with
 stiffness k and damping c to its neighbours, viscous damping d to ground)::
@@ -23,6 +25,17 @@ stiffness k and damping c to its neighbours, viscous damping d to ground)::
 force times radius times the friction scale). A *kinematic* top (a speed drive) follows the
 input: omega_0 = u, held between input steps.
 
+A *controlled* top (a top drive under speed control, :mod:`stickslip.control`) gets the motor
+torque tau_m from a linear controller on the measured signals m = (set-point u, top speed
+omega_0, top torque tau_p = -(k_0 alpha_0 + c_0 (omega_1 - omega_0)), monitored (bit) speed):
+``dz/dt = A z + B m``, demand ``v = C z + D m + D_acc domega_0/dt`` (the inertia-compensation
+term solved in closed form: ``(J_0 (C z + D m) + D_acc T_rest) / (J_0 - D_acc)`` with T_rest the
+top's non-drive torque), and tau_m = v clipped to [tau_lo, tau_hi]. The clipping is a mode of
+the top (slot 0 of ``modes``): free (``SLIP_POS``; any code but the two clip codes counts as
+free), ``CLIP_HIGH`` or ``CLIP_LOW``, with guards 0 and 1 ``tau_hi - v`` and ``v - tau_lo`` when
+free, ``v - tau_hi`` (resp. ``tau_lo - v``) when clipped. tau_m is continuous across a clip
+event, so its saltation matrix is the identity; only the Jacobian changes there.
+
 Each friction element is in one of three modes: slip+ (``+1``), slip- (``-1``) or stick
 (``0``, velocity held at exactly zero, reduced dynamics). Guards ``2 j`` and ``2 j + 1`` belong
 to inertia j: in slip s the first is s omega_j (velocity reaching zero), in stick they are
@@ -34,9 +47,11 @@ sensitivities); a jump of the input may free a stuck one at once (:func:`release
 
 Rig arrays (built by :class:`stickslip.model.CompiledModel`)::
 
-    ri (int64)   = (N, kinematic_top, kind_0 .. kind_{N-1}, offset_0 .. offset_{N-1})
+    ri (int64)   = (N, kinematic_top, kind_0 .. kind_{N-1}, offset_0 .. offset_{N-1}, M,
+                    controlled_top, monitored inertia)
     rf (float64) = (G, J_0 .. J_{N-1}, d_0 .. d_{N-1}, k_0 .. k_{N-2}, c_0 .. c_{N-2},
-                    s_0 .. s_{N-1})
+                    s_0 .. s_{N-1}[, tau_lo, tau_hi, D_acc, A (M x M), B (M x 4), C (M),
+                    D (4)])   (the bracket on a controlled top only; G = 0 there)
     lc (float64) = the friction laws' coefficient blocks, concatenated (kind 0: no friction)
 
 Method codes (:mod:`stickslip._codes`): ``EVENT`` (exact set-valued model, modes given),
@@ -50,7 +65,7 @@ import math
 
 import numpy as np
 
-from .._codes import EVENT, INFER_MODE, SLIP_NEG, SLIP_POS, STICK, SWITCH
+from .._codes import CLIP_HIGH, CLIP_LOW, EVENT, INFER_MODE, SLIP_NEG, SLIP_POS, STICK, SWITCH
 from . import inlined, leaf, with_globals
 from .friction import branch_torque, branch_torque_hot, static_limits, static_limits_inlined
 
@@ -67,15 +82,27 @@ def n_inertias(ri):
 
 
 @inlined
+def n_controller(ri):
+    """Number M of controller states (0 without a controlled top)."""
+    return ri[2 + 2 * ri[0]]
+
+
+@inlined
+def is_controlled(ri):
+    """True if the top is a top drive under a speed controller."""
+    return ri[3 + 2 * ri[0]] != 0
+
+
+@inlined
 def n_state(ri):
-    """Integrated states: N - 1 twists, N speeds, the top angle."""
-    return 2 * ri[0]
+    """Integrated states: N - 1 twists, N speeds, M controller states, the top angle."""
+    return 2 * ri[0] + ri[2 + 2 * ri[0]]
 
 
 @inlined
 def n_free(ri):
-    """States of the sensitivity matrix (twists and speeds): 2N - 1."""
-    return 2 * ri[0] - 1
+    """States of the sensitivity matrix (twists, speeds, controller states): 2N - 1 + M."""
+    return 2 * ri[0] - 1 + ri[2 + 2 * ri[0]]
 
 
 @inlined
@@ -207,6 +234,197 @@ def friction_acceleration(method, mode, kind, lc, off, scale, omega, T_applied, 
     return (T_applied - scale * torque) / J, -scale * slope, 1.0
 
 
+# -- the controlled top drive -------------------------------------------------------------------
+N_SIGNALS = 4  # measured signals of a controller: set-point, top speed, top torque, bit speed
+
+
+@inlined
+def controller_base(ri):
+    """Index in ``rf`` of the controller block (tau_lo, tau_hi, D_acc, A, B, C, D)."""
+    return 5 * ri[0] - 1
+
+
+@inlined
+def measured_signal(k, y, u, rf, ri):
+    """Signal k of m = (set-point [rad/s], top speed [rad/s], top torque [N m], monitored
+    speed [rad/s]); the top torque is the string's torque on the top drive (positive when the
+    string resists the drive)."""
+    n = ri[0]
+    w0 = n - 1
+    if k == 0:
+        return u
+    if k == 1:
+        return y[w0]
+    if k == 2:
+        if n < 2:
+            return 0.0
+        return -(rf[1 + 2 * n] * y[0] + rf[3 * n] * (y[w0 + 1] - y[w0]))
+    return y[w0 + ri[4 + 2 * n]]
+
+
+@inlined
+def signal_sensitivity(k, col, y, rf, ri):
+    """Column ``col`` of d m_k / d(x0, u) from the sensitivity matrix stored in y."""
+    n = ri[0]
+    w0 = n - 1
+    nx = n_free(ri)
+    base = n_state(ri)
+    if k == 0:
+        return 1.0 if col == nx else 0.0
+    if k == 1:
+        return y[base + w0 * (nx + 1) + col]
+    if k == 2:
+        if n < 2:
+            return 0.0
+        return -(rf[1 + 2 * n] * y[base + col]
+                 + rf[3 * n] * (y[base + (w0 + 1) * (nx + 1) + col]
+                                - y[base + w0 * (nx + 1) + col]))
+    return y[base + (w0 + ri[4 + 2 * n]) * (nx + 1) + col]
+
+
+@inlined
+def rest_torque_sensitivity(col, y, rf, ri):
+    """Column ``col`` of d T_rest / d(x0, u): the top's non-drive torque (damping, spring)."""
+    n = ri[0]
+    w0 = n - 1
+    nx = n_free(ri)
+    base = n_state(ri)
+    x_w0 = y[base + w0 * (nx + 1) + col]
+    dt = -rf[1 + n] * x_w0
+    if n > 1:
+        dt += rf[1 + 2 * n] * y[base + col] + rf[3 * n] * (
+            y[base + (w0 + 1) * (nx + 1) + col] - x_w0)
+    return dt
+
+
+@leaf
+def torque_demand(y, u, rf, ri):
+    """The controller's unclipped motor torque [N m] (with the inertia compensation D_acc
+    solved in closed form, see the module docstring)."""
+    n = ri[0]
+    m = n_controller(ri)
+    b = controller_base(ri)
+    z0 = 2 * n - 1
+    c0 = b + 3 + m * m + N_SIGNALS * m
+    v = 0.0
+    for i in range(m):
+        v += rf[c0 + i] * y[z0 + i]
+    for k in range(N_SIGNALS):
+        v += rf[c0 + m + k] * measured_signal(k, y, u, rf, ri)
+    d_acc = rf[b + 2]
+    if d_acc == 0.0:
+        return v
+    J = rf[1]
+    return (J * v + d_acc * applied_torque(0, y, u, rf, ri)) / (J - d_acc)
+
+
+@leaf
+def torque_demand_gradient(rf, ri, grad):
+    """d(torque demand)/d(alpha, omega, z) into ``grad`` (n_x); returns d/du."""
+    n = ri[0]
+    m = n_controller(ri)
+    b = controller_base(ri)
+    z0 = 2 * n - 1
+    w0 = n - 1
+    c0 = b + 3 + m * m + N_SIGNALS * m
+    for i in range(n_free(ri)):
+        grad[i] = 0.0
+    for i in range(m):
+        grad[z0 + i] = rf[c0 + i]
+    d_u = rf[c0 + m]
+    grad[w0] += rf[c0 + m + 1]
+    if n > 1:
+        gain = rf[c0 + m + 2]
+        grad[0] -= gain * rf[1 + 2 * n]
+        grad[w0 + 1] -= gain * rf[3 * n]
+        grad[w0] += gain * rf[3 * n]
+    grad[w0 + ri[4 + 2 * n]] += rf[c0 + m + 3]
+    d_acc = rf[b + 2]
+    if d_acc != 0.0:
+        J = rf[1]
+        for i in range(n_free(ri)):
+            grad[i] *= J / (J - d_acc)
+        d_u *= J / (J - d_acc)
+        applied_torque_gradient(0, rf, ri, grad, d_acc / (J - d_acc))
+    return d_u
+
+
+@leaf
+def drive_torque(y, modes, u, rf, ri, method):
+    """The motor torque tau_m [N m] of a controlled top: in its clip mode (``EVENT``), or the
+    demand clipped at once (the switch and smoothed models, which locate no events; the
+    vector field is continuous across the limits either way)."""
+    b = controller_base(ri)
+    if method != EVENT:
+        return min(max(torque_demand(y, u, rf, ri), rf[b]), rf[b + 1])
+    if modes[0] == CLIP_HIGH:
+        return rf[b + 1]
+    if modes[0] == CLIP_LOW:
+        return rf[b]
+    return torque_demand(y, u, rf, ri)
+
+
+@leaf
+def controller_rows(y, modes, rf, ri, u, method, with_var, dy):
+    """dz/dt = A z + B m of the controller states and, with ``with_var``, their sensitivity
+    rows and the motor torque's share of the top speed's row (free mode only: clipped, the
+    torque is constant)."""
+    n = ri[0]
+    m = n_controller(ri)
+    b = controller_base(ri)
+    z0 = 2 * n - 1
+    a0 = b + 3
+    b0 = a0 + m * m
+    c0 = b0 + N_SIGNALS * m
+    for i in range(m):
+        acc = 0.0
+        for j in range(m):
+            acc += rf[a0 + i * m + j] * y[z0 + j]
+        for k in range(N_SIGNALS):
+            acc += rf[b0 + i * N_SIGNALS + k] * measured_signal(k, y, u, rf, ri)
+        dy[z0 + i] = acc
+    if not with_var:
+        return
+    nx = n_free(ri)
+    base = n_state(ri)
+    w0 = n - 1
+    if method == EVENT:
+        free = modes[0] != CLIP_HIGH and modes[0] != CLIP_LOW
+    else:
+        free = rf[b] <= torque_demand(y, u, rf, ri) <= rf[b + 1]
+    J = rf[1]
+    d_acc = rf[b + 2]
+    for col in range(nx + 1):
+        for i in range(m):
+            acc = 0.0
+            for j in range(m):
+                acc += rf[a0 + i * m + j] * y[base + (z0 + j) * (nx + 1) + col]
+            for k in range(N_SIGNALS):
+                acc += rf[b0 + i * N_SIGNALS + k] * signal_sensitivity(k, col, y, rf, ri)
+            dy[base + (z0 + i) * (nx + 1) + col] = acc
+        if free:
+            dv = 0.0
+            for i in range(m):
+                dv += rf[c0 + i] * y[base + (z0 + i) * (nx + 1) + col]
+            for k in range(N_SIGNALS):
+                dv += rf[c0 + m + k] * signal_sensitivity(k, col, y, rf, ri)
+            if d_acc != 0.0:
+                dv = (J * dv + d_acc * rest_torque_sensitivity(col, y, rf, ri)) / (J - d_acc)
+            dy[base + w0 * (nx + 1) + col] += dv / J
+
+
+@leaf
+def clip_mode(y, u, rf, ri):
+    """The clip mode the demand at y calls for: free inside the limits, else clipped."""
+    b = controller_base(ri)
+    v = torque_demand(y, u, rf, ri)
+    if v > rf[b + 1]:
+        return CLIP_HIGH
+    if v < rf[b]:
+        return CLIP_LOW
+    return SLIP_POS
+
+
 # -- the vector field ---------------------------------------------------------------------------
 @leaf
 def rhs(y, modes, rf, ri, lc, u, method, width, with_var, dy):
@@ -229,6 +447,8 @@ def rhs(y, modes, rf, ri, lc, u, method, width, with_var, dy):
         t_app = 0.0
         if j == 0:
             t_app = rf[0] * u
+            if is_controlled(ri):
+                t_app += drive_torque(y, modes, u, rf, ri, method)
         t_app -= rf[1 + n + j] * omega
         t_app += tau
         t_app -= tau_above
@@ -241,9 +461,11 @@ def rhs(y, modes, rf, ri, lc, u, method, width, with_var, dy):
         dy[w0 + j] = acc
         if with_var:
             speed_sensitivity_row(j, y, rf, ri, dtorque_dw / J, free / J, dy)
-    dy[2 * n - 1] = y[w0]
+    dy[n_free(ri)] = y[w0]
     if with_var:
         twist_sensitivity_rows(y, ri, dy)
+    if is_controlled(ri):
+        controller_rows(y, modes, rf, ri, u, method, with_var, dy)
 
 
 @inlined
@@ -252,8 +474,8 @@ def speed_sensitivity_row(j, y, rf, ri, dacc_dw, dacc_dT, dy):
     damping, drive) times dacc/dT, plus the friction slope on the own speed."""
     n = ri[0]
     w0 = n - 1
-    nx = 2 * n - 1
-    base = 2 * n
+    nx = n_free(ri)
+    base = n_state(ri)
     for col in range(nx + 1):
         dt = 0.0
         if j == 0 and ri[1] == 0 and col == nx:
@@ -276,8 +498,8 @@ def twist_sensitivity_rows(y, ri, dy):
     """Rows of the twists in dX/dt (differences of speed rows) and the held kinematic top."""
     n = ri[0]
     w0 = n - 1
-    nx = 2 * n - 1
-    base = 2 * n
+    nx = n_free(ri)
+    base = n_state(ri)
     for i in range(n - 1):
         for col in range(nx + 1):
             dy[base + i * (nx + 1) + col] = (y[base + (w0 + i + 1) * (nx + 1) + col]
@@ -330,6 +552,8 @@ def guard_value(k, y, modes, rf, ri, lc, u):
     negative (see the module docstring)."""
     j = k // 2
     which = k % 2
+    if j == 0 and is_controlled(ri):
+        return clip_guard(which, y, modes, rf, ri, u)
     kind, off = law_of(ri, j)
     if kind == NO_FRICTION or (j == 0 and ri[1] != 0):
         return math.inf
@@ -346,6 +570,20 @@ def guard_value(k, y, modes, rf, ri, lc, u):
     return t_app + scale * neg
 
 
+@leaf
+def clip_guard(which, y, modes, rf, ri, u):
+    """Guard ``which`` (0, 1) of a controlled top's clip mode (see the module docstring)."""
+    b = controller_base(ri)
+    mode = modes[0]
+    if mode == CLIP_HIGH:
+        return torque_demand(y, u, rf, ri) - rf[b + 1] if which == 0 else math.inf
+    if mode == CLIP_LOW:
+        return rf[b] - torque_demand(y, u, rf, ri) if which == 0 else math.inf
+    if which == 0:
+        return rf[b + 1] - torque_demand(y, u, rf, ri)
+    return torque_demand(y, u, rf, ri) - rf[b]
+
+
 # every step evaluates all guards: the hot copy inlines the static limits
 _guard_value_inlined = inlined(with_globals(guard_value.py_func,
                                             static_limits=static_limits_inlined))
@@ -354,10 +592,16 @@ _guard_value_inlined = inlined(with_globals(guard_value.py_func,
 @leaf
 def guard_gradient(k, modes, rf, ri, grad):
     """Gradient of guard ``k`` w.r.t. (alpha, omega) into ``grad`` (2N - 1); returns dg/du."""
-    n = ri[0]
-    for i in range(2 * n - 1):
-        grad[i] = 0.0
     j = k // 2
+    if j == 0 and is_controlled(ri):
+        # +-d(demand): + for the free mode's lower guard and the upper limit's release
+        d_u = torque_demand_gradient(rf, ri, grad)
+        sign = 1.0 if (modes[0] == CLIP_HIGH or (k == 1 and modes[0] != CLIP_LOW)) else -1.0
+        for i in range(n_free(ri)):
+            grad[i] *= sign
+        return sign * d_u
+    for i in range(n_free(ri)):
+        grad[i] = 0.0
     kind, _ = law_of(ri, j)
     if kind == NO_FRICTION or (j == 0 and ri[1] != 0):
         return 0.0
@@ -399,11 +643,16 @@ def apply_transition(k, y, modes, rf, ri, lc, u, method, width, with_var, f_minu
     """Mode change through guard k at state y; updates ``modes`` and ``y`` in place (an
     inertia arriving at rest gets velocity exactly 0) and, with ``with_var``, applies the
     saltation jump to the sensitivities. Returns the inertia whose mode changed."""
-    n = ri[0]
-    nx = 2 * n - 1
+    nx = n_free(ri)
     j = k // 2
     old = modes[j]
-    if old != STICK:
+    if j == 0 and is_controlled(ri):
+        # the clip limits: free -> clipped at the limit whose guard was crossed, or back
+        if old == CLIP_HIGH or old == CLIP_LOW:
+            new = SLIP_POS
+        else:
+            new = CLIP_HIGH if k == 0 else CLIP_LOW
+    elif old != STICK:
         y[omega_index(ri, j)] = 0.0
         new = mode_at_rest(applied_torque(j, y, u, rf, ri), j, rf, ri, lc)
     else:
@@ -419,7 +668,7 @@ def apply_transition(k, y, modes, rf, ri, lc, u, method, width, with_var, f_minu
         den = 0.0
         for i in range(nx):
             den += grad[i] * f_minus[i]
-        base = 2 * n
+        base = n_state(ri)
         for col in range(nx + 1):
             gx = 0.0
             for i in range(nx):
@@ -457,6 +706,13 @@ def initial_modes(y, u, modes0, rf, ri, lc, modes):
     for j in range(ri[0]):
         kind, _ = law_of(ri, j)
         omega = y[omega_index(ri, j)]
+        if j == 0 and is_controlled(ri):
+            given = modes0[0]
+            if given == CLIP_HIGH or given == CLIP_LOW or given == SLIP_POS:
+                modes[0] = given
+            else:  # inferred (slip- or INFER_MODE count as free: the top has no friction)
+                modes[0] = clip_mode(y, u, rf, ri)
+            continue
         if kind == NO_FRICTION or (j == 0 and ri[1] != 0):
             modes[j] = SLIP_POS if omega >= 0.0 else SLIP_NEG
             continue
@@ -468,23 +724,31 @@ def initial_modes(y, u, modes0, rf, ri, lc, modes):
 def zero_stuck_rows(y, modes, ri, with_var):
     """Hold a stuck inertia's velocity (and its sensitivity row) at exactly zero."""
     n = ri[0]
-    nx = 2 * n - 1
+    nx = n_free(ri)
+    base = n_state(ri)
     for j in range(n):
         if modes[j] == STICK and ri[2 + j] != NO_FRICTION:
             row = omega_index(ri, j)
             y[row] = 0.0
             if with_var:
                 for col in range(nx + 1):
-                    y[2 * n + row * (nx + 1) + col] = 0.0
+                    y[base + row * (nx + 1) + col] = 0.0
 
 
 @leaf
 def release_on_input_jump(y, modes, rf, ri, lc, u, changed):
     """Modes after a jump of the input to u: a stuck element whose applied torque now leaves
-    its static interval breaks free at once (a time event). ``changed[j]`` is set to the old
-    mode of every element that changed (else to ``INFER_MODE``)."""
+    its static interval breaks free at once (a time event), and a controlled top's clip mode
+    follows the jump of its demand. ``changed[j]`` is set to the old mode of every element
+    that changed (else to ``INFER_MODE``)."""
     for j in range(ri[0]):
         changed[j] = INFER_MODE
+        if j == 0 and is_controlled(ri):
+            new = clip_mode(y, u, rf, ri)
+            if new != modes[0]:
+                changed[0] = modes[0]
+                modes[0] = new
+            continue
         if modes[j] == STICK and ri[2 + j] != NO_FRICTION:
             new = mode_at_rest(applied_torque(j, y, u, rf, ri), j, rf, ri, lc)
             if new != STICK:
@@ -498,10 +762,10 @@ def set_kinematic_top(y, ri, u, with_var):
     if ri[1] == 0:
         return
     n = ri[0]
-    nx = 2 * n - 1
+    nx = n_free(ri)
     w0 = n - 1
     y[w0] = u
     if with_var:
-        base = 2 * n
+        base = n_state(ri)
         for col in range(nx + 1):
             y[base + w0 * (nx + 1) + col] = 1.0 if col == nx else 0.0

@@ -20,6 +20,16 @@ For the reference set-up (inertias upper, lower) F = T_fu + T_fl and alpha = -T_
 the paper's closed forms (:mod:`stickslip.analysis.equilibria`) are this module's N = 2 case.
 A speed-driven top is kinematic: its speed is not a state of the dynamics, so the Jacobian of
 the chain is reduced by it (:meth:`Chain.jacobian`).
+
+A *controlled* top (a top drive under a speed controller, :mod:`stickslip.control`) adds the
+controller's states z to the state. At an equilibrium the motor torque supplies F(omega), and
+the controller is at rest: ``A z + B m = 0`` and ``C z + D m = F(omega)`` with the measured
+signals m = (u, omega, tau_p(omega), omega) (tau_p = F - L_0 the string's torque on the top).
+These are M + 1 linear equations in (z, u), so the set-point of the equilibrium at speed omega
+is explicit again (u = omega for any controller with integral action on the speed error).
+Equilibria are taken with the motor torque inside its limits; the rest set of a controlled
+drive is not computed (at a positive set-point the integral action winds the torque up until
+the bit breaks free or the torque clips).
 """
 
 from __future__ import annotations
@@ -67,7 +77,13 @@ class Chain:
 
     @property
     def n_x(self) -> int:
-        return 2 * self.rig.n - 1
+        """States of the dynamics' state vector (twists, speeds, controller states)."""
+        return self.model.n_x
+
+    @property
+    def controlled(self) -> bool:
+        """True for a top drive under a speed controller."""
+        return self.rig.drive.controlled
 
     @property
     def gain(self) -> float:
@@ -137,17 +153,78 @@ class Chain:
         return np.asarray(total)
 
     def input_at(self, omega: float) -> float:
-        """The input of the isolated equilibrium at common speed omega: F(omega) / G, or
-        omega itself for a speed drive."""
-        if self.kinematic:
-            return float(omega)
-        return float(self.balance(omega)) / self.gain
+        """The input of the isolated equilibrium at common speed omega: F(omega) / G, omega
+        itself for a speed drive, the set-point of a controlled drive."""
+        return float(self.steady_input(float(omega)))
 
     def input_slope(self, omega: float) -> float:
         """du/domega along the branch of isolated equilibria (1 for a speed drive)."""
+        return float(self.steady_input_slope(float(omega)))
+
+    def steady_input(self, omega: Any) -> Any:
+        """:meth:`input_at`, vectorised over omega."""
         if self.kinematic:
-            return 1.0
-        return float(self.balance_slope(omega)) / self.gain
+            return np.asarray(omega, dtype=float) * 1.0
+        if self.controlled:
+            return self._controller_steady_state(omega)[1]
+        return self.balance(omega) / self.gain
+
+    def steady_input_slope(self, omega: Any) -> Any:
+        """:meth:`input_slope`, vectorised over omega (zero at a fold of the branch)."""
+        if self.kinematic:
+            return np.ones_like(np.asarray(omega, dtype=float))
+        if self.controlled:
+            return self._controller_steady_state(omega, derivative=True)[1]
+        return self.balance_slope(omega) / self.gain
+
+    def equilibrium_gap(self, omega: float, u: float) -> float:
+        """The residual of the equilibrium condition at speed omega and input u, zero on the
+        branch: omega - u (speed drive), u(omega) - u (controlled drive, rad/s) or
+        F(omega) - G u (torque and voltage drives, N m)."""
+        if self.kinematic or self.controlled:
+            return float(self.steady_input(float(omega))) - float(u)
+        return float(self.balance(omega)) - self.gain * float(u)
+
+    @cached_property
+    def _controller_matrices(self) -> tuple[NDArray[np.float64], ...]:
+        """(A, B, C, D) of the controller and the (M + 1) square matrix of its steady state
+        in (z, u)."""
+        drive = self.rig.drive
+        a, b, c, d, _ = drive.controller.state_space(self.rig.inertias[0].J, drive.impedance)
+        m = a.shape[0]
+        steady = np.zeros((m + 1, m + 1))
+        steady[:m, :m] = a
+        steady[:m, m] = b[:, 0]
+        steady[m, :m] = c
+        steady[m, m] = d[0]
+        if np.linalg.matrix_rank(steady) < m + 1:
+            raise InputError("the controller has no steady state that the set-point decides "
+                             "(its steady-state matrix [[A, B_setpoint], [C, D_setpoint]] is "
+                             "singular)")
+        return a, b, c, d, steady
+
+    def _controller_steady_state(self, omega: Any, derivative: bool = False
+                                 ) -> tuple[NDArray[np.float64], Any]:
+        """(z, u) of a controlled drive's equilibrium at speed omega (or their derivatives by
+        omega), vectorised: z has shape (M,) + shape(omega)."""
+        w = np.asarray(omega, dtype=float)
+        a, b, c, d, steady = self._controller_matrices
+        m = a.shape[0]
+        flat = w.ravel()
+        if derivative:
+            total = np.atleast_1d(self.balance_slope(flat))
+            top = np.atleast_1d(self.load_slopes(flat)[0])
+            signals = np.stack([np.zeros_like(flat), np.ones_like(flat), total - top,
+                                np.ones_like(flat)])
+        else:
+            total = np.atleast_1d(self.balance(flat))
+            top = np.atleast_1d(self.loads(flat)[0])
+            signals = np.stack([np.zeros_like(flat), flat, total - top, flat])
+        rhs = np.vstack([-(b[:, 1:] @ signals[1:]), total - d[1:] @ signals[1:]])
+        sol = np.linalg.solve(steady, rhs)
+        z = sol[:m].reshape((m, *w.shape))
+        u = sol[m].reshape(w.shape)
+        return z, (float(u) if w.ndim == 0 else u)
 
     def twists(self, omega: float) -> NDArray[np.float64]:
         """The spring twists [rad] of the isolated equilibrium at common speed omega."""
@@ -160,8 +237,12 @@ class Chain:
         return out
 
     def state(self, omega: float) -> NDArray[np.float64]:
-        """The state (twists, speeds) of the isolated equilibrium at common speed omega."""
-        return np.concatenate([self.twists(omega), np.full(self.n, float(omega))])
+        """The state (twists, speeds, controller states) of the isolated equilibrium at
+        common speed omega."""
+        parts = [self.twists(omega), np.full(self.n, float(omega))]
+        if self.controlled:
+            parts.append(self._controller_steady_state(float(omega))[0])
+        return np.concatenate(parts)
 
     # -- stability ----------------------------------------------------------------------------
     def jacobian(self, x: Any, u: float) -> NDArray[np.float64]:
@@ -177,6 +258,8 @@ class Chain:
         (2N - 1) square matrix, the rows of the speeds, and 1/J: at an isolated equilibrium the
         Jacobian is this minus the friction slopes s_j T_f,j'(omega) / J_j on the diagonal."""
         rig, n = self.rig, self.n
+        if self.controlled:
+            return self._closed_loop_structure()
         a0 = np.zeros((self.n_x, self.n_x))
         for i in range(n - 1):
             a0[i, self.omega_index(i + 1)] = 1.0
@@ -198,6 +281,22 @@ class Chain:
                 a0[row, row] -= c * inv_j[j]
                 a0[row, self.omega_index(j - 1)] += c * inv_j[j]
         rows = np.array([self.omega_index(j) for j in range(n)])
+        return a0, rows, inv_j
+
+    def _closed_loop_structure(self) -> tuple[NDArray[np.float64], NDArray[np.int64],
+                                              NDArray[np.float64]]:
+        """:attr:`_structure` of a controlled drive: the closed loop is linear but for the
+        friction (motor torque inside its limits), so its linear part is the compiled Jacobian
+        at any slipping state with the friction slopes added back."""
+        n = self.n
+        x = np.concatenate([np.zeros(n - 1), np.ones(n), np.zeros(self.model.n_controller)])
+        a0 = self.model.jacobian(x, 0.0, (1,) * n)
+        inv_j = np.array([1.0 / inertia.J for inertia in self.rig.inertias])
+        rows = np.array([self.omega_index(j) for j in range(n)])
+        for j, inertia in enumerate(self.rig.inertias):
+            if inertia.friction is not None:
+                slope = inertia.torque_scale * float(inertia.friction.slope(1.0))
+                a0[rows[j], rows[j]] += slope * inv_j[j]
         return a0, rows, inv_j
 
     def equilibrium_jacobians(self, omega: Any) -> NDArray[np.float64]:
@@ -305,7 +404,7 @@ class Chain:
     def sticking_thresholds(self) -> tuple[float, float]:
         """The inputs between which the chain can rest (the paper's u_s is the second); for a
         speed drive the set exists at input 0 only."""
-        if self.kinematic:
+        if self.kinematic or self.controlled:
             return 0.0, 0.0
         lo, hi = self.static_capacity()
         return lo / self.gain, hi / self.gain
@@ -313,7 +412,9 @@ class Chain:
     def rest_twists(self, u: float) -> list[tuple[float, float]] | None:
         """The interval of every spring's twist [rad] over the equilibrium set at input u
         (all inertias at rest, the friction elements within their static intervals), or None
-        if there is no rest state."""
+        if there is no rest state (nor for a controlled drive, see the module docstring)."""
+        if self.controlled:
+            return None
         intervals = []
         for inertia in self.rig.inertias:
             if inertia.friction is None:

@@ -244,6 +244,26 @@ def velocity_limit(params: Parameters | Rig, torque: float) -> float:
     return math.inf
 
 
+def _controlled_velocities(chain: Chain, u: float) -> list[float]:
+    """The speeds [rad/s] of a controlled drive's equilibria at set-point u: the roots of
+    u(omega) = u (omega = u for a controller with integral action), on both sides of 0."""
+    if u == 0.0:
+        return []
+    limit = max(10.0, 4.0 * abs(u))
+    roots: list[float] = []
+    for side in (1.0, -1.0):
+        grid = side * velocity_grid(chain.system, limit)
+        values = np.asarray(chain.steady_input(grid)) - u
+        for i in np.flatnonzero(values[:-1] * values[1:] <= 0.0):
+            a, b = grid[i], grid[i + 1]
+            if values[i] == 0.0:
+                roots.append(float(a))
+            elif values[i + 1] != 0.0:
+                roots.append(brentq(lambda w: float(chain.steady_input(w)) - u, a, b,
+                                    xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200))
+    return sorted(set(roots))
+
+
 def equilibrium_velocities(params: Parameters | Rig, u: float) -> list[float]:
     """All velocities omega != 0 [rad/s] of isolated equilibria at input u, sorted.
 
@@ -258,6 +278,8 @@ def equilibrium_velocities(params: Parameters | Rig, u: float) -> list[float]:
     chain = Chain(params)
     if chain.kinematic:
         return [u] if u != 0.0 else []
+    if chain.controlled:
+        return _controlled_velocities(chain, u)
     torque = chain.gain * u
     if torque == 0.0:
         return []

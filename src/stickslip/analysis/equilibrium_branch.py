@@ -311,7 +311,7 @@ def _slip_piece(chain: Chain, side: int, u_min: float, u_max: float, n_points: i
     def in_range(u: float) -> bool:
         return u_min - 1e-12 <= u <= u_max + 1e-12
 
-    u_grid = signed.copy() if chain.kinematic else chain.balance(signed) / chain.gain
+    u_grid = np.asarray(chain.steady_input(signed), dtype=float)
     # samples uniform in normalised arclength of (u, omega)
     du = np.diff(u_grid) / max(u_max - u_min, 1e-300)
     dw = np.diff(grid) / max(w_b - w_a, 1e-300)

@@ -59,9 +59,7 @@ class EquilibriumProblem:
 
     def _residual(self, omega: float, p: float) -> float:
         chain, u = self.chain_at(p)
-        if chain.kinematic:
-            return omega - u
-        return float(chain.balance(omega)) - chain.gain * u
+        return chain.equilibrium_gap(omega, u)
 
     def evaluate(self, y: NDArray[np.float64]) -> Evaluation:
         omega, p = float(y[0]), float(y[1])
@@ -71,13 +69,14 @@ class EquilibriumProblem:
         r = self._residual(omega, p)
         h = 1e-7 * max(abs(p), 1e-3)
         dr_dp = (self._residual(omega, p + h) - self._residual(omega, p - h)) / (2 * h)
-        slope = 1.0 if chain.kinematic else float(chain.balance_slope(omega))
+        slope = (float(chain.steady_input_slope(omega)) if chain.kinematic or chain.controlled
+                 else float(chain.balance_slope(omega)))
         jac = np.array([[slope, dr_dp]])
         return Evaluation(np.array([r]), jac, isolated_equilibrium(chain.system, u, omega))
 
     def residual_norm(self, y: NDArray[np.float64], residual: NDArray[np.float64]) -> float:
         chain, u = self.chain_at(float(y[1]))
-        if chain.kinematic:
+        if chain.kinematic or chain.controlled:  # a speed residual [rad/s]
             return float(abs(residual[0])) / max(1.0, abs(u))
         lo, hi = chain.static_capacity()
         # the scale of the torques involved: |G u| plus the mean static capacity (T_su + T_sl
@@ -224,6 +223,8 @@ def _rest_margin(problem: EquilibriumProblem, p: float) -> float:
     """How far inside the static capacity the drive torque is (zero at a sticking threshold;
     positive where the chain rests)."""
     chain, u = problem.chain_at(p)
+    if chain.controlled:
+        return -1.0  # no rest set computed (see stickslip.analysis.chain)
     lo, hi = chain.static_capacity()
     torque = chain.gain * u
     return min(torque - lo, hi - torque)

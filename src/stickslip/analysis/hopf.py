@@ -136,7 +136,8 @@ def fold_velocities(params: Parameters | Rig, grid: NDArray[np.float64]) -> list
     chain = Chain(params)
     if chain.kinematic:
         return []
-    return _roots(chain.balance_slope, grid)
+    return _roots(chain.steady_input_slope if chain.controlled else chain.balance_slope,
+                  grid)
 
 
 def first_lyapunov_coefficient(params: Parameters | Rig, omega: float) -> tuple[float, float]:

@@ -33,7 +33,6 @@ from numpy.typing import NDArray
 
 from .._compat import renamed_fields
 from ..errors import ConvergenceError, InputError
-from ..model import slip_modes
 from ..params import Parameters
 from ..rig import Rig
 from ..simulation.flow import Flow, FlowResult
@@ -205,8 +204,10 @@ def section_modes(flow: Flow, x: NDArray[np.float64]) -> tuple[int, ...]:
     """The modes the phase condition is evaluated in: slip along nonzero speeds (the
     monitored inertia slips at the section), the rest rule for an inertia at rest."""
     modes = list(flow.model.initial_modes(x, flow.u))
-    slip = slip_modes(x)
+    slip = flow.model.slip_modes(x)
     for j in range(flow.model.n):
+        if j == 0 and flow.model.controlled:
+            continue  # a top drive's mode is its clip state, inferred from the demand
         if x[flow.model.omega_index(j)] != 0.0:
             modes[j] = slip[j]
     return tuple(modes)

@@ -122,9 +122,9 @@ class ThresholdProblem(PlaneProblem):
     def __init__(self, plane: ParameterPlane, seed: tuple[float, float]) -> None:
         super().__init__(plane)
         chain = Chain(plane.at(*seed)[0])
-        if chain.kinematic:
-            raise InputError("a speed drive has no sticking threshold to follow (its rest "
-                             "set exists at input 0 only)")
+        if chain.kinematic or chain.controlled:
+            raise InputError(f"a {chain.rig.drive.kind} drive has no sticking threshold to "
+                             "follow (its rest set exists at input 0 only)")
         self.scale = _torque_scale(chain, plane.at(*seed)[1])
 
     def _value(self, x: float, y: float) -> float:
@@ -157,9 +157,9 @@ class _EquilibriumCurve(PlaneProblem):
         return Chain(system), u
 
     def _balance(self, chain: Chain, u: float, omega: float) -> float:
-        if chain.kinematic:
-            return omega - u
-        return (float(chain.balance(omega)) - chain.gain * u) / self.scale
+        if chain.kinematic or chain.controlled:  # a speed residual [rad/s]
+            return chain.equilibrium_gap(omega, u) / max(1.0, abs(u))
+        return chain.equilibrium_gap(omega, u) / self.scale
 
     def _condition(self, chain: Chain, omega: float) -> float:
         raise NotImplementedError
@@ -222,6 +222,8 @@ class FoldProblem(_EquilibriumCurve):
     def _condition(self, chain: Chain, omega: float) -> float:
         if chain.kinematic:
             return 1.0  # omega = u: never a fold
+        if chain.controlled:
+            return float(chain.steady_input_slope(omega))
         return float(chain.balance_slope(omega)) / self.slope_scale
 
 

@@ -127,7 +127,8 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
     t_samples = run.t_out
     twists = run.states_out[:, :n - 1]
     speeds = run.states_out[:, n - 1:2 * n - 1]
-    top = run.states_out[:, 2 * n - 1]
+    top = run.states_out[:, model.n_x]
+    controller = run.states_out[:, model.controller_slice]
     angles = np.empty((t_samples.shape[0], n))  # theta_0 = top, theta_j = top + sum of twists
     angles[:, 0] = top
     if n > 1:
@@ -150,7 +151,21 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
         friction=tuple(model.has_friction(j) for j in range(n)),
         layout=RIG_LAYOUT if rig is not None else PAPER_LAYOUT,
         input_unit=rig.input_unit if rig is not None else "V",
+        controller=controller,
+        motor_torque=_motor_torques(model, run.states_out, modes, signal.value(t_samples)),
+        controller_names=(rig.drive.controller.state_names()
+                          if rig is not None and rig.drive.controlled else ()),
     )
+
+
+def _motor_torques(model: Any, states: NDArray[np.float64], modes: NDArray[np.int8],
+                   inputs: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A controlled top drive's motor torque [N m] at the samples (its demand clipped to the
+    limits); an empty array without a controller."""
+    if not model.controlled:
+        return np.empty(0)
+    x = states[:, :model.n_x]
+    return np.array([model.motor_torque(x[i], inputs[i]) for i in range(x.shape[0])])
 
 
 def _solver_options(options: SolverOptions | None, **fields: Any) -> SolverOptions:

@@ -96,6 +96,13 @@ class Trajectory(ResultBase):
         ``"paper"`` (the reference set-up's columns) or ``"rig"``.
     input_unit : str
         Unit of the input.
+    controller : array (n, M)
+        A controlled top drive's controller states (M = 0 otherwise; units by controller,
+        :meth:`stickslip.control.Controller.state_units`).
+    motor_torque : array (n,) or empty
+        A controlled top drive's motor torque [N m] (clipped to its limits).
+    controller_names : tuple of str
+        Names of the controller states (columns ``z_<name>``).
     """
 
     t: NDArray[np.float64]
@@ -116,6 +123,9 @@ class Trajectory(ResultBase):
     friction: tuple[bool, ...] = (True, True)
     layout: str = PAPER_LAYOUT
     input_unit: str = "V"
+    controller: NDArray[np.float64] = field(default_factory=lambda: np.empty((0, 0)))
+    motor_torque: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+    controller_names: tuple[str, ...] = ()
 
     @property
     def success(self) -> bool:
@@ -161,7 +171,10 @@ class Trajectory(ResultBase):
 
     @property
     def states(self) -> NDArray[np.float64]:
-        """``(n, 2N - 1)`` array of twists then speeds (alpha, omega_u, omega_l)."""
+        """``(n, 2N - 1 + M)`` array of twists, speeds (alpha, omega_u, omega_l) and a
+        controller's M states."""
+        if self.controller_names:
+            return np.column_stack([self.twists, self.speeds, self.controller])
         return np.column_stack([self.twists, self.speeds])
 
     def speed(self, name: str) -> NDArray[np.float64]:
@@ -200,6 +213,11 @@ class Trajectory(ResultBase):
             cols.append((f"theta_{name}", "rad", self.angles[:, j]))
             if self.friction[j]:
                 cols.append((f"mode_{name}", "-", _mode_names(self.modes[:, j])))
+        if self.controller_names:
+            cols.append(("tau_motor", "N m", self.motor_torque))
+            cols.append(("mode_drive", "-", _mode_names(self.modes[:, 0])))
+            for k, name in enumerate(self.controller_names):
+                cols.append((f"z_{name}", "-", self.controller[:, k]))
         return cols
 
     def to_dataframe(self) -> pd.DataFrame:
