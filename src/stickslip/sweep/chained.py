@@ -35,6 +35,7 @@ from .._progress import Progress
 from .._result import ResultBase
 from .._validate import finite_array
 from ..errors import InputError
+from ..model import CompiledModel
 from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
@@ -393,7 +394,7 @@ def sweep(params: Parameters | Rig, values: Any, *, direction: str = "up", param
     start_state: tuple[float, ...] | None = None
     if x0 is not None:
         x0_arr = np.asarray(x0, dtype=float)
-        n_x = 2 * (params.n if isinstance(params, Rig) else 2) - 1
+        n_x = CompiledModel.of(params).n_x
         if x0_arr.shape != (n_x,) or not np.all(np.isfinite(x0_arr)):
             raise InputError(f"x0 = {x0!r} must be {n_x} finite numbers (the twists, then the "
                              "speeds: alpha, omega_u, omega_l on the reference set-up)")
@@ -427,16 +428,18 @@ def sweep(params: Parameters | Rig, values: Any, *, direction: str = "up", param
 
 def run_chained(rows: list[tuple[str, Parameters | Rig]], parameter: str, u: float | None,
                  values: NDArray[np.float64], direction: str,
-                 start: tuple[float, ...] | None, options: SweepOptions,
-                 executor: Executor, store: ResultStore, progress: Progress
-                 ) -> list[tuple[list[SweepPoint], list[Transition]]]:
+                 start: tuple[float, ...] | None | list[tuple[float, ...] | None],
+                 options: SweepOptions, executor: Executor, store: ResultStore,
+                 progress: Progress) -> list[tuple[list[SweepPoint], list[Transition]]]:
     """Chained sweeps of several rows (parameter sets, labelled) driven together, so that
-    rows and directions run in parallel; then all their transitions are refined together."""
+    rows and directions run in parallel; then all their transitions are refined together.
+    ``start`` is the initial state of every chain, or a list of one per row."""
     directions = ["up", "down"] if direction == "both" else [direction]
     ordered = {"up": values, "down": values[::-1]}
     jobs = [(r, d) for r in range(len(rows)) for d in directions]
-    chains = [_chain(rows[r][1], parameter, u, ordered[d], start, f"{rows[r][0]}{d}", options)
-              for r, d in jobs]
+    starts = start if isinstance(start, list) else [start] * len(rows)
+    chains = [_chain(rows[r][1], parameter, u, ordered[d], starts[r], f"{rows[r][0]}{d}",
+                     options) for r, d in jobs]
     outcomes = drive(chains, executor, store, progress)
     points: list[list[SweepPoint]] = [[] for _ in rows]
     walks, owners = [], []
