@@ -6,12 +6,21 @@ scipy alone. It shares no numerics with stickslip: it reads the numbers of a
 springs, the drive) and integrates the same set-valued model (see the docstring of
 ``src/stickslip/_compiled/model.py``) with ``scipy.integrate.solve_ivp``:
 
-* state ``y = (alpha_0 .. alpha_{N-2}, omega_0 .. omega_{N-1}, theta_0)`` (the top angle is
+* state ``y = (alpha_0 .. alpha_{N-2}, omega_0 .. omega_{N-1}, z_0 .. z_{M-1}, theta_0)`` (z
+  the M states of a controlled drive's speed controller, M = 0 otherwise; the top angle is
   integrated too, as stickslip does, so that both control the error of the same states);
 * ``J_j domega_j/dt = T_app,j - s_j T_f,j(omega_j)`` while element j slips, with
   ``T_app,j = [j = 0] G u - d_j omega_j + k_j alpha_j + c_j (omega_{j+1} - omega_j)
   - k_{j-1} alpha_{j-1} - c_{j-1} (omega_j - omega_{j-1})``; a stuck element is held at
   exactly zero speed (reduced dynamics); a speed drive's top follows the input;
+* a controlled drive (a top drive under a speed controller): the controller's state space
+  ``(A, B, C, D, J_comp)`` on the signals m = (set-point u, top speed omega_0, top torque
+  tau_p = -(k_0 alpha_0 + c_0 (omega_1 - omega_0)), monitored speed) from
+  ``Controller.state_space``, ``dz/dt = A z + B m``, motor torque ``tau_m = v`` with the
+  demand ``v = C z + D m`` (with J_comp: ``(J_0 v + J_comp T_rest) / (J_0 - J_comp)``) while
+  free, held at the limit tau_max or tau_min while clipped: the clipping is the top's mode
+  (free, clip-high, clip-low), with terminal events ``tau_max - v`` and ``v - tau_min`` when
+  free and ``v - tau_max`` (``tau_min - v``) when clipped;
 * terminal events on the guards of the current modes only (a slipping element: its speed
   reaching zero; a stuck one: T_app leaving ``[-s |T_lo|, s T_hi]``), solve_ivp restarted
   after every mode change with the same transition rule as stickslip (a slipping element at
@@ -31,7 +40,10 @@ The right-hand side is scalar Python over ``y.tolist()``: for the chains benchma
 scipy (N = 2 and 4) it is faster than numpy-vectorised code, whose per-call overhead of small
 arrays dominates there.
 
-Constant inputs only (the benchmarks need nothing else).
+Constant inputs only (the benchmarks need nothing else). The vector field of a rig without a
+controlled drive is the same closure whether or not this module knows controllers (the
+controlled one is a separate closure), so the benchmarks of uncontrolled rigs time the same
+code.
 """
 
 from __future__ import annotations
@@ -55,6 +67,7 @@ from stickslip.rig import Rig
 
 METHODS = ("RK45", "DOP853")
 STICK, SLIP_POS, SLIP_NEG, INFER = 0, 1, -1, 2  # modes as stickslip numbers them
+CLIP_HIGH, CLIP_LOW = 3, 4  # a controlled top's motor torque at tau_max / tau_min (free: +1)
 MAXIMUM, MINIMUM = 1, -1
 _HELD = object()  # a stuck element in the terms of the vector field
 
@@ -91,7 +104,8 @@ def plain_friction(law: FrictionLaw) -> tuple[Callable[[float, int], float], flo
 
 class ChainModel:
     """The vector field, guards and transition rule of a rig under a constant input ``u``
-    (voltage [V], torque [N m] or top speed [rad/s] by the drive), in plain Python."""
+    (voltage [V], torque [N m], top speed or set-point [rad/s] by the drive), in plain
+    Python."""
 
     def __init__(self, system: Parameters | Rig, u: float) -> None:
         rig = Rig.from_parameters(system) if isinstance(system, Parameters) else system
@@ -120,6 +134,21 @@ class ChainModel:
             self.scale.append(s)
             self.limits.append((s * neg, s * pos))
         self.friction = [j for j in range(n) if self.branch[j] is not None]
+        self.controlled = rig.drive.controlled
+        self.m = 0  # controller states
+        if self.controlled:
+            a, b, c, d, j_comp = rig.drive.controller.state_space(self.J[0],
+                                                                  rig.drive.impedance)
+            self.m = a.shape[0]
+            # the nonzero entries only: (column, coefficient) per row of A and B, of C and D
+            self.ctrl_a = [[(q, float(g)) for q, g in enumerate(row) if g != 0] for row in a]
+            self.ctrl_b = [[(q, float(g)) for q, g in enumerate(row) if g != 0] for row in b]
+            self.ctrl_c = [(q, float(g)) for q, g in enumerate(c) if g != 0]
+            self.ctrl_d = [(q, float(g)) for q, g in enumerate(d) if g != 0]
+            self.j_comp = float(j_comp)
+            self.tau_lo, self.tau_hi = float(rig.drive.tau_min), float(rig.drive.tau_max)
+            self.monitored = rig.monitored
+        self.z0 = 2 * n - 1  # index of the first controller state (and of theta_0 if M = 0)
 
     # -- torques and the vector field -----------------------------------------------------
     def applied(self, j: int, y: Any) -> float:
@@ -135,13 +164,52 @@ class ChainModel:
             t -= self.k[j - 1] * y[j - 1] + self.c[j - 1] * (w - y[w0 + j - 1])
         return float(t)
 
+    def signals(self, y: Any) -> tuple[float, float, float, float]:
+        """A controller's measured signals m = (set-point, top speed, top torque, monitored
+        speed) at y."""
+        w0 = self.w0
+        top_torque = (-(self.k[0] * y[0] + self.c[0] * (y[w0 + 1] - y[w0])) if self.n > 1
+                      else 0.0)
+        return self.u, float(y[w0]), float(top_torque), float(y[w0 + self.monitored])
+
+    def demand(self, y: Any) -> float:
+        """A controlled top's unclipped motor torque [N m] at y."""
+        sig = self.signals(y)
+        v = sum(g * float(y[self.z0 + q]) for q, g in self.ctrl_c)
+        v += sum(g * sig[q] for q, g in self.ctrl_d)
+        if self.j_comp:
+            j0 = self.J[0]
+            v = (j0 * v + self.j_comp * self.applied(0, y)) / (j0 - self.j_comp)
+        return v
+
+    def motor_torque(self, y: Any, mode: int) -> float:
+        """A controlled top's motor torque [N m] at y in its clip mode."""
+        if mode == CLIP_HIGH:
+            return self.tau_hi
+        if mode == CLIP_LOW:
+            return self.tau_lo
+        return self.demand(y)
+
+    def clip_mode(self, y: Any) -> int:
+        """The clip mode the demand at y calls for: free inside the limits, else clipped."""
+        v = self.demand(y)
+        if v > self.tau_hi:
+            return CLIP_HIGH
+        if v < self.tau_lo:
+            return CLIP_LOW
+        return SLIP_POS
+
     def acceleration(self, j: int, y: Any, mode: int) -> float:
-        """domega_j/dt [rad/s^2] at y in the given mode of inertia j."""
+        """domega_j/dt [rad/s^2] at y in the given mode of inertia j (a controlled top's mode
+        is its clip mode)."""
         if j == 0 and self.kinematic:
             return 0.0
         branch = self.branch[j]
         if branch is None:
-            return self.applied(j, y) / self.J[j]
+            t_app = self.applied(j, y)
+            if j == 0 and self.controlled:
+                t_app += self.motor_torque(y, mode)
+            return t_app / self.J[j]
         if mode == STICK:
             return 0.0
         w = float(y[self.w0 + j])
@@ -149,6 +217,8 @@ class ChainModel:
 
     def field(self, modes: Sequence[int]) -> Callable[[float, np.ndarray], list[float]]:
         """The right-hand side ``f(t, y)`` in fixed modes (what solve_ivp integrates)."""
+        if self.controlled:
+            return self._controlled_field(modes)
         n, w0 = self.n, self.w0
         drive, J, d, k, c = self.drive, self.J, self.d, self.k, self.c
         kinematic = self.kinematic
@@ -188,6 +258,72 @@ class ChainModel:
             return out
         return f
 
+    def _controlled_field(self, modes: Sequence[int]) -> Callable[[float, np.ndarray],
+                                                                     list[float]]:
+        """:meth:`field` of a controlled drive: the motor torque of the top's clip mode and
+        the controller's rows (the top has no friction element)."""
+        n, w0, m, z0 = self.n, self.w0, self.m, self.z0
+        u, J, d, k, c = self.u, self.J, self.d, self.k, self.c
+        ctrl_a, ctrl_b, ctrl_c, ctrl_d = self.ctrl_a, self.ctrl_b, self.ctrl_c, self.ctrl_d
+        j_comp, j_top, mon = self.j_comp, self.J[0], self.monitored
+        clip = modes[0]
+        held = self.tau_hi if clip == CLIP_HIGH else self.tau_lo if clip == CLIP_LOW else None
+        terms: list[Any] = [None]
+        for j in range(1, n):
+            branch = self.branch[j]
+            if branch is None:
+                terms.append(None)
+            elif modes[j] == STICK:
+                terms.append(_HELD)
+            else:
+                terms.append((branch, self.scale[j], modes[j]))
+
+        def f(t: float, y: np.ndarray) -> list[float]:
+            v = y.tolist()
+            w = v[w0:w0 + n]
+            z = v[z0:z0 + m]
+            tau = [k[i] * v[i] + c[i] * (w[i + 1] - w[i]) for i in range(n - 1)]
+            out = [w[i + 1] - w[i] for i in range(n - 1)]
+            top_spring = tau[0] if n > 1 else 0.0
+            sig = (u, w[0], -top_spring, w[mon])
+            if held is None:
+                torque = 0.0
+                for q, g in ctrl_c:
+                    torque += g * z[q]
+                for q, g in ctrl_d:
+                    torque += g * sig[q]
+                if j_comp:
+                    torque = ((j_top * torque + j_comp * (top_spring - d[0] * w[0]))
+                              / (j_top - j_comp))
+            else:
+                torque = held
+            for j in range(n):
+                term = terms[j]
+                if term is _HELD:
+                    out.append(0.0)
+                    continue
+                t_app = -d[j] * w[j]
+                if j == 0:
+                    t_app += torque
+                if j < n - 1:
+                    t_app += tau[j]
+                if j > 0:
+                    t_app -= tau[j - 1]
+                if term is not None:
+                    branch, scale, mode = term
+                    t_app -= scale * branch(w[j], mode)
+                out.append(t_app / J[j])
+            for i in range(m):
+                acc = 0.0
+                for q, g in ctrl_a[i]:
+                    acc += g * z[q]
+                for q, g in ctrl_b[i]:
+                    acc += g * sig[q]
+                out.append(acc)
+            out.append(w[0])
+            return out
+        return f
+
     # -- modes and transitions ------------------------------------------------------------
     def rest_mode(self, j: int, y: Any) -> int:
         """Mode of friction element j at zero speed: stick if the static interval holds."""
@@ -200,12 +336,16 @@ class ChainModel:
         return STICK
 
     def initial_modes(self, y: Any, modes0: Sequence[int] | None) -> list[int]:
-        """Given modes, or (INFER) slip in the direction of the speed, or the rest rule."""
+        """Given modes, or (INFER) slip in the direction of the speed, or the rest rule (a
+        controlled top: the given clip mode, or the one its demand calls for)."""
         modes = []
         for j in range(self.n):
             w = float(y[self.w0 + j])
             given = INFER if modes0 is None else int(modes0[j])
-            if self.branch[j] is None or (j == 0 and self.kinematic):
+            if j == 0 and self.controlled:
+                modes.append(given if given in (SLIP_POS, CLIP_HIGH, CLIP_LOW)
+                             else self.clip_mode(y))
+            elif self.branch[j] is None or (j == 0 and self.kinematic):
                 modes.append(SLIP_POS if w >= 0 else SLIP_NEG)
             elif given != INFER:
                 modes.append(given)
@@ -217,8 +357,28 @@ class ChainModel:
 
     def guards(self, modes: Sequence[int]) -> list[tuple[Callable[..., float], int, int | None]]:
         """Terminal events ``(g, inertia, mode after)`` of the current modes (``None``: the
-        speed reached zero, the rest rule decides)."""
+        speed reached zero, the rest rule decides); a controlled top's clip guards first."""
         out: list[tuple[Callable[..., float], int, int | None]] = []
+        if self.controlled:
+            hi, lo, clip = self.tau_hi, self.tau_lo, modes[0]
+
+            def to_high(t: float, y: np.ndarray) -> float:
+                return hi - self.demand(y)
+
+            def to_low(t: float, y: np.ndarray) -> float:
+                return self.demand(y) - lo
+
+            def from_high(t: float, y: np.ndarray) -> float:
+                return self.demand(y) - hi
+
+            def from_low(t: float, y: np.ndarray) -> float:
+                return lo - self.demand(y)
+            if clip == CLIP_HIGH:
+                out.append((from_high, 0, SLIP_POS))
+            elif clip == CLIP_LOW:
+                out.append((from_low, 0, SLIP_POS))
+            else:
+                out += [(to_high, 0, CLIP_HIGH), (to_low, 0, CLIP_LOW)]
         for j in self.friction:
             mode = modes[j]
             if mode != STICK:
@@ -262,7 +422,7 @@ class ChainModel:
 class ScipyRun:
     """What :func:`integrate` returns."""
 
-    x: np.ndarray  # final twists and speeds (2N - 1)
+    x: np.ndarray  # final twists, speeds and controller states (2N - 1 + M)
     theta_top: float  # angle of the top at the end [rad], from 0 at the start
     modes: tuple[int, ...]
     t_final: float
@@ -281,8 +441,9 @@ def integrate(system: Parameters | Rig, u: float, t_end: float, x0: Any = None, 
               method: str = "DOP853", rtol: float = 1e-9, atol: float = 1e-12,
               t_eval: Any = None, modes0: Sequence[int] | None = None,
               record_extrema: bool = False, max_zero_duration: int = 50) -> ScipyRun:
-    """Integrate the event-driven chain from x0 (twists, then speeds; default rest) over
-    [0, t_end] [s] with ``solve_ivp(method)`` and restarts at every mode change.
+    """Integrate the event-driven chain from x0 (twists, then speeds, then a controlled
+    drive's controller states; default rest) over [0, t_end] [s] with ``solve_ivp(method)``
+    and restarts at every mode change.
 
     ``t_eval`` asks for samples (sorted times in [0, t_end]); ``modes0`` gives the starting
     modes (``INFER`` = 2 for any element: choose from the speed and the rest rule).
@@ -290,10 +451,10 @@ def integrate(system: Parameters | Rig, u: float, t_end: float, x0: Any = None, 
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, not {method!r}")
     model = ChainModel(system, u)
-    n = model.n
-    y = np.zeros(2 * n)
+    nx = 2 * model.n - 1 + model.m  # the states but the top angle
+    y = np.zeros(nx + 1)
     if x0 is not None:
-        y[:2 * n - 1] = np.asarray(x0, dtype=float)
+        y[:nx] = np.asarray(x0, dtype=float)
     if model.kinematic:
         y[model.w0] = model.u
     modes = model.initial_modes(y, modes0)
@@ -361,9 +522,9 @@ def integrate(system: Parameters | Rig, u: float, t_end: float, x0: Any = None, 
         ev_info.append((j, old, to))
     order = np.argsort(ex_t, kind="stable")  # in time (they were found per event function)
     t_out = np.concatenate(samples_t) if samples_t else np.empty(0)
-    states_out = np.concatenate(samples_y) if samples_y else np.empty((0, 2 * n))
+    states_out = np.concatenate(samples_y) if samples_y else np.empty((0, nx + 1))
     return ScipyRun(
-        x=y[:2 * n - 1].copy(), theta_top=float(y[2 * n - 1]), modes=tuple(modes),
+        x=y[:nx].copy(), theta_top=float(y[nx]), modes=tuple(modes),
         t_final=t, event_times=np.array(ev_t),
         event_info=np.array(ev_info, dtype=np.int32).reshape(-1, 3),
         extrema_times=np.array(ex_t)[order], extrema_values=np.array(ex_v)[order],

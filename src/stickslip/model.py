@@ -254,6 +254,34 @@ class CompiledModel:
         base = 5 * self.n - 1
         return float(np.clip(self.torque_demand(x, u), self.rf[base], self.rf[base + 1]))
 
+    def motor_torques(self, states: Any, inputs: Any) -> NDArray[np.float64]:
+        """:meth:`motor_torque` at many states at once (rows of (twists, speeds, controller
+        states), inputs one per row): the demand is linear in them, so one matrix product
+        (the compiled :func:`~stickslip._compiled.model.torque_demand` in numpy)."""
+        if not self.controlled:
+            raise InputError("only a controlled drive has a motor torque")
+        x = np.atleast_2d(np.asarray(states, dtype=float))
+        u = np.broadcast_to(np.asarray(inputs, dtype=float), (x.shape[0],))
+        n, m = self.n, self.n_controller
+        base = 5 * n - 1
+        rf = self.rf
+        c0 = base + 3 + m * m + 4 * m
+        w0 = n - 1
+        top = x[:, w0]
+        if n > 1:
+            spring = rf[1 + 2 * n] * x[:, 0] + rf[3 * n] * (x[:, w0 + 1] - top)
+            signals = [u, top, -spring, x[:, w0 + int(self.ri[4 + 2 * n])]]
+        else:
+            spring = np.zeros_like(top)
+            signals = [u, top, spring, top]
+        demand = x[:, 2 * n - 1:2 * n - 1 + m] @ rf[c0:c0 + m] + sum(
+            rf[c0 + m + k] * signals[k] for k in range(4))
+        d_acc = rf[base + 2]
+        if d_acc != 0.0:
+            rest = -rf[1 + n] * top + spring  # the top's non-drive torque
+            demand = (rf[1] * demand + d_acc * rest) / (rf[1] - d_acc)
+        return np.asarray(np.clip(demand, rf[base], rf[base + 1]), dtype=float)
+
     def rest_modes(self, x: Any, u: float) -> tuple[int, ...]:
         """The mode each inertia takes at zero velocity under the applied torques at x: stick
         where the static interval holds them, else slip in their direction."""

@@ -106,6 +106,43 @@ def pipe_impedance(outer_diameter: float, inner_diameter: float, *,
     return polar * math.sqrt(shear_modulus * density)
 
 
+def first_torsional_frequency(rig: Any) -> float:
+    """The first natural frequency [Hz] of a rig's string seen from a stiff top drive: the
+    undamped chain below the top inertia with the top held fixed (the drive's speed is
+    imposed), friction left out; the SoftTorque rule tunes f_t to it (Kyllingstad &
+    Nessjoen 2009).
+
+    Raises
+    ------
+    InputError
+        For a single inertia (no string below the top).
+    """
+    from ..errors import InputError as _InputError
+
+    n = rig.n
+    if n < 2:
+        raise _InputError(f"rig {rig.name!r} has no string below its top inertia")
+    k = np.array([s.k for s in rig.springs])
+    stiffness = np.zeros((n - 1, n - 1))
+    for i in range(n - 1):  # spring i joins inertia i (the top for i = 0, held) and i + 1
+        stiffness[i, i] += k[i]
+        if i + 1 < n - 1:
+            stiffness[i, i] += k[i + 1]
+            stiffness[i, i + 1] -= k[i + 1]
+            stiffness[i + 1, i] -= k[i + 1]
+    inertia = np.array([item.J for item in rig.inertias[1:]])
+    scaled = stiffness / np.sqrt(np.outer(inertia, inertia))
+    omega2 = np.linalg.eigvalsh(scaled)
+    return float(math.sqrt(max(float(omega2[0]), 0.0)) / (2.0 * math.pi))
+
+
+def tuned_soft(rig: Any, *, J_comp: float = 0.0) -> Controller:
+    """A SoftTorque/SoftSpeed controller tuned to ``rig``: f_t its first torsional frequency
+    (:func:`first_torsional_frequency`), the rule's gains K_p = 4 Z, K_i = (2 pi f_t)^2
+    (J_TD - J_comp)."""
+    return Controller("soft", f_t=first_torsional_frequency(rig), J_comp=J_comp)
+
+
 def _finite(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ParameterError(name, value, "must be a number")
@@ -170,10 +207,11 @@ class Controller:
     TF: float = _DEFAULTS["TF"]
     T_hp: float = _DEFAULTS["T_hp"]
     T_lp: float = _DEFAULTS["T_lp"]
-    A: tuple[tuple[float, ...], ...] = field(default=())
-    B: tuple[tuple[float, ...], ...] = field(default=())
-    C: tuple[tuple[float, ...], ...] = field(default=())
-    D: tuple[tuple[float, ...], ...] = field(default=())
+    # any array-like on input; stored as tuples of rows (C and D as one row)
+    A: Any = field(default=())
+    B: Any = field(default=())
+    C: Any = field(default=())
+    D: Any = field(default=())
     inputs: tuple[str, ...] = ("setpoint", "top_speed")
     downhole: bool = False
     check_stable: bool = False
@@ -407,4 +445,4 @@ def controller_unit(name: str) -> str:
 
 
 __all__ = ["CONTROLLER_KINDS", "CONTROLLER_KEYS", "SIGNALS", "Controller", "controller_unit",
-           "pipe_impedance"]
+           "first_torsional_frequency", "pipe_impedance", "tuned_soft"]

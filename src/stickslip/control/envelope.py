@@ -57,6 +57,7 @@ from .._progress import Progress
 from .._result import ResultBase
 from .._validate import finite_number
 from ..errors import InputError
+from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
 from ..sweep.chained import SweepOptions, SweepPoint, Transition, run_chained
@@ -64,10 +65,10 @@ from ..sweep.executors import Executor, SerialExecutor
 from ..sweep.steady_state import SteadyStateOptions
 from ..sweep.store import ResultStore
 from ..vocabulary import Regime
-from .controllers import CONTROLLER_KINDS, Controller
+from .controllers import CONTROLLER_KINDS, Controller, tuned_soft
 
 #: controllers a comparison names: the built-in rules, the LQR of the reference, the rig's own
-NAMED_CONTROLLERS: tuple[str, ...] = ("stiff", "soft", "ztorque", "lqr", "own")
+NAMED_CONTROLLERS: tuple[str, ...] = ("stiff", "soft", "soft-tuned", "ztorque", "lqr", "own")
 #: steady-state detection of the envelope's runs: a field string's equilibrium hovers about
 #: 1e-6 rad/s off the exact one under the integrator's error control (slowest decay rate
 #: ~0.04 1/s), so rest is declared at 1e-5 rad/s, far below any stick-slip amplitude
@@ -185,7 +186,8 @@ class Envelope(ResultBase):
 
 def controller_rig(rig: Rig, name: str) -> Rig:
     """``rig`` with the named controller on its controlled drive: ``stiff``, ``soft``,
-    ``ztorque`` (default tuning rules), ``lqr`` (the observer-based LQR of the reference,
+    ``ztorque`` (default tuning rules), ``soft-tuned`` (SoftTorque with f_t at the string's
+    first torsional mode, :func:`~stickslip.control.controllers.tuned_soft`), ``lqr`` (the observer-based LQR of the reference,
     :func:`stickslip.control.lqr.observer_lqr`, as a ``linear`` controller) or ``own`` (the
     rig's controller as given).
 
@@ -200,13 +202,11 @@ def controller_rig(rig: Rig, name: str) -> Rig:
     if name == "own":
         return rig
     if name == "lqr":
-        from .lqr import observer_lqr
+        from .lqr import lqr_controller
 
-        design = observer_lqr(rig)
-        controller = Controller("linear", A=design["A"], B=design["B"], C=[design["C"]],
-                                D=[design["D"]], inputs=("setpoint", "top_speed",
-                                                         "top_torque", "bit_speed"),
-                                downhole=True)
+        controller = lqr_controller(rig)
+    elif name == "soft-tuned":
+        controller = tuned_soft(rig)
     elif name in CONTROLLER_KINDS and name not in ("pi", "linear"):
         controller = Controller(name)
     else:
@@ -374,7 +374,8 @@ def stick_slip_envelope(rig: Rig, controllers: Sequence[str], speeds: Sequence[f
             # with smooth drilling a start from rest may miss its basin
             carried: list[tuple[float, ...] | None] = [None] * len(rigs)
             for speed in speed_values:
-                rows = [(f"{name}@{speed:.12g}/", system) for name, system in rigs]
+                rows: list[tuple[str, Parameters | Rig]] = [
+                    (f"{name}@{speed:.12g}/", system) for name, system in rigs]
                 ups = run_chained(rows, parameter, speed, values, "up", None, options,
                                   executor, store, progress)
                 downs = run_chained(rows, parameter, speed, values, "down", list(carried),

@@ -237,4 +237,20 @@ def observer_lqr(rig: Any, *, q: Sequence[float] = (1, 1, 1, 10, 1, 1, 1, 1000),
             "design": design}
 
 
-__all__ = ["MEASURED_SIGNALS", "SOURCE_OBSERVER_POLES", "chain_model", "observer_lqr"]
+
+
+def lqr_controller(rig: Any, **design: Any) -> Any:
+    """The observer-based LQR of :func:`observer_lqr` as a ``linear``
+    :class:`~stickslip.control.Controller` on the set-point and the top speed (the source
+    measures nothing else); keywords go to :func:`observer_lqr`."""
+    from .controllers import Controller
+
+    system = observer_lqr(rig, **design)
+    b = np.asarray(system["B"], dtype=float)[:, :2]
+    d = np.asarray(system["D"], dtype=float)[:2]
+    return Controller("linear", A=system["A"], B=b, C=system["C"], D=d,
+                      inputs=("setpoint", "top_speed"))
+
+
+__all__ = ["MEASURED_SIGNALS", "SOURCE_OBSERVER_POLES", "chain_model", "lqr_controller",
+           "observer_lqr"]

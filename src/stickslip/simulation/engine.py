@@ -164,8 +164,7 @@ def _motor_torques(model: Any, states: NDArray[np.float64], modes: NDArray[np.in
     limits); an empty array without a controller."""
     if not model.controlled:
         return np.empty(0)
-    x = states[:, :model.n_x]
-    return np.array([model.motor_torque(x[i], inputs[i]) for i in range(x.shape[0])])
+    return model.motor_torques(states[:, :model.n_x], inputs)
 
 
 def _solver_options(options: SolverOptions | None, **fields: Any) -> SolverOptions:
