@@ -35,8 +35,9 @@ def _add_compare(sub: Any) -> None:
                     "[{name, boundary: [{speed, value, kind, hopf, bracket, onset}]}]}.")
     add_system(c, params=None)
     c.add_argument("--controllers", default="stiff,soft,ztorque", metavar="NAME[,NAME...]",
-                   help="stiff, soft, soft-tuned (f_t at the first torsional mode), ztorque, lqr (the reference's observer-based LQR), own "
-                   "(the rig's controller); default stiff,soft,ztorque")
+                   help="stiff, soft, soft-tuned (f_t at the first torsional mode), "
+                   "ztorque, lqr (the reference's observer-based LQR), own (the rig's "
+                   "controller); default stiff,soft,ztorque")
     c.add_argument("--speed", required=True, nargs=2, type=finite_float, metavar=("A", "B"),
                    help="range of set-point speeds [rad/s]")
     c.add_argument("--speeds", type=int, default=DEFAULT_SPEEDS, metavar="N",

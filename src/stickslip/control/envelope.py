@@ -187,9 +187,9 @@ class Envelope(ResultBase):
 def controller_rig(rig: Rig, name: str) -> Rig:
     """``rig`` with the named controller on its controlled drive: ``stiff``, ``soft``,
     ``ztorque`` (default tuning rules), ``soft-tuned`` (SoftTorque with f_t at the string's
-    first torsional mode, :func:`~stickslip.control.controllers.tuned_soft`), ``lqr`` (the observer-based LQR of the reference,
-    :func:`stickslip.control.lqr.observer_lqr`, as a ``linear`` controller) or ``own`` (the
-    rig's controller as given).
+    first torsional mode, :func:`~stickslip.control.controllers.tuned_soft`), ``lqr`` (the
+    observer-based LQR of the reference, :func:`stickslip.control.lqr.lqr_controller`) or
+    ``own`` (the rig's controller as given).
 
     Raises
     ------
