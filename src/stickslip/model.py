@@ -77,14 +77,25 @@ class CompiledModel:
         drive = rig.drive
         block: list[float] = []
         n_c = 0
+        python_controller = 0
         if drive.controlled:
-            a, b, c, d, d_acc = drive.controller.state_space(rig.inertias[0].J,
-                                                             drive.impedance)
-            n_c = a.shape[0]
             assert drive.tau_max is not None
-            block = [drive.tau_min, drive.tau_max, d_acc, *a.ravel(), *b.ravel(), *c, *d]
+            if drive.controller.kind == "python":
+                from ._compiled.python_mode import register_python_controller
+
+                n_c = drive.controller.n_states
+                python_controller = 1
+                block = [drive.tau_min, drive.tau_max, 0.0,
+                         float(register_python_controller(drive.controller.function))]
+            else:
+                a, b, c, d, d_acc = drive.controller.state_space(rig.inertias[0].J,
+                                                                 drive.impedance)
+                n_c = a.shape[0]
+                block = [drive.tau_min, drive.tau_max, d_acc, *a.ravel(), *b.ravel(), *c,
+                         *d]
         ri = np.array([n, 1 if drive.kinematic else 0, *kinds, *offsets, n_c,
-                       1 if drive.controlled else 0, rig.monitored], dtype=np.int64)
+                       1 if drive.controlled else 0, rig.monitored, python_controller],
+                      dtype=np.int64)
         rf = np.array([drive.gain, *(i.J for i in rig.inertias),
                        *(i.damping for i in rig.inertias), *(s.k for s in rig.springs),
                        *(s.c for s in rig.springs), *(i.torque_scale for i in rig.inertias),
@@ -154,6 +165,12 @@ class CompiledModel:
         Python."""
         return bool(np.any(self.ri[2:2 + self.n] == LAW_PYTHON))
 
+    @property
+    def has_python_controller(self) -> bool:
+        """True for a controlled drive with a Python callable controller: the kernels then run
+        as Python."""
+        return bool(self.ri[5 + 2 * self.n])
+
     def kernel_args(self) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
         """``(rf, ri, lc)`` in the order of the compiled signatures."""
         return self.rf, self.ri, self.lc
@@ -171,8 +188,15 @@ class CompiledModel:
 
             overrides["branch_torque"] = python_branch_torque
             overrides["static_limits"] = python_static_limits
+        if self.has_python_controller:
+            from ._compiled.python_mode import PYTHON_CONTROLLER_OVERRIDES
+
+            overrides.update(PYTHON_CONTROLLER_OVERRIDES)
         if not overrides:
             return func
+        name = getattr(getattr(func, "py_func", func), "__name__", "")
+        if name in overrides:
+            return overrides[name]
         from ._compiled.python_mode import python_version
 
         return python_version(func, overrides)
@@ -247,7 +271,7 @@ class CompiledModel:
 
         if not self.controlled:
             raise InputError("only a controlled drive has a torque demand")
-        return float(torque_demand(self._state(x), float(u), self.rf, self.ri))
+        return float(self.dispatch(torque_demand)(self._state(x), float(u), self.rf, self.ri))
 
     def motor_torque(self, x: Any, u: float) -> float:
         """A controlled top's motor torque [N m]: the demand clipped to [tau_min, tau_max]."""
@@ -262,6 +286,8 @@ class CompiledModel:
             raise InputError("only a controlled drive has a motor torque")
         x = np.atleast_2d(np.asarray(states, dtype=float))
         u = np.broadcast_to(np.asarray(inputs, dtype=float), (x.shape[0],))
+        if self.has_python_controller:
+            return np.array([self.motor_torque(x[i], u[i]) for i in range(x.shape[0])])
         n, m = self.n, self.n_controller
         base = 5 * n - 1
         rf = self.rf

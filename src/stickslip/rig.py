@@ -350,6 +350,12 @@ class Rig:
                 raise ParameterError(f"rig {self.name!r}.springs", spring, "must be Spring")
         if not isinstance(self.drive, Drive):
             raise ParameterError(f"rig {self.name!r}.drive", self.drive, "must be a Drive")
+        if (self.drive.controlled and self.drive.controller.kind == "soft"
+                and not self.drive.controller.J_comp < self.inertias[0].J):
+            raise ParameterError("drive.J_comp", self.drive.controller.J_comp,
+                                 f"must be below the top-drive inertia J_TD = "
+                                 f"{self.inertias[0].J:g} kg m^2/rad (the loop's effective "
+                                 "inertia J_TD - J_comp must stay positive)")
         if self.drive.controlled and self.inertias[0].friction is not None:
             raise ParameterError(f"inertia {self.inertias[0].name!r}.friction", "a law",
                                  "the top of a controlled drive is the top drive itself: put "

@@ -410,7 +410,8 @@ def _advance(sf, si, y, t_end, modes, rf, ri, lc, u_times, u_values, t_out, rtol
                         have_rc = True
                     theta = locate_on_dense(k, g_start[k], g_end[k], rc, t, h, modes, rf, ri,
                                             lc, u_times, u_values, segment, tmp, 1.0)
-                elif g_end[k] < math.inf and dips(k, g_start[k], K, modes, rf, ri, grad):
+                elif g_end[k] < math.inf and dips(k, g_start[k], y, u, K, modes, rf, ri,
+                                                        grad):
                     if not have_rc:
                         dense_coefficients(y, y_new, K, h, n, rc)
                         have_rc = True

@@ -172,12 +172,12 @@ def _hidden_minimum(rc, grad, nx):
 
 
 @leaf
-def dips(k, g_start, K, modes, rf, ri, grad):
+def dips(k, g_start, y, u, K, modes, rf, ri, grad):
     """True if guard k is positive at the step start, decreasing there and increasing at the
     end: its minimum lies inside the step (a cheap test before any dense output)."""
     if not g_start > 0.0:
         return False
-    guard_gradient(k, modes, rf, ri, grad)
+    guard_gradient(k, y, u, modes, rf, ri, grad)
     nx = n_free(ri)
     return _rate(grad, K, 0, nx) < 0.0 and _rate(grad, K, 6, nx) > 0.0
 
@@ -222,7 +222,7 @@ def event_step(k, t, y, h_full, theta, K, u_stage, n, modes, rf, ri, lc,
         counters[C_RHS] += 6
         counters[C_EVENT_ITER] += 1
         g = guard_value(k, y_new, modes, rf, ri, lc, u_stage[6])
-        guard_gradient(k, modes, rf, ri, grad)
+        guard_gradient(k, y_new, u_stage[6], modes, rf, ri, grad)
         dg_dt = _rate(grad, K, 6, n_free(ri))
         if g == 0.0 or dg_dt == 0.0 or not math.isfinite(dg_dt):
             break

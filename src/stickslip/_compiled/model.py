@@ -319,8 +319,10 @@ def torque_demand(y, u, rf, ri):
 
 
 @leaf
-def torque_demand_gradient(rf, ri, grad):
-    """d(torque demand)/d(alpha, omega, z) into ``grad`` (n_x); returns d/du."""
+def torque_demand_gradient(y, u, rf, ri, grad):
+    """d(torque demand)/d(alpha, omega, z) at (y, u) into ``grad`` (n_x); returns d/du
+    (constant for the linear controllers compiled here; a Python controller's depends on
+    the state)."""
     n = ri[0]
     m = n_controller(ri)
     b = controller_base(ri)
@@ -590,12 +592,13 @@ _guard_value_inlined = inlined(with_globals(guard_value.py_func,
 
 
 @leaf
-def guard_gradient(k, modes, rf, ri, grad):
-    """Gradient of guard ``k`` w.r.t. (alpha, omega) into ``grad`` (2N - 1); returns dg/du."""
+def guard_gradient(k, y, u, modes, rf, ri, grad):
+    """Gradient of guard ``k`` w.r.t. (alpha, omega, z) at (y, u) into ``grad`` (n_x);
+    returns dg/du."""
     j = k // 2
     if j == 0 and is_controlled(ri):
         # +-d(demand): + for the free mode's lower guard and the upper limit's release
-        d_u = torque_demand_gradient(rf, ri, grad)
+        d_u = torque_demand_gradient(y, u, rf, ri, grad)
         sign = 1.0 if (modes[0] == CLIP_HIGH or (k == 1 and modes[0] != CLIP_LOW)) else -1.0
         for i in range(n_free(ri)):
             grad[i] *= sign
@@ -663,7 +666,7 @@ def apply_transition(k, y, modes, rf, ri, lc, u, method, width, with_var, f_minu
     if with_var:
         rhs(y, modes, rf, ri, lc, u, method, width, np.bool_(False), f_plus)
         modes[j] = old
-        dg_du = guard_gradient(k, modes, rf, ri, grad)
+        dg_du = guard_gradient(k, y, u, modes, rf, ri, grad)
         modes[j] = new
         den = 0.0
         for i in range(nx):

@@ -112,7 +112,7 @@ class CycleProblem:
             full[:, nx + 1] = self._parameter_derivative(x0, period, p)
         orbit = orbit_from_flow(p, x0, period, result, residual=scaled_residual(g, x0),
                                 parameter=self.parameter, section_curvature=curvature,
-                                monitored=self.monitored)
+                                monitored=self.monitored, inertias=flow.model.n)
         return Evaluation(g, full, orbit)
 
     def _parameter_derivative(self, x0: NDArray[np.float64], period: float, p: float

@@ -90,6 +90,9 @@ class PeriodicOrbit:
         Scaled residual at convergence.
     residual_history : tuple of float
         Scaled residual at every Newton iterate (for :func:`find_periodic_orbit`).
+    omega_mean : float
+        Mean speed over the period [rad/s], common to every inertia (the twists return):
+        the top's angle advance over the period divided by the period.
     parameter : str
         The parameter path ``value`` belongs to (``"u"`` for the input voltage).
     section_curvature : float
@@ -117,6 +120,16 @@ class PeriodicOrbit:
     section_curvature: float = math.nan
     residual_history: tuple[float, ...] = ()
     monitor: int = 2
+    omega_mean: float = math.nan
+
+    @property
+    def severity(self) -> float:
+        """Stick-slip severity (omega_max - omega_min) / (2 omega_mean) of the monitored
+        (bit) speed over the orbit [-] (:mod:`stickslip.analysis.severity`; NaN without the
+        mean speed)."""
+        if not abs(self.omega_mean) > 0:
+            return math.nan
+        return (self.omega_l_max - self.omega_l_min) / (2.0 * abs(self.omega_mean))
 
     @property
     def u(self) -> float:
@@ -181,6 +194,7 @@ class PeriodicOrbit:
             "multipliers": [[m.real, m.imag] for m in self.multipliers],
             "trivial_multiplier_error": self.trivial_error, "stable": self.stable,
             "x0": self.x0.tolist(), "newton_iterations": self.newton_iterations,
+            "omega_mean": self.omega_mean, "severity": self.severity,
         }
 
 
@@ -226,19 +240,21 @@ def section_gradient(flow: Flow, x: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def orbit_from_flow(u: float, x0: NDArray[np.float64], period: float, result: FlowResult, *,
                     iterations: int = 0, residual: float = 0.0, parameter: str = "u",
-                    section_curvature: float = math.nan, monitored: int = 1
-                    ) -> PeriodicOrbit:
+                    section_curvature: float = math.nan, monitored: int = 1,
+                    inertias: int | None = None) -> PeriodicOrbit:
     """The orbit record from a monodromy run (with extrema) over one period from x0;
     ``monitored`` is the inertia the diagram reports (1, the lower disc, on the reference
-    set-up), the top is inertia 0. A run without the monodromy gives NaN multipliers (and an
-    orbit that is not stable): the extent and stick times of a difference quotient's run."""
+    set-up), the top is inertia 0; ``inertias`` the number N of inertias (default: from
+    the size of x0 without controller states). A run without the monodromy gives NaN
+    multipliers (and an orbit that is not stable): the extent and stick times of a
+    difference quotient's run."""
     if result.monodromy is None:
         mult = np.full(x0.size, np.nan, dtype=complex)
         trivial_error = math.nan
     else:
         mult = floquet_multipliers(result.monodromy)
         trivial_error = float(np.min(np.abs(mult - 1.0)))
-    n = (x0.size + 1) // 2
+    n = (x0.size + 1) // 2 if inertias is None else int(inertias)
     m_row, top_row = n - 1 + monitored, n - 1
     stick_l = result.stick_duration(monitored, period)
     stick_u = result.stick_duration(0, period)
@@ -262,7 +278,7 @@ def orbit_from_flow(u: float, x0: NDArray[np.float64], period: float, result: Fl
         stick_duration_lower=stick_l, stick_duration_upper=stick_u,
         n_events=int(result.event_times.size), newton_iterations=iterations,
         residual=residual, parameter=parameter, section_curvature=section_curvature,
-        monitor=m_row)
+        monitor=m_row, omega_mean=float(result.theta_u) / float(period))
 
 
 def shooting_system(flow: Flow, x0: NDArray[np.float64], period: float
@@ -315,7 +331,7 @@ def find_periodic_orbit(params: Parameters | Rig, u: float, x0: Any, period: flo
     history: list[float] = []
     for iteration in range(1, options.max_iterations + 1):
         if not (T > 0 and x[m] != 0):
-            raise ConvergenceError(f"shooting at u = {u:g} V left the section's domain "
+            raise ConvergenceError(f"shooting at input {u:g} left the section's domain "
                                    f"(x0 = {x.tolist()}, T = {T:g} s); a better initial guess "
                                    "is needed")
         g, jac, _, result, curvature = shooting_system(flow, x, T)
@@ -324,7 +340,7 @@ def find_periodic_orbit(params: Parameters | Rig, u: float, x0: Any, period: flo
         if res < options.tol:
             orbit = orbit_from_flow(u, x, T, result, iterations=iteration - 1, residual=res,
                                     section_curvature=curvature,
-                                    monitored=flow.model.monitored)
+                                    monitored=flow.model.monitored, inertias=flow.model.n)
             return dataclasses.replace(orbit, residual_history=tuple(history))
         step = np.linalg.solve(jac, -g)
         x = x + step[:nx]
@@ -348,11 +364,27 @@ def periodic_orbit_from_simulation(params: Parameters | Rig, u: float, *,
     flow = Flow(params, u, options.solver)
     rest = np.zeros(flow.n_x)
     run = flow.evolve(rest, t_transient, record_extrema=True)
-    maxima = run.maxima(flow.model.monitored)[0]
-    late = maxima[maxima > 0.5 * t_transient]
-    if late.size < 3:
-        raise ConvergenceError(f"no sustained oscillation of omega_l at u = {u:g} V after "
+    times, values = run.maxima(flow.model.monitored)
+    keep = times > 0.5 * t_transient
+    times, values = times[keep], values[keep]
+    if times.size < 3:
+        raise ConvergenceError(f"no sustained oscillation of omega_l at input {u:g} after "
                                f"{t_transient:g} s of simulation")
-    t_peak = float(late[-2])
+    t_peak, period = _period_guess(times, values)
     guess = flow.evolve(rest, t_peak).x
-    return find_periodic_orbit(params, u, guess, float(late[-1] - late[-2]), options=options)
+    return find_periodic_orbit(params, u, guess, period, options=options)
+
+
+def _period_guess(times: NDArray[np.float64], values: NDArray[np.float64]
+                  ) -> tuple[float, float]:
+    """(time of a maximum, period) of an oscillation from its maxima [s]: the highest of the
+    last maxima and the time back to the earlier maximum nearest to it in height (a cycle may
+    have several maxima of the monitored speed per period, as a field string under a top
+    drive has, and a slowly settling one repeats them only roughly)."""
+    recent = range(max(0, times.size - 8), times.size)
+    k = max(recent, key=lambda i: values[i])
+    earlier = range(max(0, k - 6), k)
+    if not earlier:
+        return float(times[-2]), float(times[-1] - times[-2])
+    j = min(earlier, key=lambda i: abs(values[i] - values[k]))
+    return float(times[k]), float(times[k] - times[j])

@@ -31,9 +31,18 @@ ztorque   pi with the stiff gains on e = omega_sp - omega_TD - TF tau_f / Z, tau
           torque high-pass filtered (time constant T_hp = 20 s) then low-pass filtered
           (T_lp = 5 ms); TF = 0.25
 linear    your own (A, B, C, D) on any of the signals (``bit_speed`` only with ``downhole``)
+python    any Python callable ``function(z, m) -> (dz/dt, demand)`` with ``n_states`` states
+          (the slow path, for experiments: see below)
 ========  =========================================================================
 
-Any gain given explicitly overrides its rule. Units: SI with radians.
+Any gain given explicitly overrides its rule.
+
+The ``python`` kind is the slow path: the integrator then runs as plain Python (about a
+hundred times slower than the compiled kernels) and calls the function at every stage, and the
+sensitivities (monodromy, shooting, continuation) use its Jacobians by central differences
+(step 1e-6 relative), so they are as good as the function is smooth. Everything else works as
+for the compiled kinds. Prototype with it; put a controller you keep into ``linear`` form (or a
+compiled kind) for speed. It cannot be written to a rig file. Units: SI with radians.
 """
 
 from __future__ import annotations
@@ -48,7 +57,7 @@ from numpy.typing import NDArray
 
 from ..errors import InputError, ParameterError
 
-CONTROLLER_KINDS: tuple[str, ...] = ("pi", "stiff", "soft", "ztorque", "linear")
+CONTROLLER_KINDS: tuple[str, ...] = ("pi", "stiff", "soft", "ztorque", "linear", "python")
 #: the measured signals a controller may read, in the order of the columns of B and D
 SIGNALS: tuple[str, ...] = ("setpoint", "top_speed", "top_torque", "bit_speed")
 SIGNAL_UNITS: dict[str, str] = {"setpoint": "rad/s", "top_speed": "rad/s",
@@ -65,6 +74,7 @@ TUNING_FIELDS: dict[str, tuple[str, ...]] = {
     "soft": ("K_p", "K_i", "f_t", "J_comp"),
     "ztorque": ("K_p", "K_i", "TF", "T_hp", "T_lp"),
     "linear": (),
+    "python": (),
 }
 _UNITS: dict[str, str] = {"K_p": "N m s/rad", "K_i": "N m/rad", "f_t": "Hz",
                           "J_comp": "kg m^2/rad", "TF": "-", "T_hp": "s", "T_lp": "s"}
@@ -197,6 +207,12 @@ class Controller:
         ``linear``: allow ``bit_speed`` (a downhole measurement).
     check_stable : bool
         ``linear``: refuse an A with an eigenvalue of positive real part.
+    function : callable
+        ``python``: ``function(z, m) -> (dz, demand)`` with z the controller states (array of
+        ``n_states``), m the four measured signals (:data:`SIGNALS` order), dz their
+        derivatives and demand the unclipped motor torque [N m].
+    n_states : int
+        ``python``: the number of controller states (>= 0).
     """
 
     kind: str
@@ -215,6 +231,8 @@ class Controller:
     inputs: tuple[str, ...] = ("setpoint", "top_speed")
     downhole: bool = False
     check_stable: bool = False
+    function: Any = field(default=None, compare=False)
+    n_states: int = 0
 
     def __post_init__(self) -> None:
         if self.kind not in CONTROLLER_KINDS:
@@ -238,9 +256,21 @@ class Controller:
             missing = "K_p" if self.K_p is None else "K_i"
             raise ParameterError(f"drive.{missing}", None, "a pi controller needs both gains "
                                  "K_p [N m s/rad] and K_i [N m/rad] (or use stiff or soft)")
+        if self.kind == "python":
+            if not callable(self.function):
+                raise ParameterError("drive.function", self.function, "a python controller "
+                                     "needs a callable function(z, m) -> (dz, demand)")
+            if isinstance(self.n_states, bool) or not isinstance(self.n_states, int) \
+                    or self.n_states < 0:
+                raise ParameterError("drive.n_states", self.n_states, "must be an integer "
+                                     ">= 0")
+        elif self.function is not None:
+            raise ParameterError("drive.function", self.function, f"only a python controller "
+                                 f"takes a function, not {self.kind}")
         if self.kind == "linear":
             self._check_linear()
-        elif any((self.A, self.B, self.C, self.D)):
+        elif any(len(np.atleast_1d(np.asarray(v, dtype=object))) for v in
+                 (self.A, self.B, self.C, self.D)):
             raise ParameterError("drive.A", "a matrix", f"only a linear controller has "
                                  f"state-space matrices, not {self.kind}")
 
@@ -288,7 +318,7 @@ class Controller:
         InputError
             If a rule needs the pipe impedance Z and the drive has none.
         """
-        if self.kind == "linear":
+        if self.kind in ("linear", "python"):
             return 0.0, 0.0
         k_p, k_i = self.K_p, self.K_i
         if k_p is None or k_i is None:
@@ -329,6 +359,9 @@ class Controller:
         impedance : float or None
             The pipe impedance Z [N m s/rad] (needed by the rules and by ztorque).
         """
+        if self.kind == "python":
+            raise InputError("a python controller has no state-space form (it is linearised "
+                             "where it is evaluated)")
         if self.kind == "linear":
             cols = [SIGNALS.index(name) for name in self.inputs]
             m = len(self.A)
@@ -363,6 +396,8 @@ class Controller:
 
     def state_names(self) -> tuple[str, ...]:
         """Names of the controller states (output columns ``z_<name>``)."""
+        if self.kind == "python":
+            return tuple(f"x{i}" for i in range(self.n_states))
         if self.kind == "linear":
             return tuple(f"x{i}" for i in range(len(self.A)))
         if self.kind == "ztorque":
@@ -370,15 +405,24 @@ class Controller:
         return ("integral",)
 
     def state_units(self) -> tuple[str, ...]:
-        if self.kind == "linear":
-            return tuple("-" for _ in self.A)
+        if self.kind in ("linear", "python"):
+            return tuple("-" for _ in self.state_names())
         if self.kind == "ztorque":
             return ("rad", "N m", "N m")
         return ("rad",)
 
     # -- files ---------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        """The controller's keys of a ``[drive]`` table (defaults omitted)."""
+        """The controller's keys of a ``[drive]`` table (defaults omitted).
+
+        Raises
+        ------
+        InputError
+            For a python controller (a function cannot be written to a file).
+        """
+        if self.kind == "python":
+            raise InputError("a python controller cannot be written to a rig file (its "
+                             "function is Python code); put it into linear form to save it")
         out: dict[str, Any] = {"controller": self.kind}
         for name in self.tuning_fields():
             value = getattr(self, name)
@@ -436,7 +480,8 @@ class Controller:
 
 #: the keys a ``[drive]`` table may hold for a controller
 CONTROLLER_KEYS: tuple[str, ...] = ("controller", *(f.name for f in fields(Controller)
-                                                    if f.name != "kind"))
+                                                    if f.name not in ("kind", "function",
+                                                                      "n_states")))
 
 
 def controller_unit(name: str) -> str:

@@ -223,6 +223,19 @@ class RecordAnalysis(RegimeMixin, ResultBase):
     torque: FloatArray | None = field(repr=False, default=None)
 
     @property
+    def severity(self) -> Any:
+        """The drilling engineers' numbers of the analysed part (transient cut to ``t_end``)
+        of the bit speed: :func:`stickslip.analysis.severity.severity` with the stick band
+        of this analysis (a :class:`~stickslip.analysis.severity.Severity`; None with fewer
+        than three samples there)."""
+        from ..analysis.severity import severity
+
+        part = (self.t >= self.transient_cut) & (self.t <= self.t_end)
+        if np.count_nonzero(part) < 3 or not self.stick_threshold > 0:
+            return None
+        return severity(self.t[part], self.omega[part], stick_speed=self.stick_threshold)
+
+    @property
     def friction_curve(self) -> list[tuple[float, float]]:
         """``(omega [rad/s], torque [N m])`` points (empty without a torque signal)."""
         return self.friction.points if self.friction is not None else []
@@ -244,6 +257,8 @@ class RecordAnalysis(RegimeMixin, ResultBase):
             "noise": self.noise, "outliers": self.outliers.to_dict(),
             "units": {"time": "s", "omega": "rad/s", "torque": "N m"},
         }
+        sev = self.severity
+        data["severity"] = None if sev is None else sev.to_dict()
         if self.torque_outliers is not None:
             data["torque_outliers"] = self.torque_outliers.to_dict()
         if self.friction is not None:

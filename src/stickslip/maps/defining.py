@@ -283,7 +283,7 @@ class CycleCurveProblem(PlaneProblem):
         g, jac, dg_du, result, curvature = shooting_system(flow, x0, period)
         orbit = orbit_from_flow(u, x0, period, result, residual=scaled_residual(g, x0),
                                 parameter=self.plane.x.name, section_curvature=curvature,
-                                monitored=flow.model.monitored)
+                                monitored=flow.model.monitored, inertias=flow.model.n)
         return g, np.column_stack([jac, dg_du]), orbit
 
     def _shoot_plain(self, z: NDArray[np.float64]
@@ -295,7 +295,8 @@ class CycleCurveProblem(PlaneProblem):
         flow, u = self._flow(z)
         result = flow.evolve(x0, period, record_extrema=True)
         g = np.concatenate([result.x - x0, [section_value(flow, x0)]])
-        orbit = orbit_from_flow(u, x0, period, result, monitored=flow.model.monitored)
+        orbit = orbit_from_flow(u, x0, period, result, monitored=flow.model.monitored,
+                                inertias=flow.model.n)
         return g, orbit
 
     def _condition(self, jac: NDArray[np.float64], orbit: PeriodicOrbit) -> float:

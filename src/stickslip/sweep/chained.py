@@ -98,6 +98,7 @@ class SweepPoint:
         out: dict[str, Any] = {name: self.value, "direction": self.direction}
         for key in POINT_COLUMNS[1:-1]:
             out[key] = data[key]
+        out["severity"] = self.state.severity
         out["start"] = self.start
         return out
 

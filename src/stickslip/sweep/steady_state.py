@@ -162,6 +162,16 @@ class SteadyState:
         return self.regime
 
     @property
+    def severity(self) -> float:
+        """Stick-slip severity (omega_max - omega_min) / (2 omega_mean) of the monitored
+        (bit) speed over the statistics window [-] (0 at an equilibrium; NaN at rest;
+        >= 0.8 is stick-slip by the Ritto-group criterion, see
+        :mod:`stickslip.analysis.severity`)."""
+        if not self.omega_l_mean > 0:
+            return math.nan
+        return (self.omega_l_max - self.omega_l_min) / (2.0 * self.omega_l_mean)
+
+    @property
     def vibrating(self) -> bool:
         """A settled limit cycle (stick-slip or without stick)."""
         return self.regime in VIBRATING
