@@ -360,17 +360,16 @@ def test_orbit_record_of_a_ztorque_cycle_reads_the_speeds_where_they_are():
 
 
 def test_periodic_orbit_from_simulation_finds_the_topdrive_cycle():
-    # BUG (analysis/periodic.py, periodic_orbit_from_simulation): the period guess is the time
-    # between the last two maxima of the bit speed, but this stick-slip cycle has two maxima
-    # per period (7.18 and 6.40 rad/s, 5.2 s and 19.3 s apart): Newton starts from a period
-    # of 5.23 s and leaves the section's domain. The cycle exists: the shooting above, started
-    # from the right guess, converges in two Newton steps to T = 24.5025 s.
+    # Regression: the period guess was once the time between the last two maxima of the bit
+    # speed, but this stick-slip cycle has two maxima per period (7.18 and 6.40 rad/s, 5.2 s
+    # and 19.3 s apart): Newton started from 5.23 s and left the section's domain. The
+    # reference is the shooting above, started from the right guess (T = 24.5025 s).
     _, reference = _cycle("stiff")
     try:
         orbit = periodic_orbit_from_simulation(Rig.builtin(TOPDRIVE), CYCLE_SET_POINT,
                                                t_transient=400.0)
     except ConvergenceError as exc:
-        pytest.fail(f"BUG: periodic_orbit_from_simulation failed on a stable cycle: {exc}")
+        pytest.fail(f"periodic_orbit_from_simulation failed on a stable cycle: {exc}")
     assert orbit.period == pytest.approx(reference.period, rel=1e-6)
 
 
@@ -525,12 +524,9 @@ def test_bad_controller_input_is_one_line_naming_the_field(case):
 
 @pytest.mark.parametrize("J_comp", [1.0, 1.2])
 def test_soft_J_comp_at_or_above_J_TD_with_given_gains_is_refused(J_comp):
-    # BUG (control/controllers.py, Controller.gains): J_comp < J_TD is checked only when the
-    # rule computes K_i; with both gains given a J_comp >= J_TD is accepted. The compiled
-    # demand (J v + J_comp T_rest) / (J - J_comp) then divides by zero (J_comp = J_TD: a bare
-    # ZeroDivisionError from CompiledModel.torque_demand, an IntegrationError "division by
-    # zero" from simulate) or flips the sign of the loop (J_comp > J_TD: the top runs away,
-    # omega = -9.2e8 rad/s after 2 s at a set-point of 1 rad/s).
+    # Regression: J_comp < J_TD was once checked only when the rule computed K_i; with both
+    # gains given the compiled demand (J v + J_comp T_rest) / (J - J_comp) divided by zero
+    # (J_comp = J_TD) or flipped the sign of the loop (J_comp > J_TD: the top ran away).
     try:
         rig = Rig("bad", (Inertia("top", 1.0, damping=0.5),), (),
                   Drive("controlled", controller=Controller("soft", K_p=3.0, K_i=20.0,
@@ -539,11 +535,11 @@ def test_soft_J_comp_at_or_above_J_TD_with_given_gains_is_refused(J_comp):
         tr = simulate(rig, 1.0, 2.0, raise_on_failure=False)
     except ParameterError as exc:
         assert exc.field == "drive.J_comp" and "\n" not in str(exc)
-    except Exception as exc:  # noqa: BLE001 - the bug shows as a bare Python error
-        pytest.fail(f"BUG: soft J_comp = {J_comp} >= J_TD = 1 raised {type(exc).__name__}: "
+    except Exception as exc:  # noqa: BLE001 - the old failure was a bare Python error
+        pytest.fail(f"soft J_comp = {J_comp} >= J_TD = 1 raised {type(exc).__name__}: "
                     f"{exc} instead of a ParameterError naming drive.J_comp")
     else:
-        pytest.fail(f"BUG: soft J_comp = {J_comp} >= J_TD = 1 accepted; the closed loop ends "
+        pytest.fail(f"soft J_comp = {J_comp} >= J_TD = 1 accepted; the closed loop ends "
                     f"at omega = {tr.x_final[0]:.4g} rad/s after 2 s (set-point 1 rad/s)")
 
 

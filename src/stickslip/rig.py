@@ -697,6 +697,15 @@ class Rig:
                                                    if self.description else "")]
         if self.drive.k_m is not None:
             lines.append(f"  drive: k_m = {self.drive.k_m:g} N m/V")
+        if self.drive.controlled:
+            c = self.drive.controller
+            gains = ", ".join(f"{name} = {self.get('drive.' + name):g} {_UNITS.get(name, '-')}"
+                              for name in c.tuning_fields())
+            z = "" if self.drive.impedance is None else \
+                f", pipe impedance Z = {self.drive.impedance:g} N m s/rad"
+            lines.append(f"  drive: {c.kind} speed controller ({len(c.state_names())} "
+                         f"state(s)){': ' + gains if gains else ''}; motor torque in "
+                         f"[{self.drive.tau_min:g}, {self.drive.tau_max:g}] N m{z}")
         for j, i in enumerate(self.inertias):
             text = f"  {j}: {i.name:<10} J = {i.J:g} kg m^2/rad"
             if i.damping:

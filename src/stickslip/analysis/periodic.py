@@ -383,8 +383,11 @@ def _period_guess(times: NDArray[np.float64], values: NDArray[np.float64]
     drive has, and a slowly settling one repeats them only roughly)."""
     recent = range(max(0, times.size - 8), times.size)
     k = max(recent, key=lambda i: values[i])
-    earlier = range(max(0, k - 6), k)
+    earlier = list(range(k - 1, max(-1, k - 7), -1))  # latest first
     if not earlier:
         return float(times[-2]), float(times[-1] - times[-2])
-    j = min(earlier, key=lambda i: abs(values[i] - values[k]))
+    gaps = [abs(float(values[i] - values[k])) for i in earlier]
+    tol = max(2.0 * min(gaps), 1e-3 * float(np.ptp(values[list(recent)])),
+              1e-9 * abs(float(values[k])))
+    j = next(i for i, gap in zip(earlier, gaps, strict=True) if gap <= tol)
     return float(times[k]), float(times[k] - times[j])

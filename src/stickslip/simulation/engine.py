@@ -155,6 +155,8 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
         motor_torque=_motor_torques(model, run.states_out, modes, signal.value(t_samples)),
         controller_names=(rig.drive.controller.state_names()
                           if rig is not None and rig.drive.controlled else ()),
+        controller_units=(rig.drive.controller.state_units()
+                          if rig is not None and rig.drive.controlled else ()),
     )
 
 

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .._codes import OK, STICK
+from .._codes import CLIP_HIGH, CLIP_LOW, OK, STICK
 from .._io import atomic_write
 from .._result import ResultBase
 from ..vocabulary import MODE_NAMES, Status
@@ -32,6 +32,8 @@ STATUS_MESSAGES: dict[int, str] = {int(status): status.message for status in Sta
 
 CSV_COLUMNS = ("t", "alpha", "theta_u", "theta_l", "omega_u", "omega_l", "mode_u", "mode_l", "u")
 CSV_UNITS = ("s", "rad", "rad", "rad", "rad/s", "rad/s", "-", "-", "V")
+#: names of a controlled top drive's modes in tables (column ``mode_drive``)
+DRIVE_MODE_NAMES: dict[int, str] = {CLIP_HIGH: "clip-high", CLIP_LOW: "clip-low"}
 #: table layouts
 PAPER_LAYOUT = "paper"
 RIG_LAYOUT = "rig"
@@ -101,8 +103,8 @@ class Trajectory(ResultBase):
         :meth:`stickslip.control.Controller.state_units`).
     motor_torque : array (n,) or empty
         A controlled top drive's motor torque [N m] (clipped to its limits).
-    controller_names : tuple of str
-        Names of the controller states (columns ``z_<name>``).
+    controller_names, controller_units : tuple of str
+        Names and units of the controller states (columns ``z_<name>``).
     """
 
     t: NDArray[np.float64]
@@ -126,6 +128,7 @@ class Trajectory(ResultBase):
     controller: NDArray[np.float64] = field(default_factory=lambda: np.empty((0, 0)))
     motor_torque: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
     controller_names: tuple[str, ...] = ()
+    controller_units: tuple[str, ...] = ()
 
     @property
     def success(self) -> bool:
@@ -215,9 +218,11 @@ class Trajectory(ResultBase):
                 cols.append((f"mode_{name}", "-", _mode_names(self.modes[:, j])))
         if self.controller_names:
             cols.append(("tau_motor", "N m", self.motor_torque))
-            cols.append(("mode_drive", "-", _mode_names(self.modes[:, 0])))
+            cols.append(("mode_drive", "-", [DRIVE_MODE_NAMES.get(int(c), "free")
+                                             for c in self.modes[:, 0]]))
+            units = self.controller_units or ("-",) * len(self.controller_names)
             for k, name in enumerate(self.controller_names):
-                cols.append((f"z_{name}", "-", self.controller[:, k]))
+                cols.append((f"z_{name}", units[k], self.controller[:, k]))
         return cols
 
     def to_dataframe(self) -> pd.DataFrame:
