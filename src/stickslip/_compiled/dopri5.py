@@ -17,7 +17,7 @@ import numpy as np
 from .._codes import EVENT
 from . import inlined, leaf
 from .inputs import input_at
-from .model import n_state, rhs, rhs_inlined, rhs_inlined_two
+from .model import is_controlled, n_state, rhs, rhs_inlined, rhs_inlined_two
 
 SAFETY = 0.9
 FAC_MIN = 0.2
@@ -82,8 +82,11 @@ def dp5_step(y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var,
             for j in range(s):
                 acc += _A[s, j] * K[j, i]
             y_tmp[i] = y[i] + h * acc
-        # one call site per copy of the inlined vector field (each is compiled once)
-        if ri[0] == 2 and method == EVENT and not with_var:
+        # one call site per copy of the inlined vector field (each is compiled once); a
+        # controlled top drive takes the called one (the hot copies carry no controller)
+        if is_controlled(ri):
+            rhs(y_tmp, modes, rf, ri, lc, u_stage[s], method, width, with_var, K[s])
+        elif ri[0] == 2 and method == EVENT and not with_var:
             rhs_inlined_two(y_tmp, modes, rf, ri, lc, u_stage[s], method, width, with_var,
                             K[s])
         else:

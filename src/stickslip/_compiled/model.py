@@ -245,41 +245,33 @@ def controller_base(ri):
 
 
 @inlined
-def measured_signal(k, y, u, rf, ri):
-    """Signal k of m = (set-point [rad/s], top speed [rad/s], top torque [N m], monitored
-    speed [rad/s]); the top torque is the string's torque on the top drive (positive when the
-    string resists the drive)."""
+def measured_signals(y, u, rf, ri):
+    """The measured signals m = (set-point [rad/s], top speed [rad/s], top torque [N m],
+    monitored speed [rad/s]); the top torque is the string's torque on the top drive (positive
+    when the string resists the drive). One call per use: written out, not looped over k,
+    which keeps the compiled code (and its compile time) small."""
     n = ri[0]
     w0 = n - 1
-    if k == 0:
-        return u
-    if k == 1:
-        return y[w0]
-    if k == 2:
-        if n < 2:
-            return 0.0
-        return -(rf[1 + 2 * n] * y[0] + rf[3 * n] * (y[w0 + 1] - y[w0]))
-    return y[w0 + ri[4 + 2 * n]]
+    tau_p = 0.0
+    if n > 1:
+        tau_p = -(rf[1 + 2 * n] * y[0] + rf[3 * n] * (y[w0 + 1] - y[w0]))
+    return u, y[w0], tau_p, y[w0 + ri[4 + 2 * n]]
 
 
 @inlined
-def signal_sensitivity(k, col, y, rf, ri):
-    """Column ``col`` of d m_k / d(x0, u) from the sensitivity matrix stored in y."""
+def signal_sensitivities(col, y, rf, ri):
+    """Column ``col`` of d m / d(x0, u) from the sensitivity matrix stored in y."""
     n = ri[0]
     w0 = n - 1
     nx = n_free(ri)
     base = n_state(ri)
-    if k == 0:
-        return 1.0 if col == nx else 0.0
-    if k == 1:
-        return y[base + w0 * (nx + 1) + col]
-    if k == 2:
-        if n < 2:
-            return 0.0
-        return -(rf[1 + 2 * n] * y[base + col]
-                 + rf[3 * n] * (y[base + (w0 + 1) * (nx + 1) + col]
-                                - y[base + w0 * (nx + 1) + col]))
-    return y[base + (w0 + ri[4 + 2 * n]) * (nx + 1) + col]
+    x_w0 = y[base + w0 * (nx + 1) + col]
+    tau_p = 0.0
+    if n > 1:
+        tau_p = -(rf[1 + 2 * n] * y[base + col]
+                  + rf[3 * n] * (y[base + (w0 + 1) * (nx + 1) + col] - x_w0))
+    return (1.0 if col == nx else 0.0), x_w0, tau_p, y[base + (w0 + ri[4 + 2 * n]) * (nx + 1)
+                                                       + col]
 
 
 @inlined
@@ -309,8 +301,8 @@ def torque_demand(y, u, rf, ri):
     v = 0.0
     for i in range(m):
         v += rf[c0 + i] * y[z0 + i]
-    for k in range(N_SIGNALS):
-        v += rf[c0 + m + k] * measured_signal(k, y, u, rf, ri)
+    s0, s1, s2, s3 = measured_signals(y, u, rf, ri)
+    v += rf[c0 + m] * s0 + rf[c0 + m + 1] * s1 + rf[c0 + m + 2] * s2 + rf[c0 + m + 3] * s3
     d_acc = rf[b + 2]
     if d_acc == 0.0:
         return v
@@ -378,13 +370,13 @@ def controller_rows(y, modes, rf, ri, u, method, with_var, dy):
     a0 = b + 3
     b0 = a0 + m * m
     c0 = b0 + N_SIGNALS * m
+    s0, s1, s2, s3 = measured_signals(y, u, rf, ri)
     for i in range(m):
         acc = 0.0
         for j in range(m):
             acc += rf[a0 + i * m + j] * y[z0 + j]
-        for k in range(N_SIGNALS):
-            acc += rf[b0 + i * N_SIGNALS + k] * measured_signal(k, y, u, rf, ri)
-        dy[z0 + i] = acc
+        r = b0 + i * N_SIGNALS
+        dy[z0 + i] = acc + rf[r] * s0 + rf[r + 1] * s1 + rf[r + 2] * s2 + rf[r + 3] * s3
     if not with_var:
         return
     nx = n_free(ri)
@@ -397,19 +389,20 @@ def controller_rows(y, modes, rf, ri, u, method, with_var, dy):
     J = rf[1]
     d_acc = rf[b + 2]
     for col in range(nx + 1):
+        d0, d1, d2, d3 = signal_sensitivities(col, y, rf, ri)
         for i in range(m):
             acc = 0.0
             for j in range(m):
                 acc += rf[a0 + i * m + j] * y[base + (z0 + j) * (nx + 1) + col]
-            for k in range(N_SIGNALS):
-                acc += rf[b0 + i * N_SIGNALS + k] * signal_sensitivity(k, col, y, rf, ri)
-            dy[base + (z0 + i) * (nx + 1) + col] = acc
+            r = b0 + i * N_SIGNALS
+            dy[base + (z0 + i) * (nx + 1) + col] = (
+                acc + rf[r] * d0 + rf[r + 1] * d1 + rf[r + 2] * d2 + rf[r + 3] * d3)
         if free:
             dv = 0.0
             for i in range(m):
                 dv += rf[c0 + i] * y[base + (z0 + i) * (nx + 1) + col]
-            for k in range(N_SIGNALS):
-                dv += rf[c0 + m + k] * signal_sensitivity(k, col, y, rf, ri)
+            dv += (rf[c0 + m] * d0 + rf[c0 + m + 1] * d1 + rf[c0 + m + 2] * d2
+                   + rf[c0 + m + 3] * d3)
             if d_acc != 0.0:
                 dv = (J * dv + d_acc * rest_torque_sensitivity(col, y, rf, ri)) / (J - d_acc)
             dy[base + w0 * (nx + 1) + col] += dv / J
@@ -516,9 +509,36 @@ def twist_sensitivity_rows(y, ri, dy):
 # and the branch are called (inlining them everywhere made compilation minutes long).
 _hot_event_acceleration = inlined(with_globals(event_acceleration.py_func,
                                                event_branch_torque=branch_torque_hot))
+
+
+@inlined
+def _never_controlled(ri):
+    return False
+
+
+@inlined
+def _open_n_state(ri):
+    return 2 * ri[0]
+
+
+@inlined
+def _open_n_free(ri):
+    return 2 * ri[0] - 1
+
+
+# The hot copies serve rigs without a controlled top drive (a controlled one runs the called
+# vector field, see dopri5.dp5_step): with the layout's sizes fixed at 2N and 2N - 1 and no
+# controller code, they compile as small and run as fast as before controllers existed (the
+# controller's code inlined here cost about ten seconds of first compilation).
+_OPEN_LAYOUT = {"is_controlled": _never_controlled, "n_state": _open_n_state,
+                "n_free": _open_n_free}
 rhs_inlined = inlined(with_globals(
     rhs.py_func, friction_acceleration=inlined(with_globals(
-        friction_acceleration.py_func, event_acceleration=_hot_event_acceleration))))
+        friction_acceleration.py_func, event_acceleration=_hot_event_acceleration)),
+    speed_sensitivity_row=inlined(with_globals(speed_sensitivity_row.py_func, **_OPEN_LAYOUT)),
+    twist_sensitivity_rows=inlined(with_globals(twist_sensitivity_rows.py_func,
+                                                **_OPEN_LAYOUT)),
+    **_OPEN_LAYOUT))
 
 
 @inlined
@@ -544,7 +564,8 @@ def _no_twist_rows(y, ri, dy):
 rhs_inlined_two = inlined(with_globals(rhs.py_func, n_inertias=_two_inertias,
                                        friction_acceleration=_hot_event_acceleration,
                                        speed_sensitivity_row=_no_speed_row,
-                                       twist_sensitivity_rows=_no_twist_rows))
+                                       twist_sensitivity_rows=_no_twist_rows,
+                                       **_OPEN_LAYOUT))
 
 
 # -- guards -------------------------------------------------------------------------------------

@@ -148,14 +148,14 @@ def _controller_parts(y: NDArray[np.float64], u: float, rf: NDArray[np.float64],
                       ri: NDArray[np.int64]) -> tuple[Callable[..., Any], NDArray[np.float64],
                                                       NDArray[np.float64]]:
     """(function, z, m) of the Python controller at state y, input u."""
-    from .model import measured_signal
+    from .model import measured_signals
 
     n = int(ri[0])
     m = int(ri[2 + 2 * n])
     base = 5 * n - 1
     function = _PYTHON_CONTROLLERS[int(rf[base + 3])]
     z = np.array(y[2 * n - 1:2 * n - 1 + m], dtype=float)
-    signals = np.array([measured_signal.py_func(k, y, u, rf, ri) for k in range(4)])
+    signals = np.array(measured_signals.py_func(y, u, rf, ri), dtype=float)
     return function, z, signals
 
 
@@ -231,7 +231,7 @@ def python_controller_rows(y: NDArray[np.float64], modes: NDArray[np.int64],
     """``controller_rows`` of a Python controller: dz/dt from the function and, with
     ``with_var``, the sensitivity rows of its local linearisation."""
     from .._codes import CLIP_HIGH, CLIP_LOW, EVENT
-    from .model import signal_sensitivity
+    from .model import signal_sensitivities
 
     function, z, signals = _controller_parts(y, u, rf, ri)
     dz, demand = _evaluate(function, z, signals)
@@ -246,8 +246,7 @@ def python_controller_rows(y: NDArray[np.float64], modes: NDArray[np.int64],
     ns = nx + 1
     base = 5 * n - 1
     x = np.asarray(y[ns:ns + nx * (nx + 1)]).reshape(nx, nx + 1)
-    dm = np.array([[signal_sensitivity.py_func(k, col, y, rf, ri) for col in range(nx + 1)]
-                   for k in range(4)])
+    dm = np.array([signal_sensitivities.py_func(col, y, rf, ri) for col in range(nx + 1)]).T
     rows = a @ x[z0:z0 + m] + b @ dm
     out = dy[ns:ns + nx * (nx + 1)].reshape(nx, nx + 1)
     out[z0:z0 + m] = rows
