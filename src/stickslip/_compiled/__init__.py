@@ -16,7 +16,7 @@ Three decorators, chosen per function for speed *and* compile time (measured on 
     functions that never allocate arrays (they only read and write arrays they are given).
     ``_nrt`` is a private numba option; the test suite exercises every such function.
 
-Compile time is budgeted (a fresh install compiles once, in about 20 s): only the hot path,
+Compile time is budgeted (a fresh install compiles once, in about 25 s): only the hot path,
 the vector field inside the Runge-Kutta stages and the friction branch of the event-driven
 model there, is inlined; every other use calls one compiled copy (:func:`with_globals` makes
 the inlined variant from the same source). LLVM runs at level 2, which is as fast here.

@@ -53,7 +53,7 @@ def _announce_compilation(kernel: Any) -> None:
     except Exception:  # a numba without this layout: say nothing rather than guess
         return
     if not compiled:
-        print("stickslip: compiling the numerical kernels once (about 20 s; they are cached "
+        print("stickslip: compiling the numerical kernels once (about 25 s; they are cached "
               "for later runs)", file=sys.stderr, flush=True)
 
 
