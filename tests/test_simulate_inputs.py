@@ -72,3 +72,45 @@ def test_step_limit_raises_or_returns_partial(nominal):
     partial = simulate(nominal, 1.0, 100.0, max_steps=50, raise_on_failure=False)
     assert not partial.success and partial.status == 1
     assert partial.t_final < 100.0 and partial.t[-1] <= partial.t_final
+
+
+# -- a normal force that varies in time (issue 16) ------------------------------------------
+def test_time_varying_normal_force_equals_piecewise_runs():
+    """A step of the bit's weight at t = 50 s equals two runs with the two constant weights,
+    the second started from the first's final state (independent: no signal at all)."""
+    import numpy as np
+
+    import stickslip as ss
+    from stickslip.rig import Rig
+
+    rig = Rig.builtin("oilwell-4dof")
+    same = ss.simulate(rig, 10_000.0, 60.0, normal_force={"bit": 97_347.0})
+    plain = ss.simulate(rig, 10_000.0, 60.0)
+    assert np.array_equal(same.speeds, plain.speeds)
+    stepped = ss.simulate(rig, 10_000.0, 100.0,
+                          normal_force={"bit": ([0.0, 50.0], [97_347.0, 80_000.0])})
+    first = ss.simulate(rig, 10_000.0, 50.0)
+    second = ss.simulate(rig.replace_path("bit.normal_force", 80_000.0), 10_000.0, 100.0,
+                         t0=50.0, x0=first.x_final)
+    assert np.max(np.abs(stepped.x_final - second.x_final)) < 1e-8
+    assert len(stepped.events) == len(first.events) + len(second.events)
+
+
+def test_time_varying_normal_force_bad_input_is_one_line():
+    import pytest
+
+    import stickslip as ss
+    from stickslip.errors import InputError
+    from stickslip.rig import Rig
+
+    rig = Rig.builtin("oilwell-4dof")
+    cases = [({"bit": ([0.0, 5.0], [97_347.0, -1.0])}, "must be > 0 N"),
+             ({"pipe": 1.0}, "no friction element"),
+             ({"drill": 1.0}, "no inertia 'drill'"),
+             ({"bit": ([1.0, 5.0], [9e4, 9e4])}, "after the simulation start")]
+    for forces, message in cases:
+        with pytest.raises(InputError, match=message) as exc:
+            ss.simulate(rig, 10_000.0, 10.0, normal_force=forces)
+        assert "\n" not in str(exc.value)
+    with pytest.raises(InputError, match="callable"):
+        ss.simulate(rig, lambda t: 1e4, 10.0, normal_force={"bit": 9e4})

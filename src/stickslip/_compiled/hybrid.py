@@ -190,6 +190,19 @@ def _copy(src, dst, n):
 
 
 @leaf
+def apply_scales(rf, rf0, ri, s_values, segment):
+    """Friction scales of input segment ``segment``: the rig's times the factors
+    ``s_values[segment, j]`` of every inertia j (a time-varying normal force); nothing when
+    ``s_values`` has no rows (constant scales)."""
+    if s_values.shape[0] == 0:
+        return
+    n = ri[0]
+    row = min(segment, s_values.shape[0] - 1)
+    for j in range(n):
+        rf[4 * n - 1 + j] = rf0[4 * n - 1 + j] * s_values[row, j]
+
+
+@leaf
 def _store_samples(y, modes, ri, i_out, y_out, modes_out):
     for i in range(n_state(ri)):
         y_out[i_out, i] = y[i]
@@ -198,7 +211,8 @@ def _store_samples(y, modes, ri, i_out, y_out, modes_out):
 
 
 @kernel
-def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol, atol, h_max,
+def integrate(y0, t0, t_end, modes0, rf0, ri, lc, u_times, u_values, s_values, t_out, rtol,
+              atol, h_max,
               max_steps, method, width, with_var, record_extrema):
     """Integrate the rig from ``(t0, y0)`` to ``t_end``.
 
@@ -212,11 +226,14 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
     modes0 : int array (N,)
         Initial modes (+1, -1, 0), or ``INFER_MODE`` (2) to infer them from y0 and the static
         intervals.
-    rf, ri, lc
+    rf0, ri, lc
         The rig (see :mod:`stickslip._compiled.model`).
     u_times, u_values : arrays
         Zero-order-hold input: u = u_values[k] on [u_times[k], u_times[k+1]) [s, input unit];
         ``u_times[0] <= t0``.
+    s_values : array (n_seg, N) or (0, N)
+        Factors on every inertia's friction scale per input segment (a normal force that
+        varies in time, e.g. a measured weight on bit); no rows for constant scales.
     t_out : array
         Sorted output times in [t0, t_end] [s].
     rtol, atol, h_max : float
@@ -274,11 +291,17 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
     old_modes = np.empty(n_in, dtype=np.int64)
     changed = np.empty(n_in, dtype=np.int64)
 
+    # the rig's numbers, with the friction scales of the input segment when they vary in time
+    # (a measured normal force): a copy, updated at every segment
+    rf = np.empty(rf0.shape[0])
+    _copy(rf0, rf, rf0.shape[0])
+
     t = t0
     segment = 0
     n_seg = u_times.shape[0]
     while segment + 1 < n_seg and u_times[segment + 1] <= t:
         segment += 1
+    apply_scales(rf, rf0, ri, s_values, segment)
     u = input_at(t, u_times, u_values, segment)
     set_kinematic_top(y, ri, u, with_var)
 
@@ -309,7 +332,8 @@ def integrate(y0, t0, t_end, modes0, rf, ri, lc, u_times, u_values, t_out, rtol,
     si[_STATUS] = OK
     # the loop runs without the numba runtime (no reference counting in the hot path); it
     # stops when the event or extremum arrays may fill up, and they are grown here
-    while not _advance(sf, si, y, t_end, modes, rf, ri, lc, u_times, u_values, t_out, rtol,
+    while not _advance(sf, si, y, t_end, modes, rf, rf0, ri, lc, u_times, u_values, s_values,
+                       t_out, rtol,
                        atol, h_max, max_steps, method, width, with_var, record_extrema, K,
                        y_new, y_tmp, rc, tmp, f_minus, f_plus, grad, u_stage, g_start, g_end,
                        old_modes, changed, y_out, modes_out, ev_t, ev_info, ex_t, ex_v,
@@ -332,7 +356,8 @@ _N_INT = 6
 
 
 @leaf
-def _advance(sf, si, y, t_end, modes, rf, ri, lc, u_times, u_values, t_out, rtol, atol, h_max,
+def _advance(sf, si, y, t_end, modes, rf, rf0, ri, lc, u_times, u_values, s_values, t_out,
+             rtol, atol, h_max,
              max_steps, method, width, with_var, record_extrema, K, y_new, y_tmp, rc, tmp,
              f_minus, f_plus, grad, u_stage, g_start, g_end, old_modes, changed, y_out,
              modes_out, ev_t, ev_info, ex_t, ex_v, ex_info, counters):
@@ -497,6 +522,7 @@ def _advance(sf, si, y, t_end, modes, rf, ri, lc, u_times, u_values, t_out, rtol
         if to_break and t < t_end:
             h_next = max(h_next, h_wanted)
             segment += 1
+            apply_scales(rf, rf0, ri, s_values, segment)
             u = input_at(t, u_times, u_values, segment)
             set_kinematic_top(y, ri, u, with_var)
             if method == EVENT:

@@ -39,6 +39,8 @@ class KernelResult(NamedTuple):
 
 
 _announced = False
+#: the kernel's friction-scale factors when none vary in time
+_NO_SCALES = np.empty((0, 1))
 
 
 def _announce_compilation(kernel: Any) -> None:
@@ -81,7 +83,8 @@ def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: 
     try:
         out = kernel(np.ascontiguousarray(y0, dtype=np.float64), float(t0), float(t_end),
                      given, *model.kernel_args(), signal.times,
-                     signal.values, np.ascontiguousarray(t_out, dtype=np.float64),
+                     signal.values, _NO_SCALES if signal.scales is None else signal.scales,
+                     np.ascontiguousarray(t_out, dtype=np.float64),
                      float(options.rtol), float(options.atol), float(options.h_max),
                      step_budget(options, t_end - t0), METHOD_CODES[method], float(eps),
                      bool(with_var),

@@ -34,7 +34,7 @@ from ..rig import Rig
 from ..vocabulary import METHOD_CODES, Status
 from ._kernel import KernelResult, run_kernel
 from .flow import Flow
-from .inputs import as_input
+from .inputs import as_input, with_normal_forces
 from .options import SolverOptions
 from .trajectory import PAPER_LAYOUT, RIG_LAYOUT, Trajectory, make_events
 
@@ -51,7 +51,8 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
              method: str = "event", rate: float | None = 100.0, eps: float = 1e-3,
              options: SolverOptions | None = None, rtol: float | None = None,
              atol: float | None = None, h_max: float | None = None,
-             max_steps: int | None = None, raise_on_failure: bool = True) -> Trajectory:
+             max_steps: int | None = None, raise_on_failure: bool = True,
+             normal_force: Any = None) -> Trajectory:
     """Simulate a rig (the reference set-up by default) driven by the input ``u``.
 
     Parameters
@@ -85,6 +86,11 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
     raise_on_failure : bool
         Raise :class:`IntegrationError` if the integrator stops early (default); otherwise
         return the partial trajectory with its ``status`` and ``message``.
+    normal_force : dict, optional
+        Normal forces that vary in time, by inertia name: zero-order-hold samples
+        ``(t_k, W_k)`` [s, N] (a measured weight on bit) or a constant [N], replacing the
+        rig's ``normal_force`` of that inertia (:func:`~stickslip.simulation.inputs.
+        with_normal_forces`).
 
     Returns
     -------
@@ -111,7 +117,7 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
         if not eps > 0:
             raise InputError(f"eps = {eps!r} rad/s must be > 0 for method {method!r}")
     options = _solver_options(options, rtol=rtol, atol=atol, h_max=h_max, max_steps=max_steps)
-    signal = as_input(u, t0)
+    signal = with_normal_forces(as_input(u, t0), params, normal_force)
     flow = Flow(params, signal, options, method=method, eps=eps)
     model = flow.model
     x = initial_state(x0, model.n_x)

@@ -27,7 +27,7 @@ from ..params import Parameters
 from ..rig import Rig
 from ..vocabulary import METHOD_CODES, Status
 from ._kernel import run_kernel
-from .inputs import InputSignal, as_input
+from .inputs import InputSignal, as_input, with_normal_forces
 from .options import STEP_BUDGET_BASE, STEP_BUDGET_RATE, SolverOptions
 
 _NO_SAMPLES = np.empty(0)
@@ -156,11 +156,14 @@ class Flow:
         "event" and "smooth".
     eps : float
         Band / smoothing width [rad/s] of the "switch" and "smooth" variants.
+    normal_force : dict, optional
+        Normal forces varying in time, by inertia name (as in
+        :func:`~stickslip.simulation.engine.simulate`).
     """
 
     def __init__(self, system: Parameters | Rig, u: Any,
                  options: SolverOptions = SolverOptions(rtol=1e-10, atol=1e-12), *,
-                 method: str = "event", eps: float = 0.0) -> None:
+                 method: str = "event", eps: float = 0.0, normal_force: Any = None) -> None:
         if not isinstance(system, (Parameters, Rig)):
             raise InputError(f"the system must be a stickslip.Parameters or stickslip.Rig, not "
                              f"{type(system).__name__}")
@@ -169,7 +172,8 @@ class Flow:
         self.params = system
         self.system = system
         self.model = CompiledModel.of(system)
-        self.signal: InputSignal = u if isinstance(u, InputSignal) else as_input(u)
+        signal = u if isinstance(u, InputSignal) else as_input(u)
+        self.signal: InputSignal = with_normal_forces(signal, system, normal_force)
         self.options = options
         self.method = method
         self.eps = float(eps)

@@ -35,11 +35,15 @@ class InputSignal:
         placeholder sample.
     func : callable or None
         u(t) for callable inputs.
+    scales : array (n, N) or None
+        Factors on every inertia's friction scale on the same segments (a normal force that
+        varies in time, see :func:`with_normal_forces`); None for constant scales.
     """
 
     times: NDArray[np.float64]
     values: NDArray[np.float64]
     func: Callable[[float], float] | None = None
+    scales: NDArray[np.float64] | None = None
 
     @property
     def is_callable(self) -> bool:
@@ -126,3 +130,59 @@ def _checked_call(func: Callable[[float], float], t: float) -> float:
     if not math.isfinite(value):
         raise InputError(f"input u(t) returned {value!r} at t = {t!r} s; it must be finite")
     return value
+
+
+def with_normal_forces(signal: InputSignal, system: Any, forces: Any) -> InputSignal:
+    """``signal`` with normal forces that vary in time: ``forces`` maps inertia names to
+    zero-order-hold samples ``(t_k, W_k)`` [s, N] (a measured weight on bit) or constants [N].
+
+    The friction torque of such an inertia is W(t) R scale mu(omega): its factor on the rig's
+    torque scale is W(t) / W, W the rig's ``normal_force`` (1 when the rig gives none). The
+    segments are the union of the input's and the forces' sample times, so no integration
+    step crosses a change of either.
+
+    Raises
+    ------
+    InputError
+        For an unknown inertia, one without friction, a callable input, samples that are not
+        finite, not increasing, start after the input's first sample, or a normal force <= 0.
+    """
+    from ..rig import Rig
+
+    if not forces:
+        return signal
+    if not isinstance(system, Rig):
+        raise InputError("a time-varying normal force needs a stickslip.Rig (its inertias "
+                         "are named)")
+    if signal.is_callable:
+        raise InputError("a time-varying normal force needs a sampled or constant input, not "
+                         "a callable u(t)")
+    t0 = float(signal.times[0])
+    series = []
+    for name, value in dict(forces).items():
+        j = system.index(name)
+        inertia = system.inertias[j]
+        if inertia.friction is None:
+            raise InputError(f"normal force of {name!r}: the inertia has no friction element")
+        samples = as_input(value, t0)
+        if samples.is_callable:
+            raise InputError(f"normal force of {name!r} must be samples (t_k, W_k) or a "
+                             "number, not a callable")
+        low = np.flatnonzero(~(samples.values > 0))
+        if low.size:
+            raise InputError(f"normal force of {name!r} must be > 0 N; sample {low[0]} is "
+                             f"{float(samples.values[low[0]])!r} N at t = "
+                             f"{float(samples.times[low[0]])!r} s")
+        nominal = 1.0 if inertia.normal_force is None else inertia.normal_force
+        series.append((j, samples, nominal))
+    times = np.unique(np.concatenate([signal.times, *(s.times for _, s, _ in series)]))
+    times = times[times >= t0]
+    scales = np.ones((times.size, system.n))
+    if signal.scales is not None:
+        index = np.clip(np.searchsorted(signal.times, times, side="right") - 1, 0,
+                        signal.scales.shape[0] - 1)
+        scales *= signal.scales[index]
+    for j, samples, nominal in series:
+        scales[:, j] = scales[:, j] * samples.value(times) / nominal
+    return InputSignal(np.ascontiguousarray(times), np.ascontiguousarray(signal.value(times)),
+                       scales=np.ascontiguousarray(scales))
