@@ -330,13 +330,17 @@ class FitProblem:
         """One simulation over ``piece`` from its (measured) start corrected by the offsets:
         top angle, twist [rad], top and monitored speed [rad/s], monitored encoder zero
         [rad]."""
-        from ..simulation.inputs import as_input
+        from ..simulation.inputs import as_input, with_normal_forces
 
         rec = self.data[piece.record] if rec is None else rec
         t, u = rec.t[piece.rows], rec.u[piece.rows]
         change = np.flatnonzero(np.diff(u) != 0.0) + 1
         index = np.concatenate([[0], change])
         signal = as_input((t[index], u[index]), float(t[0]))
+        if rec.normal_force is not None and isinstance(params, Rig):
+            # the measured weight on bit is the monitored inertia's normal force, in time
+            signal = with_normal_forces(signal, params, {
+                self.channels[1]: (t, np.asarray(rec.normal_force[piece.rows]))})
         n, m = self.n_inertias, self.monitored
         if piece.first and self.x0 is not None:
             x0 = self.x0.copy()

@@ -1,7 +1,8 @@
 """One measured record of the rig: :class:`Recording`, its columns and their units.
 
 A recording holds sampled columns in SI units with radians (``t`` [s], ``u`` [V], ``theta_u``,
-``theta_l`` [rad], ``omega_u``, ``omega_l`` [rad/s], ``torque`` [N m]), validated on
+``theta_l`` [rad], ``omega_u``, ``omega_l`` [rad/s], ``torque`` [N m], ``normal_force``
+[N]), validated on
 construction. Reading and writing files (CSV, MATLAB) is :mod:`.files`; the names
 :func:`~stickslip.measurement.files.load_recording`, ``MIN_SAMPLES``, ``MAX_GAP`` and
 ``SAMPLING_RTOL`` are still importable from here, as before the split.
@@ -30,7 +31,7 @@ if TYPE_CHECKING:
 
 #: all columns of a recording, in file order
 RECORDING_COLUMNS: tuple[str, ...] = ("t", "u", "theta_u", "theta_l", "omega_u", "omega_l",
-                                      "torque")
+                                      "torque", "normal_force")
 #: columns that measure the motion; a recording needs at least one
 MOTION_COLUMNS: tuple[str, ...] = ("theta_u", "theta_l", "omega_u", "omega_l")
 #: internal (SI) unit of every column
@@ -63,7 +64,9 @@ class Recording:
     omega_u, omega_l : array (n,) or None
         Upper and lower disc angular velocities [rad/s].
     torque : array (n,) or None
-        A measured torque [N m] (e.g. the motor torque), if any.
+        A measured torque [N m] (e.g. the motor torque, or the torque on bit), if any.
+    normal_force : array (n,) or None
+        A measured normal force [N] (the weight on bit), if any.
     source : str
         Where the data came from (file name).
     metadata : dict
@@ -86,6 +89,7 @@ class Recording:
     omega_u: NDArray[np.float64] | None = None
     omega_l: NDArray[np.float64] | None = None
     torque: NDArray[np.float64] | None = None
+    normal_force: NDArray[np.float64] | None = None
     source: str = "<memory>"
     metadata: dict[str, Any] = field(default_factory=dict)
 

@@ -39,6 +39,8 @@ TIME_UNITS: dict[str, float] = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
 VOLTAGE_UNITS: dict[str, float] = {"V": 1.0, "mV": 1e-3}
 #: torque units -> N m per unit
 TORQUE_UNITS: dict[str, float] = {"N m": 1.0, "mN m": 1e-3, "N mm": 1e-3}
+#: force units -> N per unit (a normal force, the weight on bit)
+FORCE_UNITS: dict[str, float] = {"N": 1.0, "kN": 1e3, "lbf": 4.4482216152605}
 
 # spellings accepted besides the canonical names (keys are normalised, see _normalise)
 _ALIASES: dict[str, str] = {
@@ -54,20 +56,21 @@ _ALIASES: dict[str, str] = {
     "s": "s", "sec": "s", "second": "s", "seconds": "s", "ms": "ms", "us": "us", "µs": "us",
     "v": "V", "volt": "V", "volts": "V", "mv": "mV",
     "nm": "N m", "newtonmetre": "N m", "newtonmeter": "N m", "mnm": "mN m", "nmm": "N mm",
+    "n": "N", "newton": "N", "newtons": "N", "kn": "kN", "lbf": "lbf",
 }
 
 #: the physical quantity of each recording column
 COLUMN_QUANTITIES: dict[str, str] = {
     "t": "time", "u": "voltage", "theta_u": "angle", "theta_l": "angle",
-    "omega_u": "speed", "omega_l": "speed", "torque": "torque",
+    "omega_u": "speed", "omega_l": "speed", "torque": "torque", "normal_force": "force",
 }
 _TABLES: dict[str, dict[str, float]] = {
     "time": TIME_UNITS, "voltage": VOLTAGE_UNITS, "angle": ANGLE_UNITS, "speed": SPEED_UNITS,
-    "torque": TORQUE_UNITS,
+    "torque": TORQUE_UNITS, "force": FORCE_UNITS,
 }
 #: the internal (SI) unit of each quantity
 SI_UNITS: dict[str, str] = {"time": "s", "voltage": "V", "angle": "rad", "speed": "rad/s",
-                            "torque": "N m"}
+                            "torque": "N m", "force": "N"}
 
 
 def _normalise(unit: str) -> str:
@@ -81,7 +84,7 @@ def canonical_unit(unit: Any, quantity: str) -> str:
     ----------
     unit : str
         A unit name as written in a file or by a user (``"RPM"``, ``"degrees"``, ``"N*m"``).
-    quantity : {"time", "voltage", "angle", "speed", "torque"}
+    quantity : {"time", "voltage", "angle", "speed", "torque", "force"}
 
     Returns
     -------
@@ -164,7 +167,8 @@ def speed_factor(unit: str, counts_per_rev: float | None = None) -> float:
 
 
 def unit_factor(unit: str, quantity: str, counts_per_rev: float | None = None) -> float:
-    """SI units per ``unit`` of a ``quantity`` (time, voltage, angle, speed, torque)."""
+    """SI units per ``unit`` of a ``quantity`` (time, voltage, angle, speed, torque,
+    force)."""
     if quantity == "angle":
         return angle_factor(unit, counts_per_rev)
     if quantity == "speed":

@@ -1,0 +1,89 @@
+"""Recordings of speed-driven rigs prepared for identification, and the measured weight on bit
+as a time-varying normal force in the fit (issue 16, first part).
+
+References: closed forms (the trapezoid integral of a linear speed), a signal with known
+injected spikes, and a synthetic recording simulated with the true parameters and the true
+weight-on-bit signal (the fit's residual vanishes there only if the weight enters the model).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import stickslip as ss
+from stickslip.errors import DataError, InputError
+from stickslip.friction import StribeckFriction
+from stickslip.identify.fit import FitOptions
+from stickslip.identify.problem import FitProblem
+from stickslip.identify.speed_driven import integrated, speed_driven_recording
+from stickslip.measurement.recording import Recording
+from stickslip.rig import Drive, Inertia, Rig, Spring
+
+W0 = 550.0  # [N] nominal weight on bit of the small test rig
+
+
+def _rig() -> Rig:
+    """A two-inertia speed-driven rig of the UFRJ rig's scale (rigs.md section 4)."""
+    law = StribeckFriction(T_s=2.9 / W0, T_c=1.6 / W0, omega_s=3.0, delta=1.0, b=0.0)
+    return Rig("lab", (Inertia("top", 1.0), Inertia("bit", 0.02, friction=law,
+                                                     normal_force=W0)),
+               (Spring(6.0, 0.02),), Drive("speed"))
+
+
+def _recording(t, top, bit, wob) -> Recording:
+    return Recording(t=t, omega_u=top, omega_l=bit, normal_force=wob, source="synthetic")
+
+
+def test_angles_integrate_the_speeds_and_spikes_leave_the_top_speed():
+    t = np.arange(0.0, 2.0, 1e-3)
+    top = 8.0 + 2.0 * t  # angle 8 t + t^2 (closed form)
+    spiky = top.copy()
+    spikes = [200, 900, 1500]
+    spiky[spikes] += 40.0
+    rec = _recording(t, spiky, 0.5 * top, np.full(t.size, W0))
+    out = speed_driven_recording(rec)
+    assert np.max(np.abs(out.u - top)) < 1e-9  # the spikes replaced by interpolation
+    assert out.metadata["top_speed_outliers"] == len(spikes)
+    assert np.max(np.abs(out.theta_u - (8.0 * t + t * t))) < 1e-9
+    assert np.max(np.abs(out.theta_l - 0.5 * (8.0 * t + t * t))) < 1e-9
+    assert np.max(np.abs(integrated(t, np.ones(t.size)) - t)) < 1e-12
+
+
+def test_window_and_weight_on_bit_are_checked():
+    t = np.arange(0.0, 2.0, 1e-3)
+    rec = _recording(t, np.full(t.size, 5.0), np.full(t.size, 5.0), np.full(t.size, W0))
+    assert speed_driven_recording(rec, window=(0.5, 1.5)).t[0] == pytest.approx(0.5)
+    with pytest.raises(InputError, match="outside the recording"):
+        speed_driven_recording(rec, window=(1.0, 3.0))
+    bad = rec.replace(normal_force=np.where(t > 1.0, -1.0, W0))
+    with pytest.raises(DataError, match=r"weight on bit must be > 0 N"):
+        speed_driven_recording(bad)
+    with pytest.raises(DataError, match="top and the bit speed"):
+        speed_driven_recording(Recording(t=t, omega_l=np.ones(t.size)))
+
+
+def test_the_fit_sees_the_measured_weight_on_bit():
+    """At the true parameters the residual of a synthetic recording simulated with a varying
+    weight on bit is at the integrator's level; a model that ignores the weight (the column
+    removed) misses it by orders of magnitude."""
+    rig = _rig()
+    t = np.arange(0.0, 3.0, 1e-3)
+    top = 8.7 + 1.5 * np.sin(2 * np.pi * 2.7 * t)
+    wob = W0 * (1.0 + 0.2 * np.sin(2 * np.pi * 2.7 * t + 1.0))
+    tr = ss.simulate(rig, (t, top), float(t[-1]), normal_force={"bit": (t, wob)},
+                     rate=None)
+    flow_t = ss.simulate(rig, (t, top), float(t[-1]), normal_force={"bit": (t, wob)},
+                         rate=1000.0)
+    assert tr.success
+    bit = np.interp(t, flow_t.t, flow_t.speed("bit"))
+    rec = speed_driven_recording(_recording(t, top, bit, wob), clean_top=False)
+    options = FitOptions(segment=None)
+    free = ("spring1.k", "bit.friction.T_s")
+    with_wob = FitProblem([rec], rig, free, options)
+    without = FitProblem([rec.replace(normal_force=None)], rig, free, options)
+    r_with = with_wob.residual(with_wob.start)
+    r_without = without.residual(without.start)
+    n = t.size
+    assert np.sqrt(np.mean(r_with[n:2 * n] ** 2)) < 1e-2 * np.sqrt(np.mean(
+        r_without[n:2 * n] ** 2))
