@@ -19,11 +19,13 @@ Units: SI with radians (speeds rad/s, torque N m, force N).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .._result import ResultBase
 from ..errors import DataError, InputError
 from ..measurement.recording import Recording
 
@@ -87,4 +89,286 @@ def speed_driven_recording(rec: Recording, *, window: tuple[float, float] | None
                        metadata=metadata)
 
 
-__all__ = ["integrated", "speed_driven_recording"]
+#: the statistics compared between a recording and the model's prediction (JSON keys)
+STATISTICS: tuple[str, ...] = ("period", "peak_speed", "mean_speed", "stick_time",
+                               "torque_peak", "torque_trough")
+
+
+def torque_on_bit(rig: Any, twist: NDArray[np.float64], top_speed: NDArray[np.float64],
+                  bit_speed: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The torque [N m] a sensor between the string and the bit reads: what the spring above
+    the monitored inertia transmits, -(k alpha + c (omega_bit - omega_top)) with
+    alpha = theta_bit - theta_top (positive while the string drives the bit). Two-inertia
+    chains (the top and the bit)."""
+    spring = rig.springs[rig.monitored - 1]
+    return -(spring.k * twist + spring.c * (bit_speed - top_speed))
+
+
+def window_statistics(t: NDArray[np.float64], bit_speed: NDArray[np.float64],
+                      torque: NDArray[np.float64] | None, *,
+                      stick_speed: float | None = None) -> dict[str, float]:
+    """The recording statistics the prediction is judged by (:data:`STATISTICS`), from the
+    experimental analysis of the bit speed (:func:`stickslip.experiment.analyze_record`, no
+    transient cut): the mean period [s], the mean of the cycles' peak speeds [rad/s], the mean
+    speed [rad/s], the stick time per cycle [s], and the mean over complete cycles of the
+    torque's peak and trough [N m] (NaN without torque)."""
+    from ..experiment import analyze_record
+
+    analysis = analyze_record(t, bit_speed, torque=torque, transient=0.0,
+                              stick_threshold=stick_speed)
+    out = {"period": float(analysis.period), "peak_speed": float(analysis.mean_local_max),
+           "mean_speed": float(analysis.omega_mean),
+           "stick_time": float(analysis.stick_fraction * analysis.period)}
+    peaks, troughs = [], []
+    if torque is not None:
+        cycles = analysis.cycles
+        for start, period in zip(cycles["t_start"], cycles["period"], strict=True):
+            inside = (t >= start) & (t < start + period)
+            if np.count_nonzero(inside) > 2:
+                peaks.append(float(np.max(torque[inside])))
+                troughs.append(float(np.min(torque[inside])))
+    out["torque_peak"] = float(np.mean(peaks)) if peaks else math.nan
+    out["torque_trough"] = float(np.mean(troughs)) if troughs else math.nan
+    return out
+
+
+def predict_window(rig: Any, rec: Recording, window: tuple[float, float]
+                   ) -> dict[str, NDArray[np.float64]]:
+    """The fitted rig run freely over ``window`` of ``rec`` (a recording with top and bit
+    speed, and torque and weight on bit when measured): the measured top speed (cleaned) as
+    the input, the measured weight on bit as the bit's normal force, from the state measured
+    at the window's start (twist from the measured torque, or from the friction-free spring
+    at rest without it). Returns ``t``, ``bit_speed``, ``top_speed``, ``torque`` (the
+    sensor model :func:`torque_on_bit`) at the recording's samples."""
+    from ..simulation.engine import simulate
+
+    part = speed_driven_recording(rec, window=window)
+    t = np.asarray(part.t, dtype=float)
+    top, bit = np.asarray(part.u, dtype=float), np.asarray(part.omega_l, dtype=float)
+    spring = rig.springs[rig.monitored - 1]
+    measured_torque = 0.0 if part.torque is None else float(part.torque[0])
+    twist0 = -(measured_torque + spring.c * (bit[0] - top[0])) / spring.k
+    x0 = np.array([twist0, top[0], max(bit[0], 0.0)])
+    forces = None if part.normal_force is None else {
+        rig.names[rig.monitored]: (t, np.asarray(part.normal_force, dtype=float))}
+    tr = simulate(rig, (t, top), float(t[-1]), t0=float(t[0]), x0=x0, rate=None,
+                  normal_force=forces)
+    dense = simulate(rig, (t, top), float(t[-1]), t0=float(t[0]), x0=x0,
+                     rate=1.0 / float(np.median(np.diff(t))), normal_force=forces)
+    del tr
+    sim_t = dense.t
+    bit_sim = np.interp(t, sim_t, dense.speed(rig.names[rig.monitored]))
+    top_sim = np.interp(t, sim_t, dense.speed(rig.names[0]))
+    twist = np.interp(t, sim_t, dense.twists[:, rig.monitored - 1])
+    return {"t": t, "bit_speed": bit_sim, "top_speed": top_sim,
+            "torque": torque_on_bit(rig, twist, top_sim, bit_sim)}
+
+
+# -- the torque's scale -------------------------------------------------------------------
+#: kinds of friction-law coefficients that scale with the torque (levels and slopes); speeds,
+#: exponents and inverse speeds do not
+_SCALING_KINDS = ("level", "slope")
+
+
+def _scales_with_torque(name: str) -> bool:
+    from ..rig import _LAW_UNIT_KINDS
+
+    return _LAW_UNIT_KINDS.get(name, "level") in _SCALING_KINDS
+
+
+def scaled_rig(rig: Any, factor: float) -> Any:
+    """``rig`` with every torque-like number multiplied by ``factor``: inertias, damping to
+    ground, spring stiffness and damping, the friction laws' levels and slopes. A chain
+    driven kinematically at the top moves exactly as before (every term of its equations of
+    motion scales alike); only its torques scale. This is the symmetry that motion alone
+    cannot resolve, and the measured torque fixes."""
+    import dataclasses
+
+    from ..rig import _law_numbers
+
+    inertias = []
+    for inertia in rig.inertias:
+        law = inertia.friction
+        if law is not None:
+            changes = {name: getattr(law, name) * factor for name in _law_numbers(law)
+                       if _scales_with_torque(name) and getattr(law, name) is not None}
+            law = dataclasses.replace(law, **changes)
+        inertias.append(dataclasses.replace(inertia, J=inertia.J * factor,
+                                            damping=inertia.damping * factor, friction=law))
+    springs = [dataclasses.replace(s, k=s.k * factor, c=s.c * factor) for s in rig.springs]
+    return dataclasses.replace(rig, inertias=tuple(inertias), springs=tuple(springs))
+
+
+def torque_factor(measured: NDArray[np.float64], simulated: NDArray[np.float64]
+                  ) -> tuple[float, float]:
+    """The factor lambda of the least-squares fit measured = lambda * simulated, and its
+    standard error by Newey-West (the torque residuals are autocorrelated)."""
+    from .covariance import hac_covariance
+
+    sim = np.asarray(simulated, dtype=float)
+    meas = np.asarray(measured, dtype=float)
+    denom = float(sim @ sim)
+    if not denom > 0:
+        raise InputError("the simulated torque on bit is zero: the torque cannot fix the "
+                         "scale")
+    lam = float(sim @ meas) / denom
+    residual = meas - lam * sim
+    even = 2 * (sim.size // 2)  # the covariance reads two channel halves; one series here
+    cov, _ = hac_covariance(sim[:even, None], residual[:even], [even], max(even - 1, 1))
+    return lam, float(math.sqrt(max(cov[0, 0], 0.0)))
+
+
+@dataclass(frozen=True, eq=False)
+class SpeedDrivenFit(ResultBase):
+    """The identification of a speed-driven rig from a recording (module docstring).
+
+    Attributes
+    ----------
+    rig : Rig
+        The fitted rig at the torque's scale.
+    shape : FitResult
+        The fit of the motion (bit speed) with the scale-fixing inertia held.
+    fixed : str
+        The path held in the motion fit (``bit.J``): the motion cannot tell the scale.
+    scale, scale_se : float
+        The torque's factor lambda and its standard error (Newey-West).
+    estimates, standard_errors : dict
+        By path, in SI units, at the torque's scale: the free paths and ``fixed``. The
+        standard errors of the scaled numbers combine the motion fit's relative error with
+        the scale's (independent: the scale comes from the torque residual alone).
+    windows : tuple of dict
+        ``{window: [t0, t1], role: "fit" | "validation", measured: {...}, predicted: {...}}``
+        with the :data:`STATISTICS` (SI units), the predicted ones from a free run of the
+        fitted rig over the window (:func:`predict_window`).
+    elapsed : float
+        [s].
+    """
+
+    rig: Any
+    shape: Any
+    fixed: str
+    scale: float
+    scale_se: float
+    estimates: dict[str, float]
+    standard_errors: dict[str, float]
+    windows: tuple[dict[str, Any], ...]
+    elapsed: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"rig": self.rig.to_dict(), "parameters": dict(self.estimates),
+                "standard_errors": dict(self.standard_errors), "fixed_in_motion_fit":
+                self.fixed, "torque_scale": self.scale, "torque_scale_se": self.scale_se,
+                "fit_percent": dict(self.shape.fit_percent),
+                "windows": [dict(w) for w in self.windows], "elapsed": self.elapsed,
+                "units": {path: self.rig.unit(path) for path in self.estimates}}
+
+    def summary(self) -> str:
+        lines = [f"speed-driven identification of rig {self.rig.name!r}: motion fit "
+                 f"{self.shape.fit_percent.get('lower', math.nan):.1f} % on the bit speed, "
+                 f"torque scale {self.scale:.4g} +/- {self.scale_se:.2g} ({self.elapsed:.1f} s)"]
+        for path, value in self.estimates.items():
+            lines.append(f"  {path:<24} = {value:12.6g} +/- {self.standard_errors[path]:.2g} "
+                         f"{self.rig.unit(path)}")
+        lines.append("  window           role        " + "".join(f"{k:>22}" for k in STATISTICS))
+        for w in self.windows:
+            t0, t1 = w["window"]
+            cells = "".join(f"{w['measured'][k]:>10.4g} /{w['predicted'][k]:>10.4g}"
+                            for k in STATISTICS)
+            lines.append(f"  [{t0:g}, {t1:g}] s  {w['role']:<11} {cells}")
+        lines.append("  (measured / predicted; period, stick time [s], speeds [rad/s], torque "
+                     "[N m])")
+        return "\n".join(lines)
+
+
+def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
+                          window: tuple[float, float],
+                          validate: Any = (), fixed: str | None = None,
+                          stick_speed: float | None = None, options: Any = None
+                          ) -> SpeedDrivenFit:
+    """Identify a speed-driven rig from a recording of its top and bit speed, torque on bit
+    and weight on bit (module docstring).
+
+    1. The motion: the free paths fitted to the bit speed over ``window`` with the
+       scale-fixing inertia ``fixed`` (default the monitored inertia's J) held, the top
+       following the measured top speed and the weight on bit the bit's normal force
+       (:func:`stickslip.identify.identify`).
+    2. The scale: the measured torque on bit against the model's (:func:`torque_on_bit`)
+       over the same pieces gives lambda (:func:`torque_factor`); every torque-like number
+       is multiplied by it (:func:`scaled_rig`).
+    3. The prediction: the fitted rig run freely over the fit window and every validation
+       window, its statistics beside the recording's (:func:`window_statistics`).
+
+    Raises
+    ------
+    InputError
+        For a rig whose drive is not ``speed`` or has another than two inertias, a fixed path
+        among the free ones, windows outside the recording, or a recording without torque.
+    """
+    import time
+
+    from .fit import FitOptions, identify
+
+    began = time.perf_counter()
+    if rig.drive.kind != "speed" or rig.n != 2:
+        raise InputError(f"rig {rig.name!r}: a speed-driven identification needs a speed drive "
+                         "and two inertias (the driven top and the bit)")
+    if rec.torque is None:
+        raise InputError(f"{rec.source}: the torque on bit is needed to fix the torque's scale "
+                         "(the motion alone cannot: map a torque column)")
+    fixed = fixed or f"{rig.names[rig.monitored]}.J"
+    free = [str(f) for f in free]
+    if fixed in free:
+        raise InputError(f"{fixed} is held in the motion fit (the motion cannot tell the "
+                         "torque's scale); free the other paths")
+    options = options or FitOptions(segment=0.5)
+    part = speed_driven_recording(rec, window=window)
+    shape = identify(part, free=free, initial=rig, options=options)
+    response = shape.responses[0]
+    twist = response.angles_simulated[1] - response.angles_simulated[0]
+    sim_torque = torque_on_bit(shape.params, twist, response.speeds_simulated[0],
+                               response.speeds_simulated[1])
+    lam, lam_se = torque_factor(np.asarray(part.torque, dtype=float), sim_torque)
+    if not lam > 0:
+        raise InputError(f"the torque's scale came out {lam:.3g} <= 0: the model's torque on "
+                         "bit does not follow the measured one")
+    fitted = scaled_rig(shape.params, lam)
+    estimates: dict[str, float] = {}
+    errors: dict[str, float] = {}
+    rel_scale = lam_se / lam
+    for path in [*free, fixed]:
+        value = float(fitted.get(path))
+        last = path.rsplit(".", 1)[-1]
+        scales = (not path.split(".")[1:2] == ["friction"] and last in ("J", "damping", "k",
+                                                                            "c")) or (
+            ".friction." in path and _scales_with_torque(last))
+        if path == fixed:
+            rel = rel_scale
+        else:
+            base = float(shape.estimates[path])
+            rel_shape = float(shape.standard_errors[path]) / abs(base) if base else math.inf
+            rel = math.hypot(rel_shape, rel_scale) if scales else rel_shape
+        estimates[path] = value
+        errors[path] = abs(value) * rel
+    windows: list[tuple[tuple[float, float], str]] = [
+        ((float(window[0]), float(window[1])), "fit")]
+    windows += [((float(w[0]), float(w[1])), "validation") for w in validate]
+    records = []
+    for span, role in windows:
+        measured_part = rec.window(*span)
+        t = np.asarray(measured_part.t, dtype=float)
+        measured = window_statistics(t, np.asarray(measured_part.omega_l, dtype=float),
+                                     None if measured_part.torque is None
+                                     else np.asarray(measured_part.torque, dtype=float),
+                                     stick_speed=stick_speed)
+        run = predict_window(fitted, rec, span)
+        predicted = window_statistics(run["t"], run["bit_speed"], run["torque"],
+                                      stick_speed=stick_speed)
+        records.append({"window": list(span), "role": role, "measured": measured,
+                        "predicted": predicted})
+    return SpeedDrivenFit(fitted, shape, fixed, lam, lam_se, estimates, errors,
+                          tuple(records), time.perf_counter() - began)
+
+
+__all__ = ["STATISTICS", "SpeedDrivenFit", "identify_speed_driven", "integrated",
+           "predict_window", "scaled_rig",
+           "speed_driven_recording", "torque_factor", "torque_on_bit", "window_statistics"]
