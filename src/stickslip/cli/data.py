@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
@@ -62,6 +63,19 @@ def _add_identify(sub: Any) -> None:
     p.add_argument("--fit-to", choices=("velocities", "angles", "both"),
                    default="velocities", help="residuals on velocities from the angles "
                    "(default), on the angles, or both in turn")
+    p.add_argument("--columns", metavar="NAME=COLUMN,...", help="map the recording's columns "
+                   "(t, u, theta_u, theta_l, omega_u, omega_l, torque, normal_force) to the "
+                   "file's names, e.g. t=Time,omega_l=BitSpeed (MAT files need it)")
+    p.add_argument("--units", metavar="NAME=UNIT,...", help="units of the mapped columns, e.g. "
+                   "omega_u=rpm,omega_l=rpm (default SI: s, rad, rad/s, N m, N)")
+    p.add_argument("--window", nargs=2, type=finite_float, metavar=("T0", "T1"),
+                   help="fit on this part of the recording [s]")
+    p.add_argument("--validate-window", nargs=2, type=finite_float, action="append",
+                   metavar=("A", "B"), help="a part of the recording not fitted, on which the "
+                   "fitted rig's prediction is compared with the measurement [s] (repeatable)")
+    p.add_argument("--stick-speed", type=finite_float, metavar="W", help="bit speed [rad/s] "
+                   "below which the statistics count the bit as stuck (default: the "
+                   "experimental analysis's noise-based band)")
     p.add_argument("--out", required=True, metavar="FITTED.toml", help="fitted parameters (a "
                    "rig file with --rig)")
     p.add_argument("--json", metavar="FILE", help="estimates, standard errors and statistics")
@@ -79,10 +93,24 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         raise InputError(f"--free: name the parameter paths of rig {initial.name!r} to "
                          "estimate (the default names Table 1 parameters; stickslip rig show "
                          "lists the paths)")
-    if isinstance(initial, Rig) and args.report:
+    speed_driven = isinstance(initial, Rig) and initial.drive.kind == "speed"
+    if isinstance(initial, Rig) and args.report and not speed_driven:
         reference_parameters(initial, "--report (the friction figures of the two discs)")
     free = [n.strip() for n in (args.free or DEFAULT_FREE).split(",") if n.strip()]
-    data = load_recording(args.data)
+    columns, units = _mapping(args.columns, "--columns"), _mapping(args.units, "--units")
+    data = load_recording(args.data, columns=columns, units=units)
+    if isinstance(initial, Rig) and initial.drive.kind == "speed" and data.u is None:
+        return _identify_speed_driven(args, initial, free, data)
+    if args.validate_window or args.stick_speed is not None:
+        raise InputError("--validate-window and --stick-speed belong to the identification of "
+                         "a speed-driven rig from speeds (--rig with a speed drive, a "
+                         "recording without u)")
+    if args.window is not None:
+        t0, t1 = args.window
+        if not (data.t[0] <= t0 < t1 <= data.t[-1]):
+            raise InputError(f"--window {t0:g} {t1:g} lies outside the recording "
+                             f"([{data.t[0]:g}, {data.t[-1]:g}] s) or is not increasing")
+        data = data.window(t0, t1)
     validate = load_recording(args.validate) if args.validate else None
     steady = [load_recording(f) for f in args.steady] if args.steady else None
     result = identify(data, free=free, initial=initial, validate=validate, steady_states=steady,
@@ -91,6 +119,46 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     return emit(result, files=[(args.out, result.params.to_toml)], json=args.json,
                 plot=args.report, draw=result.save_figures, quiet=args.quiet,
                 after=[f"  wrote {args.out}"])
+
+
+def _mapping(text: str | None, option: str) -> dict[str, str] | None:
+    """``NAME=VALUE,...`` as a dict (None without the option)."""
+    if text is None:
+        return None
+    out: dict[str, str] = {}
+    for item in text.split(","):
+        if not item.strip():
+            continue
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise InputError(f"{option}: {item.strip()!r} is not NAME=VALUE")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def _identify_speed_driven(args: argparse.Namespace, rig: Any, free: list[str],
+                           data: Any) -> int:
+    """identify on a speed-driven rig from a recording of speeds, torque and weight on bit
+    (:func:`stickslip.identify.speed_driven.identify_speed_driven`)."""
+    from ..identify.fit import FitOptions
+    from ..identify.speed_driven import identify_speed_driven
+
+    if args.window is None:
+        raise InputError("--window T0 T1: name the part of the recording to fit [s]")
+    if args.steady:
+        raise InputError("--steady is not available for a speed-driven rig identified from "
+                         "speeds")
+    segment = 0.5 if args.segment == 20.0 else args.segment
+    result = identify_speed_driven(
+        data, rig, free, window=tuple(args.window), validate=args.validate_window or (),
+        stick_speed=args.stick_speed,
+        options=FitOptions(starts=args.starts, fit_to=args.fit_to, segment=segment,
+                           covariance=args.covariance))
+    report = None if args.report is None else str(Path(args.report) / "speed_driven_fit.png")
+    if report is not None:
+        Path(args.report).mkdir(parents=True, exist_ok=True)
+    return emit(result, files=[(args.out, result.rig.to_toml)], json=args.json, plot=report,
+                quiet=args.quiet, after=[f"  wrote {args.out}"])
 
 
 # -- excitation ----------------------------------------------------------------------------

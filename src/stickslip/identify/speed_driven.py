@@ -19,7 +19,7 @@ Units: SI with radians (speeds rad/s, torque N m, force N).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -218,6 +218,79 @@ def torque_factor(measured: NDArray[np.float64], simulated: NDArray[np.float64]
     return lam, float(math.sqrt(max(cov[0, 0], 0.0)))
 
 
+def fit_slip_friction(rig: Any, paths: list[str], rec: Recording, *,
+                      stick_speed: float) -> tuple[Any, dict[str, float], dict[str, float]]:
+    """The bit's friction law fitted to the measured torque on bit while it slips.
+
+    In slip the sensor reads the friction (and the bit's damping to ground) plus J domega/dt;
+    the inertial part is small on a light bit and averages out over the rising and falling
+    halves of a cycle, so the law's coefficients ``paths`` are fitted by least squares to
+    T = W(t)/W R scale mu(omega) + d omega at the samples faster than ``stick_speed``
+    [rad/s]. Returns the rig with the fitted law, the estimates and their standard errors
+    (Newey-West: the residuals are autocorrelated).
+
+    Raises
+    ------
+    InputError
+        Without torque or speed samples in slip, or for a path that is not the bit's law.
+    """
+    from scipy.optimize import least_squares
+
+    from ..errors import ParameterError
+    from ..paths import ParameterPath
+    from .covariance import hac_covariance
+    from .problem import apply_paths
+
+    bit = rig.inertias[rig.monitored]
+    prefix = f"{bit.name}.friction."
+    bad = [p for p in paths if not p.startswith(prefix)]
+    if bad:
+        raise InputError(f"{bad[0]} is not a coefficient of the bit's friction law "
+                         f"({prefix}...)")
+    if rec.torque is None:
+        raise InputError(f"{rec.source}: the torque on bit is needed to fit the friction law")
+    omega = np.asarray(rec.omega_l, dtype=float)
+    slip = omega > stick_speed
+    if np.count_nonzero(slip) < 4 * max(1, len(paths)):
+        raise InputError(f"{rec.source}: too few slip samples (bit faster than "
+                         f"{stick_speed:g} rad/s) to fit the friction law")
+    w = omega[slip]
+    torque = np.asarray(rec.torque, dtype=float)[slip]
+    nominal = 1.0 if bit.normal_force is None else bit.normal_force
+    factor = (np.ones(w.size) if rec.normal_force is None
+              else np.asarray(rec.normal_force, dtype=float)[slip] / nominal)
+    parsed = tuple(ParameterPath.on(rig, p) for p in paths)
+    scale = np.array([abs(path.get(rig)) or 1.0 for path in parsed])
+
+    def model(z: NDArray[np.float64]) -> NDArray[np.float64]:
+        fitted: Any = apply_paths(rig, parsed, z * scale)
+        inertia = fitted.inertias[rig.monitored]
+        return np.asarray(factor * inertia.torque_scale * inertia.friction.slip_torque(w)
+                          + inertia.damping * w, dtype=float)
+
+    def residual(z: NDArray[np.float64]) -> NDArray[np.float64]:
+        try:
+            return model(z) - torque
+        except ParameterError:  # an invalid combination (T_c > T_s): a flat penalty
+            return np.full(w.size, 1e3)
+
+    sol = least_squares(residual, np.ones(len(paths)), bounds=(0.0, np.inf), method="trf",
+                        x_scale="jac")
+    fitted = apply_paths(rig, parsed, sol.x * scale)
+    even = 2 * (w.size // 2)
+    jac = sol.jac[:even] / scale[None, :] if sol.jac.ndim == 2 else None
+    errors: dict[str, float] = {}
+    try:
+        assert jac is not None
+        cov, _ = hac_covariance(jac, sol.fun[:even], [even], max(even - len(paths), 1))
+        se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    except (np.linalg.LinAlgError, AssertionError):
+        se = np.full(len(paths), math.inf)
+    estimates = {p: float(v) for p, v in zip(paths, sol.x * scale, strict=True)}
+    errors = {p: float(e) for p, e in zip(paths, se, strict=True)}
+    return fitted, estimates, errors
+
+
 @dataclass(frozen=True, eq=False)
 class SpeedDrivenFit(ResultBase):
     """The identification of a speed-driven rig from a recording (module docstring).
@@ -253,6 +326,34 @@ class SpeedDrivenFit(ResultBase):
     standard_errors: dict[str, float]
     windows: tuple[dict[str, Any], ...]
     elapsed: float
+    traces: tuple[dict[str, NDArray[np.float64]], ...] = field(default=(), repr=False)
+
+    def plot(self, path: Any = None) -> Any:
+        """Per window (columns): the bit speed measured and predicted over time (top) and the
+        torque-speed loops (bottom)."""
+        from ..plots._common import new_figure, save_figure
+
+        n = max(1, len(self.traces))
+        fig, axes = new_figure(2, n, figsize=(4.2 * n, 6.0), squeeze=False)
+        for k, (trace, info) in enumerate(zip(self.traces, self.windows, strict=False)):
+            top, bottom = axes[0, k], axes[1, k]
+            top.plot(trace["t"], trace["measured_speed"], color="0.3", lw=0.8,
+                     label="measured")
+            top.plot(trace["t"], trace["predicted_speed"], color="tab:red", lw=0.9,
+                     label="model (free run)")
+            t0, t1 = info["window"]
+            top.set_title(f"{info['role']} [{t0:g}, {t1:g}] s", fontsize=9)
+            top.set_xlabel("t [s]")
+            top.set_ylabel("bit speed [rad/s]")
+            if trace.get("measured_torque") is not None:
+                bottom.plot(trace["measured_speed"], trace["measured_torque"], color="0.3",
+                            lw=0.5)
+            bottom.plot(trace["predicted_speed"], trace["predicted_torque"], color="tab:red",
+                        lw=0.6)
+            bottom.set_xlabel("bit speed [rad/s]")
+            bottom.set_ylabel("torque on bit [N m]")
+        axes[0, 0].legend(fontsize=8)
+        return save_figure(fig, path)
 
     def to_dict(self) -> dict[str, Any]:
         return {"rig": self.rig.to_dict(), "parameters": dict(self.estimates),
@@ -313,46 +414,75 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
         raise InputError(f"rig {rig.name!r}: a speed-driven identification needs a speed drive "
                          "and two inertias (the driven top and the bit)")
     if rec.torque is None:
-        raise InputError(f"{rec.source}: the torque on bit is needed to fix the torque's scale "
-                         "(the motion alone cannot: map a torque column)")
-    fixed = fixed or f"{rig.names[rig.monitored]}.J"
+        raise InputError(f"{rec.source}: the torque on bit is needed (to fit the friction law "
+                         "or fix the torque's scale: map a torque column)")
     free = [str(f) for f in free]
-    if fixed in free:
-        raise InputError(f"{fixed} is held in the motion fit (the motion cannot tell the "
-                         "torque's scale); free the other paths")
+    bit = rig.names[rig.monitored]
+    law_paths = [p for p in free if p.startswith(f"{bit}.friction.")]
+    motion_paths = [p for p in free if p not in law_paths]
     options = options or FitOptions(segment=0.5)
     part = speed_driven_recording(rec, window=window)
-    shape = identify(part, free=free, initial=rig, options=options)
+    if stick_speed is None:
+        assert part.omega_l is not None
+        stick_speed = max(0.02 * float(np.percentile(np.abs(part.omega_l), 99)), 1e-3)
+    estimates: dict[str, float] = {}
+    errors: dict[str, float] = {}
+    fitted = rig
+    if law_paths:
+        # 1. the friction law from the torque in slip: absolute, so the motion fit below
+        # sees no scale ambiguity and the bit's inertia may be free
+        fitted, law_estimates, law_errors = fit_slip_friction(rig, law_paths, part,
+                                                              stick_speed=stick_speed)
+        estimates.update(law_estimates)
+        errors.update(law_errors)
+        fixed = fixed or ""
+    else:
+        fixed = fixed or f"{bit}.J"
+        if fixed in motion_paths:
+            raise InputError(f"{fixed} is held in the motion fit (the motion alone cannot "
+                             "tell the torque's scale); free the friction law's coefficients "
+                             "to fit it from the torque instead")
+    if not motion_paths:
+        raise InputError("free at least one path of the motion (spring1.k, spring1.c, "
+                         f"{bit}.J, ...)")
+    # 2. the motion (bit speed) with the friction fixed
+    shape = identify(part, free=motion_paths, initial=fitted, options=options)
     response = shape.responses[0]
     twist = response.angles_simulated[1] - response.angles_simulated[0]
     sim_torque = torque_on_bit(shape.params, twist, response.speeds_simulated[0],
                                response.speeds_simulated[1])
     lam, lam_se = torque_factor(np.asarray(part.torque, dtype=float), sim_torque)
-    if not lam > 0:
-        raise InputError(f"the torque's scale came out {lam:.3g} <= 0: the model's torque on "
-                         "bit does not follow the measured one")
-    fitted = scaled_rig(shape.params, lam)
-    estimates: dict[str, float] = {}
-    errors: dict[str, float] = {}
-    rel_scale = lam_se / lam
-    for path in [*free, fixed]:
-        value = float(fitted.get(path))
-        last = path.rsplit(".", 1)[-1]
-        scales = (not path.split(".")[1:2] == ["friction"] and last in ("J", "damping", "k",
-                                                                            "c")) or (
-            ".friction." in path and _scales_with_torque(last))
-        if path == fixed:
-            rel = rel_scale
-        else:
-            base = float(shape.estimates[path])
-            rel_shape = float(shape.standard_errors[path]) / abs(base) if base else math.inf
-            rel = math.hypot(rel_shape, rel_scale) if scales else rel_shape
-        estimates[path] = value
-        errors[path] = abs(value) * rel
+    if law_paths:
+        # the friction came from the torque: the factor is a check of the model (about 1)
+        fitted = shape.params
+        for path in motion_paths:
+            estimates[path] = float(shape.estimates[path])
+            errors[path] = float(shape.standard_errors[path])
+    else:
+        if not lam > 0:
+            raise InputError(f"the torque's scale came out {lam:.3g} <= 0: the model's torque "
+                             "on bit does not follow the measured one")
+        fitted = scaled_rig(shape.params, lam)
+        rel_scale = lam_se / lam
+        for path in [*motion_paths, fixed]:
+            value = float(fitted.get(path))
+            last = path.rsplit(".", 1)[-1]
+            scales = last in ("J", "damping", "k", "c") or (
+                ".friction." in path and _scales_with_torque(last))
+            if path == fixed:
+                rel = rel_scale
+            else:
+                base = float(shape.estimates[path])
+                rel_shape = float(shape.standard_errors[path]) / abs(base) if base else \
+                    math.inf
+                rel = math.hypot(rel_shape, rel_scale) if scales else rel_shape
+            estimates[path] = value
+            errors[path] = abs(value) * rel
     windows: list[tuple[tuple[float, float], str]] = [
         ((float(window[0]), float(window[1])), "fit")]
     windows += [((float(w[0]), float(w[1])), "validation") for w in validate]
     records = []
+    traces: list[dict[str, Any]] = []
     for span, role in windows:
         measured_part = rec.window(*span)
         t = np.asarray(measured_part.t, dtype=float)
@@ -365,8 +495,13 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
                                       stick_speed=stick_speed)
         records.append({"window": list(span), "role": role, "measured": measured,
                         "predicted": predicted})
+        traces.append({"t": t, "measured_speed": np.asarray(measured_part.omega_l, dtype=float),
+                       "predicted_speed": run["bit_speed"],
+                       "measured_torque": None if measured_part.torque is None
+                       else np.asarray(measured_part.torque, dtype=float),
+                       "predicted_torque": run["torque"]})
     return SpeedDrivenFit(fitted, shape, fixed, lam, lam_se, estimates, errors,
-                          tuple(records), time.perf_counter() - began)
+                          tuple(records), time.perf_counter() - began, tuple(traces))
 
 
 __all__ = ["STATISTICS", "SpeedDrivenFit", "identify_speed_driven", "integrated",
