@@ -76,6 +76,10 @@ def _add_identify(sub: Any) -> None:
     p.add_argument("--stick-speed", type=finite_float, metavar="W", help="bit speed [rad/s] "
                    "below which the statistics count the bit as stuck (default: the "
                    "experimental analysis's noise-based band)")
+    p.add_argument("--friction-from-torque", action="store_true", help="speed-driven rigs: "
+                   "fit the bit's friction law to the measured torque in slip first, then the "
+                   "motion (default: all free paths to the motion, the bit's J held, the "
+                   "torque's scale from the measured torque)")
     p.add_argument("--out", required=True, metavar="FITTED.toml", help="fitted parameters (a "
                    "rig file with --rig)")
     p.add_argument("--json", metavar="FILE", help="estimates, standard errors and statistics")
@@ -151,7 +155,7 @@ def _identify_speed_driven(args: argparse.Namespace, rig: Any, free: list[str],
     segment = 0.5 if args.segment == 20.0 else args.segment
     result = identify_speed_driven(
         data, rig, free, window=tuple(args.window), validate=args.validate_window or (),
-        stick_speed=args.stick_speed,
+        stick_speed=args.stick_speed, friction_from_torque=args.friction_from_torque,
         options=FitOptions(starts=args.starts, fit_to=args.fit_to, segment=segment,
                            covariance=args.covariance))
     report = None if args.report is None else str(Path(args.report) / "speed_driven_fit.png")

@@ -84,9 +84,43 @@ def speed_driven_recording(rec: Recording, *, window: tuple[float, float] | None
     metadata = dict(rec.metadata)
     if report is not None:
         metadata["top_speed_outliers"] = int(report.indices.size)
-    return rec.replace(u=top, omega_u=top, theta_u=integrated(t, top),
-                       theta_l=integrated(t, np.asarray(rec.omega_l, dtype=float)),
+    theta_u = integrated(t, top)
+    theta_l = integrated(t, np.asarray(rec.omega_l, dtype=float))
+    if rec.torque is not None:
+        shift, fit = twist_offset(t, theta_u, theta_l, top, np.asarray(rec.omega_l, dtype=float),
+                                  np.asarray(rec.torque, dtype=float))
+        theta_l = theta_l - shift
+        metadata["twist_offset"] = {"shift_rad": shift, **fit}
+    return rec.replace(u=top, omega_u=top, theta_u=theta_u, theta_l=theta_l,
                        metadata=metadata)
+
+
+def twist_offset(t: NDArray[np.float64], theta_u: NDArray[np.float64],
+                 theta_l: NDArray[np.float64], omega_u: NDArray[np.float64],
+                 omega_l: NDArray[np.float64], torque: NDArray[np.float64]
+                 ) -> tuple[float, dict[str, float]]:
+    """The shift of the integrated bit angle that puts the twist the measured torque needs
+    at the start: integrated speeds start both angles at 0, but the string already carries
+    the torque on bit there (a twist of about -1.4 rad on the UFRJ rig). Least squares of
+    T = k (theta_u - theta_l) + c (omega_u - omega_l) + T_0 + T_1 (t - t0) over the window
+    gives the spring's offset T_0; the bit angle is shifted by T_0 / k, so that the twist
+    theta_l - theta_u holds T_0 at t0. Returns the shift [rad] and the regression (k [N m/rad],
+    c [N m s/rad], T_0 [N m], drift [N m/s]).
+
+    Raises
+    ------
+    DataError
+        If the regression gives no positive stiffness (the torque does not follow the twist).
+    """
+    design = np.column_stack([theta_u - theta_l, omega_u - omega_l, np.ones(t.size),
+                              t - t[0]])
+    coef, *_ = np.linalg.lstsq(design, torque, rcond=None)
+    k, c, t0_torque, drift = (float(v) for v in coef)
+    if not k > 0:
+        raise DataError("the torque on bit does not follow the twist of the integrated speeds "
+                        f"(regression stiffness {k:.3g} N m/rad): the window is too short or "
+                        "the torque channel is not the string's")
+    return t0_torque / k, {"k": k, "c": c, "torque_offset": t0_torque, "drift": drift}
 
 
 #: the statistics compared between a recording and the model's prediction (JSON keys)
@@ -384,8 +418,8 @@ class SpeedDrivenFit(ResultBase):
 def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
                           window: tuple[float, float],
                           validate: Any = (), fixed: str | None = None,
-                          stick_speed: float | None = None, options: Any = None
-                          ) -> SpeedDrivenFit:
+                          stick_speed: float | None = None, options: Any = None,
+                          friction_from_torque: bool = False) -> SpeedDrivenFit:
     """Identify a speed-driven rig from a recording of its top and bit speed, torque on bit
     and weight on bit (module docstring).
 
@@ -398,6 +432,12 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
        is multiplied by it (:func:`scaled_rig`).
     3. The prediction: the fitted rig run freely over the fit window and every validation
        window, its statistics beside the recording's (:func:`window_statistics`).
+
+    With ``friction_from_torque`` the friction law's free coefficients are instead fitted
+    first to the measured torque in slip (:func:`fit_slip_friction`; absolute, so no scale
+    is fixed afterwards and the factor is reported as a check). On the UFRJ recording the
+    default (everything in the motion fit, the scale from the torque) predicts the bit far
+    better: the torque in slip also carries the bit's inertia and sensor dynamics.
 
     Raises
     ------
@@ -418,7 +458,8 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
                          "or fix the torque's scale: map a torque column)")
     free = [str(f) for f in free]
     bit = rig.names[rig.monitored]
-    law_paths = [p for p in free if p.startswith(f"{bit}.friction.")]
+    law_paths = ([p for p in free if p.startswith(f"{bit}.friction.")]
+                 if friction_from_torque else [])
     motion_paths = [p for p in free if p not in law_paths]
     options = options or FitOptions(segment=0.5)
     part = speed_driven_recording(rec, window=window)
