@@ -342,11 +342,13 @@ class SpeedDrivenFit(ResultBase):
     estimates, standard_errors : dict
         By path, in SI units, at the torque's scale: the free paths and ``fixed``. The
         standard errors of the scaled numbers combine the motion fit's relative error with
-        the scale's (independent: the scale comes from the torque residual alone).
+        the scale's (independent: the scale comes from the torque residual alone); the held
+        inertia's combines the scale's with the stiffness's (the motion fixes their ratio).
     windows : tuple of dict
-        ``{window: [t0, t1], role: "fit" | "validation", measured: {...}, predicted: {...}}``
-        with the :data:`STATISTICS` (SI units), the predicted ones from a free run of the
-        fitted rig over the window (:func:`predict_window`).
+        ``{window: [t0, t1], role: "fit" | "validation", measured: {...}, predicted: {...},
+        fit_percent}`` with the :data:`STATISTICS` (SI units), the predicted ones from a free
+        run of the fitted rig over the window (:func:`predict_window`), and the time-domain
+        fit of that free run's bit speed [%].
     elapsed : float
         [s].
     """
@@ -411,7 +413,8 @@ class SpeedDrivenFit(ResultBase):
                             for k in STATISTICS)
             lines.append(f"  [{t0:g}, {t1:g}] s  {w['role']:<11} {cells}")
         lines.append("  (measured / predicted; period, stick time [s], speeds [rad/s], torque "
-                     "[N m])")
+                     "[N m]); free-run fit of the bit speed: " + ", ".join(
+                         f"{w['fit_percent']:.1f} %" for w in self.windows))
         return "\n".join(lines)
 
 
@@ -505,13 +508,19 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
                              "on bit does not follow the measured one")
         fitted = scaled_rig(shape.params, lam)
         rel_scale = lam_se / lam
+        # the motion determines the held inertia only relative to the stiffness (the natural
+        # frequency sqrt(k/J)): its error is the stiffness's relative error in the motion
+        # fit combined with the scale's
+        spring_k = f"spring{rig.monitored}.k"
+        rel_ratio = (float(shape.standard_errors[spring_k]) / abs(float(shape.estimates[
+            spring_k])) if spring_k in motion_paths else 0.0)
         for path in [*motion_paths, fixed]:
             value = float(fitted.get(path))
             last = path.rsplit(".", 1)[-1]
             scales = last in ("J", "damping", "k", "c") or (
                 ".friction." in path and _scales_with_torque(last))
             if path == fixed:
-                rel = rel_scale
+                rel = math.hypot(rel_scale, rel_ratio)
             else:
                 base = float(shape.estimates[path])
                 rel_shape = float(shape.standard_errors[path]) / abs(base) if base else \
@@ -534,8 +543,13 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
         run = predict_window(fitted, rec, span)
         predicted = window_statistics(run["t"], run["bit_speed"], run["torque"],
                                       stick_speed=stick_speed)
+        from .response import fit_percent
+
         records.append({"window": list(span), "role": role, "measured": measured,
-                        "predicted": predicted})
+                        "predicted": predicted,
+                        "fit_percent": float(fit_percent(
+                            np.asarray(measured_part.omega_l, dtype=float),
+                            run["bit_speed"]))})
         traces.append({"t": t, "measured_speed": np.asarray(measured_part.omega_l, dtype=float),
                        "predicted_speed": run["bit_speed"],
                        "measured_torque": None if measured_part.torque is None

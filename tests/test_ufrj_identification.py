@@ -1,0 +1,118 @@
+"""Real measured stick-slip, end to end (issue 16): the UFRJ recording identified and predicted,
+and a synthetic twin of it identified back.
+
+References: the recording's own statistics (the experimental analysis of the measured bit
+speed and torque, rigs.md section 4: period 0.365 s, mean 83 rpm, peaks about 183 rpm), and for
+the twin the parameters it was simulated with.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import stickslip as ss
+from helpers import require_ufrj_data
+from stickslip.identify.fit import FitOptions
+from stickslip.identify.speed_driven import STATISTICS, identify_speed_driven
+from stickslip.measurement.recording import Recording
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "ufrj_identification.py"
+
+
+def _example():
+    spec = importlib.util.spec_from_file_location("ufrj_identification", EXAMPLE)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def example_output(tmp_path_factory):
+    data = require_ufrj_data()
+    out = tmp_path_factory.mktemp("ufrj") / "ufrj.json"
+    assert _example().main(["--data", str(data.parent), "--json", str(out)]) == 0
+    return json.loads(out.read_text())
+
+
+def test_the_example_writes_the_issue_json(example_output):
+    data = example_output
+    assert set(data["parameters"]) == set(data["standard_errors"])
+    roles = [w["role"] for w in data["windows"]]
+    assert roles.count("fit") == 1 and roles.count("validation") >= 2
+    for w in data["windows"]:
+        assert len(w["window"]) == 2
+        for side in ("measured", "predicted"):
+            assert set(STATISTICS) <= set(w[side])
+
+
+def test_predictions_match_the_recording_within_ten_percent(example_output):
+    """Period, peak and mean bit speed within 10 % on the fit window and on both validation
+    windows (the stick time per cycle is not: see the closing note)."""
+    for w in example_output["windows"]:
+        for key in ("period", "peak_speed", "mean_speed"):
+            m, p = w["measured"][key], w["predicted"][key]
+            assert abs(p - m) <= 0.10 * abs(m), (w["window"], key, m, p)
+    fit_window = next(w for w in example_output["windows"] if w["role"] == "fit")
+    # the recording's statistics of 37-41 s as rigs.md section 4 derives them
+    assert fit_window["measured"]["period"] == pytest.approx(0.365, abs=0.005)
+    assert fit_window["measured"]["mean_speed"] == pytest.approx(83 * math.pi / 30, rel=0.02)
+
+
+def test_fitted_parameters_are_physical_and_the_law_comparison_is_reported(example_output):
+    params = example_output["parameters"]
+    assert all(v > 0 for v in params.values())
+    assert example_output["law"] in example_output["law_comparison"]
+    errors = {k: v["validation_error"] for k, v in example_output["law_comparison"].items()}
+    assert example_output["law"] == min(errors, key=errors.__getitem__)
+    # the stiffness is consistent with the torque's swing over the twist it measures:
+    # k (theta_top - theta_bit) carries the torque on bit (0.5 to 3.3 N m) over a twist of
+    # order one radian
+    assert 0.5 < params["spring1.k"] < 10.0
+
+
+def test_a_synthetic_twin_is_identified_back_within_its_standard_errors():
+    """The rig simulated with known parameters under a top speed and weight on bit like the
+    recording's (2.7 Hz oscillation, 1 kHz sampling), measured with noise and spikes on the
+    top speed, identified from a start 20-30 % off: the estimates within 3 standard errors."""
+    from stickslip.friction import StribeckFriction
+    from stickslip.rig import Drive, Inertia, Rig, Spring
+
+    true_law = StribeckFriction(T_s=0.0049, T_c=0.0, omega_s=24.0, delta=1.28, b=0.0)
+    truth = Rig("twin", (Inertia("top", 1.0), Inertia("bit", 4.7e-4, friction=true_law,
+                                                      normal_force=554.0)),
+                (Spring(1.84, 0.11),), Drive("speed"))
+    rng = np.random.default_rng(7)
+    t = np.round(np.arange(0.0, 4.0, 1e-3), 9)
+    top = 8.7 + 6.0 * np.sin(2 * np.pi * 2.75 * t) + 1.5 * np.sin(2 * np.pi * 5.5 * t + 0.4)
+    wob = 554.0 * (1.0 + 0.15 * np.sin(2 * np.pi * 2.75 * t + 1.0))
+    start = [-2.0 / 1.84, top[0], 0.0]
+    run = ss.simulate(truth, (t, top), float(t[-1]), x0=start, rate=1000.0,
+                      normal_force={"bit": (t, wob)})
+    bit = np.interp(t, run.t, run.speed("bit"))
+    twist = np.interp(t, run.t, run.twists[:, 0])
+    torque = -(1.84 * twist + 0.11 * (bit - top))
+    noisy_top = top + rng.normal(0, 0.02, t.size)
+    noisy_top[rng.choice(t.size, 20, replace=False)] += 30.0  # spikes, as on the rig
+    rec = Recording(t=t, omega_u=noisy_top, omega_l=bit + rng.normal(0, 0.02, t.size),
+                    torque=torque + rng.normal(0, 0.01, t.size), normal_force=wob,
+                    source="twin")
+    guess_law = StribeckFriction(T_s=0.05 * 1.2, T_c=0.0, omega_s=18.0, delta=1.6, b=0.0)
+    guess = Rig("twin", (Inertia("top", 1.0), Inertia("bit", 0.02, friction=guess_law,
+                                                      normal_force=554.0)),
+                (Spring(20.0 * 1.2, 1.0),), Drive("speed"))
+    free = ["spring1.k", "spring1.c", "bit.friction.T_s", "bit.friction.omega_s",
+            "bit.friction.delta"]
+    fit = identify_speed_driven(rec, guess, free, window=(0.5, 3.5), stick_speed=0.5,
+                                options=FitOptions(segment=0.5))
+    expected = {"spring1.k": 1.84, "spring1.c": 0.11, "bit.friction.T_s": 0.0049,
+                "bit.friction.omega_s": 24.0, "bit.friction.delta": 1.28, "bit.J": 4.7e-4}
+    for path, value in expected.items():
+        z = (fit.estimates[path] - value) / fit.standard_errors[path]
+        assert abs(z) < 3.0, (path, fit.estimates[path], value, fit.standard_errors[path])
