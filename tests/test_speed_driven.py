@@ -87,3 +87,45 @@ def test_the_fit_sees_the_measured_weight_on_bit():
     n = t.size
     assert np.sqrt(np.mean(r_with[n:2 * n] ** 2)) < 1e-2 * np.sqrt(np.mean(
         r_without[n:2 * n] ** 2))
+
+
+def test_identify_cli_on_a_speed_driven_recording_refuses_bad_input(tmp_path, capsys):
+    """One line and exit 2, nothing written: a window outside the recording, a column mapped
+    to a variable the file lacks, a weight on bit <= 0, a NaN sample."""
+    from stickslip.cli import main
+
+    t = np.arange(0.0, 3.0, 1e-3)
+    top = 8.7 + 1.5 * np.sin(2 * np.pi * 2.7 * t)
+    rows = np.column_stack([t, top, top, np.full(t.size, 2.0), np.full(t.size, W0)])
+    good = tmp_path / "rec.csv"
+    header = "t,Top,Bit,Tob,Wob"
+    np.savetxt(good, rows, delimiter=",", header=header, comments="")
+    rig_file = tmp_path / "lab.toml"
+    _rig().to_toml(rig_file)
+    out = tmp_path / "fitted.toml"
+    base = ["identify", "--rig", str(rig_file), "--data", str(good), "--columns",
+            "omega_u=Top,omega_l=Bit,torque=Tob,normal_force=Wob", "--window", "0.5", "2.5",
+            "--free", "spring1.k", "--out", str(out), "--quiet"]
+
+    def refused(argv, message):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1, err
+        assert not out.exists()
+
+    outside = list(base)
+    outside[outside.index("--window") + 2] = "9"
+    refused(outside, "outside the recording")
+    missing = list(base)
+    missing[missing.index("--columns") + 1] = "omega_u=Top,omega_l=Bitt"
+    refused(missing, "Bitt")
+    negative = rows.copy()
+    negative[1500, 4] = -3.0
+    bad = tmp_path / "neg.csv"
+    np.savetxt(bad, negative, delimiter=",", header=header, comments="")
+    refused([*base[:4], str(bad), *base[5:]], "weight on bit must be > 0 N")
+    gap = rows.copy()
+    gap[700:705, 2] = np.nan
+    holes = tmp_path / "nan.csv"
+    np.savetxt(holes, gap, delimiter=",", header=header, comments="")
+    refused([*base[:4], str(holes), *base[5:]], "Bit")
