@@ -67,7 +67,7 @@ TABLE_1_PATHS: dict[str, str] = {
 }
 
 #: what a friction-law coefficient measures, by name (for its unit); others are levels
-_LAW_UNIT_KINDS: dict[str, str] = {
+LAW_UNIT_KINDS: dict[str, str] = {
     "omega_s": "speed", "v_s": "speed", "low_velocity": "speed", "knee_omega": "speed",
     "knee_width": "speed", "delta": "none", "b": "slope", "db": "slope", "viscous": "slope",
     "low_slope": "slope", "knee_slope": "slope", "b1": "inverse speed",
@@ -423,7 +423,7 @@ class Rig:
                 out += [f"{inertia.name}.normal_force", f"{inertia.name}.radius",
                         f"{inertia.name}.friction.scale"]
                 out += [f"{inertia.name}.friction.{name}"
-                        for name in _law_numbers(inertia.friction)]
+                        for name in law_numbers(inertia.friction)]
         for i in range(1, self.n):
             out += [f"spring{i}.k", f"spring{i}.c"]
         out += [f"drive.{name}" for name in self.drive.fields()]
@@ -439,7 +439,7 @@ class Rig:
             inertia = self.inertias[self.index(path.split(".")[0])]
             scaled = inertia.normal_force is not None or inertia.radius is not None
             level = "-" if scaled else "N m"
-            kind = _LAW_UNIT_KINDS.get(last, "level")
+            kind = LAW_UNIT_KINDS.get(last, "level")
             return {"level": level, "speed": "rad/s", "none": "-",
                     "slope": f"{level} s/rad" if scaled else "N m s/rad",
                     "inverse speed": "s/rad", "inverse speed squared": "s^2/rad^2"}[kind]
@@ -513,7 +513,7 @@ class Rig:
                     if len(parts) == 2 and parts[1] in ("normal_force", "radius"):
                         return inertia, parts[1], ""
                     if len(parts) == 3 and parts[1] == "friction" and (
-                            parts[2] == "scale" or parts[2] in _law_numbers(inertia.friction)):
+                            parts[2] == "scale" or parts[2] in law_numbers(inertia.friction)):
                         return inertia, "friction", parts[2]
         except (TypeError, AttributeError):
             pass
@@ -769,7 +769,7 @@ def _drive_to_dict(drive: Drive) -> dict[str, Any]:
     return out
 
 
-def _law_numbers(law: FrictionLaw) -> list[str]:
+def law_numbers(law: FrictionLaw) -> list[str]:
     """The scalar coefficients of a law (its paths ``<inertia>.friction.<name>``)."""
     if not dataclasses.is_dataclass(law):
         return []

@@ -205,9 +205,9 @@ _SCALING_KINDS = ("level", "slope")
 
 
 def _scales_with_torque(name: str) -> bool:
-    from ..rig import _LAW_UNIT_KINDS
+    from ..rig import LAW_UNIT_KINDS
 
-    return _LAW_UNIT_KINDS.get(name, "level") in _SCALING_KINDS
+    return LAW_UNIT_KINDS.get(name, "level") in _SCALING_KINDS
 
 
 def scaled_rig(rig: Any, factor: float) -> Any:
@@ -218,13 +218,13 @@ def scaled_rig(rig: Any, factor: float) -> Any:
     cannot resolve, and the measured torque fixes."""
     import dataclasses
 
-    from ..rig import _law_numbers
+    from ..rig import law_numbers
 
     inertias = []
     for inertia in rig.inertias:
         law = inertia.friction
         if law is not None:
-            changes = {name: getattr(law, name) * factor for name in _law_numbers(law)
+            changes = {name: getattr(law, name) * factor for name in law_numbers(law)
                        if _scales_with_torque(name) and getattr(law, name) is not None}
             law = dataclasses.replace(law, **changes)
         inertias.append(dataclasses.replace(inertia, J=inertia.J * factor,
