@@ -185,11 +185,8 @@ def predict_window(rig: Any, rec: Recording, window: tuple[float, float]
     x0 = np.array([twist0, top[0], max(bit[0], 0.0)])
     forces = None if part.normal_force is None else {
         rig.names[rig.monitored]: (t, np.asarray(part.normal_force, dtype=float))}
-    tr = simulate(rig, (t, top), float(t[-1]), t0=float(t[0]), x0=x0, rate=None,
-                  normal_force=forces)
     dense = simulate(rig, (t, top), float(t[-1]), t0=float(t[0]), x0=x0,
                      rate=1.0 / float(np.median(np.diff(t))), normal_force=forces)
-    del tr
     sim_t = dense.t
     bit_sim = np.interp(t, sim_t, dense.speed(rig.names[rig.monitored]))
     top_sim = np.interp(t, sim_t, dense.speed(rig.names[0]))
