@@ -79,3 +79,94 @@ def test_bad_paths_are_one_line(nominal_sensitivities):
         special_point_sensitivities(p, diagram, ["T_sll"])
     with pytest.raises(InputError, match="own parameter"):
         special_point_sensitivities(p, diagram, ["u"])
+
+
+# -- uncertain parameters (issue 17, item 1) ----------------------------------------------
+def test_distributions_from_toml_sample_their_moments(tmp_path):
+    """Sample moments against the distributions' closed forms (mean, variance of normal,
+    uniform (b - a)^2 / 12, lognormal with the given mean and std), the correlation of the
+    copula for two normals, reproducibility from the seed."""
+    from stickslip.uncertainty import UncertainParameters
+
+    f = tmp_path / "dist.toml"
+    f.write_text('''
+[parameters.T_sl]
+distribution = "normal"
+mean = 0.2781
+std = 0.01
+[parameters.k_theta]
+distribution = "normal"
+mean = 0.0775
+std = 0.002
+[parameters.b_l]
+distribution = "uniform"
+low = 0.009
+high = 0.012
+[parameters.J_l]
+distribution = "lognormal"
+mean = 0.0414
+std = 0.004
+[correlation]
+names = ["T_sl", "k_theta", "b_l", "J_l"]
+matrix = [[1.0, 0.5, 0.0, 0.0], [0.5, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+''')
+    u = UncertainParameters.from_toml(f)
+    u.check_paths(ss.Parameters.nominal())
+    x = u.sample(200_000, seed=3)
+    assert np.array_equal(x[:10], u.sample(200_000, seed=3)[:10])
+    assert x[:, 0].mean() == pytest.approx(0.2781, abs=3 * 0.01 / 447)
+    assert x[:, 0].std() == pytest.approx(0.01, rel=0.01)
+    assert np.corrcoef(x[:, 0], x[:, 1])[0, 1] == pytest.approx(0.5, abs=0.01)
+    assert x[:, 2].var() == pytest.approx(0.003 ** 2 / 12, rel=0.02)
+    assert x[:, 3].mean() == pytest.approx(0.0414, rel=0.002)
+    assert x[:, 3].std() == pytest.approx(0.004, rel=0.02)
+    assert np.allclose(np.diag(u.covariance), [1e-4, 4e-6, 0.003 ** 2 / 12, 1.6e-5])
+
+
+@pytest.mark.parametrize("body, message", [
+    ('[parameters.T_sl]\ndistribution = "normal"\nmean = 0.28\nstd = -0.01\n', "std"),
+    ('[parameters.T_sl]\ndistribution = "gamma"\nmean = 0.28\nstd = 0.01\n', "unknown "
+     "distribution"),
+    ('[parameters.T_sl]\nmean = 0.28\nstd = 0.01\n[parameters.k_theta]\nmean = 0.07\n'
+     'std = 0.001\n[correlation]\nnames = ["T_sl", "k_theta"]\n'
+     'matrix = [[1.0, 1.5], [1.5, 1.0]]\n', "beyond"),
+    ('[parameters.T_sl]\nmean = 0.28\nstd = 0.01\n[parameters.k_theta]\nmean = 0.07\n'
+     'std = 0.001\n[parameters.b_l]\nmean = 0.01\nstd = 0.001\n[correlation]\n'
+     'names = ["T_sl", "k_theta", "b_l"]\n'
+     'matrix = [[1.0, 0.9, -0.9], [0.9, 1.0, 0.9], [-0.9, 0.9, 1.0]]\n',
+     "positive semi-definite"),
+    ('[parameters.T_sl]\ndistribution = "uniform"\nlow = 0.3\nhigh = 0.2\n', "increasing"),
+])
+def test_bad_distributions_are_one_line(tmp_path, body, message):
+    from stickslip.uncertainty import UncertainParameters
+
+    f = tmp_path / "bad.toml"
+    f.write_text(body)
+    with pytest.raises(InputError, match=message) as exc:
+        UncertainParameters.from_toml(f)
+    assert "\n" not in str(exc.value)
+
+
+def test_a_fit_gives_normal_parameters_and_a_path_must_be_a_parameter(tmp_path):
+    import json
+
+    from stickslip.uncertainty import UncertainParameters
+
+    fit = {"estimates": {"T_sl": 0.28, "k_theta": 0.0775},
+           "standard_errors": {"T_sl": 0.01, "k_theta": 0.001},
+           "correlation": {"names": ["T_sl", "k_theta"], "matrix": [[1.0, -0.2], [-0.2, 1.0]]}}
+    path = tmp_path / "fit.json"
+    path.write_text(json.dumps(fit))
+    u = UncertainParameters.from_fit(path)
+    assert u.paths == ["T_sl", "k_theta"]
+    assert u.covariance[0, 1] == pytest.approx(-0.2 * 0.01 * 0.001)
+    no_cov = dict(fit)
+    del no_cov["correlation"]
+    with pytest.raises(InputError, match="no covariance"):
+        UncertainParameters.from_fit(no_cov)
+    bad = UncertainParameters.from_fit({**fit, "estimates": {"T_sll": 0.28, "k_theta": 0.07},
+                                        "standard_errors": {"T_sll": 0.01, "k_theta": 0.001},
+                                        "correlation": {"names": ["T_sll", "k_theta"],
+                                                        "matrix": [[1, 0], [0, 1]]}})
+    with pytest.raises(InputError, match="unknown parameter path"):
+        bad.check_paths(ss.Parameters.nominal())
