@@ -125,7 +125,30 @@ def test_identify_cli_on_a_speed_driven_recording_refuses_bad_input(tmp_path, ca
     np.savetxt(bad, negative, delimiter=",", header=header, comments="")
     refused([*base[:4], str(bad), *base[5:]], "weight on bit must be > 0 N")
     gap = rows.copy()
-    gap[700:705, 2] = np.nan
+    gap[700:720, 2] = np.nan  # 20 samples: longer than the default limit of 10
     holes = tmp_path / "nan.csv"
     np.savetxt(holes, gap, delimiter=",", header=header, comments="")
-    refused([*base[:4], str(holes), *base[5:]], "Bit")
+    refused([*base[:4], str(holes), *base[5:]], "a gap of 20 NaN sample(s) at rows 701-720")
+
+
+def test_short_nan_gaps_are_filled_and_long_ones_refused(tmp_path):
+    """A dropped sample of a logger is interpolated (exact for a linear signal); a gap longer
+    than the limit, or at an end, is a one-line error naming the rows."""
+    from stickslip.measurement import load_recording
+
+    t = np.arange(0.0, 1.0, 1e-3)
+    speed = 2.0 + 3.0 * t
+    holed = speed.copy()
+    holed[100:103] = np.nan
+    f = tmp_path / "r.csv"
+    np.savetxt(f, np.column_stack([t, holed]), delimiter=",", header="t,omega_l", comments="")
+    rec = load_recording(f, max_nan_gap=5)
+    assert np.max(np.abs(rec.omega_l - speed)) < 1e-12
+    with pytest.raises(DataError, match="rows 101-103, longer than the limit of 2"):
+        load_recording(f, max_nan_gap=2)
+    with pytest.raises(DataError, match="NaN"):
+        load_recording(f)  # default: no NaN allowed
+    holed[:2] = np.nan
+    np.savetxt(f, np.column_stack([t, holed]), delimiter=",", header="t,omega_l", comments="")
+    with pytest.raises(DataError, match="at the start"):
+        load_recording(f, max_nan_gap=5)

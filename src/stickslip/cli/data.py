@@ -68,6 +68,9 @@ def _add_identify(sub: Any) -> None:
                    "file's names, e.g. t=Time,omega_l=BitSpeed (MAT files need it)")
     p.add_argument("--units", metavar="NAME=UNIT,...", help="units of the mapped columns, e.g. "
                    "omega_u=rpm,omega_l=rpm (default SI: s, rad, rad/s, N m, N)")
+    p.add_argument("--max-nan-gap", type=int, default=10, metavar="N",
+                   help="fill runs of at most N missing (NaN) samples by interpolation; a "
+                   "longer gap is an error (default 10 samples; 0: none allowed)")
     p.add_argument("--window", nargs=2, type=finite_float, metavar=("T0", "T1"),
                    help="fit on this part of the recording [s]")
     p.add_argument("--validate-window", nargs=2, type=finite_float, action="append",
@@ -102,7 +105,10 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         reference_parameters(initial, "--report (the friction figures of the two discs)")
     free = [n.strip() for n in (args.free or DEFAULT_FREE).split(",") if n.strip()]
     columns, units = _mapping(args.columns, "--columns"), _mapping(args.units, "--units")
-    data = load_recording(args.data, columns=columns, units=units)
+    if args.max_nan_gap < 0:
+        raise InputError(f"--max-nan-gap {args.max_nan_gap} must be >= 0 (samples)")
+    data = load_recording(args.data, columns=columns, units=units,
+                          max_nan_gap=args.max_nan_gap)
     if isinstance(initial, Rig) and initial.drive.kind == "speed" and data.u is None:
         return _identify_speed_driven(args, initial, free, data)
     if args.validate_window or args.stick_speed is not None:

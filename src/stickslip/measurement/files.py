@@ -115,7 +115,7 @@ def load_recording(path: str | Path, *, columns: Mapping[str, str] | None = None
                    units: Mapping[str, str] | None = None, counts_per_rev: float | None = None,
                    sample_rate: float | None = None, require: Iterable[str] = (),
                    min_samples: int = MIN_SAMPLES, max_gap: float | None = MAX_GAP,
-                   sampling_rtol: float = SAMPLING_RTOL) -> Recording:
+                   sampling_rtol: float = SAMPLING_RTOL, max_nan_gap: int = 0) -> Recording:
     """Load a measurement from a CSV or MATLAB ``.mat`` file (see the module docstring).
 
     Parameters
@@ -145,6 +145,11 @@ def load_recording(path: str | Path, *, columns: Mapping[str, str] | None = None
         any.
     sampling_rtol : float
         Relative step tolerance of a declared ``sample_rate``.
+    max_nan_gap : int
+        Runs of at most this many NaN samples inside a column are filled by linear
+        interpolation between their neighbours (a dropped sample of a logger); a longer run,
+        or one at either end, is an error naming the column, the rows and the limit. 0 (the
+        default): every NaN is an error.
 
     Returns
     -------
@@ -173,6 +178,8 @@ def load_recording(path: str | Path, *, columns: Mapping[str, str] | None = None
         sample_rate = positive_number("sample_rate", sample_rate)
     if isinstance(min_samples, bool) or not isinstance(min_samples, int) or min_samples < 2:
         raise InputError(f"min_samples = {min_samples!r} must be an integer >= 2")
+    if isinstance(max_nan_gap, bool) or not isinstance(max_nan_gap, int) or max_nan_gap < 0:
+        raise InputError(f"max_nan_gap = {max_nan_gap!r} must be an integer >= 0 (samples)")
     if max_gap is not None:
         max_gap = positive_number("max_gap", max_gap)
     sampling_rtol = positive_number("sampling_rtol", sampling_rtol)
@@ -205,7 +212,7 @@ def load_recording(path: str | Path, *, columns: Mapping[str, str] | None = None
     for name in present:
         file_name = file_names[name]
         labels[name] = name if file_name == name else f"{name} ({file_name!r})"
-        raw[name] = table.numeric(file_name, labels[name])
+        raw[name] = table.numeric(file_name, labels[name], max_nan_gap)
     lengths = {name: arr.size for name, arr in raw.items()}
     if len(set(lengths.values())) > 1:
         listing = ", ".join(f"{labels[name]}: {n}" for name, n in lengths.items())
@@ -257,7 +264,8 @@ class _Table:
     def listing(self) -> str:
         raise NotImplementedError
 
-    def numeric(self, name: str, label: str) -> NDArray[np.float64]:
+    def numeric(self, name: str, label: str, max_nan_gap: int = 0) -> NDArray[np.float64]:
+        """The column's finite values (short NaN runs filled, see ``max_nan_gap``)."""
         raise NotImplementedError
 
 
@@ -349,7 +357,7 @@ class _CsvTable(_Table):
     def listing(self) -> str:
         return ", ".join(self.frame.columns) or "(no columns)"
 
-    def numeric(self, name: str, label: str) -> NDArray[np.float64]:
+    def numeric(self, name: str, label: str, max_nan_gap: int = 0) -> NDArray[np.float64]:
         import pandas as pd
 
         column = self.frame[name]
@@ -357,6 +365,8 @@ class _CsvTable(_Table):
             values = column.to_numpy(dtype=float)
             if np.all(np.isfinite(values)):
                 return values
+            if max_nan_gap and not np.any(np.isinf(values)):
+                return fill_nan_gaps(values, max_nan_gap, f"{self.path}: column {label}")
         if self._text is None:
             self._text = self._read(dtype=str, keep_default_na=False)
         cells = self._text[name].str.strip()
@@ -422,7 +432,7 @@ class _MatTable(_Table):
             parts.append(f"{key} {shape}" if len(shape) > 1 else key)
         return ", ".join(parts) or "(no variables)"
 
-    def numeric(self, name: str, label: str) -> NDArray[np.float64]:
+    def numeric(self, name: str, label: str, max_nan_gap: int = 0) -> NDArray[np.float64]:
         resolved = self._resolve(name)
         assert resolved is not None
         key, column = resolved
@@ -444,6 +454,8 @@ class _MatTable(_Table):
             raise DataError(f"{where} has shape {arr.shape}; select one column as "
                             f"'{key}(:,j)' with j = 1..{arr.shape[1]}")
         values = np.atleast_1d(arr).astype(float)
+        if max_nan_gap and not np.any(np.isinf(values)) and np.any(np.isnan(values)):
+            return fill_nan_gaps(values, max_nan_gap, where)
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             k = int(bad[0])
@@ -453,6 +465,35 @@ class _MatTable(_Table):
                             + (f" ({bad.size} bad values in this column)" if bad.size > 1
                                else ""))
         return values
+
+
+def fill_nan_gaps(values: NDArray[np.float64], max_gap: int, where: str
+                  ) -> NDArray[np.float64]:
+    """``values`` with every interior run of at most ``max_gap`` NaN samples filled by linear
+    interpolation between its neighbours.
+
+    Raises
+    ------
+    DataError
+        For a longer run, or one at either end, naming ``where``, the rows (1-based) and the
+        limit.
+    """
+    nan = np.isnan(values)
+    if not nan.any():
+        return values
+    edges = np.diff(np.concatenate([[0], nan.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    for a, b in zip(starts, stops, strict=True):
+        if b - a > max_gap or a == 0 or b == values.size:
+            place = "at the start" if a == 0 else "at the end" if b == values.size else ""
+            raise DataError(f"{where}: a gap of {b - a} NaN sample(s) at rows {a + 1}-{b}"
+                            + (f" ({place})" if place else "")
+                            + f", longer than the limit of {max_gap} (max_nan_gap) or not "
+                            "between two samples")
+    index = np.arange(values.size)
+    out = values.copy()
+    out[nan] = np.interp(index[nan], index[~nan], values[~nan])
+    return out
 
 
 def _flatten(prefix: str, obj: Any, out: dict[str, Any]) -> None:
