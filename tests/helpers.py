@@ -51,3 +51,15 @@ def require_ufrj_data() -> Path:
             pytest.fail(f"STICKSLIP_REQUIRE_DATA=1 but {message}", pytrace=False)
         pytest.skip(message)
     return UFRJ_FILE
+
+
+def load_example(name: str):
+    """The module of ``examples/<name>.py`` (the examples are scripts, not a package)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "examples" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"{name}_example", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -4,30 +4,24 @@ CLI. The two non-nominal conditions are hypothetical; only the paper's qualitati
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
+from helpers import load_example
 from stickslip.cli import main as cli_main
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "physical_conditions.py"
 NAMES = ["nominal", "low_force", "cold"]
 
 
-def _load_example():
-    spec = importlib.util.spec_from_file_location("physical_conditions_example", EXAMPLE)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def _example():
+    return load_example("physical_conditions")
 
 
 @pytest.fixture(scope="module")
 def example_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("conditions_example")
-    assert _load_example().main(["--out", str(out), "--quick"]) == 0
+    assert _example().main(["--out", str(out), "--quick"]) == 0
     return out
 
 

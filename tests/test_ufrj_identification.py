@@ -8,29 +8,21 @@ the twin the parameters it was simulated with.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import stickslip as ss
-from helpers import require_ufrj_data
+from helpers import load_example, require_ufrj_data
 from stickslip.identify.fit import FitOptions
 from stickslip.identify.speed_driven import STATISTICS, identify_speed_driven
 from stickslip.measurement.recording import Recording
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "ufrj_identification.py"
-
 
 def _example():
-    spec = importlib.util.spec_from_file_location("ufrj_identification", EXAMPLE)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_example("ufrj_identification")
 
 
 @pytest.fixture(scope="module")

@@ -55,6 +55,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._validate import finite_parameter
 from ..errors import InputError, ParameterError
 
 CONTROLLER_KINDS: tuple[str, ...] = ("pi", "stiff", "soft", "ztorque", "linear", "python")
@@ -105,7 +106,7 @@ def pipe_impedance(outer_diameter: float, inner_diameter: float, *,
     values = {"outer_diameter": outer_diameter, "inner_diameter": inner_diameter,
               "shear_modulus": shear_modulus, "density": density}
     for name, value in values.items():
-        _finite(f"pipe.{name}", value)
+        finite_parameter(f"pipe.{name}", value)
     if not 0.0 <= inner_diameter < outer_diameter:
         raise ParameterError("pipe.inner_diameter", inner_diameter,
                              f"must be >= 0 and below the outer diameter {outer_diameter:g} m")
@@ -151,15 +152,6 @@ def tuned_soft(rig: Any, *, J_comp: float = 0.0) -> Controller:
     (:func:`first_torsional_frequency`), the rule's gains K_p = 4 Z, K_i = (2 pi f_t)^2
     (J_TD - J_comp)."""
     return Controller("soft", f_t=first_torsional_frequency(rig), J_comp=J_comp)
-
-
-def _finite(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ParameterError(name, value, "must be a number")
-    number = float(value)
-    if not math.isfinite(number):
-        raise ParameterError(name, value, "must be finite")
-    return number
 
 
 def _matrix(name: str, value: Any, shape: tuple[int, int]) -> tuple[tuple[float, ...], ...]:
@@ -241,12 +233,12 @@ class Controller:
         for name in ("K_p", "K_i"):
             value = getattr(self, name)
             if value is not None:
-                value = _finite(f"drive.{name}", value)
+                value = finite_parameter(f"drive.{name}", value)
                 if value < 0:
                     raise ParameterError(f"drive.{name}", value, "must be >= 0")
                 object.__setattr__(self, name, value)
         for name in ("f_t", "J_comp", "TF", "T_hp", "T_lp"):
-            value = _finite(f"drive.{name}", getattr(self, name))
+            value = finite_parameter(f"drive.{name}", getattr(self, name))
             if value < 0 or (name in ("f_t", "T_hp", "T_lp") and value == 0):
                 raise ParameterError(f"drive.{name}", value,
                                      "must be > 0" if name in ("f_t", "T_hp", "T_lp")

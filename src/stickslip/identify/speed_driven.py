@@ -31,10 +31,11 @@ from ..measurement.recording import Recording
 
 
 def integrated(t: NDArray[np.float64], omega: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The angle [rad] of a speed record [rad/s]: trapezoid rule, 0 at t[0]."""
-    out = np.zeros(t.size)
-    np.cumsum(0.5 * (omega[1:] + omega[:-1]) * np.diff(t), out=out[1:])
-    return out
+    """The angle [rad] of a speed record [rad/s]: trapezoid rule, 0 at t[0] (the experimental
+    analysis's cumulative trapezoid)."""
+    from ..experiment._samples import cumulative_trapezoid
+
+    return np.asarray(cumulative_trapezoid(omega, t), dtype=float)
 
 
 def speed_driven_recording(rec: Recording, *, window: tuple[float, float] | None = None,
