@@ -186,16 +186,32 @@ def seed_problem(plane: ParameterPlane, diagram: BifurcationDiagram, sp: Special
     family = FAMILIES.get(sp.kind)
     x0 = float(sp.value)
     if family == "threshold":
-        return ThresholdProblem(plane, (x0, y0)), np.array([x0, y0])
-    if family in ("hopf", "fold"):
+        z = np.array([x0, y0])
+    elif family in ("hopf", "fold"):
         z = np.array([sp.omega, x0, y0])
-        return (HopfProblem if family == "hopf" else FoldProblem)(plane, z), z
-    if family is None:
+    elif family is None:
         raise InputError(f"curves of {sp.kind} points are not followed")
-    orbit = _seed_orbit(diagram, sp)
-    z = np.concatenate([orbit.x0, [orbit.period, x0, y0]])
-    kind = PointKind.GRAZING if family == "grazing" else PointKind(family)
-    return CycleCurveProblem(plane, kind, z, shooting), z
+    else:
+        orbit = _seed_orbit(diagram, sp)
+        z = np.concatenate([orbit.x0, [orbit.period, x0, y0]])
+    return problem_for(plane, sp.kind, z, shooting), z
+
+
+def problem_for(plane: ParameterPlane, kind: str, z: NDArray[np.float64],
+                shooting: ShootingOptions) -> PlaneProblem:
+    """The extended system of a special point of ``kind`` in ``plane``, seeded at its
+    unknowns ``z`` (``(x, y)`` for a sticking threshold, ``(omega, x, y)`` for a Hopf point
+    or fold of equilibria, ``(x0, T, x, y)`` for a cycle point)."""
+    family = FAMILIES.get(kind)
+    z = np.asarray(z, dtype=float)
+    if family == "threshold":
+        return ThresholdProblem(plane, (float(z[0]), float(z[1])))
+    if family in ("hopf", "fold"):
+        return (HopfProblem if family == "hopf" else FoldProblem)(plane, z)
+    if family is None:
+        raise InputError(f"curves of {kind} points are not followed")
+    cycle_kind = PointKind.GRAZING if family == "grazing" else PointKind(family)
+    return CycleCurveProblem(plane, cycle_kind, z, shooting)
 
 
 # -- continuation ---------------------------------------------------------------------------

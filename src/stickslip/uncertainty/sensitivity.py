@@ -61,6 +61,30 @@ class PointSensitivity:
                 "sensitivities": dict(self.sensitivities)}
 
 
+@dataclass(frozen=True)
+class PointTangent:
+    """A special point's unknowns and their derivatives: the Monte Carlo's starting guesses.
+
+    Attributes
+    ----------
+    label, kind : str
+    value : float
+        The point's input value u* (its diagram's parameter unit).
+    z : ndarray
+        The point's unknowns without the plane's parameter (see
+        :func:`stickslip.maps.curves.problem_for`: ``(u*)``, ``(omega, u*)`` or
+        ``(x0, T, u*)``), corrected onto its extended system.
+    tangents : ndarray, shape (z.size, n_paths)
+        dz/dtheta for each parameter path (NaN columns where the system is singular).
+    """
+
+    label: str
+    kind: str
+    value: float
+    z: NDArray[np.float64]
+    tangents: NDArray[np.float64]
+
+
 def special_point_sensitivities(system: Any, diagram: Any, paths: Any, *,
                                 shooting: Any = None) -> list[PointSensitivity]:
     """du*/dtheta of every special point of ``diagram`` (computed for ``system``) for every
@@ -73,6 +97,23 @@ def special_point_sensitivities(system: Any, diagram: Any, paths: Any, *,
         For an unknown path, the diagram's own parameter among ``paths``, or a diagram in a
         parameter other than the input.
     """
+    names = [str(p) for p in paths]
+    if not names:
+        return []
+    return sensitivities_of(point_tangents(system, diagram, names, shooting=shooting), names)
+
+
+def sensitivities_of(tangents: list[PointTangent], paths: list[str]) -> list[PointSensitivity]:
+    """The sensitivities du*/dtheta (the input's row of each point's tangents)."""
+    return [PointSensitivity(t.label, t.kind, t.value,
+                             {name: float(t.tangents[-1, j]) for j, name in enumerate(paths)})
+            for t in tangents]
+
+
+def point_tangents(system: Any, diagram: Any, paths: list[str], *,
+                   shooting: Any = None) -> list[PointTangent]:
+    """The unknowns of every special point of ``diagram`` with a defining system and their
+    derivatives in every path (:class:`PointTangent`; the module docstring says how)."""
     from ..analysis.periodic import ShootingOptions
     from ..maps.curves import FAMILIES, seed_problem
     from ..maps.plane import ParameterPlane
@@ -80,81 +121,64 @@ def special_point_sensitivities(system: Any, diagram: Any, paths: Any, *,
     if getattr(diagram, "parameter", "u") not in ("u", "input"):
         raise InputError("sensitivities are taken of diagrams in the input (u); this diagram "
                          f"is in {diagram.parameter!r}")
-    names = [str(p) for p in paths]
-    for name in names:
-        path = ParameterPath.on(system, name)
-        if path.is_input:
+    for name in paths:
+        if ParameterPath.on(system, name).is_input:
             raise InputError(f"{name!r} is the diagram's own parameter (the input), not a "
                              "parameter of the system")
     shooting = shooting or ShootingOptions()
     u_range = (float(diagram.u_min), float(diagram.u_max))
     if not u_range[0] < u_range[1]:
         raise InputError("the diagram's input range is empty")
-    out: list[PointSensitivity] = []
+    out: list[PointTangent] = []
     for sp in diagram.special_points:
         if FAMILIES.get(sp.kind) is None:
             continue
-        values: dict[str, float] = {}
-        for name in names:
+        z_point: NDArray[np.float64] | None = None
+        on_system = False
+        columns: list[NDArray[np.float64]] = []
+        for name in paths:
             theta = ParameterPath.on(system, name).get(system)
             width = _PLANE_HALF_WIDTH * max(abs(theta), 1e-12)
             plane = ParameterPlane.of(system, "u", u_range, name,
                                       (theta - width, theta + width))
+            problem, z = seed_problem(plane, diagram, sp, theta, shooting)
             try:
-                problem, z = seed_problem(plane, diagram, sp, theta, shooting)
                 if FAMILIES[sp.kind] == "grazing":
-                    values[name] = _secant_derivative(problem, z, width)
+                    z, dz = _secant_derivative(problem, z, width)
                 else:
-                    values[name] = _implicit_derivative(problem, z)
+                    z, dz = _implicit_derivative(problem, z)
+                if not on_system:  # the first corrected point is the point's unknowns
+                    z_point, on_system = np.asarray(z[:-1], dtype=float), True
             except (ConvergenceError, np.linalg.LinAlgError):
-                values[name] = math.nan
-        out.append(PointSensitivity(sp.label, sp.kind, float(sp.value), values))
+                dz = np.full(z.size - 1, math.nan)
+                z_point = np.asarray(z[:-1], dtype=float) if z_point is None else z_point
+            columns.append(dz)
+        assert z_point is not None  # paths is not empty
+        tangents = np.column_stack(columns)
+        out.append(PointTangent(sp.label, sp.kind, float(sp.value), z_point, tangents))
     return out
 
 
 #: Newton steps that put the diagram's point exactly on its extended system first
 _CORRECTIONS = 4
+#: the largest relative Newton step :func:`corrected` takes before it gives up
+_MAX_NEWTON_STEP = 0.5
 #: relative step (of the plane's half-width) of the grazing points' central differences
 _SECANT_STEP = 1e-3
 
 
-def _corrected(problem: Any, z: NDArray[np.float64], tol: float = 1e-10
-               ) -> NDArray[np.float64]:
-    """z moved onto the extended system at its own y by Newton's method."""
+def corrected(problem: Any, z: NDArray[np.float64], tol: float = 1e-10,
+              max_iterations: int = 3 * _CORRECTIONS) -> tuple[NDArray[np.float64], Any]:
+    """z moved onto the extended system at its own y by Newton's method, and the last
+    evaluation (its Jacobian, within the step of z; its data, e.g. the orbit).
+
+    Raises
+    ------
+    ConvergenceError
+        When the steps do not fall below ``tol`` (relative) within ``max_iterations``.
+    """
     z = np.asarray(z, dtype=float).copy()
-    for _ in range(3 * _CORRECTIONS):
-        ev = problem.evaluate(z)
-        jac = np.asarray(ev.jacobian, dtype=float)
-        step = np.linalg.solve(jac[:, :-1], -np.asarray(ev.residual, dtype=float))
-        z[:-1] += step
-        if np.max(np.abs(step) / (1.0 + np.abs(z[:-1]))) < tol:
-            return z
-    raise ConvergenceError("the special point's extended system did not converge")
-
-
-def _secant_derivative(problem: Any, z: NDArray[np.float64], width: float) -> float:
-    """dx/dy of a grazing point by central differences of the point itself, solved on its
-    extended system at y +- h (Newton's method converges to the exact zero whatever the
-    accuracy of its matrix). Used where the orbit touches omega = 0: the grazing condition is
-    not differentiable across the touch, so its difference-quotient Jacobian gives the
-    implicit-function derivative only to about 3 % (E of the reference set-up in k_theta),
-    while the points themselves are exact."""
-    h = _SECANT_STEP * width
-    ends = []
-    for sign in (1.0, -1.0):
-        moved = np.asarray(z, dtype=float).copy()
-        moved[-1] += sign * h
-        ends.append(_corrected(problem, moved))
-    return float((ends[0][-2] - ends[1][-2]) / (2.0 * h))
-
-
-def _implicit_derivative(problem: Any, z: NDArray[np.float64]) -> float:
-    """dx/dy on the solution curve of ``problem`` through z: [F_(state, x)] dz = -F_y, after
-    Newton's method at fixed y has put z on the curve (a diagram's point meets its own
-    tolerances, not the extended system's: a grazing point's orbit is the nearest orbit of
-    its branch)."""
-    z = np.asarray(z, dtype=float).copy()
-    for _ in range(_CORRECTIONS):
+    for _ in range(max_iterations):
         ev = problem.evaluate(z)
         jac = np.asarray(ev.jacobian, dtype=float)
         a = jac[:, :-1]
@@ -162,12 +186,54 @@ def _implicit_derivative(problem: Any, z: NDArray[np.float64]) -> float:
             raise np.linalg.LinAlgError(f"extended system of shape {jac.shape} is not "
                                         "square in its unknowns")
         step = np.linalg.solve(a, -np.asarray(ev.residual, dtype=float))
+        if not np.all(np.isfinite(step)):
+            raise ConvergenceError("the special point's extended system is singular")
+        relative = float(np.max(np.abs(step) / (1.0 + np.abs(z[:-1]))))
+        if relative > _MAX_NEWTON_STEP:
+            # from a point this close Newton's method takes small steps; a large one leaves
+            # for another solution or none (and a shooting over a huge period costs minutes)
+            raise ConvergenceError(f"Newton's method diverges (a step of {relative:.2g} "
+                                   "relative)")
+        z[:-1] += step
+        if relative < tol:
+            return z, ev
+    raise ConvergenceError("the special point's extended system did not converge")
+
+
+def _secant_derivative(problem: Any, z: NDArray[np.float64], width: float
+                       ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """dz/dy of a grazing point by central differences of the point itself, solved on its
+    extended system at y +- h (Newton's method converges to the exact zero whatever the
+    accuracy of its matrix), and the point itself. Used where the orbit touches omega = 0:
+    the grazing condition is not differentiable across the touch, so its difference-quotient
+    Jacobian gives the implicit-function derivative only to about 3 % (E of the reference
+    set-up in k_theta), while the points themselves are exact."""
+    h = _SECANT_STEP * width
+    ends = []
+    for sign in (1.0, -1.0):
+        moved = np.asarray(z, dtype=float).copy()
+        moved[-1] += sign * h
+        ends.append(corrected(problem, moved)[0])
+    z0 = 0.5 * (ends[0] + ends[1])
+    z0[-1] = z[-1]
+    return z0, (ends[0][:-1] - ends[1][:-1]) / (2.0 * h)
+
+
+def _implicit_derivative(problem: Any, z: NDArray[np.float64]
+                         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """dz/dy on the solution curve of ``problem`` through z, [F_(state, x)] dz = -F_y, and
+    the point: Newton's method at fixed y first puts z on the curve (a diagram's point meets
+    its own tolerances, not the extended system's)."""
+    z = np.asarray(z, dtype=float).copy()
+    for _ in range(_CORRECTIONS):
+        ev = problem.evaluate(z)
+        step = np.linalg.solve(np.asarray(ev.jacobian, dtype=float)[:, :-1],
+                               -np.asarray(ev.residual, dtype=float))
         z[:-1] += step
         if np.max(np.abs(step) / (1.0 + np.abs(z[:-1]))) < 1e-12:
             break
     jac = np.asarray(problem.evaluate(z).jacobian, dtype=float)
-    dz = np.linalg.solve(jac[:, :-1], -jac[:, -1])
-    return float(dz[-1])
+    return z, np.linalg.solve(jac[:, :-1], -jac[:, -1])
 
 
 def linear_propagation(points: list[PointSensitivity], paths: list[str],
@@ -201,4 +267,5 @@ def linear_propagation(points: list[PointSensitivity], paths: list[str],
     return std, corr
 
 
-__all__ = ["PointSensitivity", "linear_propagation", "special_point_sensitivities"]
+__all__ = ["PointSensitivity", "PointTangent", "corrected", "linear_propagation",
+           "point_tangents", "sensitivities_of", "special_point_sensitivities"]
