@@ -380,10 +380,14 @@ def hopf_cycle(params: Parameters | Rig, hopf: HopfPoint, *, amplitude: float = 
         norm = max(problem.residual_norm(y, ev.residual), abs(g[-1]))
         history.append(norm)
         jac = np.vstack([ev.jacobian, grow(y[-1])])
-        if norm < options.tol:
-            direction = np.linalg.solve(jac, np.eye(size)[-1])  # d(amplitude) direction
-            return ev.data, direction
-        y = y + np.linalg.solve(jac, -g)
+        try:
+            if norm < options.tol:
+                direction = np.linalg.solve(jac, np.eye(size)[-1])  # d(amplitude) direction
+                return ev.data, direction
+            y = y + np.linalg.solve(jac, -g)
+        except np.linalg.LinAlgError:  # e.g. a degenerate Hopf point (zero crossing speed)
+            history.append(math.inf)
+            break
     raise ConvergenceError(f"no cycle of amplitude {amplitude:g} rad/s found near the Hopf "
                            f"point at {parameter} = {p_hopf:.6g}; residuals "
                            + ", ".join(f"{r:.1e}" for r in history))

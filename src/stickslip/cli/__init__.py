@@ -6,7 +6,7 @@ with a non-zero exit code (2 for bad input, 1 for a computation that failed); se
 
 One module per command family, each with an ``add_commands(subparsers)``:
 :mod:`.model` (simulate, params, equilibria, diagram), :mod:`.sweep` (sweep, study),
-:mod:`.maps` (map), :mod:`.control` (control compare),
+:mod:`.maps` (map), :mod:`.control` (control compare), :mod:`.uncertainty` (uncertainty),
 :mod:`.data` (identify, excite), :mod:`.experiment` (experiment diagram|compare|analyze|
 conditions), :mod:`.reproduce` and :mod:`.rig` (rig show|write); :mod:`._common` holds the
 shared option types, the loading of the system (``--params``, ``--rig``, ``--set``) and the
@@ -23,13 +23,13 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from ..errors import StickslipError
-from . import control, data, experiment, maps, model, reproduce, rig, sweep
+from . import control, data, experiment, maps, model, reproduce, rig, sweep, uncertainty
 from ._common import Handler
 
 __all__ = ["build_parser", "main"]
 
 #: the command families, in the order ``stickslip --help`` lists their commands
-_FAMILIES = (model, sweep, maps, control, data, experiment, reproduce)
+_FAMILIES = (model, sweep, maps, control, uncertainty, data, experiment, reproduce)
 #: command families parsed by a parser of their own when their name comes first (``stickslip
 #: rig ...``): kept out of the main command list, which the tests pin to the README's list of
 #: the documented commands; they move into _FAMILIES when that list names them

@@ -55,7 +55,7 @@ def finite_float(text: str) -> float:
 #: work limits of the commands (model time [s], samples, points, starts, workers), checked
 #: before any work; STICKSLIP_WORK_LIMIT=<factor> raises them all on purpose
 WORK_LIMITS = {"model_time": 1e6, "samples": 2e7, "points": 1e6, "starts": 1000,
-               "workers": 256}
+               "workers": 256, "draws": 1e5}
 
 
 def work_factor() -> float:

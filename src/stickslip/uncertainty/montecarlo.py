@@ -231,7 +231,7 @@ def _from_diagram(task: SampleTask, sampled: Any, lost: dict[str, str],
             found = {sp.label: float(sp.value) for sp in points
                      if sp.label in lost and sp.kind == kinds.get(sp.label)}
             why = "the sample's diagram has no such point"
-        except StickslipError as exc:
+        except (StickslipError, np.linalg.LinAlgError) as exc:
             why = f"the sample's diagram failed: {exc}"
     for label, reason in lost.items():
         if label in found:

@@ -242,7 +242,11 @@ def _point_entries(tangents: list[PointTangent], paths: list[str], cov: NDArray[
             if method == "both":
                 entry["std_linear"] = float(std_lin[k])
                 gap = abs(stats["std"] - float(std_lin[k]))
-                if math.isfinite(gap) and gap > _NONLINEAR_ERRORS * stats["std_error_of_std"]:
+                # the floor: a point that does not move (A in the friction's shape) has a
+                # sample spread of rounding errors, and so does its standard error
+                floor = max(_NONLINEAR_ERRORS * stats["std_error_of_std"],
+                            1e-9 * (abs(s.value) + 1.0))
+                if math.isfinite(gap) and gap > floor:
                     nonlinear.append(s.label)
         entries.append(entry)
     return entries, corr, nonlinear
