@@ -7,8 +7,10 @@ that no test imports ``conftest`` as a module.
 from __future__ import annotations
 
 import os
+import struct
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 #: the shared measured data (outside the repository); STICKSLIP_UFRJ_DATA overrides the folder
@@ -63,3 +65,16 @@ def load_example(name: str):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def assert_png(path: Path, min_side: int = 200) -> None:
+    """A complete PNG (signature, IHDR first, IEND last) of at least ``min_side`` pixels a
+    side whose pixels are not all one colour (a figure, not an empty canvas)."""
+    import matplotlib.image
+
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
+    width, height = struct.unpack(">II", data[16:24])
+    assert min(width, height) >= min_side
+    assert data[-12:-4] == b"\x00\x00\x00\x00IEND"  # the empty IEND chunk: not truncated
+    assert np.ptp(matplotlib.image.imread(path)[..., :3]) > 0.5

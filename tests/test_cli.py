@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import struct
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -13,6 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from helpers import assert_png
 from stickslip.cli import build_parser, main
 
 #: the subcommands of ``stickslip``, in the order of the README's command list
@@ -21,19 +21,6 @@ DOCUMENTED = ("simulate", "params", "equilibria", "diagram", "sweep", "study", "
 #: the commands that have subcommands of their own
 NESTED = {"params": ("show", "write"), "control": ("compare",),
           "experiment": ("diagram", "compare", "analyze", "conditions")}
-
-
-def assert_png(path: Path, min_side: int = 200) -> None:
-    """A complete PNG (signature, IHDR first, IEND last) of at least ``min_side`` pixels a
-    side whose pixels are not all one colour (a figure, not an empty canvas)."""
-    import matplotlib.image
-
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
-    width, height = struct.unpack(">II", data[16:24])
-    assert min(width, height) >= min_side
-    assert data[-12:-4] == b"\x00\x00\x00\x00IEND"  # the empty IEND chunk: not truncated
-    assert np.ptp(matplotlib.image.imread(path)[..., :3]) > 0.5
 
 
 def assert_svg(path: Path) -> None:

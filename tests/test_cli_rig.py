@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from helpers import assert_png
 from stickslip import Parameters, equilibrium_branch, simulate
 from stickslip.cli import main
 from stickslip.rig import Rig
@@ -51,15 +52,6 @@ def error_lines(err: str) -> list[str]:
 
 def read_csv(path: Path) -> pd.DataFrame:
     return pd.read_csv(path, comment="#")
-
-
-def assert_png(path: Path) -> None:
-    """A complete PNG that is not one colour."""
-    import matplotlib.image
-
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[-12:-4] == b"\x00\x00\x00\x00IEND"
-    assert np.ptp(matplotlib.image.imread(path)[..., :3]) > 0.5
 
 
 # -- rig show / write -------------------------------------------------------------------------

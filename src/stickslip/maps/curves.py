@@ -170,7 +170,7 @@ FAMILIES: dict[str, str] = {
     PointKind.PERIOD_DOUBLING.value: "period_doubling"}
 
 
-def _seed_orbit(diagram: BifurcationDiagram, sp: SpecialPoint) -> PeriodicOrbit:
+def seed_orbit(diagram: BifurcationDiagram, sp: SpecialPoint) -> PeriodicOrbit:
     """The diagram's orbit at a special point of a cycle branch."""
     orbits = [o for b in diagram.cycles for o in b.orbits]
     if not orbits:
@@ -192,7 +192,7 @@ def seed_problem(plane: ParameterPlane, diagram: BifurcationDiagram, sp: Special
     elif family is None:
         raise InputError(f"curves of {sp.kind} points are not followed")
     else:
-        orbit = _seed_orbit(diagram, sp)
+        orbit = seed_orbit(diagram, sp)
         z = np.concatenate([orbit.x0, [orbit.period, x0, y0]])
     return problem_for(plane, sp.kind, z, shooting), z
 

@@ -58,11 +58,9 @@ def _draw_bands(ax: Any, result: UncertaintyResult) -> None:
 
 
 def _draw_probability(ax: Any, result: UncertaintyResult) -> None:
-    from ..uncertainty.propagate import ProbabilityMap
-
-    prob = result.probability
+    prob: Any = result.probability
     label = result.diagram.axis_label
-    if isinstance(prob, ProbabilityMap):
+    if hasattr(prob, "y_values"):  # a map (ProbabilityMap), not one line
         x, y = prob.input, prob.y_values
         mesh = ax.pcolormesh(x, y, prob.fractions("stick_slip"), shading="nearest",
                              cmap="Reds", vmin=0.0, vmax=1.0)

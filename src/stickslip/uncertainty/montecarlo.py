@@ -311,7 +311,7 @@ def point_seeds(system: Any, diagram: Any, paths: list[str], *, shooting: Any = 
                 tangents: list[PointTangent] | None = None) -> tuple[PointSeed, ...]:
     """The seeds of every special point with a defining system (tangents computed here when
     not given)."""
-    from ..maps.curves import FAMILIES, _seed_orbit
+    from ..maps.curves import FAMILIES, seed_orbit
 
     tangents = tangents if tangents is not None else point_tangents(
         system, diagram, paths, shooting=shooting)
@@ -321,7 +321,7 @@ def point_seeds(system: Any, diagram: Any, paths: list[str], *, shooting: Any = 
         if FAMILIES.get(t.kind) in ("threshold", "hopf", "fold"):
             seeds.append(PointSeed(t))
         else:
-            orbit = _seed_orbit(diagram, by_label[t.label])
+            orbit = seed_orbit(diagram, by_label[t.label])
             seeds.append(PointSeed(t, float(orbit.amplitude), bool(orbit.sticks)))
     return tuple(seeds)
 
