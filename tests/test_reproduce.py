@@ -35,11 +35,12 @@ EXPECTED = ["index.html", "data/table1.json", "data/table1.toml", "data/diagram.
             "data/sweep.csv", "data/experimental_diagram.json",
             "data/experimental_diagram.csv", "data/time_series.json", "data/summary.json",
             "data/study_low-velocity.json", "data/study_negative-damping.json",
-            "data/study_viscous.json", "data/stability_map.json"] + [
+            "data/study_viscous.json", "data/stability_map.json", "data/uncertainty.json",
+            "data/uncertainty_fit.json"] + [
     f"figures/{name}.{ext}" for name in
     ("fig05_friction", "fig07_diagram", "fig08_low-velocity", "fig09_negative-damping",
      "fig10_viscous", "fig_map_scale", "fig11a_sweep", "fig11b_synthetic_experiment",
-     "fig12_time_series")
+     "fig12_time_series", "fig_uncertainty")
     for ext in ("png", "svg")]
 
 
@@ -100,6 +101,23 @@ def test_report_has_the_stability_map(quick_run: Path):
     assert "Stability map" in page and "coexistence interval C-E" in page
 
 
+def test_uncertainty_section_bands_the_true_points(quick_run: Path):
+    """The synthetic identification's bands on A-E: every point with a first-order and a
+    Monte Carlo spread that agree to within 4 Monte Carlo errors (100 samples), the true
+    E (Table 1's diagram) inside its 95 % band, and the page labels the data synthetic."""
+    data = json.loads((quick_run / "data" / "uncertainty.json").read_text())
+    points = {p["label"]: p for p in data["special_points"]}
+    assert sorted(points) == ["A", "B", "C", "D", "E"]
+    truth = {r["label"]: r["u"] for r in json.loads(
+        (quick_run / "data" / "special_points.json").read_text())}
+    for label, p in points.items():
+        assert abs(p["std"] - p["std_linear"]) <= 4 * p["std_error_of_std"], label
+    e = points["E"]
+    assert e["quantiles"]["0.025"] <= truth["E"] <= e["quantiles"]["0.975"]
+    page = (quick_run / "index.html").read_text()
+    assert "Uncertainty: bands on A-E" in page and "SYNTHETIC DATA" in page
+
+
 def test_html_references_only_existing_files(quick_run: Path):
     page = (quick_run / "index.html").read_text()
     refs = referenced_files(page)
@@ -116,7 +134,7 @@ def test_report_renders_in_a_browser(quick_run: Path):
     chromium = require_chromium()
     check = check_rendering(quick_run / "index.html", chromium=chromium)
     assert check.status == "ok", check
-    assert check.images_total == 9 and check.images_loaded == 9
+    assert check.images_total == 10 and check.images_loaded == 10
     assert "reproduced" in check.title
 
 

@@ -22,21 +22,18 @@ BAND_COLOR = "tab:orange"
 
 def plot_uncertainty(result: UncertaintyResult, path: str | Path | None = None) -> Any:
     """The bands, the probability (when computed) and the histograms (module docstring)."""
-    from matplotlib.gridspec import GridSpec
-
     points = result.points
     n = max(len(points), 1)
     fig, _ = new_figure(figsize=(max(9.0, 2.2 * n), 7.5))
     fig.clear()
-    top = 2 if result.probability is not None else 1
-    grid = GridSpec(2, n * top, figure=fig, height_ratios=(1.6, 1.0), hspace=0.45,
-                    wspace=1.0)
-    ax = fig.add_subplot(grid[0, :n])
-    _draw_bands(ax, result)
+    rows = fig.add_gridspec(2, 1, height_ratios=(1.6, 1.0), hspace=0.4)
+    top = rows[0].subgridspec(1, 2 if result.probability is not None else 1, wspace=0.3)
+    bottom = rows[1].subgridspec(1, n, wspace=0.35)
+    _draw_bands(fig.add_subplot(top[0, 0]), result)
     if result.probability is not None:
-        _draw_probability(fig.add_subplot(grid[0, n:]), result)
+        _draw_probability(fig.add_subplot(top[0, 1]), result)
     for k, p in enumerate(points):
-        _draw_histogram(fig.add_subplot(grid[1, k * top:(k + 1) * top]), result, p)
+        _draw_histogram(fig.add_subplot(bottom[0, k]), result, p)
     return save_figure(fig, path)
 
 

@@ -70,6 +70,11 @@ class ReproduceSettings:
         Measurement model of the synthetic recordings [Hz, counts, rad].
     map_u_max, map_scale : float, (float, float)
         The stability map's voltage range [0, map_u_max] [V] and friction-scale range.
+    identification_duration, identification_noise : float
+        Length [s] and white angle noise [rad] of the synthetic identification experiment
+        behind the uncertainty section.
+    uncertainty_samples : int
+        Monte Carlo samples of the special points' bands.
     """
 
     u_max: float = 5.0
@@ -82,10 +87,14 @@ class ReproduceSettings:
     seed: int = 3
     map_u_max: float = 8.0
     map_scale: tuple[float, float] = (0.6, 1.4)
+    identification_duration: float = 60.0
+    identification_noise: float = 2e-3
+    uncertainty_samples: int = 500
 
     @classmethod
     def quick(cls) -> ReproduceSettings:
-        return cls(sweep_step=0.1, staircase_step=0.5, staircase_hold=40.0)
+        return cls(sweep_step=0.1, staircase_step=0.5, staircase_hold=40.0,
+                   uncertainty_samples=100)
 
 
 @dataclass
@@ -185,7 +194,8 @@ def reproduce(out: str | Path, *, quick: bool = False, quiet: bool = False,
     context: dict[str, Any] = {"settings": settings, "params": params, "quick": quick}
     stages = [("parameters", _stage_parameters), ("diagram", _stage_diagram),
               ("studies", _stage_studies), ("map", _stage_map), ("sweep", _stage_sweep),
-              ("synthetic experiment", _stage_experiment), ("time series", _stage_series)]
+              ("synthetic experiment", _stage_experiment), ("time series", _stage_series),
+              ("uncertainty", _stage_uncertainty)]
     with Progress("reproduce", total=len(stages), quiet=quiet, unit="stages") as progress:
         for name, stage in stages:
             started = time.perf_counter()
@@ -330,6 +340,82 @@ def _stage_series(ctx: dict[str, Any], w: _Writer) -> None:
 
 
 # -- the report ----------------------------------------------------------------------------
+#: the lower disc's parameters the uncertainty section identifies from synthetic data
+IDENTIFIED = ("T_sl", "T_cl", "omega_sl", "k_theta", "b_l")
+
+
+def _stage_uncertainty(ctx: dict[str, Any], w: _Writer) -> None:
+    """Identify the lower disc from a synthetic random-step experiment, then propagate the
+    fit's covariance to the special points (first order and Monte Carlo)."""
+    import warnings
+
+    from ..identify import FitOptions, identify
+    from ..measurement import RandomSteps, synthetic_recording
+    from ..uncertainty import UncertainParameters, propagate
+
+    settings: ReproduceSettings = ctx["settings"]
+    # the DAC at the sampling rate: the recorded input is then the applied one (a faster
+    # DAC moves the steps between samples, which biases the fit by several standard errors)
+    steps = RandomSteps(u_min=0.0, u_max=min(4.5, settings.u_max), hold_min=2.0, hold_max=6.0,
+                        seed=settings.seed, dac_rate=settings.sample_rate)
+    record = synthetic_recording(ctx["params"], steps, settings.identification_duration,
+                                 sample_rate=settings.sample_rate,
+                                 noise_std=settings.identification_noise, seed=settings.seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # one-directional input: dT_su, db_u stay fixed
+        fit = identify(record, free=list(IDENTIFIED), initial=ctx["params"],
+                       options=FitOptions(fit_to="angles"))
+    w.json("uncertainty_fit", fit.to_dict())
+    result = propagate(ctx["params"], UncertainParameters.from_fit(fit),
+                       (0.0, settings.u_max), method="both",
+                       n_samples=settings.uncertainty_samples, seed=settings.seed, grid=101,
+                       quiet=True)
+    ctx["uncertainty"] = (fit, result)
+    w.json("uncertainty", result.to_dict())
+    ctx["fig_uncertainty"] = w.figure(result.plot(None), "fig_uncertainty")
+
+
+def _write_uncertainty_section(report: Any, ctx: dict[str, Any]) -> None:
+    """Bands on A-E from the synthetic identification, against the true points."""
+    settings: ReproduceSettings = ctx["settings"]
+    fit, result = ctx["uncertainty"]
+    true = {sp.label: sp.value for sp in ctx["diagram"].special_points}
+    report.section("Uncertainty: bands on A-E from an identification", anchor="uncertainty")
+    report.note(
+        "SYNTHETIC DATA, NOT MEASURED: the identification below fits a recording generated "
+        f"from Table 1 (random voltage steps, {settings.identification_duration:g} s at "
+        f"{settings.sample_rate:g} Hz, {settings.identification_noise:g} rad white angle "
+        "noise), so the true special points are known and shown next to the bands.")
+    report.paragraph(
+        f"The lower disc's {', '.join(IDENTIFIED)} are identified from the angles; the fit's "
+        "estimates and covariance are then propagated to every special point: to first order "
+        "by the implicit-function theorem on each point's defining system, and by "
+        f"{result.monte_carlo.samples.shape[0]} Monte Carlo samples, each point followed "
+        "from the nominal one on its defining system (no diagram recomputed). The "
+        "probability of stick-slip is the fraction of samples in which the input lies "
+        "between D and E.")
+    report.figure(ctx["fig_uncertainty"][0], "The diagram at the estimates with the 95 % band "
+                  "of each special point, the probability of stick-slip and of a stable "
+                  "equilibrium, and the samples of each point with the first-order normal "
+                  "density.", svg=ctx["fig_uncertainty"][1])
+    rows = []
+    for p in result.points:
+        lo, hi = p["quantiles"]["0.025"], p["quantiles"]["0.975"]
+        t = true.get(p["label"])
+        rows.append([p["label"], p["kind"].replace("_", " "), t, p["value"], p["std"],
+                     p["std_linear"], f"[{lo:.6g}, {hi:.6g}]",
+                     "yes" if t is not None and lo <= t <= hi else "no"])
+    report.table(["point", "kind", "true u [V]", "u at the estimates [V]", "std (Monte Carlo)",
+                  "std (first order)", "95 % band [V]", "true inside"], rows,
+                 caption="Special points at the estimates with their uncertainty.")
+    report.table(["parameter", "true", "estimate", "standard error"],
+                 [[name, getattr(ctx["params"], name), fit.estimates[name],
+                   fit.standard_errors[name]] for name in IDENTIFIED],
+                 caption="The identified parameters.")
+    report.links([("uncertainty (JSON)", "data/uncertainty.json"),
+                  ("identification (JSON)", "data/uncertainty_fit.json")])
+
+
 def _write_map_section(report: Any, ctx: dict[str, Any]) -> None:
     """The stability map: figure, the curves at three friction scales, the regions."""
     result = ctx["map"]
@@ -540,6 +626,8 @@ def _write_report(ctx: dict[str, Any], w: _Writer) -> None:
                    c.measured_analysis.period, c.simulated_analysis.period]
                   for c, (_, d) in zip(ctx["series"], TIME_SERIES, strict=False)])
     report.links([("time-series comparisons (JSON)", "data/time_series.json")])
+
+    _write_uncertainty_section(report, ctx)
 
     report.section("Methods, tolerances, versions", anchor="methods")
     report.definition_list({
