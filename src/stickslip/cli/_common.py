@@ -115,6 +115,20 @@ def bounded(kind: str, *, integer: bool = False, low: float = 0.0, inclusive: bo
 WORKERS = bounded("workers", integer=True, low=1, inclusive=True)
 
 
+def add_executor_options(parser: argparse.ArgumentParser, tasks: str, stored: str) -> None:
+    """``--scheduler``, ``--workers``, ``--store`` and ``--resume`` of a command that runs many
+    independent tasks on the sweeps' executors: ``tasks`` names what runs in parallel (e.g.
+    "the grid", "the samples"), ``stored`` what the store keeps (e.g. "finished samples")."""
+    parser.add_argument("--scheduler", metavar="local|ADDRESS", help=f"run {tasks} on Dask: "
+                        "'local' or the address of a scheduler")
+    parser.add_argument("--workers", type=WORKERS, help=f"worker processes for {tasks} "
+                        "(default: all cores; 1: in-process)")
+    parser.add_argument("--store", metavar="FILE.jsonl", help=f"store {stored} in this file "
+                        "as they finish (for --resume)")
+    parser.add_argument("--resume", action="store_true", help="continue an interrupted run "
+                        "from its --store (nothing finished is recomputed)")
+
+
 def add_command(sub: Any, name: str, handler: Handler, *, help: str,
                 description: str | None = None) -> argparse.ArgumentParser:
     """A subcommand ``name`` of ``sub`` (argparse's subparsers) run by ``handler``.

@@ -8,7 +8,7 @@ import sys
 from typing import Any
 
 from ..errors import InputError
-from ._common import WORKERS, add_command, add_system, emit, finite_float, load_system
+from ._common import add_command, add_executor_options, add_system, emit, finite_float, load_system
 
 #: set-points of an envelope by default
 DEFAULT_SPEEDS = 20
@@ -51,13 +51,7 @@ def _add_compare(sub: Any) -> None:
                    "refined between them)")
     c.add_argument("--refine-tol", type=finite_float, metavar="W", help="final bracket width "
                    "of a boundary (default 0.5 %% of the range)")
-    c.add_argument("--scheduler", metavar="local|ADDRESS", help="run on Dask: 'local' or the "
-                   "address of a scheduler")
-    c.add_argument("--workers", type=WORKERS, help="worker processes (default: all cores; 1: "
-                   "in-process)")
-    c.add_argument("--store", metavar="FILE.jsonl", help="store finished runs (for --resume)")
-    c.add_argument("--resume", action="store_true", help="continue an interrupted comparison "
-                   "from its --store")
+    add_executor_options(c, "the sweeps", "finished runs")
     c.add_argument("--json", metavar="FILE", help="write the envelopes as JSON")
     c.add_argument("--plot", metavar="FILE", help="write the figure (.png, .svg, .pdf)")
     c.add_argument("--quiet", action="store_true", help="no progress display or summary")

@@ -9,8 +9,8 @@ from typing import Any
 
 from ..errors import ConvergenceError, InputError
 from ._common import (
-    WORKERS,
     add_command,
+    add_executor_options,
     add_system,
     emit,
     finite_float,
@@ -49,14 +49,7 @@ def add_commands(sub: Any) -> None:
                    "default: catches curves that do not cross the start value)")
     p.add_argument("--resolution", type=int, default=240, metavar="N",
                    help="raster cells per axis of the regions (default 240)")
-    p.add_argument("--scheduler", metavar="local|ADDRESS", help="run the grid on Dask: 'local' "
-                   "or the address of a scheduler")
-    p.add_argument("--workers", type=WORKERS, help="worker processes for the grid (default: all "
-                   "cores; 1: in-process)")
-    p.add_argument("--store", metavar="FILE.jsonl", help="store the grid's steady states in "
-                   "this file as they finish (for --resume)")
-    p.add_argument("--resume", action="store_true", help="continue an interrupted --grid from "
-                   "its --store (nothing finished is recomputed)")
+    add_executor_options(p, "the grid", "the grid's steady states")
     p.add_argument("--json", metavar="FILE", help="write curves and regions as JSON")
     p.add_argument("--plot", metavar="FILE", help="write the map (.png, .svg, .pdf)")
     p.add_argument("--quiet", action="store_true", help="no progress display or summary")

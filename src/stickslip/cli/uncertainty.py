@@ -9,8 +9,8 @@ from typing import Any
 
 from ..errors import InputError
 from ._common import (
-    WORKERS,
     add_command,
+    add_executor_options,
     add_system,
     bounded,
     check_outputs,
@@ -58,14 +58,7 @@ def add_commands(sub: Any) -> None:
     p.add_argument("--map", nargs=4, metavar=("PATH", "LOW", "HIGH", "N"),
                    help="probability over a map: the input (--grid values, default 21) "
                    "against N values of PATH in [LOW, HIGH]")
-    p.add_argument("--scheduler", metavar="local|ADDRESS", help="run the samples on Dask: "
-                   "'local' or the address of a scheduler")
-    p.add_argument("--workers", type=WORKERS, help="worker processes (default: all cores; 1: "
-                   "in-process)")
-    p.add_argument("--store", metavar="FILE.jsonl", help="store finished samples (for "
-                   "--resume)")
-    p.add_argument("--resume", action="store_true", help="continue an interrupted run from "
-                   "its --store")
+    add_executor_options(p, "the samples", "finished samples")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
     p.add_argument("--plot", metavar="FILE", help="write the figure (.png, .svg, .pdf)")
     p.add_argument("--quiet", action="store_true", help="no progress display or summary")
