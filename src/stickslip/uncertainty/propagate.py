@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -138,6 +139,7 @@ class UncertaintyResult(ResultBase):
             "parameter_correlation": self.uncertain.correlation.tolist(),
             "special_points": self.points,
             "nonlinear": list(self.nonlinear), "elapsed": dict(self.elapsed),
+            "diagram_failures": list(self.diagram.failures),
             "system": self.system.to_dict()}
         if self.correlation is not None:
             out["correlation"] = {"labels": labels, "matrix": self.correlation.tolist()}
@@ -180,6 +182,10 @@ class UncertaintyResult(ResultBase):
         if self.nonlinear:
             lines.append("  nonlinear (Monte Carlo and first-order std differ by > 3 Monte "
                          f"Carlo errors): {', '.join(self.nonlinear)}")
+        if self.diagram.failures:
+            lines.append(f"  the nominal diagram is incomplete ({len(self.diagram.failures)} "
+                         "cycle branches failed): points and probabilities cover only what "
+                         "it has")
         if self.monte_carlo is not None and self.monte_carlo.by_diagram():
             lines.append(f"  {self.monte_carlo.by_diagram()} samples needed their full "
                          "diagram (a point was lost on its extended system)")
@@ -319,6 +325,12 @@ def propagate(system: Any, uncertain: UncertainParameters, u_range: Any, *,
     began = time.perf_counter()
     diagram = bifurcation_diagram(system, lo, hi, options=options, quiet=True)
     elapsed["diagram"] = time.perf_counter() - began
+    if diagram.failures:
+        # the probability of stick-slip would read 0 where the diagram lost its cycles
+        warnings.warn(f"the nominal diagram is incomplete ({len(diagram.failures)} cycle "
+                      f"branches failed; first: {diagram.failures[0]}): its missing points "
+                      "have no bands and its missing cycles no probability", UserWarning,
+                      stacklevel=2)
     began = time.perf_counter()
     tangents = point_tangents(system, diagram, paths, shooting=options.shooting)
     elapsed["sensitivities"] = time.perf_counter() - began
