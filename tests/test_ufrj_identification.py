@@ -108,3 +108,17 @@ def test_a_synthetic_twin_is_identified_back_within_its_standard_errors():
     for path, value in expected.items():
         z = (fit.estimates[path] - value) / fit.standard_errors[path]
         assert abs(z) < 3.0, (path, fit.estimates[path], value, fit.standard_errors[path])
+    # the estimates' correlation (issue 17: the uncertainty of a speed-driven fit): a valid
+    # correlation matrix in which the stiffness and the bit's inertia move together (the
+    # motion fixes their ratio, the torque their common scale)
+    corr = fit.correlation
+    names = list(fit.estimates)
+    assert corr.shape == (6, 6) and np.allclose(corr, corr.T) and np.allclose(np.diag(corr), 1)
+    assert np.linalg.eigvalsh(corr).min() > -1e-10
+    assert corr[names.index("spring1.k"), names.index("bit.J")] > 0.99
+    from stickslip.uncertainty import UncertainParameters
+
+    uncertain = UncertainParameters.from_fit(fit.to_dict())
+    assert uncertain.paths == names
+    np.testing.assert_allclose(np.sqrt(np.diag(uncertain.covariance)),
+                               [fit.standard_errors[p] for p in names], rtol=1e-12)

@@ -337,6 +337,9 @@ class SpeedDrivenFit(ResultBase):
         The path held in the motion fit (``bit.J``): the motion cannot tell the scale.
     scale, scale_se : float
         The torque's factor lambda and its standard error (Newey-West).
+    correlation : ndarray
+        Correlation of the estimates (order of ``estimates``), first order in the motion
+        fit's covariance and the scale's error (:func:`_estimates_correlation`).
     estimates, standard_errors : dict
         By path, in SI units, at the torque's scale: the free paths and ``fixed``. The
         standard errors of the scaled numbers combine the motion fit's relative error with
@@ -361,6 +364,7 @@ class SpeedDrivenFit(ResultBase):
     windows: tuple[dict[str, Any], ...]
     elapsed: float
     traces: tuple[dict[str, NDArray[np.float64]], ...] = field(default=(), repr=False)
+    correlation: NDArray[np.float64] = field(default_factory=lambda: np.eye(0), repr=False)
 
     def plot(self, path: Any = None) -> Any:
         """Per window (columns): the bit speed measured and predicted over time (top) and the
@@ -391,7 +395,11 @@ class SpeedDrivenFit(ResultBase):
 
     def to_dict(self) -> dict[str, Any]:
         return {"rig": self.rig.to_dict(), "parameters": dict(self.estimates),
-                "standard_errors": dict(self.standard_errors), "fixed_in_motion_fit":
+                "estimates": dict(self.estimates),
+                "standard_errors": dict(self.standard_errors),
+                "correlation": {"names": list(self.estimates),
+                                "matrix": np.asarray(self.correlation).tolist()},
+                "fixed_in_motion_fit":
                 self.fixed, "torque_scale": self.scale, "torque_scale_se": self.scale_se,
                 "fit_percent": dict(self.shape.fit_percent),
                 "windows": [dict(w) for w in self.windows], "elapsed": self.elapsed,
@@ -553,8 +561,64 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
                        "measured_torque": None if measured_part.torque is None
                        else np.asarray(measured_part.torque, dtype=float),
                        "predicted_torque": run["torque"]})
+    correlation = _estimates_correlation(list(estimates), shape, errors, law_paths,
+                                         None if law_paths else (lam, lam_se, fixed))
     return SpeedDrivenFit(fitted, shape, fixed, lam, lam_se, estimates, errors,
-                          tuple(records), time.perf_counter() - began, tuple(traces))
+                          tuple(records), time.perf_counter() - began, tuple(traces),
+                          correlation)
+
+
+def _estimates_correlation(paths: list[str], shape: Any, errors: dict[str, float],
+                           law_paths: list[str], scaling: tuple[float, float, str] | None
+                           ) -> NDArray[np.float64]:
+    """The correlation of the estimates (order ``paths``), to first order in what they come
+    from: the motion fit's parameters (its covariance), the torque's factor lambda
+    (independent of them: it comes from the torque residual alone) and the friction law's
+    coefficients fitted to the torque in slip (independent, without correlations). A
+    torque-like path is lambda times its motion-fit value; the held inertia is lambda times
+    its held value and moves with the stiffness (the motion fixes their ratio). The standard
+    errors this gives are those of :func:`identify_speed_driven`."""
+    phi = list(shape.free)
+    se_phi = np.array([float(shape.standard_errors[p]) for p in phi])
+    cov_phi = np.asarray(shape.correlation, dtype=float) * np.outer(se_phi, se_phi)
+    n_in = len(phi) + 1 + len(law_paths)
+    cov_in = np.zeros((n_in, n_in))
+    cov_in[:len(phi), :len(phi)] = cov_phi
+    lam_index = len(phi)
+    law_index = {p: lam_index + 1 + k for k, p in enumerate(law_paths)}
+    for p, k in law_index.items():
+        cov_in[k, k] = errors[p] ** 2
+    if scaling is not None:
+        cov_in[lam_index, lam_index] = scaling[1] ** 2
+    spring_k = f"spring{shape.params.monitored}.k"
+    jac = np.zeros((len(paths), n_in))
+    for row, path in enumerate(paths):
+        if path in law_index:
+            jac[row, law_index[path]] = 1.0
+            continue
+        if scaling is None:
+            jac[row, phi.index(path)] = 1.0
+            continue
+        lam, _, fixed = scaling
+        last = path.rsplit(".", 1)[-1]
+        if path == fixed:
+            held = float(shape.params.get(path))
+            jac[row, lam_index] = held
+            if spring_k in phi:
+                jac[row, phi.index(spring_k)] = lam * held / float(shape.estimates[spring_k])
+        elif last in ("J", "damping", "k", "c") or (".friction." in path
+                                                     and _scales_with_torque(last)):
+            jac[row, phi.index(path)] = lam
+            jac[row, lam_index] = float(shape.estimates[path])
+        else:
+            jac[row, phi.index(path)] = 1.0
+    cov = jac @ cov_in @ jac.T
+    std = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(std, std)
+    corr[~np.isfinite(corr)] = 0.0
+    np.fill_diagonal(corr, 1.0)
+    return np.asarray(corr, dtype=float)
 
 
 __all__ = ["STATISTICS", "SpeedDrivenFit", "identify_speed_driven", "integrated",

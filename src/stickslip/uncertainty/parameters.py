@@ -186,9 +186,10 @@ class UncertainParameters:
 
     @classmethod
     def from_fit(cls, fit: Any) -> UncertainParameters:
-        """From a :class:`~stickslip.identify.FitResult` or its JSON (a dict, or a path to
-        the file ``stickslip identify --json`` wrote): normal marginals at the estimates with
-        the standard errors, and the fit's correlation.
+        """From a :class:`~stickslip.identify.FitResult`, a speed-driven identification
+        (:class:`~stickslip.identify.speed_driven.SpeedDrivenFit`) or their JSON (a dict, or a
+        path to the file ``stickslip identify --json`` wrote): normal marginals at the
+        estimates with the standard errors, and the fit's correlation.
 
         Raises
         ------
@@ -205,9 +206,11 @@ class UncertainParameters:
                                  f"{exc.lineno})") from None
         if isinstance(fit, Mapping):
             data = fit
-        else:
+        elif hasattr(fit, "free"):  # a FitResult
             data = {"estimates": fit.estimates, "standard_errors": fit.standard_errors,
                     "correlation": {"names": list(fit.free), "matrix": fit.correlation}}
+        else:  # a SpeedDrivenFit, or any result whose JSON has the three keys
+            data = fit.to_dict()
         for key in ("estimates", "standard_errors", "correlation"):
             if key not in data or data[key] is None:
                 raise InputError(f"{source}: a fit without {key} (no covariance) cannot "

@@ -178,6 +178,9 @@ class UncertaintyResult(ResultBase):
             if p.get("failed"):
                 line += f"  ({len(p['failed'])} samples failed)"
             lines.append(line)
+        if not self.points:
+            lines.append(f"  the diagram has no special points in [{self.diagram.u_min:g}, "
+                         f"{self.diagram.u_max:g}] {unit}: nothing to band")
         lines.append(f"  values in {unit}")
         if self.nonlinear:
             lines.append("  nonlinear (Monte Carlo and first-order std differ by > 3 Monte "
