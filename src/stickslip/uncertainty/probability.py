@@ -83,8 +83,14 @@ def _runs(u: NDArray[np.float64], mask: NDArray[np.bool_], points: list[Any],
         k_lo, k_hi = i + int(np.argmin(run)), i + int(np.argmax(run))
         ends = []
         for k in (k_lo, k_hi):
-            # the sample just outside the run on the side of this extreme of u
-            outside = i - 1 if k == i and i > 0 else (j + 1 if k == j and j + 1 < n else -1)
+            # the sample just outside the run on the side of this extreme of u (a branch
+            # that turns inside the run: its neighbour along the branch)
+            if k == i:
+                outside = i - 1 if i > 0 else -1
+            elif k == j:
+                outside = j + 1 if j + 1 < n else -1
+            else:
+                outside = k + 1
             if outside < 0:  # the run reaches the branch's end: a range end or a fixed end
                 ends.append(End("", float(u[k])))
             else:
