@@ -261,7 +261,7 @@ def _point_entries(tangents: list[PointTangent], paths: list[str], cov: NDArray[
     return entries, corr, nonlinear
 
 
-def _line_probability(system: Any, diagram: Any, uncertain: UncertainParameters,
+def _line_probability(diagram: Any, uncertain: UncertainParameters,
                       tangents: list[PointTangent], mc: MonteCarloResult | None,
                       grid: NDArray[np.float64], n_samples: int, seed: int | None
                       ) -> ProbabilityLine:
@@ -355,7 +355,7 @@ def propagate(system: Any, uncertain: UncertainParameters, u_range: Any, *,
                                        method, int(n_samples), seed, executor, store_path,
                                        resume, quiet, options)
     elif grid is not None:
-        probability = _line_probability(system, diagram, uncertain, tangents, mc,
+        probability = _line_probability(diagram, uncertain, tangents, mc,
                                         np.linspace(lo, hi, int(grid)), int(n_samples), seed)
     if probability is not None:
         elapsed["probability"] = time.perf_counter() - began
@@ -397,7 +397,7 @@ def _probability_map(system: Any, uncertain: UncertainParameters, u_range: tuple
                              diagram_options=options,
                              seeds=point_seeds(line_system, diagram, uncertain.paths,
                                                tangents=tangents))
-        lines.append(_line_probability(line_system, diagram, uncertain, tangents, mc, grid,
+        lines.append(_line_probability(diagram, uncertain, tangents, mc, grid,
                                        n_samples, seed))
     return ProbabilityMap(name, path.unit(system), y_values, tuple(lines))
 
