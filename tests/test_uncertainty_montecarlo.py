@@ -77,6 +77,17 @@ def test_small_uncertainty_monte_carlo_agrees_with_first_order(nominal):
         assert abs(point["std"] - point["std_linear"]) <= 3 * point["std_error_of_std"], point
         assert abs(point["mean"] - point["value"]) <= 3 * point["std_error"] + 1e-9, point
     assert result.nonlinear == []
+    # the points' sample correlations against the first-order ones, on Fisher's z scale
+    # (standard error 1 / sqrt(n - 3)); pairs at |rho| > 0.99 (D with B) are left out, their
+    # z is dominated by rounding
+    mc_corr = result.monte_carlo.correlation()
+    n = result.monte_carlo.samples.shape[0]
+    for i in range(mc_corr.shape[0]):
+        for j in range(i):
+            lin = result.correlation[i, j]
+            if abs(lin) < 0.99:
+                gap = abs(np.arctanh(mc_corr[i, j]) - np.arctanh(lin))
+                assert gap <= 3.5 / math.sqrt(n - 3), (i, j, mc_corr[i, j], lin)
 
 
 def test_large_stiffness_uncertainty_is_nonlinear_at_the_end_of_stick_slip(nominal):

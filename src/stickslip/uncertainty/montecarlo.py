@@ -295,6 +295,16 @@ class MonteCarloResult:
                 "quantiles": {str(q): float(np.quantile(found, q)) for q in QUANTILES},
                 "failed": failed}
 
+    def correlation(self) -> NDArray[np.float64]:
+        """The sample correlation of the points (order of :attr:`labels`) over the samples
+        in which all were found (NaN where fewer than 3 or a point does not move)."""
+        rows = self.values[np.all(np.isfinite(self.values), axis=1)]
+        k = len(self.labels)
+        if rows.shape[0] < 3:
+            return np.full((k, k), math.nan)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.atleast_2d(np.corrcoef(rows, rowvar=False))
+
     def by_diagram(self) -> int:
         """Samples in which at least one point came from the sample's full diagram."""
         return sum(1 for m in self.methods if "diagram" in m.values())
@@ -304,6 +314,7 @@ class MonteCarloResult:
                 "labels": list(self.labels),
                 "values": [[None if not math.isfinite(v) else float(v) for v in row]
                            for row in self.values],
+                "correlation": self.correlation().tolist(),
                 "by_diagram": self.by_diagram(), "counters": dict(self.counters)}
 
 
