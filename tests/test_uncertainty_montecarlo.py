@@ -111,6 +111,22 @@ def test_same_seed_same_samples_and_points(nominal):
     assert not np.allclose(a.samples, c.samples)
 
 
+def test_process_pool_and_dask_equal_in_process_bit_for_bit(nominal):
+    from stickslip.sweep.executors import DaskExecutor, ProcessExecutor
+
+    diagram, seeds = nominal
+    ref = monte_carlo(P, diagram, relative(0.03), 24, seed=9, seeds=seeds, quiet=True)
+    for make in (lambda: ProcessExecutor(2), lambda: DaskExecutor("local", 2)):
+        executor = make()
+        try:
+            other = monte_carlo(P, diagram, relative(0.03), 24, seed=9, seeds=seeds,
+                                quiet=True, executor=executor)
+        finally:
+            executor.close()
+        np.testing.assert_array_equal(other.values, ref.values)
+        assert other.counters["computed"] == 24
+
+
 def test_an_interrupted_run_resumes_from_its_store(nominal, tmp_path):
     diagram, seeds = nominal
     store = tmp_path / "mc.jsonl"
