@@ -276,17 +276,10 @@ def signal_sensitivities(col, y, rf, ri):
 
 @inlined
 def rest_torque_sensitivity(col, y, rf, ri):
-    """Column ``col`` of d T_rest / d(x0, u): the top's non-drive torque (damping, spring)."""
-    n = ri[0]
-    w0 = n - 1
-    nx = n_free(ri)
-    base = n_state(ri)
-    x_w0 = y[base + w0 * (nx + 1) + col]
-    dt = -rf[1 + n] * x_w0
-    if n > 1:
-        dt += rf[1 + 2 * n] * y[base + col] + rf[3 * n] * (
-            y[base + (w0 + 1) * (nx + 1) + col] - x_w0)
-    return dt
+    """Column ``col`` of d T_rest / d(x0, u): the top's non-drive torque (damping, spring),
+    T_rest = -d_top omega_top - tau_p with tau_p the measured top torque."""
+    _, x_w0, tau_p, _ = signal_sensitivities(col, y, rf, ri)
+    return -rf[1 + ri[0]] * x_w0 - tau_p
 
 
 @leaf
