@@ -36,7 +36,7 @@ def require_chromium() -> str:
             pytest.fail(f"STICKSLIP_REQUIRE_BROWSER=1 but no browser found: {message}. "
                         "Set STICKSLIP_CHROMIUM to its path if it is installed elsewhere.",
                         pytrace=False)
-        pytest.skip(message)
+        pytest.skip(message)  # reason: no browser on this machine (CI sets REQUIRE_BROWSER)
     return path
 
 
@@ -51,7 +51,7 @@ def require_ufrj_data() -> Path:
                    "elsewhere)")
         if os.environ.get("STICKSLIP_REQUIRE_DATA") == "1":
             pytest.fail(f"STICKSLIP_REQUIRE_DATA=1 but {message}", pytrace=False)
-        pytest.skip(message)
+        pytest.skip(message)  # reason: the measured data are outside this checkout
     return UFRJ_FILE
 
 

@@ -93,7 +93,6 @@ def _cmd_uncertainty(args: argparse.Namespace) -> int:
     u_range = tuple(args.range) if args.range is not None else (0.0, 5.0)
     uncertain = (UncertainParameters.from_fit(args.fit) if args.fit
                  else UncertainParameters.from_toml(args.distributions))
-    uncertain.check_paths(system)
     map_y = _map_option(args.map)
     parallel = args.method != "linear" and (args.workers != 1 or args.scheduler)
     executor = make_executor(args.scheduler, args.workers) if parallel else None
