@@ -76,14 +76,7 @@ from .dopri5 import (
     step_factor,
 )
 from .inputs import input_at
-from .locate import (
-    dips,
-    event_step,
-    guard_on_dense,
-    hidden_crossing,
-    locate_extremum,
-    locate_on_dense,
-)
+from .locate import earliest_crossing, event_step, locate_extremum
 from .model import (
     apply_transition,
     guard_values,
@@ -427,32 +420,30 @@ def _advance(sf, si, y, t_end, modes, rf, rf0, ri, lc, u_times, u_values, s_valu
         theta_event = 2.0
         if method == EVENT:
             guard_values(y_new, modes, rf, ri, lc, u_stage[6], g_end)
-            have_rc = False
-            for k in range(n_guards):
-                if g_end[k] < 0.0:
-                    if not have_rc:
-                        dense_coefficients(y, y_new, K, h, n, rc)
-                        have_rc = True
-                    theta = locate_on_dense(k, g_start[k], g_end[k], rc, t, h, modes, rf, ri,
-                                            lc, u_times, u_values, segment, tmp, 1.0)
-                elif g_end[k] < math.inf and dips(k, g_start[k], y, u, K, modes, rf, ri,
-                                                        grad):
-                    if not have_rc:
-                        dense_coefficients(y, y_new, K, h, n, rc)
-                        have_rc = True
-                    b_end = hidden_crossing(k, rc, t, h, modes, rf, ri, lc, u_times, u_values,
-                                            segment, grad, tmp)
-                    if b_end < 0.0:
-                        continue
-                    g_b = guard_on_dense(k, rc, b_end, t, h, modes, rf, ri, lc, u_times,
-                                         u_values, segment, tmp)
-                    theta = locate_on_dense(k, g_start[k], g_b, rc, t, h, modes, rf, ri, lc,
-                                            u_times, u_values, segment, tmp, b_end)
-                else:
-                    continue
-                if theta < theta_event:
-                    theta_event = theta
-                    k_event = k
+            k_event, theta_event = earliest_crossing(t, h, y, y_new, K, n, rc, tmp, grad, u,
+                                                     modes, rf, ri, lc, u_times, u_values,
+                                                     segment, g_start, g_end)
+        h_e = 0.0
+        skipped = False
+        while k_event >= 0:
+            h_e = event_step(k_event, t, y, h, theta_event, K, u_stage, n, modes, rf, ri, lc,
+                             u_times, u_values, segment, method, width, with_var, rtol, atol,
+                             y_new, y_tmp, grad, counters, g_end[k_event] < 0.0)
+            if h_e >= 0.0:
+                break
+            # the guard dipped below zero in the dense output only, the solution passes by
+            # (a near-grazing): the full step again, without this guard's dip
+            g_end[k_event] = math.inf
+            skipped = True
+            stage_inputs(t, h, u_times, u_values, segment, u_stage)
+            dp5_step(y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var, rtol,
+                     atol, y_new, y_tmp)
+            counters[C_RHS] += 6
+            k_event, theta_event = earliest_crossing(t, h, y, y_new, K, n, rc, tmp, grad, u,
+                                                     modes, rf, ri, lc, u_times, u_values,
+                                                     segment, g_start, g_end)
+        if skipped:
+            guard_values(y_new, modes, rf, ri, lc, u_stage[6], g_end)  # the true values
 
         if k_event >= 0 and theta_event == 0.0 and not g_start[k_event] > 0.0 \
                 and h > _EXCURSION_FLOOR * max(1.0, abs(t)):
@@ -465,9 +456,6 @@ def _advance(sf, si, y, t_end, modes, rf, rf0, ri, lc, u_times, u_values, s_valu
             h *= 1.0 / 16.0
             continue
         if k_event >= 0:
-            h_e = event_step(k_event, t, y, h, theta_event, K, u_stage, n, modes, rf, ri, lc,
-                             u_times, u_values, segment, method, width, with_var, rtol, atol,
-                             y_new, y_tmp, grad, counters)
             t_e = t + h_e
             if h_e > 0.0:
                 i_out = write_outputs(t_out, i_out, t, t_e, h_e, y, y_new, K, n, rc, modes, ri,

@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .._codes import C_EVENT_ITER, C_RHS
 from . import inlined, leaf
-from .dopri5 import dense_component, dense_eval, dp5_step, stage_inputs
+from .dopri5 import dense_coefficients, dense_component, dense_eval, dp5_step, stage_inputs
 from .inputs import input_at
 from .model import guard_gradient, guard_value, n_free, n_state
 
@@ -200,14 +202,76 @@ def hidden_crossing(k, rc, t, h, modes, rf, ri, lc, u_times, u_values,
 
 
 @leaf
+def earliest_crossing(t, h, y, y_new, K, n, rc, tmp, grad, u, modes, rf, ri, lc, u_times,
+                      u_values, segment, g_start, g_end):
+    """The earliest guard crossing in the accepted step [t, t + h]: ``(k, theta)``, the guard
+    and the fraction of the step, or ``(-1, 2.0)`` if none.
+
+    A guard negative at the step end (``g_end``) crossed; one non-negative at both ends may
+    have dipped below zero inside (:func:`dips`, :func:`hidden_crossing`), unless its
+    ``g_end`` is ``inf`` (no dip test: a guard the caller found not to cross). ``rc`` is
+    filled with the step's dense coefficients when a crossing is looked for.
+    """
+    k_event = np.int64(-1)
+    theta_event = 2.0
+    have_rc = False
+    for k in range(g_end.shape[0]):
+        if g_end[k] < 0.0:
+            if not have_rc:
+                dense_coefficients(y, y_new, K, h, n, rc)
+                have_rc = True
+            theta = locate_on_dense(k, g_start[k], g_end[k], rc, t, h, modes, rf, ri, lc,
+                                    u_times, u_values, segment, tmp, 1.0)
+        elif g_end[k] < math.inf and dips(k, g_start[k], y, u, K, modes, rf, ri, grad):
+            if not have_rc:
+                dense_coefficients(y, y_new, K, h, n, rc)
+                have_rc = True
+            b_end = hidden_crossing(k, rc, t, h, modes, rf, ri, lc, u_times, u_values,
+                                    segment, grad, tmp)
+            if b_end < 0.0:
+                continue
+            g_b = guard_on_dense(k, rc, b_end, t, h, modes, rf, ri, lc, u_times, u_values,
+                                 segment, tmp)
+            theta = locate_on_dense(k, g_start[k], g_b, rc, t, h, modes, rf, ri, lc,
+                                    u_times, u_values, segment, tmp, b_end)
+        else:
+            continue
+        if theta < theta_event:
+            theta_event = theta
+            k_event = k
+    return k_event, theta_event
+
+
+#: iterations on the event step's length (each a full Runge-Kutta step): from the
+#: dense-output estimate Newton's method reaches rounding in 2-4; a bracketed search may take
+#: more (its bisection safeguard), an unbracketed one that finds no negative guard in
+#: _DIP_ITER iterations is a crossing of the dense output only
+_EVENT_ITER = 48
+_DIP_ITER = 8
+
+
+@leaf
 def event_step(k, t, y, h_full, theta, K, u_stage, n, modes, rf, ri, lc,
                u_times, u_values, segment, method, width, with_var, rtol, atol, y_new, y_tmp,
-               grad, counters):
+               grad, counters, bracketed):
     """Recompute the step from (t, y) so that it ends where guard k vanishes.
 
     Starts from the dense-output estimate ``theta * h_full`` and applies Newton's method to
     the step length, each iterate a full Runge-Kutta step, until the guard is zero to
-    rounding. Returns the step length (``y_new``, ``K`` and ``u_stage`` belong to it).
+    rounding. ``bracketed`` says that the full step ends with the guard negative (a sign
+    change of the Runge-Kutta solution itself); every iterate with a negative guard narrows
+    the bracket, and an iterate outside it is replaced by the bracket's midpoint, so that
+    Newton's method cannot wander where the guard is flat (its minimum near a grazing).
+
+    Returns the length of the last step computed (``y_new``, ``K`` and ``u_stage`` belong to
+    it: the state and the event time always agree), or -1.0 when the crossing was in the
+    dense output only: a dip found by :func:`hidden_crossing` (not ``bracketed``) for which no
+    Runge-Kutta step ends with the guard negative or converges onto its zero. The solution
+    then does not cross (it passes within the interpolation error of the guard, a
+    near-grazing) and the caller takes the full step without an event. (Ending such a step
+    where Newton's method stopped, as this function once did, put the state of one step
+    length at the time of another: near a grazing the orbit lost up to 5e-7 s, and shooting
+    Newton iterations cycled between the two sides of the touch.)
     """
     h_e = theta * h_full
     if h_e == 0.0:
@@ -215,19 +279,44 @@ def event_step(k, t, y, h_full, theta, K, u_stage, n, modes, rf, ri, lc,
             y_new[i] = y[i]
         u_stage[6] = input_at(t, u_times, u_values, segment)
         return 0.0
-    for _ in range(8):
+    lo = 0.0
+    hi = h_full if bracketed else -1.0
+    for iteration in range(_EVENT_ITER):
+        if hi < 0.0 and iteration >= _DIP_ITER:
+            return -1.0
         stage_inputs(t, h_e, u_times, u_values, segment, u_stage)
         dp5_step(y, h_e, K, u_stage, n, modes, rf, ri, lc, method, width,
                  with_var, rtol, atol, y_new, y_tmp)
         counters[C_RHS] += 6
         counters[C_EVENT_ITER] += 1
         g = guard_value(k, y_new, modes, rf, ri, lc, u_stage[6])
+        if g == 0.0:
+            return h_e
+        if g < 0.0:
+            hi = h_e
+        else:
+            lo = h_e
         guard_gradient(k, y_new, u_stage[6], modes, rf, ri, grad)
         dg_dt = _rate(grad, K, 6, n_free(ri))
-        if g == 0.0 or dg_dt == 0.0 or not math.isfinite(dg_dt):
-            break
-        h_next = min(max(h_e - g / dg_dt, 0.0), h_full)
+        h_next = h_e - g / dg_dt if dg_dt != 0.0 else math.nan
         if abs(h_next - h_e) <= 1e-15 * h_full:
-            break
+            return h_e  # Newton's correction is at rounding
+        if hi >= 0.0:
+            if hi - lo <= 1e-15 * h_full:
+                return h_e  # the bracket is at rounding
+            if not (lo <= h_next <= hi):  # also a NaN
+                h_next = 0.5 * (lo + hi)
+        elif math.isfinite(h_next):
+            h_next = min(max(h_next, 0.0), h_full)
+        else:
+            return -1.0  # no bracket and a flat guard: nothing to converge on
         h_e = h_next
-    return h_e
+    if hi < 0.0:
+        return -1.0
+    # not at rounding within the iterations: end on the bracket's side past the crossing
+    stage_inputs(t, hi, u_times, u_values, segment, u_stage)
+    dp5_step(y, hi, K, u_stage, n, modes, rf, ri, lc, method, width, with_var, rtol, atol,
+             y_new, y_tmp)
+    counters[C_RHS] += 6
+    counters[C_EVENT_ITER] += 1
+    return hi
