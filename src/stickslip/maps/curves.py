@@ -410,15 +410,18 @@ def _grazing_runs(problem: CycleCurveProblem, points: list[BranchPoint],
         special: list[CodimensionTwoPoint] = []
         if i < len(points):
             a, b = points[i - 1], points[i]
+            # the corner's record: its plane point x, y and omega are always numbers; only
+            # "turns" is None there (the sign of the turn changes at the corner itself)
+            rec: dict[str, Any]
             try:
                 at = locate_on_step(problem, a, b, lambda p: grazing_turns(problem, p.y, opts),
                                     options=opts, xtol=1e-6)
                 rec = {**problem.record(at.y, at.data), "turns": None}
             except (ConvergenceError, IntegrationError, InputError):
-                rec = records[i]
+                rec = records[i]  # not located: the first point past the corner stands in
             run_records = [*run_records, rec]
             carry = [rec]  # the next run starts at the same point
-            corner = CodimensionTwoPoint("grazing_fold", rec["x"], rec["y"],
+            corner = CodimensionTwoPoint("grazing_fold", float(rec["x"]), float(rec["y"]),
                                          {"omega": rec["omega"]})
             special.append(corner)
             end = CurveEnd(CurveEndReason.CHANGES_KIND, corner.x, corner.y,
