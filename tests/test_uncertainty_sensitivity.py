@@ -15,7 +15,9 @@ import stickslip as ss
 from stickslip.errors import InputError
 from stickslip.uncertainty import linear_propagation, special_point_sensitivities
 
-PATHS = ["T_sl", "k_theta"]
+# T_cl: E re-solved at T_cl +- h did not converge with numpy 2.4 / scipy 1.17 before the
+# event locator kept the state and the time of a step together (issue 27)
+PATHS = ["T_sl", "k_theta", "T_cl"]
 
 
 @pytest.fixture(scope="module")
@@ -56,21 +58,52 @@ def test_sensitivities_match_differences_of_recomputed_diagrams(nominal_sensitiv
         assert s.sensitivities[name] == pytest.approx(fd, abs=tol), (s.label, name)
 
 
+def test_every_sensitivity_is_computed_and_a_failure_is_said(nominal_sensitivities,
+                                                             monkeypatch):
+    """All sensitivities of A-E are finite with no failure recorded; where one cannot be
+    computed (planted: the grazing points' re-solve raises), the point's entry names the path
+    and the reason, the propagation warns, and the summary says so (not a bare NaN, which
+    the JSON would write as null without a word)."""
+    from stickslip.errors import ConvergenceError
+    from stickslip.uncertainty import Marginal, UncertainParameters, propagate
+    from stickslip.uncertainty import sensitivity as module
+
+    p, _, sens = nominal_sensitivities
+    assert all(np.isfinite(v) for s in sens for v in s.sensitivities.values())
+    assert not any(s.failures for s in sens)
+
+    def planted(*args, **kwargs):
+        raise ConvergenceError("planted: the re-solved point did not converge")
+
+    monkeypatch.setattr(module, "_secant_derivative", planted)
+    unc = UncertainParameters((Marginal("T_cl", "normal", p.T_cl, 0.01 * p.T_cl),))
+    with pytest.warns(UserWarning, match=r"2 first-order sensitivities could not be computed "
+                                         r"\(D in T_cl, E in T_cl; first: planted"):
+        result = propagate(p, unc, (0.0, 5.0), method="linear", n_samples=10, quiet=True)
+    by_label = {point["label"]: point for point in result.points}
+    for label in ("D", "E"):
+        assert by_label[label]["sensitivity_failures"] == {
+            "T_cl": "planted: the re-solved point did not converge"}
+    assert "sensitivity_failures" not in by_label["B"]
+    assert "not computed: D in T_cl, E in T_cl" in result.summary()
+
+
 def test_linear_propagation_algebra(nominal_sensitivities):
     _, _, sens = nominal_sensitivities
-    s = np.array([[x.sensitivities[n] for n in PATHS] for x in sens])
-    std_t, _ = linear_propagation(sens, PATHS, np.diag([1e-6, 0.0]))
+    two = PATHS[:2]  # T_sl, k_theta
+    s = np.array([[x.sensitivities[n] for n in two] for x in sens])
+    std_t, _ = linear_propagation(sens, two, np.diag([1e-6, 0.0]))
     assert np.allclose(std_t, np.abs(s[:, 0]) * 1e-3, rtol=1e-12)  # k_theta: no variance
-    std_k, _ = linear_propagation(sens, PATHS, np.diag([0.0, 4e-6]))
-    std_both, corr = linear_propagation(sens, PATHS, np.diag([1e-6, 4e-6]))
+    std_k, _ = linear_propagation(sens, two, np.diag([0.0, 4e-6]))
+    std_both, corr = linear_propagation(sens, two, np.diag([1e-6, 4e-6]))
     assert np.allclose(std_both ** 2, std_t ** 2 + std_k ** 2, rtol=1e-12)
     assert np.allclose(np.diag(corr)[std_both > 0], 1.0)
     with pytest.raises(InputError, match="positive semi-definite"):
-        linear_propagation(sens, PATHS, [[1.0, 2.0], [2.0, 1.0]])
+        linear_propagation(sens, two, [[1.0, 2.0], [2.0, 1.0]])
     with pytest.raises(InputError, match="not symmetric"):
-        linear_propagation(sens, PATHS, [[1.0, 0.5], [0.0, 1.0]])
+        linear_propagation(sens, two, [[1.0, 0.5], [0.0, 1.0]])
     with pytest.raises(InputError, match="2 x 2"):
-        linear_propagation(sens, PATHS, np.eye(3))
+        linear_propagation(sens, two, np.eye(3))
 
 
 def test_bad_paths_are_one_line(nominal_sensitivities):

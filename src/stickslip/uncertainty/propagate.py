@@ -189,6 +189,11 @@ class UncertaintyResult(ResultBase):
             lines.append(f"  the nominal diagram is incomplete ({len(self.diagram.failures)} "
                          "cycle branches failed): points and probabilities cover only what "
                          "it has")
+        failed = [f"{p['label']} in {path}" for p in self.points
+                  for path in p.get("sensitivity_failures", {})]
+        if failed:
+            lines.append(f"  first-order sensitivities not computed: {', '.join(failed)} "
+                         "(their first-order std is unknown; see sensitivity_failures)")
         if self.monte_carlo is not None and self.monte_carlo.by_diagram():
             lines.append(f"  {self.monte_carlo.by_diagram()} samples needed their full "
                          "diagram (a point was lost on its extended system)")
@@ -235,6 +240,8 @@ def _point_entries(tangents: list[PointTangent], paths: list[str], cov: NDArray[
     for k, s in enumerate(sens):
         entry: dict[str, Any] = {"label": s.label, "kind": s.kind, "value": s.value,
                                  "sensitivities": dict(s.sensitivities)}
+        if s.failures:  # NaN sensitivities (null in the JSON) carry their reason
+            entry["sensitivity_failures"] = dict(s.failures)
         if mc is None:
             sd = float(std_lin[k])
             entry["std"] = sd
@@ -337,6 +344,13 @@ def propagate(system: Any, uncertain: UncertainParameters, u_range: Any, *,
     began = time.perf_counter()
     tangents = point_tangents(system, diagram, paths, shooting=options.shooting)
     elapsed["sensitivities"] = time.perf_counter() - began
+    lost = [(t.label, path, why) for t in tangents for path, why in t.failures.items()]
+    if lost:
+        # a NaN sensitivity makes the point's first-order std NaN (null in the JSON)
+        names = ", ".join(f"{label} in {path}" for label, path, _ in lost[:4])
+        warnings.warn(f"{len(lost)} first-order sensitivities could not be computed ({names}"
+                      f"{', ...' if len(lost) > 4 else ''}; first: {lost[0][2]}): those "
+                      "points' first-order bands are unknown", UserWarning, stacklevel=2)
     mc = None
     if method != "linear":
         began = time.perf_counter()

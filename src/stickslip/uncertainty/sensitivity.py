@@ -23,7 +23,7 @@ per the parameter's (e.g. V per N m/rad).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -47,18 +47,26 @@ class PointSensitivity:
     value : float
         The point's input value u* (its diagram's parameter unit).
     sensitivities : dict
-        Parameter path -> du*/dtheta (unit of u* per unit of theta); NaN where the extended
-        system is singular at the point (the point is degenerate there).
+        Parameter path -> du*/dtheta (unit of u* per unit of theta); NaN where it could not
+        be computed (see ``failures``).
+    failures : dict
+        Parameter path -> why its sensitivity is NaN (the extended system is singular at the
+        point, or the point re-solved for a central difference did not converge); empty
+        when all were computed.
     """
 
     label: str
     kind: str
     value: float
     sensitivities: dict[str, float]
+    failures: dict[str, str] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"label": self.label, "kind": self.kind, "value": self.value,
-                "sensitivities": dict(self.sensitivities)}
+        out = {"label": self.label, "kind": self.kind, "value": self.value,
+               "sensitivities": dict(self.sensitivities)}
+        if self.failures:
+            out["failures"] = dict(self.failures)
+        return out
 
 
 @dataclass(frozen=True)
@@ -75,7 +83,9 @@ class PointTangent:
         :func:`stickslip.maps.curves.problem_for`: ``(u*)``, ``(omega, u*)`` or
         ``(x0, T, u*)``), corrected onto its extended system.
     tangents : ndarray, shape (z.size, n_paths)
-        dz/dtheta for each parameter path (NaN columns where the system is singular).
+        dz/dtheta for each parameter path (NaN columns where they could not be computed).
+    failures : dict
+        Parameter path -> why its column is NaN (empty when none is).
     """
 
     label: str
@@ -83,6 +93,7 @@ class PointTangent:
     value: float
     z: NDArray[np.float64]
     tangents: NDArray[np.float64]
+    failures: dict[str, str] = field(default_factory=dict)
 
 
 def special_point_sensitivities(system: Any, diagram: Any, paths: Any, *,
@@ -106,7 +117,8 @@ def special_point_sensitivities(system: Any, diagram: Any, paths: Any, *,
 def sensitivities_of(tangents: list[PointTangent], paths: list[str]) -> list[PointSensitivity]:
     """The sensitivities du*/dtheta (the input's row of each point's tangents)."""
     return [PointSensitivity(t.label, t.kind, t.value,
-                             {name: float(t.tangents[-1, j]) for j, name in enumerate(paths)})
+                             {name: float(t.tangents[-1, j]) for j, name in enumerate(paths)},
+                             dict(t.failures))
             for t in tangents]
 
 
@@ -136,6 +148,7 @@ def point_tangents(system: Any, diagram: Any, paths: list[str], *,
         z_point: NDArray[np.float64] | None = None
         on_system = False
         columns: list[NDArray[np.float64]] = []
+        failures: dict[str, str] = {}
         for name in paths:
             theta = ParameterPath.on(system, name).get(system)
             width = _PLANE_HALF_WIDTH * max(abs(theta), 1e-12)
@@ -149,13 +162,15 @@ def point_tangents(system: Any, diagram: Any, paths: list[str], *,
                     z, dz = _implicit_derivative(problem, z)
                 if not on_system:  # the first corrected point is the point's unknowns
                     z_point, on_system = np.asarray(z[:-1], dtype=float), True
-            except (ConvergenceError, np.linalg.LinAlgError):
+            except (ConvergenceError, np.linalg.LinAlgError) as exc:
+                failures[name] = str(exc) or type(exc).__name__
                 dz = np.full(z.size - 1, math.nan)
                 z_point = np.asarray(z[:-1], dtype=float) if z_point is None else z_point
             columns.append(dz)
         assert z_point is not None  # paths is not empty
         tangents = np.column_stack(columns)
-        out.append(PointTangent(sp.label, sp.kind, float(sp.value), z_point, tangents))
+        out.append(PointTangent(sp.label, sp.kind, float(sp.value), z_point, tangents,
+                                failures))
     return out
 
 
