@@ -29,6 +29,7 @@ from stickslip.maps.curves import problem_for
 from stickslip.maps.plane import ParameterPlane
 from stickslip.paths import ParameterPath
 from stickslip.sweep.executors import make_executor
+from stickslip.system import as_rig
 from stickslip.uncertainty import Marginal, UncertainParameters, monte_carlo
 from stickslip.uncertainty.montecarlo import HomotopyPath, point_seeds
 from stickslip.uncertainty.sensitivity import corrected, point_tangents
@@ -103,8 +104,8 @@ def main() -> None:
     for i in range(n_plain):
         values = tuple(float(v) for v in result.samples[i])
         nominal = tuple(float(getattr(p, q)) for q in PATHS)
-        plane = ParameterPlane(p, ParameterPath("u"), HomotopyPath("homotopy", PATHS, nominal,
-                                                                   values), (0.0, 5.0),
+        plane = ParameterPlane(as_rig(p), ParameterPath("u"),
+                               HomotopyPath("homotopy", PATHS, nominal, values), (0.0, 5.0),
                                (0.0, 1.0))
         for t in tangents:
             z = np.concatenate([t.z, [1.0]])

@@ -561,8 +561,10 @@ class ScipyFlow:
         # the layout only (sizes, indices, which inertias have friction), which the steady-
         # state algorithm reads; the integration stays scipy's
         from stickslip.model import CompiledModel
+        from stickslip.system import as_rig
 
-        self.model = CompiledModel.of(system)
+        self.rig = as_rig(system)
+        self.model = CompiledModel.of(self.rig)
 
     @classmethod
     def using(cls, method: str) -> type[ScipyFlow]:

@@ -33,6 +33,7 @@ from ._codes import EVENT, INFER_MODE, LAW_PYTHON, SLIP_NEG, SLIP_POS, STICK
 from .errors import InputError
 from .params import Parameters
 from .rig import Rig
+from .system import SystemLike, as_rig
 from .vocabulary import MODE_CODES, MODE_NAMES
 
 NO_FRICTION = 0  # law kind of an inertia without friction (as in _compiled.model)
@@ -104,17 +105,20 @@ class CompiledModel:
 
     @classmethod
     def from_params(cls, params: Parameters) -> CompiledModel:
-        return cls.from_rig(Rig.from_parameters(params))
+        """The compiled model of the reference set-up's parameters."""
+        return cls.of(Rig.from_parameters(params))
 
     @classmethod
-    def of(cls, system: Parameters | Rig) -> CompiledModel:
-        """The compiled model of a :class:`Parameters` set or a :class:`Rig`."""
-        if isinstance(system, Rig):
-            return cls.from_rig(system)
-        if isinstance(system, Parameters):
-            return cls.from_params(system)
-        raise InputError(f"expected a stickslip.Parameters or stickslip.Rig, not "
-                         f"{type(system).__name__}")
+    def of(cls, rig: Rig) -> CompiledModel:
+        """The compiled model of a rig, built once per rig object (rigs are immutable; a
+        changed rig is a new object; the cache is not pickled, see :meth:`Rig.__getstate__`)."""
+        cached = rig.__dict__.get("_compiled_model")
+        if cached is None:
+            if not isinstance(rig, Rig):
+                raise InputError(f"expected a stickslip.Rig, not {type(rig).__name__}")
+            cached = cls.from_rig(rig)
+            object.__setattr__(rig, "_compiled_model", cached)
+        return cached
 
     # -- sizes ------------------------------------------------------------------------------
     @property
@@ -334,7 +338,7 @@ def slip_modes(x: Any) -> tuple[int, ...]:
     return tuple(SLIP_POS if w >= 0.0 else SLIP_NEG for w in x[n - 1:2 * n - 1])
 
 
-def jacobian(system: Parameters | Rig, x: Any, u: float) -> NDArray[np.float64]:
+def jacobian(system: SystemLike, x: Any, u: float) -> NDArray[np.float64]:
     """Jacobian ((2N - 1) x (2N - 1)) of the vector field at a state where every friction
     element slips [1/s, ...] (3 x 3 for the reference set-up).
 
@@ -346,7 +350,7 @@ def jacobian(system: Parameters | Rig, x: Any, u: float) -> NDArray[np.float64]:
         If the speed of an inertia with friction is zero (the slip modes are then not
         defined).
     """
-    model = CompiledModel.of(system)
+    model = CompiledModel.of(as_rig(system))
     x = np.asarray(x, dtype=float)
     for j in range(model.n):
         if model.has_friction(j) and x[model.omega_index(j)] == 0.0:
@@ -369,7 +373,7 @@ def stick_holds(params: Parameters, alpha: float, u: float) -> tuple[bool, bool]
     return modes[0] == STICK, modes[1] == STICK
 
 
-def vector_field(params: Parameters | Rig, x: NDArray[np.float64], u: float,
+def vector_field(params: SystemLike, x: NDArray[np.float64], u: float,
                  modes: Any = None) -> NDArray[np.float64]:
     """dx/dt [rad/s, rad/s^2, rad/s^2] of the set-valued model in the given modes.
 
@@ -384,4 +388,4 @@ def vector_field(params: Parameters | Rig, x: NDArray[np.float64], u: float,
         Default: slip in the direction of each velocity, stick where it is zero and the static
         interval holds (the rule the simulator applies).
     """
-    return CompiledModel.of(params).vector_field(x, u, modes)
+    return CompiledModel.of(as_rig(params)).vector_field(x, u, modes)

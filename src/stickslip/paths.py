@@ -25,14 +25,14 @@ into the equivalent :class:`~stickslip.rig.Rig`.
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass
 from typing import Any
 
 from ._validate import finite_number
 from .errors import InputError
-from .params import TABLE_FIELDS, UNITS, Parameters
-from .rig import Rig
+from .params import TABLE_FIELDS, Parameters
+from .rig import Rig, unknown_path
+from .system import SystemLike, as_rig, given_as, parameter_name
 
 #: names of the input path (``u`` is the paper's, ``input`` the generic one)
 INPUT_NAMES: tuple[str, ...] = ("u", "input")
@@ -68,7 +68,7 @@ class ParameterPath:
         return result
 
     @classmethod
-    def on(cls, system: Parameters | Rig, path: str | ParameterPath) -> ParameterPath:
+    def on(cls, system: SystemLike, path: str | ParameterPath) -> ParameterPath:
         """``path`` as a :class:`ParameterPath`, checked to exist on ``system``.
 
         Raises
@@ -80,43 +80,29 @@ class ParameterPath:
         result.validate(system)
         return result
 
-    def validate(self, system: Parameters | Rig) -> None:
+    def validate(self, system: SystemLike) -> None:
         """Raise :class:`InputError` if the path does not exist on ``system``."""
         if self.is_input:
             return
-        if isinstance(system, Parameters):
-            if self.name in TABLE_FIELDS:
-                return
-            rig = Rig.from_parameters(system)
-            if self.name in rig.paths():
-                return
-            raise InputError(unknown_path_message(self.name))
-        if isinstance(system, Rig):
-            system._resolve(self.name)  # raises with the nearest paths
-            return
-        raise InputError(f"expected a stickslip.Parameters or stickslip.Rig, not "
-                         f"{type(system).__name__}")
+        as_rig(system).validate_path(self.name)  # raises with the nearest paths
 
     @property
     def is_input(self) -> bool:
         """True for the input path."""
         return self.name in INPUT_NAMES
 
-    def unit(self, system: Parameters | Rig | None = None) -> str:
-        """SI unit of the number the path points to."""
-        if self.is_input:
-            return system.input_unit if isinstance(system, Rig) else "V"
-        if self.name in UNITS and not isinstance(system, Rig):
-            return UNITS[self.name]
-        rig = system if isinstance(system, Rig) else Rig.from_parameters(Parameters.nominal())
-        return rig.unit(self.name)
+    def unit(self, system: SystemLike | None = None) -> str:
+        """SI unit of the number the path points to (on the reference set-up if no system
+        is given)."""
+        rig = as_rig(Parameters.nominal() if system is None else system)
+        return rig.input_unit if self.is_input else rig.unit(self.name)
 
-    def label(self, system: Parameters | Rig | None = None) -> str:
+    def label(self, system: SystemLike | None = None) -> str:
         """Axis label, e.g. ``"u [V]"`` or ``"bit.normal_force [N]"``."""
-        name = "u" if self.is_input and not isinstance(system, Rig) else self.name
-        return f"{name} [{self.unit(system)}]"
+        rig = as_rig(Parameters.nominal() if system is None else system)
+        return f"{parameter_name(rig, self)} [{self.unit(rig)}]"
 
-    def get(self, params: Parameters | Rig, u: float | None = None) -> float:
+    def get(self, params: SystemLike, u: float | None = None) -> float:
         """The value at ``(system, u)`` (``u`` is needed for the input path).
 
         Raises
@@ -128,16 +114,12 @@ class ParameterPath:
             if u is None:
                 raise InputError("the input path needs a value of the input u")
             return float(u)
-        if isinstance(params, Parameters):
-            if self.name in TABLE_FIELDS:
-                return float(getattr(params, self.name))
-            self.validate(params)
-            return Rig.from_parameters(params).get(self.name)
-        return params.get(self.name)
+        return as_rig(params).get(self.name)
 
-    def set(self, params: Parameters | Rig, u: Any, value: float) -> tuple[Any, Any]:
+    def set(self, params: SystemLike, u: Any, value: float) -> tuple[Any, Any]:
         """``(system, u)`` with the path's number replaced by ``value`` (validated by the
-        system's own rules).
+        system's own rules). The system comes back in the type it was given while it can:
+        :class:`Parameters` for a Table 1 name, a :class:`Rig` for any other path.
 
         Raises
         ------
@@ -148,23 +130,9 @@ class ParameterPath:
         value = finite_number(self.name, value)
         if self.is_input:
             return params, value
-        if isinstance(params, Parameters):
-            if self.name in TABLE_FIELDS:
-                return params.replace(**{self.name: value}), u
-            self.validate(params)
-            return Rig.from_parameters(params).replace_path(self.name, value), u
-        if isinstance(params, Rig):
-            return params.replace_path(self.name, value), u
-        raise InputError(f"expected a stickslip.Parameters or stickslip.Rig, not "
-                         f"{type(params).__name__}")
+        return given_as(params, as_rig(params).replace_path(self.name, value)), u
 
 
 def unknown_path_message(name: str) -> str:
     """One line naming an unknown path of the reference set-up and the nearest valid ones."""
-    rig = Rig.from_parameters(Parameters.nominal())
-    valid = [*INPUT_NAMES, *TABLE_FIELDS, *rig.paths()]
-    near = difflib.get_close_matches(str(name), valid, n=3, cutoff=0.5)
-    hint = f"; did you mean {', '.join(near)}?" if near else ""
-    return (f"unknown parameter path {name!r}: neither 'u' nor a parameter name{hint} "
-            f"(valid: {', '.join([*INPUT_NAMES, *TABLE_FIELDS])} and the rig paths "
-            "upper.J, lower.friction.scale, ...)")
+    return unknown_path(name, Rig.named_by_table(Parameters.nominal()))

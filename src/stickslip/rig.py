@@ -37,7 +37,7 @@ import difflib
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +49,7 @@ from .friction import (
     StribeckFriction,
     friction_law_from_dict,
 )
+from .params import UNITS as PARAMETER_UNITS
 from .params import Parameters
 
 DRIVE_KINDS: tuple[str, ...] = ("voltage", "torque", "speed", "controlled")
@@ -314,6 +315,14 @@ class Rig:
         N - 1, spring i joins inertias i - 1 and i (1-based, top to bottom).
     drive : Drive
     description : str
+    parameters : Parameters or None
+        The reference set-up's :class:`~stickslip.Parameters` this rig stands for where a
+        public function was given Parameters (the one conversion at the public boundary,
+        :func:`stickslip.system.as_rig`), else None. It is the naming layer's mark
+        (:mod:`stickslip.system`): results of such a rig are written with the Table 1 names
+        (``u``, ``T_sl``, ``omega_l``, ...), and its Table 1 paths set the parameters exactly
+        as :meth:`Parameters.replace` does. Not part of the rig's value: equal rigs compare
+        equal whatever their naming, and files do not carry it.
 
     Raises
     ------
@@ -326,6 +335,7 @@ class Rig:
     springs: tuple[Spring, ...]
     drive: Drive
     description: str = ""
+    parameters: Parameters | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "inertias", tuple(self.inertias))
@@ -369,6 +379,14 @@ class Rig:
                 raise ParameterError(f"inertia {self.inertias[0].name!r}.friction", "a law",
                                      "the top follows the imposed speed of a speed drive: a "
                                      "friction element there has no effect")
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the compiled structures cached on a rig (CompiledModel.of, Chain.of) stay in their
+        # process: a Python friction law's registry key means nothing in another one
+        return {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
 
     # -- structure ----------------------------------------------------------------------------
     @property
@@ -433,6 +451,8 @@ class Rig:
         """SI unit of the number at ``path`` (a friction coefficient's by its kind: a torque
         level in N m, or a dimensionless coefficient when the element is scaled by a normal
         force and radius; speeds in rad/s; slopes per rad/s)."""
+        if self.parameters is not None and path in TABLE_1_PATHS:
+            return PARAMETER_UNITS[path]
         path = self.aliases().get(path, path)
         last = path.rsplit(".", 1)[-1]
         if path.startswith(tuple(f"{n}.friction." for n in self.names)) and last != "scale":
@@ -447,6 +467,8 @@ class Rig:
 
     def get(self, path: str) -> float:
         """The number at ``path`` (see the module docstring)."""
+        if self.parameters is not None and path in TABLE_1_PATHS:
+            return float(getattr(self.parameters, path))
         target, name, sub = self._resolve(path)
         if isinstance(target, Inertia):
             if name == "friction":
@@ -470,7 +492,14 @@ class Rig:
             For an unknown path (naming the nearest valid ones) or an invalid value.
         """
         value = _number("path", path, value)
+        if self.parameters is not None and path in TABLE_1_PATHS:
+            # a Table 1 name of the reference set-up: exactly Parameters.replace (which also
+            # holds for a disc whose law replaces the paper's, where the number is inert)
+            return Rig.named_by_table(self.parameters.replace(**{path: value}))
         target, name, sub = self._resolve(path)
+        if self.parameters is not None:
+            # any other number: the rig is no longer a Parameters set (e.g. a friction scale)
+            return dataclasses.replace(self, parameters=None).replace_path(path, value)
         if isinstance(target, Inertia):
             j = self.inertias.index(target)
             if name == "friction":
@@ -491,6 +520,14 @@ class Rig:
                        + self.springs[i + 1:])
             return dataclasses.replace(self, springs=springs)
         return dataclasses.replace(self, drive=target.with_value(name, value))
+
+    def validate_path(self, path: str) -> None:
+        """Raise :class:`InputError` (naming the nearest paths) unless ``path`` is a number of
+        this rig; the Table 1 names are numbers of a rig built from
+        :class:`~stickslip.Parameters` whatever its laws."""
+        if self.parameters is not None and path in TABLE_1_PATHS:
+            return
+        self._resolve(path)
 
     def _resolve(self, path: str) -> tuple[Any, str, str]:
         """(element, field, sub-field) of a path, or an InputError with the nearest paths."""
@@ -532,6 +569,13 @@ class Rig:
                    springs=(Spring(params.k_theta),), drive=Drive("voltage", k_m=params.k_m),
                    description="the experimental drill-string set-up (Table 1 of the paper)")
 
+    @classmethod
+    def named_by_table(cls, params: Parameters) -> Rig:
+        """:meth:`from_parameters` with ``params`` attached (:attr:`parameters`): the rig
+        that stands for ``params`` where they were given, named by Table 1 in results (used
+        by :func:`stickslip.system.as_rig`)."""
+        return dataclasses.replace(cls.from_parameters(params), parameters=params)
+
     def to_parameters(self) -> Parameters:
         """The :class:`Parameters` of a rig with the reference layout (see :meth:`aliases`).
 
@@ -541,6 +585,8 @@ class Rig:
             If the rig does not have the reference layout, damping to ground, spring damping
             or scaled friction.
         """
+        if self.parameters is not None:
+            return self.parameters
         aliases = self.aliases()
         plain = all(i.damping == 0 and i.torque_scale == 1.0 for i in self.inertias)
         if not aliases or not plain or self.springs[0].c != 0:
@@ -779,7 +825,15 @@ def law_numbers(law: FrictionLaw) -> list[str]:
 
 
 def unknown_path(path: Any, rig: Rig) -> str:
-    """One line naming an unknown path on ``rig`` and the nearest valid ones."""
+    """One line naming an unknown path on ``rig`` and the nearest valid ones (on the
+    reference set-up named by Table 1, the Table 1 names first)."""
+    if rig.parameters is not None:
+        valid = ["u", "input", *TABLE_1_PATHS, *rig.paths()]
+        near = difflib.get_close_matches(str(path), valid, n=3, cutoff=0.5)
+        hint = f"; did you mean {', '.join(near)}?" if near else ""
+        return (f"unknown parameter path {path!r}: neither 'u' nor a parameter name{hint} "
+                f"(valid: u, input, {', '.join(TABLE_1_PATHS)} and the rig paths upper.J, "
+                "lower.friction.scale, ...)")
     valid = ["input", *rig.paths(), *rig.aliases()]
     near = difflib.get_close_matches(str(path), valid, n=3, cutoff=0.4)
     hint = f"; nearest: {', '.join(near)}" if near else ""
@@ -815,6 +869,8 @@ def _keys(data: Mapping[str, Any], allowed: set[str], required: set[str], where:
 
 # -- built-in rigs ------------------------------------------------------------------------------
 def _paper() -> Rig:
+    # a rig like any other (named by its paths); Parameters.nominal() is the same set-up
+    # named by Table 1
     return Rig.from_parameters(Parameters.nominal())
 
 

@@ -43,32 +43,34 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..model import CompiledModel
-from ..params import Parameters
 from ..rig import Rig
 
 
-def as_rig(system: Parameters | Rig) -> Rig:
-    """The rig of a system (the reference set-up's for :class:`Parameters`)."""
-    if isinstance(system, Rig):
-        return system
-    if isinstance(system, Parameters):
-        return Rig.from_parameters(system)
-    raise InputError(f"expected a stickslip.Parameters or stickslip.Rig, not "
-                     f"{type(system).__name__}")
-
-
 class Chain:
-    """An analysis view of a system: its loads, equilibrium states and Jacobian.
+    """An analysis view of a rig: its loads, equilibrium states and Jacobian.
+
+    Build it with :meth:`of`, once per rig (the structure, the compiled model and the cached
+    matrices are then shared by every analysis of that rig).
 
     Parameters
     ----------
-    system : Parameters or Rig
+    rig : Rig
     """
 
-    def __init__(self, system: Parameters | Rig) -> None:
-        self.system = system
-        self.rig = as_rig(system)
-        self.model = CompiledModel.from_rig(self.rig)
+    def __init__(self, rig: Rig) -> None:
+        if not isinstance(rig, Rig):
+            raise InputError(f"expected a stickslip.Rig, not {type(rig).__name__}")
+        self.rig = rig
+        self.model = CompiledModel.of(rig)
+
+    @classmethod
+    def of(cls, rig: Rig) -> Chain:
+        """The chain of ``rig``, built once per rig object (see :meth:`CompiledModel.of`)."""
+        cached = rig.__dict__.get("_chain")
+        if cached is None:
+            cached = cls(rig)
+            object.__setattr__(rig, "_chain", cached)
+        return cached
 
     # -- structure ----------------------------------------------------------------------------
     @property
@@ -388,6 +390,65 @@ class Chain:
             d2[j] = inertia.torque_scale * a
             d3[j] = inertia.torque_scale * b
         return d2, d3
+
+    # -- the two-inertia closed forms ----------------------------------------------------------
+    @property
+    def is_cubic(self) -> bool:
+        """True for two inertias joined by an undamped spring under a torque or voltage drive
+        (the reference set-up's structure): the linearisation at an isolated equilibrium is
+        then 3 x 3 with a characteristic polynomial lambda^3 + a2 lambda^2 + a1 lambda + a0
+        whose Routh-Hurwitz conditions are closed forms in the two load slopes
+        (Mihajlovic et al., eqs. (5)-(6); :mod:`stickslip.analysis.equilibria`)."""
+        return (self.n == 2 and self.rig.springs[0].c == 0.0 and not self.kinematic
+                and not self.controlled)
+
+    def characteristic_coefficients(self, slope_top: Any, slope_bottom: Any
+                                    ) -> tuple[Any, Any, Any]:
+        """``(a2, a1, a0)`` of det(lambda I - A) at an isolated equilibrium of a cubic chain
+        (:attr:`is_cubic`), from the load slopes c_u, c_l [N m s/rad] of the top and bottom
+        inertias: a2 = c_u/J_u + c_l/J_l, a1 = c_u c_l/(J_u J_l) + k/J_u + k/J_l,
+        a0 = k (c_u + c_l)/(J_u J_l). Vectorised."""
+        if not self.is_cubic:
+            raise InputError("the closed-form characteristic polynomial is that of two "
+                             "inertias, an undamped spring and a torque or voltage drive")
+        j_u, j_l = self.rig.inertias[0].J, self.rig.inertias[1].J
+        k = self.rig.springs[0].k
+        cu, cl = slope_top / j_u, slope_bottom / j_l
+        return cu + cl, cu * cl + k / j_u + k / j_l, k * (slope_top + slope_bottom) / (j_u * j_l)
+
+    def stability_threshold(self, slope_top: float) -> float:
+        """The paper's delta, eq. (6) [N m s/rad]: on a cubic chain an isolated equilibrium
+        is stable iff the bottom inertia's load slope exceeds it. NaN where it does not apply
+        (not :attr:`is_cubic`, or slope_top <= 0).
+
+        It is the largest of the larger root of the Routh-Hurwitz quadratic a2 a1 - a0 = 0 in
+        c_l and the bounds from a2 > 0 and a0 > 0 (which the quadratic root dominates for
+        realistic parameters).
+        """
+        c = float(slope_top)
+        if not (self.is_cubic and c > 0.0):
+            return math.nan
+        j_u, j_l = self.rig.inertias[0].J, self.rig.inertias[1].J
+        k = self.rig.springs[0].k
+        s = j_l * c * c + k * j_u * j_u
+        discriminant = s * s - 4.0 * c * c * k * j_u * j_l * j_l
+        # no real root: a2 a1 - a0 > 0 for every c_l, only a2 > 0 and a0 > 0 bound it
+        root = (-s + math.sqrt(discriminant)) / (2.0 * c * j_u) if discriminant >= 0 \
+            else -math.inf
+        return max(root, -c * j_l / j_u, -c)
+
+    def routh_hurwitz_stable(self, slope_top: float, slope_bottom: float) -> bool:
+        """Closed-form stability of a cubic chain's isolated equilibrium: a2 > 0, a0 > 0 and
+        a2 a1 > a0."""
+        a2, a1, a0 = self.characteristic_coefficients(slope_top, slope_bottom)
+        return bool(a2 > 0.0 and a0 > 0.0 and a2 * a1 > a0)
+
+    def routh_hurwitz_margin(self, omega: Any) -> Any:
+        """``a2 a1 - a0`` at the isolated equilibria of speeds omega [rad/s] of a cubic
+        chain (zero at a Hopf point). Vectorised."""
+        slopes = self.load_slopes(omega)
+        a2, a1, a0 = self.characteristic_coefficients(slopes[0], slopes[1])
+        return a2 * a1 - a0
 
     # -- rest -----------------------------------------------------------------------------
     def static_capacity(self) -> tuple[float, float]:

@@ -36,10 +36,11 @@ from numpy.typing import NDArray
 from .._compat import deprecated_function, warn_renamed
 from .._result import ResultBase
 from ..errors import ConvergenceError, InputError
-from ..params import Parameters
+from ..model import CompiledModel
 from ..paths import ParameterPath
 from ..rig import Rig
 from ..simulation.flow import Flow
+from ..system import SystemLike, as_rig
 from ..vocabulary import Ending, EndReason, PointKind
 from .chain import Chain
 from .continuation import (
@@ -71,31 +72,31 @@ class CycleProblem:
 
     Parameters
     ----------
-    params : Parameters
+    rig : Rig
     parameter : str or ParameterPath
-        The continuation parameter: ``"u"`` (input voltage [V]) or a Table-1 field name.
+        The continuation parameter: the input ``"u"`` / ``"input"`` or any path.
     u : float
-        Input voltage [V] when the parameter is not the input.
+        The input (voltage [V] on the reference set-up) when the parameter is not the input.
     options : ShootingOptions
     """
 
-    def __init__(self, params: Parameters | Rig, parameter: str | ParameterPath = "u",
+    def __init__(self, rig: Rig, parameter: str | ParameterPath = "u",
                  u: float | None = None, options: ShootingOptions = ShootingOptions()) -> None:
-        self.path = ParameterPath.on(params, parameter)
+        self.path = ParameterPath.on(rig, parameter)
         if not self.path.is_input and u is None:
             raise InputError(f"continuation in {self.path.name} needs a fixed input voltage u")
-        self.params = params
+        self.rig = rig
         self.parameter = self.path.name
         self.u = u
         self.options = options
-        model = Flow(params, 0.0 if u is None else u, options.solver).model
+        model = CompiledModel.of(rig)
         self.n_x = model.n_x
         self.monitored = model.monitored
         self.monitor = model.omega_index(model.monitored)
 
     def flow_at(self, p: float) -> Flow:
-        params, u = self.path.set(self.params, self.u, p)
-        return Flow(params, u, self.options.solver)
+        rig, u = self.path.set(self.rig, self.u, p)
+        return Flow(rig, u, self.options.solver)
 
     def evaluate(self, y: NDArray[np.float64]) -> Evaluation:
         nx = self.n_x
@@ -302,8 +303,7 @@ def start_point(problem: CycleProblem, orbit: PeriodicOrbit, direction: NDArray[
     the problem's current value of the parameter."""
     same = problem.parameter == orbit.parameter or (
         problem.path.is_input and ParameterPath(orbit.parameter).is_input)
-    p0 = orbit.value if same else problem.path.get(
-        problem.params, problem.u)
+    p0 = orbit.value if same else problem.path.get(problem.rig, problem.u)
     y = np.concatenate([orbit.x0, [orbit.period, p0]])
     ev = problem.evaluate(y)
     w = np.ones(problem.size) if options.weights is None else np.asarray(options.weights)
@@ -311,7 +311,7 @@ def start_point(problem: CycleProblem, orbit: PeriodicOrbit, direction: NDArray[
     return BranchPoint(y, t, ev.data, 0.0, orbit.newton_iterations)
 
 
-def hopf_cycle(params: Parameters | Rig, hopf: HopfPoint, *, amplitude: float = 1e-3,
+def hopf_cycle(params: SystemLike, hopf: HopfPoint, *, amplitude: float = 1e-3,
                options: ShootingOptions = ShootingOptions(), parameter: str = "u",
                u: float | None = None, value: float | None = None
                ) -> tuple[PeriodicOrbit, NDArray[np.float64]]:
@@ -324,16 +324,17 @@ def hopf_cycle(params: Parameters | Rig, hopf: HopfPoint, *, amplitude: float = 
     the input (default) or the path ``parameter`` at the fixed input ``u``, ``value`` its
     value at the Hopf point (``hopf`` then describes the Hopf point of that system).
     """
-    problem = CycleProblem(params, parameter, u, options=options)
+    rig = as_rig(params)
+    problem = CycleProblem(rig, parameter, u, options=options)
     path = problem.path
     if path.is_input:
-        system_at_hopf: Parameters | Rig = params
+        system_at_hopf = rig
         p_hopf = hopf.u
     else:
         if u is None or value is None:
             raise InputError(f"a Hopf cycle in {parameter} needs the input u and the Hopf "
                              "point's value")
-        system_at_hopf = path.set(params, u, value)[0]
+        system_at_hopf = path.set(rig, u, value)[0]
         p_hopf = float(value)
     u_guess, x0, period = hopf_start_guess(system_at_hopf, hopf, amplitude)
     m, size = problem.monitor, problem.size
@@ -341,7 +342,7 @@ def hopf_cycle(params: Parameters | Rig, hopf: HopfPoint, *, amplitude: float = 
     history = []
 
     def omega_eq(p: float) -> float:
-        system, at_u = path.set(params, u, p)
+        system, at_u = path.set(rig, u, p)
         return equilibrium_velocity_near(system, at_u, hopf.omega)
 
     if path.is_input:
@@ -350,8 +351,8 @@ def hopf_cycle(params: Parameters | Rig, hopf: HopfPoint, *, amplitude: float = 
         # the normal form's offset mu = crossing_u (u_guess - u_H), carried over to the path
         # through its own crossing speed d Re(lambda) / dp
         def real_part(p: float) -> float:
-            system = path.set(params, u, p)[0]
-            return float(Chain(system).hopf_function(omega_eq(p)))
+            system = path.set(rig, u, p)[0]
+            return float(Chain.of(system).hopf_function(omega_eq(p)))
 
         h = 1e-6 * max(abs(p_hopf), 1e-3)
         crossing_p = (real_part(p_hopf + h) - real_part(p_hopf - h)) / (2 * h)
@@ -363,7 +364,7 @@ def hopf_cycle(params: Parameters | Rig, hopf: HopfPoint, *, amplitude: float = 
     def slope(p: float) -> float:
         """d omega_eq / dp along the equilibrium branch."""
         if path.is_input:
-            return equilibrium_velocity_slope(params, omega_eq(p))
+            return equilibrium_velocity_slope(rig, omega_eq(p))
         h = 1e-6 * max(abs(p), 1e-3)
         return (omega_eq(p + h) - omega_eq(p - h)) / (2 * h)
 
@@ -486,7 +487,7 @@ def cross_grazing_corner(problem: CycleProblem, last: BranchPoint, previous: Bra
     return [at, *points], special
 
 
-def continue_cycles(params: Parameters | Rig, orbit: PeriodicOrbit, direction: NDArray[np.float64],
+def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray[np.float64],
                     *, parameter: str = "u", u: float | None = None,
                     p_range: tuple[float, float], start: str = "", min_amplitude: float = 0.0,
                     continuation: ContinuationOptions = ContinuationOptions(),
@@ -516,7 +517,7 @@ def continue_cycles(params: Parameters | Rig, orbit: PeriodicOrbit, direction: N
     lo, hi = p_range
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise InputError(f"parameter range {p_range!r} must be finite and increasing")
-    problem = CycleProblem(params, parameter, u, shooting)
+    problem = CycleProblem(as_rig(params), parameter, u, shooting)
     first = start_point(problem, orbit, direction, options)
     special: list[SpecialPoint] = []
     peak = [first.data.amplitude]

@@ -23,9 +23,10 @@ from .._result import ResultBase
 from .._validate import finite_number
 from ..errors import ConvergenceError, InputError, IntegrationError
 from ..model import CompiledModel
-from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
+from ..system import SystemLike, as_rig, parameter_name, public_system, system_dict
+from ..system import axis_label as _axis_label
 from ..vocabulary import EndReason, PointKind
 from .continuation import ContinuationOptions
 from .cycle_branch import CycleBranch, continue_cycles, hopf_cycle
@@ -70,8 +71,8 @@ class BifurcationDiagram(ResultBase):
 
     Attributes
     ----------
-    params : Parameters or Rig
-        The system.
+    rig : Rig
+        The system (:attr:`params` as the user gave it).
     u_min, u_max : float
         The range of the parameter.
     equilibria : EquilibriumBranch
@@ -89,7 +90,7 @@ class BifurcationDiagram(ResultBase):
         The fixed input of a diagram in another parameter.
     """
 
-    params: Parameters | Rig
+    rig: Rig
     u_min: float
     u_max: float
     equilibria: EquilibriumBranch
@@ -101,10 +102,15 @@ class BifurcationDiagram(ResultBase):
     u: float | None = None
 
     @property
+    def params(self) -> Any:
+        """The system as given: :class:`~stickslip.Parameters` or the rig."""
+        return public_system(self.rig)
+
+    @property
     def axis_label(self) -> str:
         """Label of the parameter axis: ``"input voltage u [V]"`` on the reference set-up,
         else the path and its unit (e.g. ``"bit.normal_force [N]"``)."""
-        return axis_label(self.params, self.parameter)
+        return _axis_label(self.rig, self.parameter)
 
     @property
     def ends(self) -> list[dict[str, Any]]:
@@ -154,7 +160,7 @@ class BifurcationDiagram(ResultBase):
         return {"u_range": [self.u_min, self.u_max], "branches": branches,
                 "special_points": [sp.to_dict() for sp in self.special_points],
                 "sticking_threshold_u": eq["sticking_threshold_u"],
-                "hopf": eq["hopf"], "parameters": self.params.to_dict(),
+                "hopf": eq["hopf"], "parameters": system_dict(self.rig),
                 "elapsed_seconds": self.elapsed, "failures": list(self.failures),
                 "parameter": self.parameter, "range": [self.u_min, self.u_max],
                 "input": self.u, "ends": self.ends}
@@ -190,8 +196,8 @@ class BifurcationDiagram(ResultBase):
 
     def summary(self) -> str:
         path = ParameterPath(self.parameter)
-        name = "u" if path.is_input and isinstance(self.params, Parameters) else path.name
-        unit = path.unit(self.params)
+        name = parameter_name(self.rig, path)
+        unit = path.unit(self.rig)
         at = "" if self.u is None else f" at input {self.u:g}"
         lines = [f"bifurcation diagram for {name} in [{self.u_min:g}, {self.u_max:g}] {unit}"
                  f"{at}, {len(self.cycles)} cycle branch(es), computed in {self.elapsed:.2f} s"]
@@ -215,7 +221,7 @@ class BifurcationDiagram(ResultBase):
         return "\n".join(lines)
 
 
-def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: float = 5.0, *,
+def bifurcation_diagram(params: SystemLike, u_min: float = 0.0, u_max: float = 5.0, *,
                         options: DiagramOptions = DiagramOptions(), quiet: bool = False,
                         parameter: str = "u", u: float | None = None) -> BifurcationDiagram:
     """Equilibria and limit cycles of a system for the input u in [u_min, u_max] (voltage [V]
@@ -228,32 +234,34 @@ def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: flo
         For an invalid range or path, or a diagram in a parameter without the input u.
     """
     started = time.perf_counter()
-    path = ParameterPath.on(params, parameter)
+    rig = as_rig(params)
+    path = ParameterPath.on(rig, parameter)
     cycle_options = options.continuation
-    if isinstance(params, Rig) or not path.is_input:
-        # continuation steps are in the units of the parameter: scale its axis so that the
-        # range looks like the 5 V of the reference diagram (newtons or newton metres would
-        # otherwise take steps of a fraction of a unit across a range of thousands)
+    if not (path.is_input and rig.drive.kind == "voltage"):
+        # continuation steps are in the units of the parameter, tuned for volts: scale the
+        # axis of any other parameter so that the range looks like the 5 V of the reference
+        # diagram (newtons or newton metres would otherwise take steps of a fraction of a
+        # unit across a range of thousands)
         scale = 5.0 / (float(u_max) - float(u_min)) if u_max > u_min else 1.0
-        size = CompiledModel.of(params).n_x + 2
+        size = CompiledModel.of(rig).n_x + 2
         cycle_options = dataclasses.replace(cycle_options,
                                             weights=(1.0,) * (size - 1) + (scale,))
         eq_options = dataclasses.replace(options.continuation, weights=(1.0, scale))
     if path.is_input:
-        eq = equilibrium_branch(params, u_min, u_max, n_points=options.equilibrium_points)
+        eq = equilibrium_branch(rig, u_min, u_max, n_points=options.equilibrium_points)
     else:
         if u is None:
             raise InputError(f"a diagram in {parameter} needs the fixed input u")
         u = finite_number("u", u)
-        eq = equilibria_along(params, parameter, (u_min, u_max), u=u,
+        eq = equilibria_along(rig, parameter, (u_min, u_max), u=u,
                               n_grid=max(40, options.equilibrium_points // 4),
                               options=eq_options)
-    hopf_points = _hopf_points(params, eq, path, u)
+    hopf_points = _hopf_points(rig, eq, path, u)
     branches: list[CycleBranch] = []
     visited: set[int] = set()
     failures: list[str] = []
-    unit = path.unit(params)
-    name = "u" if path.is_input and isinstance(params, Parameters) else path.name
+    unit = path.unit(rig)
+    name = parameter_name(rig, path)
     with Progress("bifurcation diagram", quiet=quiet, unit="orbits") as progress:
         def on_orbit(orbit: PeriodicOrbit) -> None:
             progress.update(1, f"{name} = {orbit.value:.4f} {unit}, max omega = "
@@ -264,10 +272,10 @@ def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: flo
                 continue
             visited.add(index)
             try:
-                orbit, direction = hopf_cycle(params, hopf, amplitude=options.hopf_amplitude,
+                orbit, direction = hopf_cycle(rig, hopf, amplitude=options.hopf_amplitude,
                                               options=options.shooting, parameter=parameter,
                                               u=u, value=value)
-                branch = continue_cycles(params, orbit, direction, parameter=parameter, u=u,
+                branch = continue_cycles(rig, orbit, direction, parameter=parameter, u=u,
                                          p_range=(u_min, u_max),
                                          start=f"Hopf point {label} ({name} = {value:.6g} "
                                                f"{unit})",
@@ -285,7 +293,7 @@ def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: flo
                 visited.add(nearest)
         for seed in options.seeds:
             try:
-                system, at_u = path.set(params, u, seed)
+                system, at_u = path.set(rig, u, seed)
                 orbit = periodic_orbit_from_simulation(system, at_u, options=options.shooting)
             except (ConvergenceError, IntegrationError, InputError) as exc:
                 failures.append(f"no cycle seeded at {name} = {seed:g} {unit}: {exc}")
@@ -305,7 +313,7 @@ def bifurcation_diagram(params: Parameters | Rig, u_min: float = 0.0, u_max: flo
                         on_orbit=on_orbit))
                 except (ConvergenceError, IntegrationError) as exc:
                     failures.append(f"cycle branch seeded at {name} = {seed:g} {unit}: {exc}")
-    diagram = BifurcationDiagram(params, float(u_min), float(u_max), eq, tuple(branches),
+    diagram = BifurcationDiagram(rig, float(u_min), float(u_max), eq, tuple(branches),
                                  (), elapsed=time.perf_counter() - started,
                                  failures=tuple(failures), parameter=parameter,
                                  u=None if u is None else float(u))
@@ -352,7 +360,7 @@ def match_labels(points: list[SpecialPoint], reference: list[SpecialPoint], widt
     return label_special_points(cleared, reserved={r.label for r in reference if r.label})
 
 
-def _hopf_points(params: Parameters | Rig, eq: EquilibriumBranch, path: ParameterPath,
+def _hopf_points(rig: Rig, eq: EquilibriumBranch, path: ParameterPath,
                  u: float | None) -> list[tuple[float, HopfPoint, str]]:
     """(parameter value, Hopf point record, label) of every Hopf point of the equilibria."""
     if path.is_input:
@@ -362,7 +370,7 @@ def _hopf_points(params: Parameters | Rig, eq: EquilibriumBranch, path: Paramete
     out = []
     for sp in eq.special_points:
         if sp.kind == PointKind.HOPF:
-            system = path.set(params, u, sp.value)[0]
+            system = path.set(rig, u, sp.value)[0]
             out.append((sp.value, hopf_point(system, sp.omega), sp.label))
     return out
 
@@ -393,16 +401,6 @@ def label_special_points(points: list[SpecialPoint], reserved: set[str] | frozen
             label = _next_label(prefix, counters, taken)
         out.append(dataclasses.replace(sp, label=label))
     return out
-
-
-def axis_label(params: Parameters | Rig, parameter: str) -> str:
-    """Axis label of a parameter path: ``input voltage u [V]`` on the reference set-up,
-    else the path and its unit."""
-    path = ParameterPath(parameter)
-    if path.is_input and isinstance(params, Parameters):
-        return "input voltage u [V]"
-    name = "input" if path.is_input else path.name
-    return f"{name} [{path.unit(params)}]"
 
 
 def _next_label(prefix: str, counters: dict[str, int], taken: set[str]) -> str:

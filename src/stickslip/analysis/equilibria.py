@@ -31,12 +31,13 @@ larger root, or, where a2 > 0 and a0 > 0 bind harder or the quadratic has no rea
 bound -c_u min(1, J_l/J_u) from those conditions).
 Units: u [V], omega [rad/s], alpha [rad], slopes and delta [N m s/rad].
 
-Every function here takes a system: the reference set-up's :class:`Parameters` or any
-:class:`~stickslip.rig.Rig`; the chain's closed forms (:mod:`stickslip.analysis.chain`) give the
-loads, twists and Jacobian, of which the formulas above are the two-disc case. The
-Routh-Hurwitz functions (:func:`characteristic_coefficients`, :func:`stability_threshold`,
-:func:`routh_hurwitz_stable`) are those of the reference set-up only: the analyses of any rig
-use the eigenvalues, and those functions remain as the paper's independent check.
+Every function here takes a :class:`~stickslip.rig.Rig` (:func:`equilibria`, the public
+one, also the reference set-up's :class:`~stickslip.Parameters`, converted by
+:func:`stickslip.system.as_rig`); the chain (:mod:`stickslip.analysis.chain`) gives the loads,
+twists and Jacobian, of which the formulas above are the two-disc case. The Routh-Hurwitz
+closed forms are methods of the chain's structure (:attr:`Chain.is_cubic`: two inertias, an
+undamped spring, a torque or voltage drive): they give each equilibrium's ``threshold`` and
+``closed_form_stable`` beside the eigenvalue verdict; other rigs have the eigenvalues only.
 """
 
 from __future__ import annotations
@@ -53,8 +54,8 @@ from scipy.optimize import brentq
 from .._result import ResultBase
 from ..errors import InputError
 from ..model import jacobian
-from ..params import Parameters
 from ..rig import Rig
+from ..system import SystemLike, as_rig
 from .chain import Chain
 
 __all__ = ["jacobian"]  # the model Jacobian, re-exported here for compatibility
@@ -108,9 +109,10 @@ class Equilibrium:
         [N m s/rad] (dT_fu/domega, dT_fl/domega on the reference set-up).
     threshold : float
         The paper's delta (6) [N m s/rad]; NaN where the closed form does not apply
-        (slope_upper <= 0, or not the reference set-up).
+        (slope_upper <= 0, or a chain other than two inertias, an undamped spring and a
+        torque or voltage drive, :attr:`~stickslip.analysis.chain.Chain.is_cubic`).
     closed_form_stable : bool
-        Routh-Hurwitz: a2 > 0, a0 > 0, a2 a1 > a0 (the eigenvalue verdict on other rigs).
+        Routh-Hurwitz: a2 > 0, a0 > 0, a2 a1 > a0 (the eigenvalue verdict on other chains).
     state : array (2N - 1,)
         Twists and speeds of the equilibrium.
     """
@@ -192,18 +194,18 @@ class Equilibria(ResultBase):
 
 
 # -- the equilibrium set --------------------------------------------------------------------
-def sticking_thresholds(params: Parameters | Rig) -> tuple[float, float]:
+def sticking_thresholds(rig: Rig) -> tuple[float, float]:
     """The inputs ``(u_neg, u_pos)`` between which the equilibrium set exists.
 
     ``u_pos = (T_hi,u + T_hi,l) / k_m`` is the paper's u_s (point A for u > 0); on a rig the
     sum of all scaled static limits over the drive gain.
     """
-    return Chain(params).sticking_thresholds()
+    return Chain.of(rig).sticking_thresholds()
 
 
-def equilibrium_set(params: Parameters | Rig, u: float) -> EquilibriumSet | None:
+def equilibrium_set(rig: Rig, u: float) -> EquilibriumSet | None:
     """The set of twists [rad] at which every inertia stays at rest at input u, or None."""
-    intervals = Chain(params).rest_twists(float(u))
+    intervals = Chain.of(rig).rest_twists(float(u))
     if intervals is None or any(lo > hi for lo, hi in intervals):
         return None
     alpha_min, alpha_max = intervals[0] if intervals else (math.nan, math.nan)
@@ -212,18 +214,18 @@ def equilibrium_set(params: Parameters | Rig, u: float) -> EquilibriumSet | None
 
 
 # -- isolated equilibria --------------------------------------------------------------------
-def balance_torque(params: Parameters | Rig, omega: Any) -> NDArray[np.float64]:
+def balance_torque(rig: Rig, omega: Any) -> NDArray[np.float64]:
     """F(omega) = T_fu(omega) + T_fl(omega) [N m] (on a rig the sum of all loads): the drive
     torque that an isolated equilibrium at velocity omega != 0 [rad/s] needs."""
-    return Chain(params).balance(omega)
+    return Chain.of(rig).balance(omega)
 
 
-def balance_slope(params: Parameters | Rig, omega: Any) -> NDArray[np.float64]:
+def balance_slope(rig: Rig, omega: Any) -> NDArray[np.float64]:
     """dF/domega [N m s/rad] (zero at a fold of the equilibrium branch)."""
-    return Chain(params).balance_slope(omega)
+    return Chain.of(rig).balance_slope(omega)
 
 
-def velocity_grid(params: Parameters | Rig, omega_max: float, n: int = 4001
+def velocity_grid(rig: Rig, omega_max: float, n: int = 4001
                   ) -> NDArray[np.float64]:
     """Positive velocities [rad/s] for bracketing roots: logarithmic near zero (where the
     Stribeck curve varies on the scale of its Stribeck velocity), linear beyond."""
@@ -232,10 +234,10 @@ def velocity_grid(params: Parameters | Rig, omega_max: float, n: int = 4001
     return np.unique(np.concatenate([log_part, lin_part]))
 
 
-def velocity_limit(params: Parameters | Rig, torque: float) -> float:
+def velocity_limit(rig: Rig, torque: float) -> float:
     """A velocity [rad/s] beyond which |F| exceeds ``torque`` (grows by doubling); inf if the
     friction cannot balance the torque at any speed (no viscous friction)."""
-    chain = Chain(params)
+    chain = Chain.of(rig)
     omega = 10.0
     while omega < OMEGA_SEARCH_LIMIT:
         if chain.balance(omega) > torque and -chain.balance(-omega) > torque:
@@ -252,7 +254,7 @@ def _controlled_velocities(chain: Chain, u: float) -> list[float]:
     limit = max(10.0, 4.0 * abs(u))
     roots: list[float] = []
     for side in (1.0, -1.0):
-        grid = side * velocity_grid(chain.system, limit)
+        grid = side * velocity_grid(chain.rig, limit)
         values = np.asarray(chain.steady_input(grid)) - u
         for i in np.flatnonzero(values[:-1] * values[1:] <= 0.0):
             a, b = grid[i], grid[i + 1]
@@ -264,7 +266,7 @@ def _controlled_velocities(chain: Chain, u: float) -> list[float]:
     return sorted(set(roots))
 
 
-def equilibrium_velocities(params: Parameters | Rig, u: float) -> list[float]:
+def equilibrium_velocities(rig: Rig, u: float) -> list[float]:
     """All velocities omega != 0 [rad/s] of isolated equilibria at input u, sorted.
 
     Raises
@@ -275,7 +277,7 @@ def equilibrium_velocities(params: Parameters | Rig, u: float) -> list[float]:
     u = float(u)
     if not math.isfinite(u):
         raise InputError(f"u = {u!r} must be finite")
-    chain = Chain(params)
+    chain = Chain.of(rig)
     if chain.kinematic:
         return [u] if u != 0.0 else []
     if chain.controlled:
@@ -284,10 +286,10 @@ def equilibrium_velocities(params: Parameters | Rig, u: float) -> list[float]:
     if torque == 0.0:
         return []
     side = 1.0 if torque > 0 else -1.0
-    omega_max = velocity_limit(params, abs(torque))
+    omega_max = velocity_limit(rig, abs(torque))
     if not math.isfinite(omega_max):
         omega_max = OMEGA_SEARCH_LIMIT
-    grid = velocity_grid(params, omega_max)
+    grid = velocity_grid(rig, omega_max)
 
     def gap(w: float) -> float:
         return float(side * chain.balance(side * w) - abs(torque))
@@ -305,43 +307,10 @@ def equilibrium_velocities(params: Parameters | Rig, u: float) -> list[float]:
     return [side * r for r in (roots if side > 0 else roots[::-1])]
 
 
-def characteristic_coefficients(params: Parameters, slope_upper: float, slope_lower: float
-                                ) -> tuple[float, float, float]:
-    """``(a2, a1, a0)`` of det(lambda I - A) at an isolated equilibrium (see module doc)."""
-    J_u, J_l, k = params.J_u, params.J_l, params.k_theta
-    cu, cl = slope_upper / J_u, slope_lower / J_l
-    return cu + cl, cu * cl + k / J_u + k / J_l, k * (slope_upper + slope_lower) / (J_u * J_l)
-
-
-def stability_threshold(params: Parameters, slope_upper: float) -> float:
-    """The paper's delta, eq. (6) [N m s/rad]: an isolated equilibrium is stable iff the
-    lower-disc friction slope exceeds it. Requires slope_upper > 0 (else NaN).
-
-    It is the largest of the larger root of the Routh-Hurwitz quadratic a2 a1 - a0 = 0 in
-    c_l and the bounds from a2 > 0 and a0 > 0 (which the quadratic root dominates for
-    realistic parameters).
-    """
-    c = float(slope_upper)
-    if not c > 0.0:
-        return math.nan
-    J_u, J_l, k = params.J_u, params.J_l, params.k_theta
-    s = J_l * c * c + k * J_u * J_u
-    discriminant = s * s - 4.0 * c * c * k * J_u * J_l * J_l
-    # no real root: a2 a1 - a0 > 0 for every c_l, only a2 > 0 and a0 > 0 bound it
-    root = (-s + math.sqrt(discriminant)) / (2.0 * c * J_u) if discriminant >= 0 else -math.inf
-    return max(root, -c * J_l / J_u, -c)
-
-
-def routh_hurwitz_stable(params: Parameters, slope_upper: float, slope_lower: float) -> bool:
-    """Closed-form stability (Routh-Hurwitz for the cubic)."""
-    a2, a1, a0 = characteristic_coefficients(params, slope_upper, slope_lower)
-    return a2 > 0.0 and a0 > 0.0 and a2 * a1 > a0
-
-
-def isolated_equilibrium(params: Parameters | Rig, u: float, omega: float) -> Equilibrium:
+def isolated_equilibrium(rig: Rig, u: float, omega: float) -> Equilibrium:
     """The isolated equilibrium at velocity omega [rad/s] (assumed to solve the balance at
     u)."""
-    chain = Chain(params)
+    chain = Chain.of(rig)
     x = chain.state(float(omega))
     slopes = chain.load_slopes(float(omega))
     slope_upper = float(slopes[0])
@@ -349,9 +318,9 @@ def isolated_equilibrium(params: Parameters | Rig, u: float, omega: float) -> Eq
     eig = np.asarray(np.linalg.eigvals(chain.jacobian(x, u)), dtype=complex)
     eig = eig[np.argsort(-eig.real, kind="stable")]
     stable = bool(np.all(eig.real < 0.0))
-    if isinstance(params, Parameters):
-        threshold = stability_threshold(params, slope_upper)
-        closed_form = routh_hurwitz_stable(params, slope_upper, slope_lower)
+    if chain.is_cubic:
+        threshold = chain.stability_threshold(slope_upper)
+        closed_form = chain.routh_hurwitz_stable(slope_upper, slope_lower)
     else:
         threshold, closed_form = math.nan, stable
     return Equilibrium(
@@ -360,7 +329,7 @@ def isolated_equilibrium(params: Parameters | Rig, u: float, omega: float) -> Eq
         threshold=threshold, closed_form_stable=closed_form, state=x)
 
 
-def equilibria(params: Parameters | Rig, u: float) -> Equilibria:
+def equilibria(system: SystemLike, u: float) -> Equilibria:
     """All equilibria at input u (voltage [V] on the reference set-up): the equilibrium set
     and isolated equilibria.
 
@@ -371,23 +340,24 @@ def equilibria(params: Parameters | Rig, u: float) -> Equilibria:
     >>> [round(e.omega, 4) for e in eq.points], eq.points[0].stable
     ([6.9521], True)
     """
-    points = tuple(isolated_equilibrium(params, u, w) for w in equilibrium_velocities(params, u))
-    return Equilibria(float(u), equilibrium_set(params, u), points)
+    rig = as_rig(system)
+    points = tuple(isolated_equilibrium(rig, u, w) for w in equilibrium_velocities(rig, u))
+    return Equilibria(float(u), equilibrium_set(rig, u), points)
 
 
-def equilibrium_velocity_near(params: Parameters | Rig, u: float, omega_guess: float) -> float:
+def equilibrium_velocity_near(rig: Rig, u: float, omega_guess: float) -> float:
     """The isolated equilibrium velocity at u [V] closest to omega_guess [rad/s] (NaN if
     there is none)."""
-    roots = equilibrium_velocities(params, u)
+    roots = equilibrium_velocities(rig, u)
     if not roots:
         return math.nan
     return min(roots, key=lambda w: abs(w - omega_guess))
 
 
-def equilibrium_velocity_slope(params: Parameters | Rig, omega: float) -> float:
+def equilibrium_velocity_slope(rig: Rig, omega: float) -> float:
     """d omega_eq / d u = G / F'(omega_eq) (k_m / F' [rad/s per V] on the reference set-up;
     1 for a speed drive) along the equilibrium branch."""
-    return 1.0 / Chain(params).input_slope(omega)
+    return 1.0 / Chain.of(rig).input_slope(omega)
 
 
 #: earlier name of :class:`Equilibria` (kept for one release)

@@ -22,9 +22,9 @@ from numpy.typing import NDArray
 from .._result import ResultBase
 from .._validate import finite_number
 from ..errors import InputError
-from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
+from ..system import SystemLike, as_rig, input_name, public_system, system_dict
 from ..vocabulary import PointKind
 from .chain import Chain
 from .equilibria import (
@@ -53,6 +53,8 @@ class EquilibriumBranch(ResultBase):
 
     Attributes
     ----------
+    rig : Rig
+        The system (:attr:`params` as the user gave it).
     u_min, u_max : float
         The range of the parameter.
     values, omega, alpha : arrays (n,)
@@ -83,7 +85,7 @@ class EquilibriumBranch(ResultBase):
         Why a continued branch ended in each direction ("" for the sampled one).
     """
 
-    params: Parameters | Rig
+    rig: Rig
     u_min: float
     u_max: float
     values: NDArray[np.float64]
@@ -102,6 +104,11 @@ class EquilibriumBranch(ResultBase):
     parameter: str = "u"
     equilibria: tuple[Equilibrium, ...] = ()
     end: str = ""
+
+    @property
+    def params(self) -> Any:
+        """The system as given: :class:`~stickslip.Parameters` or the rig."""
+        return public_system(self.rig)
 
     @property
     def u(self) -> NDArray[np.float64]:
@@ -140,7 +147,7 @@ class EquilibriumBranch(ResultBase):
             "hopf": [h.to_dict() for h in self.hopf],
             "special_points": [sp.to_dict() for sp in self.special_points],
             "branch": rows,
-            "parameters": self.params.to_dict(),
+            "parameters": system_dict(self.rig),
             "kind": "equilibrium", "parameter": self.parameter, "end": self.end,
             "points": [{self.parameter: p, "omega": w, "alpha": a, "stable": s}
                        for p, w, a, s in zip(self.values, self.omega, self.alpha, self.stable,
@@ -169,8 +176,8 @@ class EquilibriumBranch(ResultBase):
         path = ParameterPath(self.parameter)
         name = path.name
         if path.is_input:
-            name = "u" if isinstance(self.params, Parameters) else "input"
-        unit = path.unit(self.params)
+            name = input_name(self.rig)
+        unit = path.unit(self.rig)
         lines = [f"equilibria for {name} in [{self.u_min:g}, {self.u_max:g}] {unit} "
                  f"({self.values.size} samples)"]
         if path.is_input:
@@ -200,7 +207,7 @@ class EquilibriumBranch(ResultBase):
         return "\n".join(lines)
 
 
-def equilibrium_branch(params: Parameters | Rig, u_min: float = 0.0, u_max: float = 5.0, *,
+def equilibrium_branch(params: SystemLike, u_min: float = 0.0, u_max: float = 5.0, *,
                        n_points: int = 400) -> EquilibriumBranch:
     """Equilibria for inputs u in [u_min, u_max] (voltage [V] on the reference set-up),
     sampled with about ``n_points`` points.
@@ -215,8 +222,9 @@ def equilibrium_branch(params: Parameters | Rig, u_min: float = 0.0, u_max: floa
         raise InputError(f"u range [{u_min!r}, {u_max!r}] V must be finite with u_min < u_max")
     if not (isinstance(n_points, int) and n_points >= 10):
         raise InputError(f"n_points = {n_points!r} must be an integer >= 10")
-    chain = Chain(params)
-    u_neg, u_pos = sticking_thresholds(params)
+    rig = as_rig(params)
+    chain = Chain.of(rig)
+    u_neg, u_pos = sticking_thresholds(rig)
     rows: list[dict[str, Any]] = []
     special: list[SpecialPoint] = []
     hopf_all: list[HopfPoint] = []
@@ -227,12 +235,12 @@ def equilibrium_branch(params: Parameters | Rig, u_min: float = 0.0, u_max: floa
     set_lo, set_hi = max(u_min, u_neg), min(u_max, u_pos)
     if set_lo <= set_hi:
         for u in np.linspace(set_lo, set_hi, n_set):
-            eq_set = equilibrium_set(params, float(u))
+            eq_set = equilibrium_set(rig, float(u))
             if eq_set is not None:
                 rows.append(_set_row(chain, float(u), eq_set.alpha_min, eq_set.alpha_max))
     for u_s, label in ((u_pos, "A"), (u_neg, "A-")):
         if u_min <= u_s <= u_max:
-            eq_set = equilibrium_set(params, u_s)
+            eq_set = equilibrium_set(rig, u_s)
             alpha = eq_set.alpha_min if eq_set is not None else math.nan
             special.append(SpecialPoint("sticking_threshold", u_s, 0.0, label,
                                         "set -> isolated equilibria" if u_s > 0 else
@@ -255,7 +263,7 @@ def equilibrium_branch(params: Parameters | Rig, u_min: float = 0.0, u_max: floa
         raise InputError(f"no equilibria for u in [{u_min:g}, {u_max:g}] V")
     eig = np.array([r["eig"] for r in rows])
     return EquilibriumBranch(
-        params=params, u_min=u_min, u_max=u_max,
+        rig=rig, u_min=u_min, u_max=u_max,
         values=np.array([r["u"] for r in rows]), omega=np.array([r["omega"] for r in rows]),
         alpha=np.array([r["alpha"] for r in rows]),
         alpha_min=np.array([r["alpha_min"] for r in rows]),
@@ -277,7 +285,7 @@ def _set_row(chain: Chain, u: float, alpha_min: float, alpha_max: float) -> dict
 
 def _point_row(chain: Chain, omega: float) -> dict[str, Any]:
     u = chain.input_at(omega)
-    eq = isolated_equilibrium(chain.system, u, omega)
+    eq = isolated_equilibrium(chain.rig, u, omega)
     return {"u": u, "omega": omega, "alpha": eq.alpha, "alpha_min": eq.alpha,
             "alpha_max": eq.alpha, "is_set": False, "stable": eq.stable, "eig": eq.eigenvalues}
 
@@ -286,12 +294,12 @@ def _slip_piece(chain: Chain, side: int, u_min: float, u_max: float, n_points: i
                 ) -> tuple[list[dict[str, Any]], list[SpecialPoint], list[HopfPoint],
                            list[tuple[float, float]], list[tuple[float, float]]] | None:
     """Isolated equilibria with sign(omega) = side inside the u range (None if there are none)."""
-    params = chain.system
+    rig = chain.rig
     u_end = u_max if side > 0 else u_min
     if side * u_end <= 0.0:
         return None
     onset = side * chain.input_at(side * 1e-12)  # |u| at omega -> 0
-    roots_end = equilibrium_velocities(params, u_end)
+    roots_end = equilibrium_velocities(rig, u_end)
     roots_end = [w for w in roots_end if w * side > 0]
     if not roots_end:
         return None
@@ -300,10 +308,10 @@ def _slip_piece(chain: Chain, side: int, u_min: float, u_max: float, n_points: i
     if side * u_start <= onset:
         w_a = 1e-9 * max(w_b, 1.0)
     else:
-        starts = [abs(w) for w in equilibrium_velocities(params, u_start) if w * side > 0]
+        starts = [abs(w) for w in equilibrium_velocities(rig, u_start) if w * side > 0]
         w_a = min(starts) if starts else 1e-9 * max(w_b, 1.0)
 
-    grid = velocity_grid(params, w_b, n=8001)
+    grid = velocity_grid(rig, w_b, n=8001)
     grid = grid[(grid >= w_a) & (grid <= w_b)]
     grid = np.unique(np.concatenate([[w_a], grid, [w_b]]))
     signed = side * grid
@@ -319,8 +327,8 @@ def _slip_piece(chain: Chain, side: int, u_min: float, u_max: float, n_points: i
     targets = np.linspace(0.0, s[-1], n_points)
     sample_w = np.interp(targets, s, grid)
 
-    hopf_w = [w for w in hopf_velocities(params, signed) if in_range(chain.input_at(w))]
-    fold_w = [w for w in fold_velocities(params, signed) if in_range(chain.input_at(w))]
+    hopf_w = [w for w in hopf_velocities(rig, signed) if in_range(chain.input_at(w))]
+    fold_w = [w for w in fold_velocities(rig, signed) if in_range(chain.input_at(w))]
     sample_w = np.unique(np.concatenate([sample_w, np.abs(hopf_w), np.abs(fold_w)]))
     rows = [_point_row(chain, side * float(w)) for w in sample_w]
     rows = [r for r in rows if in_range(r["u"])]
@@ -338,7 +346,7 @@ def _slip_piece(chain: Chain, side: int, u_min: float, u_max: float, n_points: i
     signed_w = [tuple(sorted((side * lo, side * hi))) for lo, hi in w_intervals]
     u_intervals = [tuple(sorted((chain.input_at(a), chain.input_at(b)))) for a, b in signed_w]
 
-    hopf = [hopf_point(params, w) for w in hopf_w]
+    hopf = [hopf_point(rig, w) for w in hopf_w]
     special: list[SpecialPoint] = []
     letters = iter("BC") if side > 0 and len(hopf) <= 2 else iter(())
     for k, h in enumerate(sorted(hopf, key=lambda h: h.u)):

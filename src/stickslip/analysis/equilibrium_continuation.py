@@ -17,9 +17,9 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from ..errors import InputError
-from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
+from ..system import SystemLike, as_rig
 from ..vocabulary import Ending, EndReason, PointKind
 from .chain import Chain
 from .continuation import (
@@ -41,21 +41,29 @@ class EquilibriumProblem:
     for a torque or voltage drive, omega = u for a speed drive
     (:mod:`stickslip.analysis.chain`)."""
 
-    def __init__(self, params: Parameters | Rig, parameter: str | ParameterPath,
-                 u: float) -> None:
-        self.path = ParameterPath.on(params, parameter)
-        self.params = params
+    def __init__(self, rig: Rig, parameter: str | ParameterPath, u: float) -> None:
+        self.path = ParameterPath.on(rig, parameter)
+        self.rig = rig
         self.parameter = self.path.name
         self.u = float(u)
+        self._chains: dict[float, tuple[Chain, float]] = {}
 
-    def at(self, p: float) -> tuple[Parameters | Rig, float]:
+    def at(self, p: float) -> tuple[Rig, float]:
         """The system and input for parameter value p."""
-        params, u = self.path.set(self.params, self.u, p)
-        return params, float(u)
+        return self.chain_at(p)[0].rig, self.chain_at(p)[1]
 
     def chain_at(self, p: float) -> tuple[Chain, float]:
-        params, u = self.at(p)
-        return Chain(params), u
+        """The chain and input at parameter value p; the last few are kept (an evaluation
+        and its difference quotients ask for the same values again)."""
+        p = float(p)
+        found = self._chains.get(p)
+        if found is None:
+            rig, u = self.path.set(self.rig, self.u, p)
+            found = (Chain.of(rig), float(u))
+            if len(self._chains) >= 8:
+                self._chains.pop(next(iter(self._chains)))
+            self._chains[p] = found
+        return found
 
     def _residual(self, omega: float, p: float) -> float:
         chain, u = self.chain_at(p)
@@ -72,7 +80,7 @@ class EquilibriumProblem:
         slope = (float(chain.steady_input_slope(omega)) if chain.kinematic or chain.controlled
                  else float(chain.balance_slope(omega)))
         jac = np.array([[slope, dr_dp]])
-        return Evaluation(np.array([r]), jac, isolated_equilibrium(chain.system, u, omega))
+        return Evaluation(np.array([r]), jac, isolated_equilibrium(chain.rig, u, omega))
 
     def residual_norm(self, y: NDArray[np.float64], residual: NDArray[np.float64]) -> float:
         chain, u = self.chain_at(float(y[1]))
@@ -98,7 +106,7 @@ def _margin(problem: EquilibriumProblem, point: BranchPoint) -> float:
     return float(chain.hopf_function(float(point.y[0])))
 
 
-def continue_equilibria(params: Parameters | Rig, parameter: str, p_range: tuple[float, float], *,
+def continue_equilibria(params: SystemLike, parameter: str, p_range: tuple[float, float], *,
                         u: float, omega: float | None = None,
                         options: ContinuationOptions = ContinuationOptions(ds=0.01, ds_max=0.1)
                         ) -> EquilibriumContinuation:
@@ -111,9 +119,10 @@ def continue_equilibria(params: Parameters | Rig, parameter: str, p_range: tuple
     InputError
         For an unknown parameter, an empty range, or no equilibrium to start from.
     """
-    problem = EquilibriumProblem(params, parameter, u)
+    rig = as_rig(params)
+    problem = EquilibriumProblem(rig, parameter, u)
     lo, hi = _range(p_range)
-    p0 = problem.path.get(params, u)
+    p0 = problem.path.get(rig, u)
     if not lo <= p0 <= hi:
         raise InputError(f"the start value {parameter} = {p0:g} lies outside {p_range}")
     roots = equilibrium_velocities(*(problem.at(p0)[0], problem.at(p0)[1]))
@@ -121,10 +130,10 @@ def continue_equilibria(params: Parameters | Rig, parameter: str, p_range: tuple
         raise InputError(f"no isolated equilibrium at u = {u:g} V to start from")
     w0 = roots[0] if omega is None else min(roots, key=lambda w: abs(w - omega))
     points, special, reasons = _follow(problem, w0, p0, lo, hi, options)
-    return _branch(params, problem, lo, hi, points, special, "; ".join(reasons))
+    return _branch(rig, problem, lo, hi, points, special, "; ".join(reasons))
 
 
-def equilibria_along(params: Parameters | Rig, parameter: str, p_range: tuple[float, float],
+def equilibria_along(params: SystemLike, parameter: str, p_range: tuple[float, float],
                      *, u: float, n_grid: int = 160,
                      options: ContinuationOptions = ContinuationOptions(ds=0.01, ds_max=0.1)
                      ) -> EquilibriumBranch:
@@ -140,7 +149,8 @@ def equilibria_along(params: Parameters | Rig, parameter: str, p_range: tuple[fl
         For an unknown parameter, an empty range, or a value of the range that makes the
         system invalid.
     """
-    problem = EquilibriumProblem(params, parameter, u)
+    rig = as_rig(params)
+    problem = EquilibriumProblem(rig, parameter, u)
     lo, hi = _range(p_range)
     if not (isinstance(n_grid, int) and n_grid >= 4):
         raise InputError(f"n_grid = {n_grid!r} must be an integer >= 4")
@@ -172,7 +182,7 @@ def equilibria_along(params: Parameters | Rig, parameter: str, p_range: tuple[fl
             PointKind.STICKING_THRESHOLD, float(p_s), 0.0, "",
             "set -> isolated equilibria" if rest[i] else "isolated equilibria -> set",
             {"parameter": problem.parameter}, parameter=problem.parameter))
-    return _branch(params, problem, lo, hi, points, _unique(special), "; ".join(reasons),
+    return _branch(rig, problem, lo, hi, points, _unique(special), "; ".join(reasons),
                    set_values=sorted(set_values))
 
 
@@ -277,12 +287,12 @@ def _follow(problem: EquilibriumProblem, w0: float, p0: float, lo: float, hi: fl
     return ordered, special, reasons
 
 
-def _branch(params: Parameters | Rig, problem: EquilibriumProblem, lo: float, hi: float,
+def _branch(rig: Rig, problem: EquilibriumProblem, lo: float, hi: float,
             points: list[BranchPoint], special: list[SpecialPoint], end: str, *,
             set_values: list[float] | None = None) -> EquilibriumBranch:
     """The branch record of continued points (and the rest set at ``set_values``)."""
     eqs = tuple(pt.data for pt in points)
-    nf = Chain(params).free.size
+    nf = Chain.of(rig).free.size
     values = np.array([pt.y[1] for pt in points])
     omega_values = np.array([pt.y[0] for pt in points])
     alpha = np.array([e.alpha for e in eqs])
@@ -303,7 +313,7 @@ def _branch(params: Parameters | Rig, problem: EquilibriumProblem, lo: float, hi
         is_set = np.append(is_set, True)
         eig = np.vstack([eig, np.full((1, nf), np.nan, dtype=complex)])
     return EquilibriumBranch(
-        params=params, u_min=lo, u_max=hi, values=values, omega=omega_values, alpha=alpha,
+        rig=rig, u_min=lo, u_max=hi, values=values, omega=omega_values, alpha=alpha,
         alpha_min=alpha_min, alpha_max=alpha_max, is_set=is_set, eigenvalues=eig,
         stable=stable, hopf=(), special_points=tuple(special),
         sticking_thresholds=(math.nan, math.nan),
@@ -340,8 +350,8 @@ def _change(a: BranchPoint, b: BranchPoint) -> str:
 
 def _hopf(problem: EquilibriumProblem, at: BranchPoint, a: BranchPoint, b: BranchPoint
           ) -> SpecialPoint:
-    params, _ = problem.at(float(at.y[1]))
-    l1, w0 = first_lyapunov_coefficient(params, float(at.y[0]))
+    rig, _ = problem.at(float(at.y[1]))
+    l1, w0 = first_lyapunov_coefficient(rig, float(at.y[0]))
     return SpecialPoint(PointKind.HOPF, float(at.y[1]), float(at.y[0]), "", _change(a, b), {
         "parameter": problem.parameter, "frequency": w0, "lyapunov_coefficient": l1,
         "criticality": "subcritical" if l1 > 0 else "supercritical"},

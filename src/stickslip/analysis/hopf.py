@@ -31,10 +31,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from ..params import Parameters
 from ..rig import Rig
 from .chain import Chain
-from .equilibria import characteristic_coefficients
 
 
 @dataclass(frozen=True)
@@ -76,19 +74,6 @@ class HopfPoint:
                 "criticality": self.criticality, "crossing_speed": self.crossing_speed}
 
 
-def _slopes(params: Parameters, omega: Any) -> tuple[Any, Any]:
-    return params.upper_friction().slope(omega), params.lower_friction().slope(omega)
-
-
-def routh_hurwitz_margin(params: Parameters, omega: Any) -> Any:
-    """``a2 a1 - a0`` at the isolated equilibria of velocities omega [rad/s] (zero at Hopf).
-
-    Vectorised over omega.
-    """
-    a2, a1, a0 = characteristic_coefficients(params, *_slopes(params, omega))
-    return a2 * a1 - a0
-
-
 def _roots(func: Any, grid: NDArray[np.float64]) -> list[float]:
     """Roots of a vectorised function, bracketed on ``grid`` and refined by Brent's method."""
     values = np.asarray(func(grid), dtype=float)
@@ -104,16 +89,17 @@ def _roots(func: Any, grid: NDArray[np.float64]) -> list[float]:
 DETERMINANT_SIZE = 16
 
 
-def hopf_velocities(params: Parameters | Rig, grid: NDArray[np.float64]) -> list[float]:
+def hopf_velocities(rig: Rig, grid: NDArray[np.float64]) -> list[float]:
     """Velocities [rad/s] (within the span of ``grid``, one sign) of Hopf points, to 1e-14.
 
     The test function is the real part of the critical complex eigenvalue pair of the chain
     (:meth:`~stickslip.analysis.chain.Chain.hopf_function`), bracketed on the grid (one
-    batched eigenvalue call) and refined by Brent's method; on the reference set-up its roots
-    are those of the Routh-Hurwitz margin a2 a1 - a0 (:func:`routh_hurwitz_margin`, the
-    paper's closed form, kept as the independent check).
+    batched eigenvalue call) and refined by Brent's method; on a two-inertia chain its roots
+    are those of the Routh-Hurwitz margin a2 a1 - a0 (the paper's closed form,
+    :meth:`~stickslip.analysis.chain.Chain.routh_hurwitz_margin`, which the tests hold it
+    to).
     """
-    chain = Chain(params)
+    chain = Chain.of(rig)
     values = np.asarray(chain.hopf_function(grid), dtype=float)
     roots = []
     for i in np.flatnonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0):
@@ -130,17 +116,17 @@ def hopf_velocities(params: Parameters | Rig, grid: NDArray[np.float64]) -> list
     return roots
 
 
-def fold_velocities(params: Parameters | Rig, grid: NDArray[np.float64]) -> list[float]:
+def fold_velocities(rig: Rig, grid: NDArray[np.float64]) -> list[float]:
     """Velocities [rad/s] where dF/domega = 0: folds (saddle-nodes) of the equilibrium branch
     (none for a speed drive, whose equilibria are explicit in the input)."""
-    chain = Chain(params)
+    chain = Chain.of(rig)
     if chain.kinematic:
         return []
     return _roots(chain.steady_input_slope if chain.controlled else chain.balance_slope,
                   grid)
 
 
-def first_lyapunov_coefficient(params: Parameters | Rig, omega: float) -> tuple[float, float]:
+def first_lyapunov_coefficient(rig: Rig, omega: float) -> tuple[float, float]:
     """``(l1, w0)`` at the isolated equilibrium of velocity omega [rad/s] (a Hopf point).
 
     Uses the eigenvalue pair closest to the imaginary axis (with positive imaginary part) as
@@ -148,7 +134,7 @@ def first_lyapunov_coefficient(params: Parameters | Rig, omega: float) -> tuple[
     nonlinearity of a chain is its friction: B and C act on the speeds of the friction
     elements through the second and third derivatives of their scaled laws.
     """
-    chain = Chain(params)
+    chain = Chain.of(rig)
     a = chain.equilibrium_jacobian(float(omega))
     vals, right = np.linalg.eig(a)
     candidates = np.flatnonzero(vals.imag > 0)
@@ -188,10 +174,10 @@ def first_lyapunov_coefficient(params: Parameters | Rig, omega: float) -> tuple[
     return float((term_c - 2.0 * term_1 + term_2).real / (2.0 * w0)), w0
 
 
-def hopf_point(params: Parameters | Rig, omega: float) -> HopfPoint:
+def hopf_point(rig: Rig, omega: float) -> HopfPoint:
     """The Hopf point at equilibrium velocity omega [rad/s] (a root of the test function)."""
-    chain = Chain(params)
-    l1, w0 = first_lyapunov_coefficient(params, omega)
+    chain = Chain.of(rig)
+    l1, w0 = first_lyapunov_coefficient(rig, omega)
     twists = chain.twists(float(omega))
     return HopfPoint(u=chain.input_at(float(omega)), omega=float(omega),
                      alpha=float(twists[0]) if twists.size else math.nan, frequency=w0,
@@ -206,13 +192,13 @@ def _crossing_speed(chain: Chain, omega: float) -> float:
     return float((re[0] - re[1]) / (chain.input_at(omega + h) - chain.input_at(omega - h)))
 
 
-def hopf_start_guess(params: Parameters | Rig, hopf: HopfPoint, amplitude: float
+def hopf_start_guess(rig: Rig, hopf: HopfPoint, amplitude: float
                      ) -> tuple[float, NDArray[np.float64], float]:
     """First-order guess ``(u, x0, T)`` of the cycle born at a Hopf point, with an amplitude
     ``amplitude`` [rad/s] of the monitored inertia's speed (omega_l) about the equilibrium,
     from the critical eigenvector and the normal form r^2 = -mu / (l1 w0),
     mu = crossing_speed (u - u_H)."""
-    chain = Chain(params)
+    chain = Chain.of(rig)
     xs = chain.state(hopf.omega)
     a = chain.equilibrium_jacobian(hopf.omega)
     vals, right = np.linalg.eig(a)

@@ -33,10 +33,9 @@ from numpy.typing import NDArray
 
 from .._compat import renamed_fields
 from ..errors import ConvergenceError, InputError
-from ..params import Parameters
-from ..rig import Rig
 from ..simulation.flow import Flow, FlowResult
 from ..simulation.options import SolverOptions
+from ..system import SystemLike
 
 
 @renamed_fields(flow="solver")
@@ -309,7 +308,7 @@ def scaled_residual(g: NDArray[np.float64], x0: NDArray[np.float64]) -> float:
     return float(max(np.max(np.abs(g[:nx]) / (1.0 + np.abs(x0))), abs(g[nx])))
 
 
-def find_periodic_orbit(params: Parameters | Rig, u: float, x0: Any, period: float, *,
+def find_periodic_orbit(params: SystemLike, u: float, x0: Any, period: float, *,
                         options: ShootingOptions = ShootingOptions()) -> PeriodicOrbit:
     """Newton's method for a periodic orbit at input u (voltage [V] on the reference set-up)
     from a guess (x0 (2N - 1 states), period [s]).
@@ -350,7 +349,7 @@ def find_periodic_orbit(params: Parameters | Rig, u: float, x0: Any, period: flo
                            f"{', '.join(f'{r:.2e}' for r in history)}")
 
 
-def periodic_orbit_from_simulation(params: Parameters | Rig, u: float, *,
+def periodic_orbit_from_simulation(params: SystemLike, u: float, *,
                                    t_transient: float = 400.0,
                                    options: ShootingOptions = ShootingOptions()
                                    ) -> PeriodicOrbit:
@@ -372,7 +371,7 @@ def periodic_orbit_from_simulation(params: Parameters | Rig, u: float, *,
                                f"{t_transient:g} s of simulation")
     t_peak, period = _period_guess(times, values)
     guess = flow.evolve(rest, t_peak).x
-    return find_periodic_orbit(params, u, guess, period, options=options)
+    return find_periodic_orbit(flow.rig, u, guess, period, options=options)
 
 
 def _period_guess(times: NDArray[np.float64], values: NDArray[np.float64]

@@ -199,21 +199,27 @@ def setting(text: str) -> tuple[str, float]:
     return name, number
 
 
-def load_system(args: argparse.Namespace, *, params: str = "params") -> Parameters | Rig:
-    """The system of a command: the rig of ``--rig``, else the parameter file of the option
-    ``params`` (Table 1 without it), with every ``--set PATH=VALUE`` applied in order.
+def load_system(args: argparse.Namespace, *, params: str = "params",
+                input_from: str | None = None) -> Rig:
+    """The system of a command, as a rig: the rig of ``--rig``, else the parameter file of
+    the option ``params`` (Table 1 without it; the reference set-up, named by Table 1), with
+    every ``--set PATH=VALUE`` applied in order.
+
+    ``--set input=V`` (or ``u=V``) gives the command's fixed input, read by
+    :func:`fixed_input` like ``--input V``; a command whose input comes from elsewhere (its
+    axis, a recording) names where in ``input_from`` and refuses it.
 
     Raises
     ------
     InputError
         For ``--rig`` together with a parameter file, an unknown rig or a malformed rig file,
-        an unknown path (naming the nearest valid ones), ``--set`` of the input, or a value
-        the system's rules refuse.
+        an unknown path (naming the nearest valid ones), ``--set`` of the input on a command
+        that takes no fixed input, or a value the system's rules refuse.
     """
     from ..paths import ParameterPath
     from ..rig import Rig
+    from ..system import as_rig
 
-    system: Parameters | Rig
     file = getattr(args, params, None)
     if args.rig is not None:
         if file is not None:
@@ -221,34 +227,41 @@ def load_system(args: argparse.Namespace, *, params: str = "params") -> Paramete
                              "changed with --set)")
         system = Rig.load(args.rig)
     else:
-        system = load_params(file)
+        system = as_rig(load_params(file))
     for name, value in args.settings:
         try:
             path = ParameterPath.on(system, name)
             if path.is_input:
-                raise InputError("the input is not a number of the system; give it with "
-                                 "--input")
+                if input_from is not None:
+                    raise InputError(f"this command takes no fixed input: {input_from}")
+                args.set_input = value
+                continue
             system, _ = path.set(system, None, value)
         except InputError as exc:
             raise InputError(f"--set {name}={value:g}: {exc}") from None
     if args.settings:
-        (system if isinstance(system, Rig) else Rig.from_parameters(system)).check_finite()
+        system.check_finite()
     return system
 
 
 def fixed_input(args: argparse.Namespace) -> float | None:
-    """The input's value from ``--input`` or its reference-set-up spelling ``--u`` (None if
-    neither is given).
+    """The input's value from ``--input``, its reference-set-up spelling ``--u`` or
+    ``--set input=V`` (None if none is given; call after :func:`load_system`).
 
     Raises
     ------
     InputError
-        If both are given.
+        If more than one is given.
     """
-    u = getattr(args, "u", None)
-    if u is not None and args.input is not None:
-        raise InputError("--u and --input name the same input: give one of them")
-    return args.input if args.input is not None else u
+    given = [(flag, value) for flag, value in (("--u", getattr(args, "u", None)),
+                                               ("--input", getattr(args, "input", None)),
+                                               ("--set input", getattr(args, "set_input",
+                                                                       None)))
+             if value is not None]
+    if len(given) > 1:
+        raise InputError(f"{' and '.join(flag for flag, _ in given)} name the same input: "
+                         "give one of them")
+    return given[0][1] if given else None
 
 
 def check_outputs(*paths: str | None, figures: Sequence[str | None] = ()) -> None:

@@ -61,14 +61,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..control.envelope import stick_slip_envelope
-    from ..rig import Rig
     from ..sweep.executors import make_executor
 
     if args.rig is None:
         raise InputError("--rig is required: a rig with a controlled drive (e.g. "
                          "oilwell-4dof-topdrive)")
-    system = load_system(args)
-    assert isinstance(system, Rig)
+    system = load_system(args, input_from="the set-points are its --speed range")
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     if not names:
         raise InputError("--controllers names no controller")

@@ -93,15 +93,16 @@ def _add_identify(sub: Any) -> None:
 def _cmd_identify(args: argparse.Namespace) -> int:
     from ..identify.fit import FitOptions, identify
     from ..measurement import load_recording
-    from ..rig import Rig
+    from ..system import table_names
 
-    initial = load_system(args, params="initial")
-    if isinstance(initial, Rig) and args.free is None and not initial.aliases():
+    initial = load_system(args, params="initial",
+                          input_from="identify takes the input from the recording")
+    if args.free is None and not (table_names(initial) or initial.aliases()):
         raise InputError(f"--free: name the parameter paths of rig {initial.name!r} to "
                          "estimate (the default names Table 1 parameters; stickslip rig show "
                          "lists the paths)")
-    speed_driven = isinstance(initial, Rig) and initial.drive.kind == "speed"
-    if isinstance(initial, Rig) and args.report and not speed_driven:
+    speed_driven = initial.drive.kind == "speed"
+    if not table_names(initial) and args.report and not speed_driven:
         reference_parameters(initial, "--report (the friction figures of the two discs)")
     free = [n.strip() for n in (args.free or DEFAULT_FREE).split(",") if n.strip()]
     columns, units = _mapping(args.columns, "--columns"), _mapping(args.units, "--units")
@@ -109,7 +110,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         raise InputError(f"--max-nan-gap {args.max_nan_gap} must be >= 0 (samples)")
     data = load_recording(args.data, columns=columns, units=units,
                           max_nan_gap=args.max_nan_gap)
-    if isinstance(initial, Rig) and initial.drive.kind == "speed" and data.u is None:
+    if speed_driven and data.u is None:
         return _identify_speed_driven(args, initial, free, data)
     if args.validate_window or args.stick_speed is not None:
         raise InputError("--validate-window and --stick-speed belong to the identification of "
@@ -198,7 +199,8 @@ def _cmd_excite(args: argparse.Namespace) -> int:
     from ..measurement import Chirp, Multisine, RandomSteps, synthetic_recording
     from ..measurement.excitation import write_plan
 
-    params = reference_parameters(load_system(args), "excite")
+    params = reference_parameters(load_system(args, input_from="excite writes the input "
+                                              "(--signal, --u-min, --u-max)"), "excite")
     within_budget("the samples (--duration x --rate)", args.duration * args.rate, "samples",
                   "lower --rate or --duration")
     if args.signal == "steps":
@@ -228,20 +230,16 @@ def _cmd_excite(args: argparse.Namespace) -> int:
     return 0
 
 
-def reference_parameters(system: Parameters | Rig, what: str) -> Parameters:
-    """The :class:`~stickslip.Parameters` of ``system``: itself, or those of a rig with the
-    reference layout (``--rig paper``, with any ``--set``), for what works on the reference
-    set-up only (``what``: the command or option, named in the error).
+def reference_parameters(system: Rig, what: str) -> Parameters:
+    """The :class:`~stickslip.Parameters` of ``system``: the reference set-up's, or those of a
+    rig with the reference layout (``--rig paper``, with any ``--set``), for what works on
+    the reference set-up only (``what``: the command or option, named in the error).
 
     Raises
     ------
     InputError
         For a rig of another layout.
     """
-    from ..rig import Rig
-
-    if not isinstance(system, Rig):
-        return system
     try:
         return system.to_parameters()
     except InputError:

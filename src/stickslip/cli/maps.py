@@ -14,6 +14,7 @@ from ._common import (
     add_system,
     emit,
     finite_float,
+    fixed_input,
     load_system,
 )
 
@@ -74,7 +75,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
         raise InputError("--resume needs --store (the file the grid was stored in)")
     executor = make_executor(args.scheduler, args.workers) if grid else None
     result = stability_map(system, args.x, tuple(args.x_range), args.y, tuple(args.y_range),
-                           u=args.input, kinds=kinds, grid=grid, executor=executor,
+                           u=fixed_input(args), kinds=kinds, grid=grid, executor=executor,
                            grid_store=args.store, resume=args.resume,
                            options=MapOptions(seed_rows=args.seed_rows,
                                               resolution=args.resolution),

@@ -23,7 +23,6 @@ from ._common import (
 )
 
 if TYPE_CHECKING:
-    from ..params import Parameters
     from ..paths import ParameterPath
     from ..rig import Rig
 
@@ -70,10 +69,10 @@ def _add_simulate(sub: Any) -> None:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from ..simulation import simulate
 
+    system = load_system(args)
     u = fixed_input(args)
     if u is None:
         raise InputError("the following arguments are required: --u (or --input)")
-    system = load_system(args)
     within_budget("the output samples (--t-end x --rate)", args.t_end * args.rate, "samples",
                   "lower --rate or --t-end")
     traj = simulate(system, u, args.t_end, x0=args.x0,
@@ -129,7 +128,7 @@ def _add_parameter(p: argparse.ArgumentParser, what: str) -> None:
                    help="the fixed input (drive's value) of a --param other than the input")
 
 
-def _parameter(args: argparse.Namespace, system: Parameters | Rig
+def _parameter(args: argparse.Namespace, system: Rig
                ) -> tuple[ParameterPath, tuple[float, float], float | None]:
     """The path of ``--param`` on ``system``, its range and the fixed input (None for the
     input path).
@@ -147,10 +146,11 @@ def _parameter(args: argparse.Namespace, system: Parameters | Rig
     explicit = args.u_min is not None or args.u_max is not None
     if args.range is not None and explicit:
         raise InputError("give the range as --range A B or as --u-min/--u-max, not both")
+    fixed = fixed_input(args)
     if path.is_input:
-        if args.input is not None:
-            raise InputError("--input is the fixed input of a --param other than the input; "
-                             "the range of the input is --range A B")
+        if fixed is not None:
+            raise InputError("--input (or --set input) is the fixed input of a --param other "
+                             "than the input; the range of the input is --range A B")
         if args.range is not None:
             lo, hi = args.range
         elif args.rig is not None and not explicit:
@@ -164,9 +164,9 @@ def _parameter(args: argparse.Namespace, system: Parameters | Rig
                          "is --range A B")
     if args.range is None:
         raise InputError(f"--param {name} needs its range: --range A B")
-    if args.input is None:
+    if fixed is None:
         raise InputError(f"--param {name} needs the fixed input: --input U")
-    return path, (args.range[0], args.range[1]), args.input
+    return path, (args.range[0], args.range[1]), fixed
 
 
 def _add_equilibria(sub: Any) -> None:

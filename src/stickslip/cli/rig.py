@@ -37,12 +37,11 @@ def add_commands(sub: Any) -> None:
 def _load(args: argparse.Namespace) -> Rig:
     """The rig of ``args.rig`` with the ``--set`` values applied (see
     :func:`._common.load_system`)."""
-    from ..rig import Rig
     from ._common import load_system
 
-    rig = load_system(argparse.Namespace(rig=args.rig, settings=args.settings))
-    assert isinstance(rig, Rig)
-    return rig
+    return load_system(argparse.Namespace(rig=args.rig, settings=args.settings),
+                       input_from="a rig holds no input (it is the argument of every "
+                       "command: --input, --range)")
 
 
 def _cmd_show(args: argparse.Namespace) -> int:

@@ -86,7 +86,7 @@ def _cmd_uncertainty(args: argparse.Namespace) -> int:
     check_outputs(args.json, args.store, figures=[args.plot])
     if args.resume and not args.store:
         raise InputError("--resume needs --store (the file the samples were stored in)")
-    system = load_system(args)
+    system = load_system(args, input_from="the input is the axis of the diagram (--range)")
     if args.range is None and args.rig is not None:
         raise InputError("--rig needs the range of the input: --range A B (in the rig's "
                          "input unit, see stickslip rig show)")

@@ -57,7 +57,6 @@ from .._progress import Progress
 from .._result import ResultBase
 from .._validate import finite_number
 from ..errors import InputError
-from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
 from ..sweep.chained import SweepOptions, SweepPoint, Transition, run_chained
@@ -232,7 +231,7 @@ def hopf_values(rig: Rig, speed: float, parameter: str, lo: float, hi: float,
         omegas = [w for w in equilibrium_velocities(system, u) if w > 0]
         if not omegas:
             return math.nan
-        chain = Chain(system)
+        chain = Chain.of(system)
         omega = min(omegas, key=lambda w: abs(w - u))
         return float(np.max(chain.eigenvalues(omega).real))
 
@@ -374,7 +373,7 @@ def stick_slip_envelope(rig: Rig, controllers: Sequence[str], speeds: Sequence[f
             # with smooth drilling a start from rest may miss its basin
             carried: list[tuple[float, ...] | None] = [None] * len(rigs)
             for speed in speed_values:
-                rows: list[tuple[str, Parameters | Rig]] = [
+                rows: list[tuple[str, Rig]] = [
                     (f"{name}@{speed:.12g}/", system) for name, system in rigs]
                 ups = run_chained(rows, parameter, speed, values, "up", None, options,
                                   executor, store, progress)

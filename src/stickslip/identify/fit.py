@@ -43,12 +43,13 @@ from scipy.optimize import least_squares
 from .._result import ResultBase
 from ..errors import IdentifiabilityError, InputError
 from ..measurement.units import positive_number
-from ..params import UNITS, Parameters
+from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
+from ..system import SystemLike, as_rig, public_system, system_dict, table_names
 from .covariance import MISFIT_LIMIT, hac_covariance, measurement_covariance, misfit_ratio
 from .identifiability import TORQUE_SCALE_GROUP, check_identifiability
-from .problem import OFFSET_SCALE, FitProblem, System, canonical_path, chain_layout, is_signed
+from .problem import OFFSET_SCALE, FitProblem, canonical_path, chain_layout, is_signed
 from .response import DISCS, FitResponse, fit_percent
 
 if TYPE_CHECKING:
@@ -150,10 +151,11 @@ class FitResult(ResultBase):
 
     Attributes
     ----------
-    params : Parameters or Rig
-        The fitted system (free parameters estimated, the rest as initial): a
-        :class:`~stickslip.rig.Rig` when a rig was fitted (or a rig path freed on
-        Parameters); ``params.to_toml(path)`` writes either.
+    rig : Rig
+        The fitted system (free parameters estimated, the rest as initial). :attr:`params`
+        gives it as the user gave it: :class:`~stickslip.Parameters` when Parameters were
+        fitted in Table 1 names, else the rig (also for a rig path freed on Parameters);
+        ``params.to_toml(path)`` writes either.
     free : tuple of str
         The free parameter paths, as given (Table 1 names or rig paths).
     estimates, standard_errors : dict
@@ -205,7 +207,7 @@ class FitResult(ResultBase):
         monitored inertia (``upper``, ``lower`` on the reference set-up).
     """
 
-    params: Parameters | Rig
+    rig: Rig
     free: tuple[str, ...]
     estimates: dict[str, float]
     standard_errors: dict[str, float]
@@ -229,11 +231,16 @@ class FitResult(ResultBase):
     channels: dict[str, str] = field(default_factory=lambda: dict(zip(DISCS, DISCS,
                                                                        strict=True)))
 
+    @property
+    def params(self) -> Any:
+        """The fitted system as given: :class:`~stickslip.Parameters` or the rig."""
+        return public_system(self.rig)
+
     def unit(self, name: str) -> str:
         """SI unit of the free parameter ``name``."""
         if name in self.units:
             return self.units[name]
-        return parameter_unit(self.params, name)
+        return parameter_unit(self.rig, name)
 
     def confidence_interval(self, name: str, z: float = 1.96) -> tuple[float, float]:
         """Approximate interval estimate +/- z standard errors (in the parameter's unit)."""
@@ -256,8 +263,8 @@ class FitResult(ResultBase):
                 "responses": [r.to_dict() for r in self.responses],
                 "friction_characteristics": {disc: c.to_dict() for disc, c in
                                              self.friction_characteristics.items()},
-                "parameters": self.params.to_dict()}
-        if isinstance(self.params, Rig):
+                "parameters": system_dict(self.rig)}
+        if not table_names(self.rig):
             out["channels"] = dict(self.channels)
         return out
 
@@ -280,8 +287,8 @@ class FitResult(ResultBase):
         """The estimates with 95 % intervals and the fit, as a few lines."""
         lines = [f"identification ({self.fit_to}): {self.message}; {self.evaluations} "
                  f"simulations in {self.elapsed:.1f} s"]
-        if isinstance(self.params, Rig):
-            lines.append(f"  rig {self.params.name!r}: channel upper = top inertia "
+        if not table_names(self.rig):
+            lines.append(f"  rig {self.rig.name!r}: channel upper = top inertia "
                          f"{self.channels['upper']!r}, lower = monitored inertia "
                          f"{self.channels['lower']!r}")
         width = max([9, *(len(name) for name in self.free)])
@@ -325,17 +332,18 @@ class FitResult(ResultBase):
         from ..plots.identification import save_fit_figures
 
         result = self
-        if isinstance(self.params, Rig):
+        if not table_names(self.rig):
             try:
-                result = dataclasses.replace(self, params=self.params.to_parameters())
+                result = dataclasses.replace(
+                    self, rig=Rig.named_by_table(self.rig.to_parameters()))
             except InputError:
                 raise InputError(f"the report figures draw the two friction laws of the "
-                                 f"reference set-up; rig {self.params.name!r} has another "
+                                 f"reference set-up; rig {self.rig.name!r} has another "
                                  "layout: use FitResult.plot(path) for its response") from None
         return save_fit_figures(result, Path(directory))
 
 
-def identify(data: Any, *, free: Any, initial: Parameters | Rig | None = None,
+def identify(data: Any, *, free: Any, initial: SystemLike | None = None,
              bounds: dict[str, tuple[float, float]] | None = None, validate: Any = None,
              steady_states: Any = None, x0: Any = None,
              options: FitOptions = FitOptions()) -> FitResult:
@@ -397,7 +405,7 @@ def identify(data: Any, *, free: Any, initial: Parameters | Rig | None = None,
     first = _identify_once(data, free=free, initial=initial, bounds=bounds, validate=None,
                            steady_states=steady_states, x0=x0,
                            options=dataclasses.replace(options, fit_to="velocities"))
-    second = _identify_once(data, free=first.free, initial=first.params, bounds=bounds,
+    second = _identify_once(data, free=first.free, initial=first.rig, bounds=bounds,
                             validate=validate, x0=x0,
                             options=dataclasses.replace(options, fit_to="angles", starts=1))
     return dataclasses.replace(
@@ -406,7 +414,7 @@ def identify(data: Any, *, free: Any, initial: Parameters | Rig | None = None,
         message=f"velocities: {first.message}; then angles: {second.message}")
 
 
-def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = None,
+def _identify_once(data: Any, *, free: Any, initial: SystemLike | None = None,
                    bounds: dict[str, tuple[float, float]] | None = None, validate: Any = None,
                    steady_states: Any = None, x0: Any = None,
                    options: FitOptions = FitOptions()) -> FitResult:
@@ -417,10 +425,11 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
     records = [data] if isinstance(data, Recording) else list(data)
     if not records:
         raise InputError("no data to fit")
-    system: System = Parameters.nominal() if initial is None else initial
-    if not isinstance(system, (Parameters, Rig)):
+    try:
+        system = as_rig(Parameters.nominal() if initial is None else initial)
+    except InputError:
         raise InputError(f"initial must be a stickslip.Parameters or stickslip.Rig, not "
-                         f"{type(system).__name__}")
+                         f"{type(initial).__name__}") from None
     free = _checked_free(system, free)
     messages = []
     if steady_states is not None:
@@ -524,7 +533,7 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
                         f"{options.segment:g} s, each from the state measured at its start")
     messages.append(f"best of {options.starts} start(s): {best_run['message']}")
     return FitResult(
-        params=fitted, free=free,
+        rig=fitted, free=free,
         estimates={n: path.get(fitted) for n, path in zip(free, problem.paths, strict=True)},
         standard_errors={n: float(v) for n, v in zip(free, se, strict=True)},
         correlation=corr, residual_rms=stats["residual_rms"],
@@ -543,7 +552,7 @@ def _identify_once(data: Any, *, free: Any, initial: Parameters | Rig | None = N
 COARSE_DIVISOR, COARSE_STRIDE, COARSE_EVALUATIONS = 4.0, 5, 40
 
 
-def _coarse_start(records: list[Any], system: System, free: tuple[str, ...],
+def _coarse_start(records: list[Any], system: Rig, free: tuple[str, ...],
                   options: FitOptions, x0: Any, limits: dict[str, tuple[float, float]],
                   start: NDArray[np.float64], problem: FitProblem) -> NDArray[np.float64]:
     """Free parameters (scaled as in ``problem``) from a quick fit on pieces four times
@@ -582,15 +591,13 @@ def _stats(responses: list[FitResponse]) -> dict[str, dict[str, float]]:
     return {"residual_rms": rms, "fit_percent": fit}
 
 
-def parameter_unit(system: System, name: str) -> str:
-    """SI unit of the parameter ``name`` on ``system``: Table 1's for Table 1 names (on
-    Parameters and on a rig of the reference layout), else :meth:`ParameterPath.unit`."""
-    if name in UNITS and (isinstance(system, Parameters) or system.aliases()):
-        return UNITS[name]
+def parameter_unit(system: Rig, name: str) -> str:
+    """SI unit of the parameter ``name`` on ``system`` (:meth:`ParameterPath.unit`: Table 1's
+    for a Table 1 name)."""
     return ParameterPath(name).unit(system)
 
 
-def _checked_free(initial: System, free: Any) -> tuple[str, ...]:
+def _checked_free(initial: Rig, free: Any) -> tuple[str, ...]:
     """The free parameter paths as a tuple of names, each checked to exist on ``initial``
     (:meth:`ParameterPath.on`), none the input, none twice (also not as a Table 1 name and
     its rig path)."""
@@ -617,18 +624,15 @@ def _checked_free(initial: System, free: Any) -> tuple[str, ...]:
     return names
 
 
-def _friction_characteristics(system: System) -> dict[str, FrictionCharacteristics]:
-    """Characteristic numbers of the fitted friction laws: ``upper``/``lower`` on
-    Parameters, every inertia with friction by name on a rig. A law whose numbers cannot be
+def _friction_characteristics(system: Rig) -> dict[str, FrictionCharacteristics]:
+    """Characteristic numbers of the fitted friction laws, by the name of every inertia with
+    friction (``upper``/``lower`` on the reference set-up). A law whose numbers cannot be
     found (the search for the Stribeck minimum fails on a law without a viscous term) is
     left out: the figure then draws it without marks."""
     from ..studies.characteristics import characteristics
 
-    if isinstance(system, Parameters):
-        laws = {"upper": system.upper_friction(), "lower": system.lower_friction()}
-    else:
-        laws = {inertia.name: inertia.friction for inertia in system.inertias
-                if inertia.friction is not None}
+    laws = {inertia.name: inertia.friction for inertia in system.inertias
+            if inertia.friction is not None}
     out: dict[str, FrictionCharacteristics] = {}
     for name, law in laws.items():
         try:
@@ -638,7 +642,7 @@ def _friction_characteristics(system: System) -> dict[str, FrictionCharacteristi
     return out
 
 
-def _check_data(records: list[Any], initial: System, free: tuple[str, ...] = ()
+def _check_data(records: list[Any], initial: Rig, free: tuple[str, ...] = ()
                 ) -> list[str]:
     """Refuse data that cannot excite the dynamics (fatal excitation problems); warn about
     weak data, and return the warnings' texts. The checks that need the physics (break-away,
@@ -648,26 +652,23 @@ def _check_data(records: list[Any], initial: System, free: tuple[str, ...] = ()
     from ..measurement import ExcitationIssue, MeasurementWarning, excitation_problems
 
     reference: Parameters | None
-    if isinstance(initial, Parameters):
-        reference = initial
-    else:
-        try:
-            reference = initial.to_parameters()
-        except InputError:
-            reference = None
+    try:
+        reference = initial.to_parameters()
+    except InputError:
+        reference = None
     weak: list[str] = []
     for rec in records:
         missing = [c for c in ("u", "theta_u", "theta_l") if getattr(rec, c) is None]
         if missing:
             where = ""
-            if isinstance(initial, Rig):
+            if not table_names(initial):
                 _, monitored, names = chain_layout(initial)
                 where = (f" (on rig {initial.name!r}: theta_u is the top inertia "
                          f"{names[0]!r}, theta_l the monitored inertia {names[monitored]!r})")
             raise InputError(f"{rec.source}: identification needs the columns u, theta_u and "
                              f"theta_l; missing: {', '.join(missing)}{where}")
         problems = excitation_problems(rec, reference)
-        if reference is None and isinstance(initial, Rig) and not any(map(is_signed, free)):
+        if reference is None and not any(map(is_signed, free)):
             problems = [p for p in problems if p.code != ExcitationIssue.NO_SIGN_CHANGE]
         fatal = [p.message for p in problems if p.fatal]
         if fatal:

@@ -19,8 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import IdentifiabilityError
-from ..params import Parameters
 from ..rig import TABLE_1_PATHS
+from ..system import table_names
 
 if TYPE_CHECKING:
     from .fit import FitOptions
@@ -37,7 +37,7 @@ def torque_scale_members(problem: FitProblem) -> list[str]:
     from .problem import canonical_path
 
     system = problem.initial
-    if not isinstance(system, Parameters) and not system.aliases():
+    if not (table_names(system) or system.aliases()):
         return []
     group = {TABLE_1_PATHS[name] for name in TORQUE_SCALE_GROUP}
     target = {name: canonical_path(system, name) for name in problem.free}

@@ -26,9 +26,9 @@ from .._codes import OK
 from ..errors import InputError, IntegrationError, ParameterError
 from ..measurement.differentiate import SavitzkyGolay
 from ..measurement.noise import second_difference_noise
-from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import TABLE_1_PATHS, Rig
+from ..system import SystemLike, as_rig, table_names
 from .covariance import ErrorBlock
 from .response import DISCS, FitResponse, fit_percent
 from .segments import (
@@ -64,8 +64,6 @@ SIGNED_ENDINGS: tuple[str, ...] = (".friction.dT_s", ".friction.db")
 #: residual of every sample when the parameters leave the valid set or the simulation fails
 PENALTY = 1e3
 
-#: a system the identification fits: the reference set-up's parameters or any rig
-System = Parameters | Rig
 
 
 def is_signed(name: str) -> bool:
@@ -73,29 +71,25 @@ def is_signed(name: str) -> bool:
     return name in SIGNED or name.endswith(SIGNED_ENDINGS)
 
 
-def canonical_path(system: System, name: str) -> str:
+def canonical_path(system: Rig, name: str) -> str:
     """The rig path a name stands for: Table 1 names become their paths on the reference
     layout (``k_theta`` -> ``spring1.k``), other names stay."""
-    aliases = TABLE_1_PATHS if isinstance(system, Parameters) else system.aliases()
+    aliases = TABLE_1_PATHS if table_names(system) else system.aliases()
     return aliases.get(name, name)
 
 
-def chain_layout(system: System) -> tuple[int, int, tuple[str, ...]]:
+def chain_layout(system: Rig) -> tuple[int, int, tuple[str, ...]]:
     """(N, m, names): the number of inertias, the monitored inertia (the lowest with
     friction: the bit, the lower disc) and the inertias' names, top to bottom."""
-    if isinstance(system, Parameters):
-        return 2, 1, ("upper", "lower")
     return system.n, system.monitored, system.names
 
 
-def spring_stiffnesses(system: System) -> list[float]:
+def spring_stiffnesses(system: Rig) -> list[float]:
     """k_i [N m/rad] of the springs, top to bottom."""
-    if isinstance(system, Parameters):
-        return [system.k_theta]
     return [spring.k for spring in system.springs]
 
 
-def apply_paths(system: System, paths: tuple[ParameterPath, ...], values: Any) -> System:
+def apply_paths(system: Rig, paths: tuple[ParameterPath, ...], values: Any) -> Rig:
     """``system`` with every path set to its value, through :meth:`ParameterPath.set` one
     after another.
 
@@ -167,10 +161,11 @@ class FitProblem:
         does not hold 2N - 1 finite numbers, or the monitored inertia is the top one.
     """
 
-    def __init__(self, data: list[Any], initial: System, free: tuple[str, ...],
+    def __init__(self, data: list[Any], initial: SystemLike, free: tuple[str, ...],
                  options: FitOptions, x0: Any = None, stride: int = 1) -> None:
         from ..measurement import default_window
 
+        initial = as_rig(initial)
         #: residuals compared at every ``stride``-th sample only (the coarse first pass of a
         #: long fit, see :func:`~stickslip.identify.fit.identify`); 1 for the fit itself
         self.stride = int(stride)
@@ -249,8 +244,7 @@ class FitProblem:
     def _checked_state(self, x0: Any) -> NDArray[np.float64]:
         """``x0`` as 2N - 1 finite numbers, or an InputError naming the expected layout."""
         size = 2 * self.n_inertias - 1
-        layout = ("(alpha [rad], omega_u, omega_l [rad/s])" if isinstance(self.initial,
-                                                                          Parameters)
+        layout = ("(alpha [rad], omega_u, omega_l [rad/s])" if table_names(self.initial)
                   else f"({self.n_inertias - 1} twists [rad], then {self.n_inertias} speeds "
                        "[rad/s], top to bottom)")
         try:
@@ -272,7 +266,7 @@ class FitProblem:
         """What the residuals compare: ``"velocities"`` or ``"angles"``."""
         return "angles" if self.options.fit_to == "angles" else "velocities"
 
-    def params_of(self, z: NDArray[np.float64]) -> System:
+    def params_of(self, z: NDArray[np.float64]) -> Rig:
         """The system of the optimiser variables ``z``: the free values set through
         :meth:`ParameterPath.set` (raises ParameterError outside the valid set)."""
         n = len(self.free)
@@ -289,7 +283,7 @@ class FitProblem:
             else 0.0
 
     # -- model response ---------------------------------------------------------------------
-    def twists(self, params: System, total: float) -> NDArray[np.float64]:
+    def twists(self, params: Rig, total: float) -> NDArray[np.float64]:
         """Twists alpha_i [rad] at rest that hold the total twist ``total`` [rad] between the
         top and the monitored inertia: shared by the springs above it in proportion to
         their compliances 1/k_i (one torque through springs in series), zero below it."""
@@ -298,7 +292,7 @@ class FitProblem:
         out[:self.monitored] = total * (compliance / compliance.sum())
         return out
 
-    def simulate(self, params: System, rec: Any, k: int = 0
+    def simulate(self, params: SystemLike, rec: Any, k: int = 0
                  ) -> tuple[NDArray[np.float64], ...]:
         """Model response at recording k's times: (theta_u, theta_l [rad], omega_u, omega_l
         [rad/s]) of the top and the monitored inertia, its pieces joined.
@@ -313,11 +307,12 @@ class FitProblem:
         IntegrationError
             If the integrator stops before the last sample.
         """
+        params = as_rig(params)
         parts = [self.simulate_piece(params, j, rec) for j, piece in enumerate(self.pieces)
                  if piece.record == k]
         return tuple(np.concatenate([part[c] for part in parts]) for c in range(4))
 
-    def simulate_piece(self, params: System, j: int, rec: Any = None
+    def simulate_piece(self, params: Rig, j: int, rec: Any = None
                        ) -> tuple[NDArray[np.float64], ...]:
         """The response over piece j alone (one simulation), as :meth:`simulate`."""
         piece = self.pieces[j]
@@ -325,7 +320,7 @@ class FitProblem:
         return self._run(params, piece, rec, self._offset(j, THETA), self._offset(j, TWIST),
                          self._offset(j, TOP_SPEED), self._offset(j, MONITORED_SPEED), zero)
 
-    def _run(self, params: System, piece: Piece, rec: Any, d_theta: float, d_alpha: float,
+    def _run(self, params: Rig, piece: Piece, rec: Any, d_theta: float, d_alpha: float,
              d_top: float, d_low: float, zero: float) -> tuple[NDArray[np.float64], ...]:
         """One simulation over ``piece`` from its (measured) start corrected by the offsets:
         top angle, twist [rad], top and monitored speed [rad/s], monitored encoder zero
@@ -337,8 +332,9 @@ class FitProblem:
         change = np.flatnonzero(np.diff(u) != 0.0) + 1
         index = np.concatenate([[0], change])
         signal = as_input((t[index], u[index]), float(t[0]))
-        if rec.normal_force is not None and isinstance(params, Rig):
-            # the measured weight on bit is the monitored inertia's normal force, in time
+        if rec.normal_force is not None and not table_names(params):
+            # the measured weight on bit is the monitored inertia's normal force, in time (the
+            # reference set-up given as Parameters has torque laws that no weight scales)
             signal = with_normal_forces(signal, params, {
                 self.channels[1]: (t, np.asarray(rec.normal_force[piece.rows]))})
         n, m = self.n_inertias, self.monitored
@@ -359,7 +355,7 @@ class FitProblem:
         theta_m = theta_top + np.sum(y[:, :m], axis=1) + zero
         return theta_top, theta_m, y[:, n - 1], y[:, n - 1 + m]
 
-    def _integrate(self, params: System, x0: NDArray[np.float64], theta0: float,
+    def _integrate(self, params: Rig, x0: NDArray[np.float64], theta0: float,
                    signal: InputSignal, t: NDArray[np.float64], source: str
                    ) -> NDArray[np.float64]:
         """The one call into the integrator, through the flow front end: the states (twists,
@@ -394,10 +390,11 @@ class FitProblem:
         top, monitored = self.filters[j]
         return top(theta_u), monitored(theta_l)
 
-    def response(self, params: System, k: int, role: str = "fit") -> FitResponse:
+    def response(self, params: SystemLike, k: int, role: str = "fit") -> FitResponse:
         """Measured and simulated response to recording k with ``params`` (one simulation
         per piece, with the current offsets), its pieces joined."""
         rec = self.data[k]
+        params = as_rig(params)
         mine = [j for j, piece in enumerate(self.pieces) if piece.record == k]
         runs = [self.simulate_piece(params, j) for j in mine]
         theta_u, theta_l, omega_u, omega_l = (np.concatenate([run[c] for run in runs])
@@ -427,7 +424,7 @@ class FitProblem:
         """Residual entries per piece (its top then its monitored channel), in order."""
         return [2 * len(range(0, piece.size, self.stride)) for piece in self.pieces]
 
-    def _piece_residual(self, params: System, j: int) -> NDArray[np.float64]:
+    def _piece_residual(self, params: Rig, j: int) -> NDArray[np.float64]:
         theta_u, theta_l, _, _ = self.simulate_piece(params, j)
         sim_u, sim_l = self.observed(j, theta_u, theta_l)
         target_u, target_l = self.targets[j]
@@ -502,7 +499,7 @@ class FitProblem:
         except (ParameterError, IntegrationError):
             return np.full(self.piece_sizes[j], PENALTY)
 
-    def error_blocks(self, params: System, quantum: float | None) -> list[ErrorBlock]:
+    def error_blocks(self, params: Rig, quantum: float | None) -> list[ErrorBlock]:
         """How the measurement errors enter each channel of every piece, for the covariance
         (:func:`~stickslip.identify.covariance.measurement_covariance`): the filter from
         angles to residuals (velocities) or none (angles), and the model's angles (with

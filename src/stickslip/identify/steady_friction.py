@@ -21,9 +21,9 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
 from ..errors import DataError, InputError, ParameterError
-from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
+from ..system import table_names
 
 #: the rig paths of the lower disc's Stribeck law that stage 1 fits (Table 1: T_sl, T_cl,
 #: omega_sl, delta_sl, b_l), in this order
@@ -32,10 +32,11 @@ LOWER_FRICTION_PATHS: tuple[str, ...] = ("lower.friction.T_s", "lower.friction.T
                                          "lower.friction.b")
 
 
-def check_reference_layout(system: Parameters | Rig) -> None:
-    """Raise :class:`InputError` unless ``system`` has the reference layout (Parameters, or a
-    rig with the inertias ``upper`` and ``lower`` and the paper's laws)."""
-    if isinstance(system, Rig) and not system.aliases():
+def check_reference_layout(system: Rig) -> None:
+    """Raise :class:`InputError` unless ``system`` has the reference layout (the reference
+    set-up's Parameters, or a rig with the inertias ``upper`` and ``lower`` and the paper's
+    laws)."""
+    if not (table_names(system) or system.aliases()):
         raise InputError(f"two-stage steady-state friction fits the reference set-up only (a "
                          f"Parameters set, or a rig with the inertias upper and lower); rig "
                          f"{system.name!r} has {', '.join(system.names)}: leave steady_states "
@@ -74,21 +75,16 @@ def lower_friction_points(recordings: Any, k_theta: float, *, tail: float = 0.5
     return np.array(omegas)[order], np.array(torques)[order]
 
 
-def _lower_slip_torque(system: Parameters | Rig, omega: NDArray[np.float64]
-                       ) -> NDArray[np.float64]:
-    """Steady torque [N m] the lower disc takes at the speeds ``omega`` > 0: its friction
-    (and, on a rig, its friction scale and damping to ground)."""
-    if isinstance(system, Parameters):
-        out: NDArray[np.float64] = system.lower_friction().slip_torque(omega)
-        return out
+def _lower_slip_torque(system: Rig, omega: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Steady torque [N m] the lower disc takes at the speeds ``omega`` > 0: its scaled
+    friction and its damping to ground."""
     lower = system.inertias[system.index("lower")]
     assert lower.friction is not None
     return np.asarray(lower.torque_scale * lower.friction.slip_torque(omega)
                       + lower.damping * omega, dtype=float)
 
 
-def fit_lower_friction(recordings: Any, initial: Parameters | Rig, names: list[str]
-                       ) -> Parameters | Rig:
+def fit_lower_friction(recordings: Any, initial: Rig, names: list[str]) -> Rig:
     """``initial`` with the Stribeck parameters ``names`` of the lower disc (Table 1 names or
     their rig paths) fitted to the friction points of steady-state recordings.
 

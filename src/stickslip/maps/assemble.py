@@ -30,12 +30,11 @@ from ..analysis.continuation import ContinuationOptions
 from ..analysis.diagram import BifurcationDiagram, DiagramOptions, bifurcation_diagram
 from ..analysis.periodic import ShootingOptions
 from ..errors import ConvergenceError, InputError, IntegrationError
-from ..params import Parameters
-from ..rig import Rig
 from ..simulation.flow import SolverOptions
 from ..sweep.chained import SweepOptions
 from ..sweep.executors import Executor
 from ..sweep.steady_state import SteadyStateOptions
+from ..system import SystemLike
 from .curves import (
     FAMILIES,
     BoundaryCurve,
@@ -270,7 +269,7 @@ def _meets(plane: ParameterPlane, curves: list[BoundaryCurve], tol: float
     return out
 
 
-def stability_map(system: Parameters | Rig, x: str, x_range: Any, y: str, y_range: Any, *,
+def stability_map(system: SystemLike, x: str, x_range: Any, y: str, y_range: Any, *,
                   u: float | None = None, kinds: tuple[str, ...] | None = None,
                   grid: tuple[int, int] | None = None, executor: Executor | None = None,
                   grid_store: str | Path | None = None, resume: bool = False,

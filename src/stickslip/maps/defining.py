@@ -121,7 +121,7 @@ class ThresholdProblem(PlaneProblem):
 
     def __init__(self, plane: ParameterPlane, seed: tuple[float, float]) -> None:
         super().__init__(plane)
-        chain = Chain(plane.at(*seed)[0])
+        chain = Chain.of(plane.at(*seed)[0])
         if chain.kinematic or chain.controlled:
             raise InputError(f"a {chain.rig.drive.kind} drive has no sticking threshold to "
                              "follow (its rest set exists at input 0 only)")
@@ -129,7 +129,7 @@ class ThresholdProblem(PlaneProblem):
 
     def _value(self, x: float, y: float) -> float:
         system, u = self.plane.at(x, y)
-        chain = Chain(system)
+        chain = Chain.of(system)
         return (chain.gain * u - chain.static_capacity()[1]) / self.scale
 
     def evaluate(self, z: NDArray[np.float64]) -> Evaluation:
@@ -154,7 +154,7 @@ class _EquilibriumCurve(PlaneProblem):
 
     def _chain(self, z: NDArray[np.float64]) -> tuple[Chain, float]:
         system, u = self.plane.at(float(z[1]), float(z[2]))
-        return Chain(system), u
+        return Chain.of(system), u
 
     def _balance(self, chain: Chain, u: float, omega: float) -> float:
         if chain.kinematic or chain.controlled:  # a speed residual [rad/s]

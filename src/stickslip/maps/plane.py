@@ -15,9 +15,9 @@ from typing import Any
 
 from .._validate import finite_number
 from ..errors import InputError
-from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
+from ..system import SystemLike, as_rig, axis_label
 
 
 @dataclass(frozen=True)
@@ -26,7 +26,7 @@ class ParameterPlane:
 
     Attributes
     ----------
-    system : Parameters or Rig
+    system : Rig
     x, y : ParameterPath
         The horizontal and vertical axes.
     x_range, y_range : (float, float)
@@ -35,7 +35,7 @@ class ParameterPlane:
         The fixed input when neither axis is the input.
     """
 
-    system: Parameters | Rig
+    system: Rig
     x: ParameterPath
     y: ParameterPath
     x_range: tuple[float, float]
@@ -43,7 +43,7 @@ class ParameterPlane:
     u: float | None = None
 
     @classmethod
-    def of(cls, system: Parameters | Rig, x: str, x_range: Any, y: str, y_range: Any,
+    def of(cls, system: SystemLike, x: str, x_range: Any, y: str, y_range: Any,
            u: float | None = None) -> ParameterPlane:
         """A validated plane.
 
@@ -53,6 +53,7 @@ class ParameterPlane:
             For an unknown path, identical paths, a range that is not finite and
             increasing, or neither path the input without a fixed input ``u``.
         """
+        system = as_rig(system)
         px, py = ParameterPath.on(system, x), ParameterPath.on(system, y)
         if px == py or (px.is_input and py.is_input):
             raise InputError(f"the map's x and y paths must differ (both are {x!r})")
@@ -78,7 +79,7 @@ class ParameterPlane:
         return plane
 
     # -- values --------------------------------------------------------------------------
-    def at(self, x: float, y: float) -> tuple[Parameters | Rig, float]:
+    def at(self, x: float, y: float) -> tuple[Rig, float]:
         """The system and the input at the point (x, y) of the plane."""
         system, u = self.x.set(self.system, self.u, x)
         system, u = self.y.set(system, u, y)
@@ -96,7 +97,7 @@ class ParameterPlane:
             own = math.nan
         return own if lo <= own <= hi else 0.5 * (lo + hi)
 
-    def line(self, y: float) -> tuple[Parameters | Rig, str, float | None]:
+    def line(self, y: float) -> tuple[Rig, str, float | None]:
         """The one-parameter problem in x at fixed y: ``(system, parameter, u)`` as the
         diagrams and cycle branches take them (``u`` None when x is the input)."""
         if self.x.is_input:
@@ -121,9 +122,7 @@ class ParameterPlane:
 
     def axis_label(self, axis: str) -> str:
         """The label of axis ``"x"`` or ``"y"`` (as the diagrams label theirs)."""
-        from ..analysis.diagram import axis_label
-
-        return axis_label(self.system, (self.x if axis == "x" else self.y).name)
+        return axis_label(self.system, self.x if axis == "x" else self.y)
 
     def to_dict(self) -> dict[str, Any]:
         return {"x": self.x.name, "y": self.y.name, "x_range": list(self.x_range),

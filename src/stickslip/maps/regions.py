@@ -82,7 +82,7 @@ def attractors_at(plane: ParameterPlane, x: float, y: float,
     """The attractors at (x, y) (see the module docstring) and notes on runs that did not
     settle."""
     system, u = plane.at(x, y)
-    chain = Chain(system)
+    chain = Chain.of(system)
     found: set[str] = set()
     notes: list[str] = []
     if not chain.kinematic and chain.rest_twists(u) is not None:

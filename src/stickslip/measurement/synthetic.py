@@ -30,7 +30,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..params import Parameters
+from ..rig import Rig
+from ..system import SystemLike, as_rig, system_dict
 from .excitation import Excitation
 from .recording import Recording
 
@@ -38,7 +39,7 @@ from .recording import Recording
 MAX_SAMPLES = 50_000_000
 
 
-def synthetic_recording(params: Parameters, excitation: Any, duration: float, *,
+def synthetic_recording(params: SystemLike, excitation: Any, duration: float, *,
                         sample_rate: float = 1000.0, counts_per_rev: float | None = None,
                         noise_std: float = 0.0, delay: float = 0.0, seed: int | None = None,
                         x0: Any = None, with_velocities: bool = False,
@@ -48,11 +49,14 @@ def synthetic_recording(params: Parameters, excitation: Any, duration: float, *,
 
     Parameters
     ----------
-    params : Parameters
-        The true parameters.
+    params : Parameters or Rig
+        The true system: the reference set-up's parameters or any rig (its channels: theta_u
+        and omega_u the top inertia, theta_l and omega_l the monitored one, the lowest with
+        friction, as :class:`~stickslip.identify.FitProblem` reads them).
     excitation : Excitation, (t_k, u_k) samples, or float
-        Input voltage [V]: an excitation spec (:mod:`.excitation`, its ``samples(duration)``
-        are used), zero-order-hold samples starting at t = 0, or a constant.
+        Input (voltage [V] on the reference set-up): an excitation spec (:mod:`.excitation`,
+        its ``samples(duration)`` are used), zero-order-hold samples starting at t = 0, or a
+        constant.
     duration : float
         Length of the record [s]; samples at t_i = i / sample_rate <= duration.
     sample_rate : float
@@ -66,8 +70,9 @@ def synthetic_recording(params: Parameters, excitation: Any, duration: float, *,
         duration.
     seed : int, optional
         Seed of the noise generator (the excitation has its own seed).
-    x0 : array (3,), optional
-        Initial ``(alpha, omega_u, omega_l)`` [rad, rad/s, rad/s]; default rest.
+    x0 : array (2N - 1,), optional
+        Initial twists [rad], then speeds [rad/s] (``(alpha, omega_u, omega_l)`` on the
+        reference set-up); default rest.
     with_velocities : bool
         Also record omega_u, omega_l [rad/s] (delayed, with ``speed_noise_std`` noise, not
         quantised), as from tachometers; by default only the encoder angles are recorded.
@@ -93,8 +98,7 @@ def synthetic_recording(params: Parameters, excitation: Any, duration: float, *,
     from ..simulation.engine import initial_state
     from ..simulation.inputs import as_input
 
-    if not isinstance(params, Parameters):
-        raise InputError(f"params must be a stickslip.Parameters, not {type(params).__name__}")
+    rig = as_rig(params, "params")
     duration = _nonnegative("duration", duration)
     sample_rate = _nonnegative("sample_rate", sample_rate)
     if not (duration > 0 and sample_rate > 0):
@@ -112,7 +116,8 @@ def synthetic_recording(params: Parameters, excitation: Any, duration: float, *,
         q = 2.0 * math.pi / cpr
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
         raise InputError(f"seed = {seed!r} must be an integer or None")
-    x_init = initial_state(x0)
+    top_speed, m = rig.n - 1, rig.monitored  # the layout of x: twists, then speeds
+    x_init = initial_state(x0, 2 * rig.n - 1)
 
     if isinstance(excitation, Excitation):
         u_samples: Any = excitation.samples(duration)
@@ -150,16 +155,19 @@ def synthetic_recording(params: Parameters, excitation: Any, duration: float, *,
     theta_offset = 0.0
     x_start = x_init
     if s0 > 0.0:  # advance to the shifted grid first (exact, no interpolation)
-        lead = simulate(params, signal, s0, x0=x_init, rate=None, **options)
+        lead = simulate(rig, signal, s0, x0=x_init, rate=None, **options)
         x_start, theta_offset = lead.x_final, float(lead.theta_u[-1])
-    traj = simulate(params, signal, t_end, t0=s0, x0=x_start, rate=sample_rate, **options)
+    traj = simulate(rig, signal, t_end, t0=s0, x0=x_start, rate=sample_rate, **options)
     if traj.t.size != n - i0:  # output_times gives exactly this grid; guard the invariant
         raise RuntimeError(f"{traj.t.size} simulated samples for {n - i0} sample times")
 
-    theta_u = np.concatenate([np.zeros(i0), traj.theta_u + theta_offset])
-    theta_l = np.concatenate([np.full(i0, x_init[0]), traj.theta_l + theta_offset])
-    omega_u = np.concatenate([np.full(i0, x_init[1]), traj.omega_u])
-    omega_l = np.concatenate([np.full(i0, x_init[2]), traj.omega_l])
+    # before the delay the channels hold their initial values: the top at angle 0, the
+    # monitored inertia at the twists above it
+    theta_u = np.concatenate([np.zeros(i0), traj.angles[:, 0] + theta_offset])
+    theta_l = np.concatenate([np.full(i0, float(np.sum(x_init[:m]))),
+                              traj.angles[:, m] + theta_offset])
+    omega_u = np.concatenate([np.full(i0, x_init[top_speed]), traj.speeds[:, 0]])
+    omega_l = np.concatenate([np.full(i0, x_init[top_speed + m]), traj.speeds[:, m]])
 
     if q is not None:
         theta_u = np.floor(theta_u / q) * q
@@ -176,7 +184,7 @@ def synthetic_recording(params: Parameters, excitation: Any, duration: float, *,
         speeds = {"omega_u": omega_u, "omega_l": omega_l}
 
     truth = {
-        "params": _params_dict(params),
+        "params": _system_dict(rig),
         "excitation": excitation_info,
         "x0": x_init.tolist(),
         "duration": duration,
@@ -195,13 +203,15 @@ def synthetic_recording(params: Parameters, excitation: Any, duration: float, *,
                      **speeds)
 
 
-def _params_dict(params: Parameters) -> dict[str, Any]:
+def _system_dict(rig: Rig) -> dict[str, Any]:
     try:
-        return params.to_dict()
-    except Exception:  # a custom friction law may not serialise; keep the Table 1 numbers
+        return system_dict(rig)
+    except Exception:  # a custom friction law may not serialise; keep the numbers
+        if rig.parameters is None:
+            return {"name": rig.name, "paths": {path: rig.get(path) for path in rig.paths()}}
         from ..params import TABLE_FIELDS
 
-        return {name: getattr(params, name) for name in TABLE_FIELDS}
+        return {name: getattr(rig.parameters, name) for name in TABLE_FIELDS}
 
 
 def _nonnegative(name: str, value: Any) -> float:

@@ -29,8 +29,7 @@ from numpy.typing import NDArray
 from .._codes import OK
 from .._validate import finite_number
 from ..errors import InputError, IntegrationError
-from ..params import Parameters
-from ..rig import Rig
+from ..system import SystemLike, as_rig, table_names
 from ..vocabulary import METHOD_CODES, Status
 from ._kernel import KernelResult, run_kernel
 from .flow import Flow
@@ -46,7 +45,7 @@ __all__ = ["METHODS", "KernelResult", "SolverOptions", "initial_state", "output_
 METHODS: dict[str, int] = METHOD_CODES
 
 
-def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
+def simulate(params: SystemLike, u: Any, t_end: float, *, x0: Any = None,
              t0: float = 0.0,
              method: str = "event", rate: float | None = 100.0, eps: float = 1e-3,
              options: SolverOptions | None = None, rtol: float | None = None,
@@ -103,9 +102,7 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
     IntegrationError
         If integration fails and ``raise_on_failure``.
     """
-    if not isinstance(params, (Parameters, Rig)):
-        raise InputError(f"params must be a stickslip.Parameters or stickslip.Rig, not "
-                         f"{type(params).__name__}")
+    rig = as_rig(params)
     if method not in METHOD_CODES:
         raise InputError(f"method = {method!r} is not one of {', '.join(METHOD_CODES)}")
     t0 = finite_number("t0", t0)
@@ -117,8 +114,8 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
         if not eps > 0:
             raise InputError(f"eps = {eps!r} rad/s must be > 0 for method {method!r}")
     options = _solver_options(options, rtol=rtol, atol=atol, h_max=h_max, max_steps=max_steps)
-    signal = with_normal_forces(as_input(u, t0), params, normal_force)
-    flow = Flow(params, signal, options, method=method, eps=eps)
+    signal = with_normal_forces(as_input(u, t0), rig, normal_force)
+    flow = Flow(rig, signal, options, method=method, eps=eps)
     model = flow.model
     x = initial_state(x0, model.n_x)
     t_out = output_times(t0, t_end, rate)
@@ -147,7 +144,7 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
         for j in range(n):
             if not model.has_friction(j):
                 modes[:, j] = np.where(speeds[:, j] >= 0, 1, -1)
-    rig = params if isinstance(params, Rig) else None
+    paper = table_names(rig)
     return Trajectory(
         t=t_samples, twists=twists, speeds=speeds, angles=angles, modes=modes,
         input=signal.value(t_samples),
@@ -155,14 +152,12 @@ def simulate(params: Parameters | Rig, u: Any, t_end: float, *, x0: Any = None,
         x_final=run.x, modes_final=run.modes, t_final=run.t_final, method=method,
         counters=run.counters, status=run.status, message=message, names=model.names,
         friction=tuple(model.has_friction(j) for j in range(n)),
-        layout=RIG_LAYOUT if rig is not None else PAPER_LAYOUT,
-        input_unit=rig.input_unit if rig is not None else "V",
+        layout=PAPER_LAYOUT if paper else RIG_LAYOUT,
+        input_unit=rig.input_unit,
         controller=controller,
         motor_torque=_motor_torques(model, run.states_out, modes, signal.value(t_samples)),
-        controller_names=(rig.drive.controller.state_names()
-                          if rig is not None and rig.drive.controlled else ()),
-        controller_units=(rig.drive.controller.state_units()
-                          if rig is not None and rig.drive.controlled else ()),
+        controller_names=rig.drive.controller.state_names() if rig.drive.controlled else (),
+        controller_units=rig.drive.controller.state_units() if rig.drive.controlled else (),
     )
 
 

@@ -23,8 +23,7 @@ from numpy.typing import NDArray
 from .._codes import MAXIMUM, MINIMUM, OK, STICK
 from ..errors import InputError, IntegrationError
 from ..model import CompiledModel
-from ..params import Parameters
-from ..rig import Rig
+from ..system import SystemLike, as_rig
 from ..vocabulary import METHOD_CODES, Status
 from ._kernel import run_kernel
 from .inputs import InputSignal, as_input, with_normal_forces
@@ -161,19 +160,15 @@ class Flow:
         :func:`~stickslip.simulation.engine.simulate`).
     """
 
-    def __init__(self, system: Parameters | Rig, u: Any,
+    def __init__(self, system: SystemLike, u: Any,
                  options: SolverOptions = SolverOptions(rtol=1e-10, atol=1e-12), *,
                  method: str = "event", eps: float = 0.0, normal_force: Any = None) -> None:
-        if not isinstance(system, (Parameters, Rig)):
-            raise InputError(f"the system must be a stickslip.Parameters or stickslip.Rig, not "
-                             f"{type(system).__name__}")
         if method not in METHOD_CODES:
             raise InputError(f"method = {method!r} is not one of {', '.join(METHOD_CODES)}")
-        self.params = system
-        self.system = system
-        self.model = CompiledModel.of(system)
+        self.rig = as_rig(system)
+        self.model = CompiledModel.of(self.rig)
         signal = u if isinstance(u, InputSignal) else as_input(u)
-        self.signal: InputSignal = with_normal_forces(signal, system, normal_force)
+        self.signal: InputSignal = with_normal_forces(signal, self.rig, normal_force)
         self.options = options
         self.method = method
         self.eps = float(eps)

@@ -15,13 +15,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .._validate import finite_number
 from ..errors import InputError
+
+if TYPE_CHECKING:
+    from ..rig import Rig
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,7 +135,7 @@ def _checked_call(func: Callable[[float], float], t: float) -> float:
     return value
 
 
-def with_normal_forces(signal: InputSignal, system: Any, forces: Any) -> InputSignal:
+def with_normal_forces(signal: InputSignal, system: Rig, forces: Any) -> InputSignal:
     """``signal`` with normal forces that vary in time: ``forces`` maps inertia names to
     zero-order-hold samples ``(t_k, W_k)`` [s, N] (a measured weight on bit) or constants [N].
 
@@ -147,13 +150,8 @@ def with_normal_forces(signal: InputSignal, system: Any, forces: Any) -> InputSi
         For an unknown inertia, one without friction, a callable input, samples that are not
         finite, not increasing, start after the input's first sample, or a normal force <= 0.
     """
-    from ..rig import Rig
-
     if not forces:
         return signal
-    if not isinstance(system, Rig):
-        raise InputError("a time-varying normal force needs a stickslip.Rig (its inertias "
-                         "are named)")
     if signal.is_callable:
         raise InputError("a time-varying normal force needs a sampled or constant input, not "
                          "a callable u(t)")

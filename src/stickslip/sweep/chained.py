@@ -36,9 +36,9 @@ from .._result import ResultBase
 from .._validate import finite_array
 from ..errors import InputError
 from ..model import CompiledModel
-from ..params import Parameters
 from ..paths import ParameterPath
 from ..rig import Rig
+from ..system import SystemLike, as_rig, public_system, system_dict
 from .driver import Chain, Task, drive
 from .executors import Executor, SerialExecutor
 from .steady_state import SteadyState, SteadyStateOptions
@@ -147,7 +147,12 @@ class SweepResult(ResultBase):
     transitions: tuple[Transition, ...]
     coexistence: tuple[dict[str, Any], ...]
     counters: dict[str, Any]
-    params: Parameters | Rig
+    rig: Rig
+
+    @property
+    def params(self) -> Any:
+        """The system as given: :class:`~stickslip.Parameters` or the rig."""
+        return public_system(self.rig)
 
     def select(self, direction: str) -> list[SweepPoint]:
         return [p for p in self.points if p.direction == direction]
@@ -158,7 +163,7 @@ class SweepResult(ResultBase):
                 "points": [p.to_dict(name) for p in self.points],
                 "transitions": [t.to_dict(name) for t in self.transitions],
                 "coexistence": list(self.coexistence), "counters": self.counters,
-                "parameters": self.params.to_dict()}
+                "parameters": system_dict(self.rig)}
 
     def to_dataframe(self) -> pd.DataFrame:
         import pandas as pd
@@ -205,14 +210,14 @@ class SweepResult(ResultBase):
 
 
 # -- chains --------------------------------------------------------------------------------
-def _at(params: Parameters | Rig, parameter: str, u: float | None, value: float
-        ) -> tuple[Parameters | Rig, float]:
+def _at(params: Rig, parameter: str, u: float | None, value: float
+        ) -> tuple[Rig, float]:
     """The system and input of one run: ``value`` set on the swept path."""
     params, at_u = ParameterPath.on(params, parameter).set(params, u, value)
     return params, float(at_u)
 
 
-def _chain(params: Parameters | Rig, parameter: str, u: float | None, values: NDArray[np.float64],
+def _chain(params: Rig, parameter: str, u: float | None, values: NDArray[np.float64],
            x0: tuple[float, ...] | None, label: str, options: SweepOptions) -> Chain:
     states: list[SteadyState] = []
     x = x0
@@ -227,7 +232,7 @@ def _chain(params: Parameters | Rig, parameter: str, u: float | None, values: ND
     return states
 
 
-def _walk(params: Parameters | Rig, parameter: str, u: float | None, lo: float,
+def _walk(params: Rig, parameter: str, u: float | None, lo: float,
           lo_state: SteadyState, hi: float, hi_class: str, limit: float, direction: str, label: str,
           options: SweepOptions, fixed_start: tuple[float, ...] | None, start: int
           ) -> Chain:
@@ -343,7 +348,7 @@ def _coexistence(points: list[SweepPoint], transitions: list[Transition]
     return intervals
 
 
-def sweep(params: Parameters | Rig, values: Any, *, direction: str = "up", parameter: str = "u",
+def sweep(params: SystemLike, values: Any, *, direction: str = "up", parameter: str = "u",
           u: float | None = None, mode: str = "chained", x0: Any = None,
           initial_states: Any = None, options: SweepOptions = SweepOptions(),
           executor: Executor | None = None, store_path: str | Path | None = None,
@@ -386,23 +391,24 @@ def sweep(params: Parameters | Rig, values: Any, *, direction: str = "up", param
         raise InputError(f"direction {direction!r} is not one of {', '.join(DIRECTIONS)}")
     if mode not in ("chained", "fixed"):
         raise InputError(f"mode {mode!r} is not 'chained' or 'fixed'")
-    path = ParameterPath.on(params, parameter)
+    rig = as_rig(params)
+    path = ParameterPath.on(rig, parameter)
     if not path.is_input:
         if u is None or not math.isfinite(float(u)):
             raise InputError(f"a sweep over {parameter} needs a fixed, finite voltage u")
         for v in values:
-            path.set(params, u, float(v))  # validate every value up front
+            path.set(rig, u, float(v))  # validate every value up front
     start_state: tuple[float, ...] | None = None
     if x0 is not None:
         x0_arr = np.asarray(x0, dtype=float)
-        n_x = CompiledModel.of(params).n_x
+        n_x = CompiledModel.of(rig).n_x
         if x0_arr.shape != (n_x,) or not np.all(np.isfinite(x0_arr)):
             raise InputError(f"x0 = {x0!r} must be {n_x} finite numbers (the twists, then the "
                              "speeds: alpha, omega_u, omega_l on the reference set-up)")
         start_state = tuple(float(v) for v in x0_arr)
     starts = ([None] if initial_states is None else
               [tuple(float(v) for v in s) for s in np.atleast_2d(initial_states)])
-    config = {"params": params.to_dict(), "values": values, "direction": direction,
+    config = {"params": system_dict(rig), "values": values, "direction": direction,
               "parameter": parameter, "u": u, "mode": mode, "x0": start_state,
               "starts": starts, "options": repr(options)}
     store = ResultStore(Path(store_path) if store_path else None, config, resume=resume)
@@ -411,11 +417,11 @@ def sweep(params: Parameters | Rig, values: Any, *, direction: str = "up", param
     try:
         with Progress("sweep", quiet=quiet, unit="runs") as progress:
             if mode == "chained":
-                points, transitions = run_chained([("", params)], parameter, u, values,
+                points, transitions = run_chained([("", rig)], parameter, u, values,
                                                    direction, start_state, options, executor,
                                                    store, progress)[0]
             else:
-                points, transitions = _run_fixed(params, parameter, u, values, starts,
+                points, transitions = _run_fixed(rig, parameter, u, values, starts,
                                                  options, executor, store, progress)
     finally:
         store.close()
@@ -424,10 +430,10 @@ def sweep(params: Parameters | Rig, values: Any, *, direction: str = "up", param
                                                                             "executor")}
     return SweepResult(parameter, None if u is None else float(u), mode, tuple(points),
                        tuple(transitions), tuple(_coexistence(points, transitions)), counters,
-                       params)
+                       rig)
 
 
-def run_chained(rows: list[tuple[str, Parameters | Rig]], parameter: str, u: float | None,
+def run_chained(rows: list[tuple[str, Rig]], parameter: str, u: float | None,
                  values: NDArray[np.float64], direction: str,
                  start: tuple[float, ...] | None | list[tuple[float, ...] | None],
                  options: SweepOptions, executor: Executor, store: ResultStore,
@@ -463,7 +469,7 @@ def run_chained(rows: list[tuple[str, Parameters | Rig]], parameter: str, u: flo
     return list(zip(points, simple, strict=True))
 
 
-def _run_fixed(params: Parameters | Rig, parameter: str, u: float | None,
+def _run_fixed(params: Rig, parameter: str, u: float | None,
                values: NDArray[np.float64], starts: list[Any], options: SweepOptions,
                executor: Executor, store: ResultStore, progress: Progress
                ) -> tuple[list[SweepPoint], list[Transition]]:

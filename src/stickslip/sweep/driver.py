@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from .._progress import Progress
-from ..params import Parameters
 from ..rig import Rig
 from .executors import Executor
 from .steady_state import SteadyStateOptions, settle
@@ -31,7 +30,7 @@ class Task:
     sweep, or a single run (one key). Each run has its own key in the results store."""
 
     keys: tuple[str, ...]
-    runs: tuple[tuple[Parameters | Rig, float], ...]
+    runs: tuple[tuple[Rig, float], ...]
     x0: tuple[float, ...] | None
     modes0: tuple[int, ...] | None
     options: SteadyStateOptions

@@ -19,9 +19,8 @@ from .._io import atomic_write, to_jsonable
 from .._progress import Progress
 from .._result import ResultBase
 from ..errors import InputError
-from ..params import Parameters
 from ..paths import ParameterPath
-from ..rig import Rig
+from ..system import SystemLike, as_rig, system_dict
 from ..vocabulary import REGIME_CODES
 from .chained import SweepOptions, SweepPoint, Transition, run_chained
 from .executors import Executor, SerialExecutor
@@ -136,7 +135,7 @@ class SweepMap(ResultBase):
         return plot_sweep_map(self, path, **options)
 
 
-def sweep_map(params: Parameters | Rig, u_values: Any, parameter: str, values: Any, *,
+def sweep_map(params: SystemLike, u_values: Any, parameter: str, values: Any, *,
               direction: str = "up", options: SweepOptions = SweepOptions(),
               executor: Executor | None = None, store_path: str | Path | None = None,
               resume: bool = False, quiet: bool = False) -> SweepMap:
@@ -148,7 +147,8 @@ def sweep_map(params: Parameters | Rig, u_values: Any, parameter: str, values: A
     InputError
         For an unknown parameter, invalid values or grids.
     """
-    path = ParameterPath.on(params, parameter)
+    rig = as_rig(params)
+    path = ParameterPath.on(rig, parameter)
     if path.is_input:
         raise InputError("the second axis of a sweep map must be a parameter, not the input")
     values = np.asarray(values, dtype=float)
@@ -157,8 +157,8 @@ def sweep_map(params: Parameters | Rig, u_values: Any, parameter: str, values: A
         if arr.ndim != 1 or arr.size < 1 or not np.all(np.isfinite(arr)) or (
                 arr.size > 1 and not np.all(np.diff(arr) > 0)):
             raise InputError(f"{name} must be a non-empty, strictly increasing 1-D array")
-    rows = [(f"{parameter}={v!r}/", path.set(params, None, float(v))[0]) for v in values]
-    config = {"params": params.to_dict(), "u": u_values, "parameter": parameter,
+    rows = [(f"{parameter}={v!r}/", path.set(rig, None, float(v))[0]) for v in values]
+    config = {"params": system_dict(rig), "u": u_values, "parameter": parameter,
               "values": values, "direction": direction, "options": repr(options)}
     store = ResultStore(Path(store_path) if store_path else None, config, resume=resume)
     executor = executor or SerialExecutor()

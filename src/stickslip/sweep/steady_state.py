@@ -44,10 +44,10 @@ from .._codes import STICK
 from .._compat import renamed_fields, warn_renamed
 from ..analysis.chain import Chain
 from ..errors import InputError
-from ..params import Parameters
 from ..rig import Rig
 from ..simulation.flow import Flow, FlowResult
 from ..simulation.options import SolverOptions
+from ..system import SystemLike
 from ..vocabulary import REGIMES, VIBRATING, Regime
 
 #: the regime names (an earlier name of :data:`stickslip.vocabulary.REGIMES`)
@@ -276,7 +276,7 @@ def _settled(flow: Flow, run: FlowResult, opts: SteadyStateOptions) -> bool:
                 and np.all(np.abs(f[speeds]) <= opts.rest_speed))
 
 
-def settle(params: Parameters | Rig, u: float, x0: Any = None,
+def settle(params: SystemLike, u: float, x0: Any = None,
            modes0: tuple[int, ...] | None = None, *,
            options: SteadyStateOptions = SteadyStateOptions()) -> SteadyState:
     """Simulate at constant input u (voltage [V] on the reference set-up) from x0 (twists
@@ -303,7 +303,7 @@ def settle(params: Parameters | Rig, u: float, x0: Any = None,
             continue
         if _settled(flow, run, options):
             if _all_slipping(model, modes):  # one common speed: an isolated equilibrium
-                if _unstable_equilibrium(params, x, float(u)):
+                if _unstable_equilibrium(flow.rig, x, float(u)):
                     x = x.copy()
                     x[model.omega_index(monitored)] += options.nudge  # what noise would do
                     continue
@@ -328,8 +328,8 @@ def _all_slipping(model: Any, modes: tuple[int, ...] | None) -> bool:
     return len(slips) == 1 and STICK not in slips
 
 
-def _unstable_equilibrium(params: Parameters | Rig, x: NDArray[np.float64], u: float) -> bool:
-    eig = np.linalg.eigvals(Chain(params).jacobian(x, u))
+def _unstable_equilibrium(rig: Rig, x: NDArray[np.float64], u: float) -> bool:
+    eig = np.linalg.eigvals(Chain.of(rig).jacobian(x, u))
     return bool(np.max(eig.real) > 0.0)
 
 

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from .._progress import Progress
 from ..errors import ConvergenceError, InputError, IntegrationError, StickslipError
 from ..paths import ParameterPath
+from ..system import as_rig, input_name, system_dict
 from .parameters import UncertainParameters
 from .sensitivity import PointTangent, corrected, point_tangents
 
@@ -174,22 +175,22 @@ def solve_chunk(task: SampleTask) -> list[dict[str, Any]]:
     "methods": {label: "homotopy" | "diagram"}}``."""
     from ..maps.curves import problem_for
     from ..maps.plane import ParameterPlane
-    from ..rig import Rig
 
     out = []
-    x_path = ParameterPath("input" if isinstance(task.system, Rig) else "u")
+    rig = as_rig(task.system)
+    x_path = ParameterPath(input_name(rig))
     for index, values in task.samples:
         record: dict[str, Any] = {"index": index, "values": {}, "reasons": {}, "methods": {}}
         path = HomotopyPath("homotopy", task.paths, task.nominal, values)
         try:
-            sampled, _ = path.set(task.system, None, 1.0)
+            sampled, _ = path.set(rig, None, 1.0)
         except InputError as exc:  # the sample is not a valid system (e.g. a negative k)
             for seed in task.seeds:
                 record["values"][seed.tangent.label] = None
                 record["reasons"][seed.tangent.label] = f"invalid parameters: {exc}"
             out.append(record)
             continue
-        plane = ParameterPlane(task.system, x_path, path, task.u_range, (0.0, 1.0))
+        plane = ParameterPlane(rig, x_path, path, task.u_range, (0.0, 1.0))
         delta = np.asarray(values) - np.asarray(task.nominal)
         lost: dict[str, str] = {}
         for seed in task.seeds:
@@ -370,6 +371,7 @@ def monte_carlo(system: Any, diagram: Any, uncertain: UncertainParameters, n_sam
 
     if not isinstance(n_samples, int | np.integer) or n_samples < 2:
         raise InputError(f"samples = {n_samples!r} must be an integer >= 2")
+    system = as_rig(system)
     uncertain.check_paths(system)
     paths = uncertain.paths
     shooting = shooting or ShootingOptions()
@@ -379,7 +381,7 @@ def monte_carlo(system: Any, diagram: Any, uncertain: UncertainParameters, n_sam
     nominal = tuple(float(ParameterPath.on(system, p).get(system)) for p in paths)
     samples = uncertain.sample(int(n_samples), seed)
     u_range = (float(diagram.u_min), float(diagram.u_max))
-    config = {"kind": "uncertainty-monte-carlo", "system": system.to_dict(),
+    config = {"kind": "uncertainty-monte-carlo", "system": system_dict(system),
               "u_range": list(u_range), "paths": paths, "samples": samples.tolist(),
               "points": [s.tangent.label for s in seeds], "fallback": fallback,
               "shooting": repr(shooting), "diagram": repr(diagram_options)}

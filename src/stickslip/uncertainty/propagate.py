@@ -26,6 +26,8 @@ from .._result import ResultBase
 from .._validate import finite_number
 from ..errors import InputError
 from ..paths import ParameterPath
+from ..rig import Rig
+from ..system import as_rig, public_system, system_dict
 from .montecarlo import QUANTILES, MonteCarloResult, monte_carlo, point_seeds
 from .parameters import UncertainParameters
 from .probability import (
@@ -79,8 +81,9 @@ class UncertaintyResult(ResultBase):
 
     Attributes
     ----------
-    system : Parameters or Rig
-        The system at the centres of the uncertain parameters.
+    rig : Rig
+        The system at the centres of the uncertain parameters (:attr:`system` as the user
+        gave it: :class:`~stickslip.Parameters` or the rig).
     uncertain : UncertainParameters
     method : str
         ``linear``, ``monte-carlo`` or ``both``.
@@ -105,7 +108,7 @@ class UncertaintyResult(ResultBase):
         probability.
     """
 
-    system: Any
+    rig: Rig
     uncertain: UncertainParameters
     method: str
     diagram: Any
@@ -116,6 +119,11 @@ class UncertaintyResult(ResultBase):
     seed: int | None
     nonlinear: list[str] = field(default_factory=list)
     elapsed: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def system(self) -> Any:
+        """The system as given: :class:`~stickslip.Parameters` or the rig."""
+        return public_system(self.rig)
 
     def point(self, label: str) -> dict[str, Any]:
         """The entry of the special point ``label``."""
@@ -132,7 +140,7 @@ class UncertaintyResult(ResultBase):
         out: dict[str, Any] = {
             "kind": "uncertainty", "method": self.method, "seed": self.seed,
             "parameter": "u" if self.diagram.parameter == "u" else self.diagram.parameter,
-            "unit": ParameterPath("input").unit(self.system),
+            "unit": ParameterPath("input").unit(self.rig),
             "range": [self.diagram.u_min, self.diagram.u_max],
             "parameters": [{"path": m.path, "distribution": m.kind, "center": m.center,
                             "std": math.sqrt(m.variance)} for m in self.uncertain.marginals],
@@ -140,7 +148,7 @@ class UncertaintyResult(ResultBase):
             "special_points": self.points,
             "nonlinear": list(self.nonlinear), "elapsed": dict(self.elapsed),
             "diagram_failures": list(self.diagram.failures),
-            "system": self.system.to_dict()}
+            "system": system_dict(self.rig)}
         if self.correlation is not None:
             out["correlation"] = {"labels": labels, "matrix": self.correlation.tolist()}
         if self.monte_carlo is not None:
@@ -159,7 +167,7 @@ class UncertaintyResult(ResultBase):
         return pd.DataFrame(rows)
 
     def summary(self) -> str:
-        unit = ParameterPath("input").unit(self.system)
+        unit = ParameterPath("input").unit(self.rig)
         n = self.monte_carlo.samples.shape[0] if self.monte_carlo is not None else 0
         how = {"linear": "first order", "monte-carlo": f"Monte Carlo, {n} samples",
                "both": f"first order and Monte Carlo, {n} samples"}[self.method]
@@ -328,7 +336,7 @@ def propagate(system: Any, uncertain: UncertainParameters, u_range: Any, *,
         raise InputError(f"samples = {n_samples!r} must be an integer >= 2")
     if grid is not None and (isinstance(grid, bool) or grid < 2):
         raise InputError(f"grid = {grid!r} must be an integer >= 2")
-    system = at_centres(system, uncertain)
+    system = at_centres(as_rig(system), uncertain)
     paths = uncertain.paths
     options = diagram_options or DiagramOptions()
     elapsed: dict[str, float] = {}

@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from ..errors import ConvergenceError, InputError
 from ..paths import ParameterPath
+from ..system import as_rig
 
 #: half-width of the plane's parameter range around its value (relative), only for the
 #: difference quotients' scale: the sensitivities are evaluated at the point itself
@@ -111,7 +112,8 @@ def special_point_sensitivities(system: Any, diagram: Any, paths: Any, *,
     names = [str(p) for p in paths]
     if not names:
         return []
-    return sensitivities_of(point_tangents(system, diagram, names, shooting=shooting), names)
+    return sensitivities_of(point_tangents(as_rig(system), diagram, names, shooting=shooting),
+                            names)
 
 
 def sensitivities_of(tangents: list[PointTangent], paths: list[str]) -> list[PointSensitivity]:
