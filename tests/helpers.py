@@ -78,3 +78,24 @@ def assert_png(path: Path, min_side: int = 200) -> None:
     assert min(width, height) >= min_side
     assert data[-12:-4] == b"\x00\x00\x00\x00IEND"  # the empty IEND chunk: not truncated
     assert np.ptp(matplotlib.image.imread(path)[..., :3]) > 0.5
+
+
+# -- the paper's closed forms (Mihajlovic et al., section 4.1), the reference the chain code is
+# held to: written out here from the paper's equations, independently of stickslip's own
+# (analysis.chain.Chain.characteristic_coefficients and stability_threshold serve a rig's
+# results; these check them and the eigenvalue code)
+def paper_characteristic_coefficients(p, slope_upper, slope_lower):
+    """(a2, a1, a0) of lambda^3 + a2 lambda^2 + a1 lambda + a0, the characteristic polynomial
+    of the reference set-up's linearisation at an isolated equilibrium with friction slopes
+    c_u, c_l [N m s/rad] (the paper's section 4.1). Vectorised."""
+    cu, cl = slope_upper / p.J_u, slope_lower / p.J_l
+    return (cu + cl, cu * cl + p.k_theta / p.J_u + p.k_theta / p.J_l,
+            p.k_theta * (slope_upper + slope_lower) / (p.J_u * p.J_l))
+
+
+def paper_routh_hurwitz_margin(p, omega):
+    """a2 a1 - a0 at the isolated equilibria of speeds omega [rad/s] (zero at a Hopf point),
+    with the slopes of the paper's laws (3) and (4)."""
+    a2, a1, a0 = paper_characteristic_coefficients(p, p.upper_friction().slope(omega),
+                                                   p.lower_friction().slope(omega))
+    return a2 * a1 - a0

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from helpers import paper_routh_hurwitz_margin
 from stickslip import (
     ContinuationOptions,
     DiagramOptions,
@@ -18,7 +19,6 @@ from stickslip import (
     follow_cycles,
     periodic_orbit_from_simulation,
 )
-from stickslip.analysis.hopf import routh_hurwitz_margin
 
 
 def test_equilibrium_continuation_in_u_finds_the_explicit_hopf_points(nominal):
@@ -38,7 +38,7 @@ def test_equilibrium_continuation_in_b_l_against_direct_root_finding(nominal):
 
     def margin(b_l):
         p = nominal.replace(b_l=b_l)
-        return routh_hurwitz_margin(p, equilibria(p, 2.0).points[0].omega)
+        return paper_routh_hurwitz_margin(p, equilibria(p, 2.0).points[0].omega)
 
     b_star = brentq(margin, 1e-5, 0.01, xtol=1e-14)
     assert hopf[0].u == pytest.approx(b_star, rel=1e-8)

@@ -9,17 +9,17 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from helpers import paper_characteristic_coefficients, paper_routh_hurwitz_margin
 from stickslip import CoulombFriction, InputError, Parameters, equilibria, equilibrium_branch
+from stickslip.analysis.chain import Chain
 from stickslip.analysis.equilibria import (
     balance_torque,
-    characteristic_coefficients,
     equilibrium_set,
     jacobian,
-    stability_threshold,
     sticking_thresholds,
 )
-from stickslip.analysis.hopf import routh_hurwitz_margin
 from stickslip.model import vector_field
+from stickslip.system import as_rig
 
 
 @pytest.fixture(scope="module")
@@ -43,14 +43,14 @@ def test_unstable_interval_is_the_papers(branch):
 def test_sticking_threshold_and_set_closed_form(nominal):
     p = nominal
     u_s = (p.T_su + p.dT_su + p.T_sl) / p.k_m  # both static limits in the driving direction
-    assert sticking_thresholds(p)[1] == pytest.approx(u_s, rel=1e-15)
-    eq_set = equilibrium_set(p, 0.1)
+    assert sticking_thresholds(as_rig(p))[1] == pytest.approx(u_s, rel=1e-15)
+    eq_set = equilibrium_set(as_rig(p), 0.1)
     # lower disc holds for k_theta |alpha| <= T_sl; upper for k_m u + k_theta alpha <= T_s+
     assert eq_set.alpha_min == pytest.approx(-p.T_sl / p.k_theta, rel=1e-15)
     assert eq_set.alpha_max == pytest.approx((p.T_su + p.dT_su - p.k_m * 0.1) / p.k_theta,
                                              rel=1e-15)
-    assert equilibrium_set(p, u_s).width == pytest.approx(0.0, abs=1e-12)  # point A
-    assert equilibrium_set(p, u_s + 1e-9) is None
+    assert equilibrium_set(as_rig(p), u_s).width == pytest.approx(0.0, abs=1e-12)  # point A
+    assert equilibrium_set(as_rig(p), u_s + 1e-9) is None
     result = equilibria(p, 0.1)
     assert result.set is not None and result.points == ()
 
@@ -62,7 +62,7 @@ def test_closed_form_threshold_is_the_papers_eq6(nominal):
     j_u, j_l, k = p.J_u, p.J_l, p.k_theta
     s = j_l * c ** 2 + k * j_u ** 2
     delta = (-s + math.sqrt(s ** 2 - 4 * c ** 2 * k * j_u * j_l ** 2)) / (2 * c * j_u)
-    assert stability_threshold(p, c) == pytest.approx(delta, rel=1e-14)
+    assert Chain.of(as_rig(p)).stability_threshold(c) == pytest.approx(delta, rel=1e-14)
     assert delta < 0  # a little negative damping is tolerated
 
 
@@ -80,14 +80,14 @@ def test_hopf_points_eigenvalue_crossing(nominal, branch):
         for dw in (-1e-4, 1e-4):
             w = hopf.omega + dw
             xe = np.array([-nominal.lower_friction().slip_torque(w) / nominal.k_theta, w, w])
-            ev = np.linalg.eigvals(jacobian(nominal, xe, float(balance_torque(nominal, w))
+            ev = np.linalg.eigvals(jacobian(nominal, xe, float(balance_torque(as_rig(nominal), w))
                                             / nominal.k_m))
             signs.append(np.sign(ev[np.abs(ev.imag) > 0].real.max()))
         assert signs[0] == -signs[1]
     b, c = branch.hopf
     assert b.criticality == c.criticality == "subcritical"  # paper: B and C subcritical
     assert b.u < c.u
-    assert abs(routh_hurwitz_margin(nominal, b.omega)) < 1e-14
+    assert abs(paper_routh_hurwitz_margin(nominal, b.omega)) < 1e-14
 
 
 def test_second_hopf_point_near_the_minimum_of_the_friction_curve(nominal, branch):
@@ -181,7 +181,7 @@ def test_non_monotone_balance_has_several_equilibria_and_folds(nominal):
     minimum three equilibria coexist; at the folds a real eigenvalue crosses zero (a0 = 0)."""
     p = nominal.replace(b_u=0.01, db_u=0.0)
     w = np.geomspace(1e-9, 1e3, 800001)
-    f = balance_torque(p, w)
+    f = balance_torque(as_rig(p), w)
     i_min = int(np.argmin(f))
     i_max = int(np.argmax(f[:i_min]))
     assert 0 < i_max < i_min
@@ -199,8 +199,9 @@ def test_non_monotone_balance_has_several_equilibria_and_folds(nominal):
     assert folds[0].omega_l == pytest.approx(w[i_max], rel=1e-2)
     assert folds[1].omega_l == pytest.approx(w[i_min], rel=1e-2)
     for fold in folds:
-        a2, a1, a0 = characteristic_coefficients(p, float(p.upper_friction().slope(fold.omega_l)),
-                                                 float(p.lower_friction().slope(fold.omega_l)))
+        a2, a1, a0 = paper_characteristic_coefficients(
+            p, float(p.upper_friction().slope(fold.omega_l)),
+            float(p.lower_friction().slope(fold.omega_l)))
         assert abs(a0) < 1e-10
 
 
@@ -241,7 +242,7 @@ def test_property_equilibria_solve_the_equations_and_stability_agrees(params, u)
         f = vector_field(params, eq.x, u)
         scale = abs(params.k_m * u) + params.T_su + params.T_sl
         assert np.max(np.abs(f * np.array([1.0, params.J_u, params.J_l]))) < 1e-12 * scale
-        a2, a1, a0 = characteristic_coefficients(params, eq.slope_upper, eq.slope_lower)
+        a2, a1, a0 = paper_characteristic_coefficients(params, eq.slope_upper, eq.slope_lower)
         margin = min(a2, a0, a2 * a1 - a0)
         if abs(margin) > 1e-6 * (abs(a2 * a1) + abs(a0) + abs(a2)):
             assert eq.stable == eq.closed_form_stable

@@ -55,7 +55,8 @@ def test_a_negative_initial_value_starts_negative():
     assert problem.start[:3].tolist() == [-1.0, -1.0, 1.0]
     assert not np.any(problem.start[3:])  # the nuisance offsets start at zero
     params = problem.params_of(problem.start)
-    assert (params.dT_su, params.db_u, params.J_l) == (-0.00575, -0.0084, 0.0414)
+    assert (params.get("dT_su"), params.get("db_u"), params.get("J_l")) == (-0.00575, -0.0084,
+                                                                           0.0414)
 
 
 def test_a_long_recording_is_simulated_in_pieces_that_start_in_rest_phases():

@@ -15,16 +15,17 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from helpers import paper_routh_hurwitz_margin
 from stickslip import Parameters
 from stickslip.analysis.continuation import correct
 from stickslip.analysis.diagram import bifurcation_diagram
-from stickslip.analysis.hopf import routh_hurwitz_margin
 from stickslip.cli import main
 from stickslip.errors import InputError
 from stickslip.maps.assemble import MapOptions, stability_map
 from stickslip.maps.curves import FAMILIES, follow_curve, seed_problem
 from stickslip.maps.plane import ParameterPlane
 from stickslip.maps.regions import region_name
+from stickslip.system import as_rig
 
 P = Parameters.nominal()
 X, X_RANGE, Y, Y_RANGE = "u", (0.0, 8.0), "lower.friction.scale", (0.6, 1.4)
@@ -72,7 +73,7 @@ def test_hopf_curves_satisfy_the_closed_form_hopf_condition(reference_map):
     for label in ("B", "C"):
         for point in reference_map.curve(label).points:
             p, w = scaled(point["y"]), point["omega"]
-            root = brentq(lambda v, p=p: float(routh_hurwitz_margin(p, np.array([v]))[0]),
+            root = brentq(lambda v, p=p: float(paper_routh_hurwitz_margin(p, np.array([v]))[0]),
                           w * 0.99, w * 1.01, xtol=1e-15)
             torque = p.upper_friction().slip_torque(root) + p.lower_friction().slip_torque(root)
             assert point["x"] == pytest.approx(float(torque) / p.k_m, abs=1e-8)
@@ -257,7 +258,7 @@ def test_generalised_hopf_point_where_b_turns_supercritical():
     assert gh.kind == "generalised_hopf" and 0.0 < gh.y < 0.1
     system, _ = m.plane.at(gh.x, gh.y)
     l1, _ = first_lyapunov_coefficient(system, gh.info["omega"])
-    nominal_l1, _ = first_lyapunov_coefficient(P, reference_omega_b())
+    nominal_l1, _ = first_lyapunov_coefficient(as_rig(P), reference_omega_b())
     assert abs(l1) < 1e-6 * abs(nominal_l1)
     for point in curve.points:
         expected = "subcritical" if point["y"] < gh.y else "supercritical"
@@ -269,7 +270,7 @@ def reference_omega_b() -> float:
     """omega at the nominal B (the slower Hopf point of Table 1)."""
     from stickslip.analysis.hopf import hopf_velocities
 
-    return min(hopf_velocities(P, np.geomspace(1e-3, 10, 4001)))
+    return min(hopf_velocities(as_rig(P), np.geomspace(1e-3, 10, 4001)))
 
 
 def test_map_of_a_field_rig_in_weight_on_bit():
