@@ -253,3 +253,111 @@ def test_property_equilibria_solve_the_equations_and_stability_agrees(params, u)
         for alpha in (result.set.alpha_min, result.set.alpha_max):
             assert lo_u - 1e-12 <= params.k_m * u + params.k_theta * alpha <= hi_u + 1e-12
             assert abs(params.k_theta * alpha) <= params.T_sl + 1e-12
+
+
+# -- chains of more than two inertias -----------------------------------------------------------
+def _stribeck_slope(law, w):
+    """dT/domega of a Stribeck law at omega > 0, differentiated by hand (closed form):
+    -(T_s - T_c) (delta / omega_s) (w / omega_s)^(delta - 1) exp(-(w / omega_s)^delta) + b."""
+    r = w / law.omega_s
+    return (-(law.T_s - law.T_c) * law.delta / law.omega_s * r ** (law.delta - 1.0)
+            * np.exp(-r ** law.delta) + law.b)
+
+
+def _jacobian_by_hand(rig, omega):
+    """The Jacobian of a chain's isolated equilibrium at common speed omega, assembled here
+    from Newton's law spring by spring (not inertia by inertia, as Chain._structure does, nor
+    from the compiled variational equations): the state is (twists, speeds) with
+    alpha_i' = omega_(i+1) - omega_i; spring i (k_i, c_i) pushes its upper inertia with
+    k_i alpha_i + c_i (omega_(i+1) - omega_i) and its lower one with the opposite torque;
+    every inertia loses its damping to ground and its scaled friction slope (Stribeck laws,
+    :func:`_stribeck_slope`). A kinematic top's speed row and column are dropped."""
+    n = rig.n
+    size = 2 * n - 1
+    a = np.zeros((size, size))
+    torque = np.zeros((n, size))  # torque on each inertia per unit of each state
+    for i, spring in enumerate(rig.springs):
+        up, down = n - 1 + i, n + i  # the speeds of the inertias above and below
+        a[i, down], a[i, up] = 1.0, -1.0
+        for row, sign in ((i, 1.0), (i + 1, -1.0)):
+            torque[row, i] += sign * spring.k
+            torque[row, down] += sign * spring.c
+            torque[row, up] -= sign * spring.c
+    for j, inertia in enumerate(rig.inertias):
+        slope = inertia.damping
+        if inertia.friction is not None:
+            slope += inertia.torque_scale * float(_stribeck_slope(inertia.friction, omega))
+        torque[j, n - 1 + j] -= slope
+        a[n - 1 + j] = torque[j] / inertia.J
+    keep = [k for k in range(size) if not (rig.drive.kinematic and k == n - 1)]
+    return a[np.ix_(keep, keep)]
+
+
+def _five_inertias(drive: str):
+    """Five inertias, four springs whose stiffnesses and dampers all differ (so that reading
+    one spring's number for another's changes the matrix), damping to ground on three,
+    Stribeck friction on the middle inertia and the bottom one."""
+    from stickslip.friction import StribeckFriction
+    from stickslip.rig import Drive, Inertia, Rig, Spring
+
+    mid = StribeckFriction(T_s=0.4, T_c=0.25, omega_s=0.8, delta=1.5, b=0.01)
+    bit = StribeckFriction(T_s=1.2, T_c=0.6, omega_s=1.5, delta=2.0, b=0.03)
+    return Rig("five", (Inertia("top", 3.0, damping=0.2), Inertia("a", 1.1),
+                        Inertia("mid", 0.7, damping=0.05, friction=mid, friction_scale=1.3),
+                        Inertia("b", 0.45), Inertia("bit", 0.25, damping=0.01, friction=bit)),
+               (Spring(4.0, 0.35), Spring(2.5, 0.07), Spring(6.0, 0.9), Spring(1.7, 0.15)),
+               Drive(drive, k_m=2.0 if drive == "voltage" else None))
+
+
+@pytest.mark.parametrize("case", ["oilwell-4dof", "five-voltage", "five-speed"])
+def test_batched_jacobians_of_longer_chains_are_the_compiled_ones_and_newtons(case):
+    """Chain.equilibrium_jacobians (the linear structure plus friction slopes, which every
+    Hopf search and map uses) against the compiled variational equations
+    (Chain.equilibrium_jacobian) and against the Jacobian assembled by hand from Newton's law
+    (:func:`_jacobian_by_hand`), at several speeds, to 1e-12 of max |J|, on chains of four and
+    five inertias. The mistake it catches: a spring's damper read from its neighbour's (the
+    spring above an inertia for the one below it), which is invisible on two inertias (one
+    spring) and moved the Hopf speeds of oilwell-4dof from 0.2428 and 2.765 to 0.2250 and
+    2.851 rad/s."""
+    from stickslip.rig import Rig
+
+    rig = Rig.builtin("oilwell-4dof") if case == "oilwell-4dof" else \
+        _five_inertias(case.split("-")[1])
+    chain = Chain.of(rig)
+    speeds = np.geomspace(0.05, 12.0, 7)
+    batched = chain.equilibrium_jacobians(speeds)
+    for omega, jac in zip(speeds, batched, strict=True):
+        compiled = chain.equilibrium_jacobian(float(omega))
+        by_hand = _jacobian_by_hand(rig, float(omega))
+        scale = np.abs(compiled).max()
+        assert jac.shape == compiled.shape == by_hand.shape
+        np.testing.assert_allclose(jac, compiled, rtol=0, atol=1e-12 * scale,
+                                   err_msg=f"batched vs compiled at omega = {omega:.4g}")
+        np.testing.assert_allclose(jac, by_hand, rtol=0, atol=1e-12 * scale,
+                                   err_msg=f"batched vs Newton's law at omega = {omega:.4g}")
+
+
+def test_oilwell_hopf_speeds_are_where_newtons_jacobian_has_an_imaginary_pair():
+    """The Hopf speeds of oilwell-4dof found on the batched Jacobians (hopf_velocities: the
+    bialternate determinant refined by Brent's method) are where the Jacobian assembled by
+    hand from Newton's law (:func:`_jacobian_by_hand`, independent of the package's
+    linearisations) has a pair of eigenvalues on the imaginary axis (real part below 1e-9 of
+    its modulus), crossing it (the real part changes sign 1e-4 rad/s either side). Wrong
+    structure (a spring damper read from the neighbouring spring) puts them 0.018 and
+    0.086 rad/s off, where the pair's real part is far from zero."""
+    from stickslip.analysis.hopf import hopf_velocities
+    from stickslip.rig import Rig
+
+    rig = Rig.builtin("oilwell-4dof")
+    speeds = hopf_velocities(rig, np.geomspace(1e-2, 20.0, 2001))
+    assert len(speeds) == 2  # at 9 263 and 11 339 N m (docs/rigs.md, "Equilibria in the input")
+
+    def critical(omega):
+        vals = np.linalg.eigvals(_jacobian_by_hand(rig, omega))
+        pair = vals[vals.imag > 0]
+        return pair[np.argmin(np.abs(pair.real))]
+
+    for omega in speeds:
+        lam = critical(omega)
+        assert abs(lam.real) < 1e-9 * abs(lam), (omega, lam)
+        assert np.sign(critical(omega - 1e-4).real) == -np.sign(critical(omega + 1e-4).real)
