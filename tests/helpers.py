@@ -99,3 +99,43 @@ def paper_routh_hurwitz_margin(p, omega):
     a2, a1, a0 = paper_characteristic_coefficients(p, p.upper_friction().slope(omega),
                                                    p.lower_friction().slope(omega))
     return a2 * a1 - a0
+
+
+# -- a chain's linearisation written out from Newton's law, the reference the batched and the
+# compiled Jacobians of rigs with any number of inertias are held to
+def stribeck_slope(law, w):
+    """dT/domega of a Stribeck law at omega > 0, differentiated by hand (closed form):
+    -(T_s - T_c) (delta / omega_s) (w / omega_s)^(delta - 1) exp(-(w / omega_s)^delta) + b."""
+    r = w / law.omega_s
+    return (-(law.T_s - law.T_c) * law.delta / law.omega_s * r ** (law.delta - 1.0)
+            * np.exp(-r ** law.delta) + law.b)
+
+
+def chain_jacobian_by_hand(rig, omega):
+    """The Jacobian of a chain's isolated equilibrium at common speed omega [rad/s],
+    assembled here from Newton's law spring by spring (not inertia by inertia, as
+    Chain._structure does, nor from the compiled variational equations; a controller's
+    torque is left out). The state is (twists, speeds) with alpha_i' = omega_(i+1) - omega_i;
+    spring i (k_i, c_i) pushes its upper inertia with k_i alpha_i + c_i (omega_(i+1) -
+    omega_i) and its lower one with the opposite torque; every inertia loses its damping to
+    ground and its scaled friction slope (Stribeck laws, :func:`stribeck_slope`). A kinematic
+    top's speed row and column are dropped."""
+    n = rig.n
+    size = 2 * n - 1
+    a = np.zeros((size, size))
+    torque = np.zeros((n, size))  # torque on each inertia per unit of each state
+    for i, spring in enumerate(rig.springs):
+        up, down = n - 1 + i, n + i  # the speeds of the inertias above and below
+        a[i, down], a[i, up] = 1.0, -1.0
+        for row, sign in ((i, 1.0), (i + 1, -1.0)):
+            torque[row, i] += sign * spring.k
+            torque[row, down] += sign * spring.c
+            torque[row, up] -= sign * spring.c
+    for j, inertia in enumerate(rig.inertias):
+        slope = inertia.damping
+        if inertia.friction is not None:
+            slope += inertia.torque_scale * float(stribeck_slope(inertia.friction, omega))
+        torque[j, n - 1 + j] -= slope
+        a[n - 1 + j] = torque[j] / inertia.J
+    keep = [k for k in range(size) if not (rig.drive.kinematic and k == n - 1)]
+    return a[np.ix_(keep, keep)]

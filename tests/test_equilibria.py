@@ -9,7 +9,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from helpers import paper_characteristic_coefficients, paper_routh_hurwitz_margin
+from helpers import (
+    chain_jacobian_by_hand,
+    paper_characteristic_coefficients,
+    paper_routh_hurwitz_margin,
+)
 from stickslip import CoulombFriction, InputError, Parameters, equilibria, equilibrium_branch
 from stickslip.analysis.chain import Chain
 from stickslip.analysis.equilibria import (
@@ -256,43 +260,6 @@ def test_property_equilibria_solve_the_equations_and_stability_agrees(params, u)
 
 
 # -- chains of more than two inertias -----------------------------------------------------------
-def _stribeck_slope(law, w):
-    """dT/domega of a Stribeck law at omega > 0, differentiated by hand (closed form):
-    -(T_s - T_c) (delta / omega_s) (w / omega_s)^(delta - 1) exp(-(w / omega_s)^delta) + b."""
-    r = w / law.omega_s
-    return (-(law.T_s - law.T_c) * law.delta / law.omega_s * r ** (law.delta - 1.0)
-            * np.exp(-r ** law.delta) + law.b)
-
-
-def _jacobian_by_hand(rig, omega):
-    """The Jacobian of a chain's isolated equilibrium at common speed omega, assembled here
-    from Newton's law spring by spring (not inertia by inertia, as Chain._structure does, nor
-    from the compiled variational equations): the state is (twists, speeds) with
-    alpha_i' = omega_(i+1) - omega_i; spring i (k_i, c_i) pushes its upper inertia with
-    k_i alpha_i + c_i (omega_(i+1) - omega_i) and its lower one with the opposite torque;
-    every inertia loses its damping to ground and its scaled friction slope (Stribeck laws,
-    :func:`_stribeck_slope`). A kinematic top's speed row and column are dropped."""
-    n = rig.n
-    size = 2 * n - 1
-    a = np.zeros((size, size))
-    torque = np.zeros((n, size))  # torque on each inertia per unit of each state
-    for i, spring in enumerate(rig.springs):
-        up, down = n - 1 + i, n + i  # the speeds of the inertias above and below
-        a[i, down], a[i, up] = 1.0, -1.0
-        for row, sign in ((i, 1.0), (i + 1, -1.0)):
-            torque[row, i] += sign * spring.k
-            torque[row, down] += sign * spring.c
-            torque[row, up] -= sign * spring.c
-    for j, inertia in enumerate(rig.inertias):
-        slope = inertia.damping
-        if inertia.friction is not None:
-            slope += inertia.torque_scale * float(_stribeck_slope(inertia.friction, omega))
-        torque[j, n - 1 + j] -= slope
-        a[n - 1 + j] = torque[j] / inertia.J
-    keep = [k for k in range(size) if not (rig.drive.kinematic and k == n - 1)]
-    return a[np.ix_(keep, keep)]
-
-
 def _five_inertias(drive: str):
     """Five inertias, four springs whose stiffnesses and dampers all differ (so that reading
     one spring's number for another's changes the matrix), damping to ground on three,
@@ -314,11 +281,11 @@ def test_batched_jacobians_of_longer_chains_are_the_compiled_ones_and_newtons(ca
     """Chain.equilibrium_jacobians (the linear structure plus friction slopes, which every
     Hopf search and map uses) against the compiled variational equations
     (Chain.equilibrium_jacobian) and against the Jacobian assembled by hand from Newton's law
-    (:func:`_jacobian_by_hand`), at several speeds, to 1e-12 of max |J|, on chains of four and
-    five inertias. The mistake it catches: a spring's damper read from its neighbour's (the
-    spring above an inertia for the one below it), which is invisible on two inertias (one
-    spring) and moved the Hopf speeds of oilwell-4dof from 0.2428 and 2.765 to 0.2250 and
-    2.851 rad/s."""
+    (helpers.chain_jacobian_by_hand), at several speeds, to 1e-12 of max |J|, on chains of
+    four and five inertias. The mistake it catches: a spring's damper read from its
+    neighbour's (the spring above an inertia for the one below it), which is invisible on two
+    inertias (one spring) and moved the Hopf speeds of oilwell-4dof from 0.2428 and 2.765 to
+    0.2250 and 2.851 rad/s."""
     from stickslip.rig import Rig
 
     rig = Rig.builtin("oilwell-4dof") if case == "oilwell-4dof" else \
@@ -328,7 +295,7 @@ def test_batched_jacobians_of_longer_chains_are_the_compiled_ones_and_newtons(ca
     batched = chain.equilibrium_jacobians(speeds)
     for omega, jac in zip(speeds, batched, strict=True):
         compiled = chain.equilibrium_jacobian(float(omega))
-        by_hand = _jacobian_by_hand(rig, float(omega))
+        by_hand = chain_jacobian_by_hand(rig, float(omega))
         scale = np.abs(compiled).max()
         assert jac.shape == compiled.shape == by_hand.shape
         np.testing.assert_allclose(jac, compiled, rtol=0, atol=1e-12 * scale,
@@ -340,7 +307,7 @@ def test_batched_jacobians_of_longer_chains_are_the_compiled_ones_and_newtons(ca
 def test_oilwell_hopf_speeds_are_where_newtons_jacobian_has_an_imaginary_pair():
     """The Hopf speeds of oilwell-4dof found on the batched Jacobians (hopf_velocities: the
     bialternate determinant refined by Brent's method) are where the Jacobian assembled by
-    hand from Newton's law (:func:`_jacobian_by_hand`, independent of the package's
+    hand from Newton's law (helpers.chain_jacobian_by_hand, independent of the package's
     linearisations) has a pair of eigenvalues on the imaginary axis (real part below 1e-9 of
     its modulus), crossing it (the real part changes sign 1e-4 rad/s either side). Wrong
     structure (a spring damper read from the neighbouring spring) puts them 0.018 and
@@ -353,7 +320,7 @@ def test_oilwell_hopf_speeds_are_where_newtons_jacobian_has_an_imaginary_pair():
     assert len(speeds) == 2  # at 9 263 and 11 339 N m (docs/rigs.md, "Equilibria in the input")
 
     def critical(omega):
-        vals = np.linalg.eigvals(_jacobian_by_hand(rig, omega))
+        vals = np.linalg.eigvals(chain_jacobian_by_hand(rig, omega))
         pair = vals[vals.imag > 0]
         return pair[np.argmin(np.abs(pair.real))]
 
