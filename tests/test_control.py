@@ -18,6 +18,7 @@ import pytest
 import scipy.linalg
 from scipy.optimize import brentq, linear_sum_assignment
 
+from helpers import chain_jacobian_by_hand
 from stickslip import Rig, simulate
 from stickslip.analysis.chain import Chain
 from stickslip.analysis.periodic import find_periodic_orbit, periodic_orbit_from_simulation
@@ -117,6 +118,164 @@ def test_closed_loop_equilibrium_and_its_eigenvalues_by_simulation(kind, omega):
     from_flow, from_chain = _match(np.log(np.linalg.eigvals(phi).astype(complex)) / dt,
                                    chain.eigenvalues(omega))
     np.testing.assert_allclose(from_flow, from_chain, rtol=1e-5)
+
+
+# -- 1b. every controller option in the closed loop of a four-inertia string ------------------
+def _ztorque_step_response(t, TF, T_hp, T_lp, k_p, k_i, impedance):
+    """ZTorque's states and demand after a unit step of the top torque tau_p (1 N m) from
+    z = 0, in closed form from the law of the module docstring (high-pass tau_p - x_hp with
+    x_hp' = (tau_p - x_hp) / T_hp, then low-pass x_lp' = (tau_hp - x_lp) / T_lp, integral of
+    e = -TF x_lp / Z, demand K_p e + K_i int e):
+    x_hp = 1 - exp(-t/T_hp), x_lp = T_hp (exp(-t/T_hp) - exp(-t/T_lp)) / (T_hp - T_lp),
+    int e = -(TF/Z) T_hp (T_hp (1 - exp(-t/T_hp)) - T_lp (1 - exp(-t/T_lp))) / (T_hp - T_lp)."""
+    g = TF / impedance
+    e_hp, e_lp = np.exp(-t / T_hp), np.exp(-t / T_lp)
+    x_hp = 1.0 - e_hp
+    x_lp = T_hp * (e_hp - e_lp) / (T_hp - T_lp)
+    integral = -g * T_hp * (T_hp * (1.0 - e_hp) - T_lp * (1.0 - e_lp)) / (T_hp - T_lp)
+    return np.array([integral, x_hp, x_lp]), k_i * integral - k_p * g * x_lp
+
+
+@pytest.mark.parametrize("T_hp, TF, T_lp", [(15.0, 0.25, 0.005), (15.0, 0.3, 0.01),
+                                            (40.0, 0.25, 0.02)])
+def test_ztorque_filter_step_response_is_the_closed_form_for_its_time_constants(T_hp, TF, T_lp):
+    """The state-space realisation of ZTorque (Controller.state_space, what the compiled model
+    and the chain both use) stepped by tau_p = 1 N m: its states z(t) = int_0^t expm(A s) ds B
+    (the matrix exponential of the augmented system) against the closed form of the law
+    (:func:`_ztorque_step_response`) at t = 5 ms to 60 s, to 1e-12; at t = T_hp the
+    high-pass state is 1 - 1/e = 0.632121 (T_hp = 15 s, the case of the issue). The mistake it
+    catches: a filter built from the default time constant (T_hp = 20 s, T_lp = 5 ms) or
+    factor (TF = 0.25) whatever the controller was given; every other ZTorque test uses the
+    defaults."""
+    controller = Controller("ztorque", TF=TF, T_hp=T_hp, T_lp=T_lp)
+    a, b, c, d, j_comp = controller.state_space(J_TD, Z_TOPDRIVE)
+    k_p, k_i = 50.0 * Z_TOPDRIVE, 5.0 * J_TD  # the stiff rule (module docstring)
+    assert j_comp == 0.0 and d[2] == 0.0  # the top torque acts through the filters only
+    m = a.shape[0]
+    augmented = np.zeros((m + 1, m + 1))
+    augmented[:m, :m] = a
+    augmented[:m, m] = b[:, 2]  # the top-torque column
+    for t in (0.005, 0.02, 1.0, T_hp, 60.0):
+        z = scipy.linalg.expm(augmented * t)[:m, m]
+        expected, demand = _ztorque_step_response(t, TF, T_hp, T_lp, k_p, k_i, Z_TOPDRIVE)
+        np.testing.assert_allclose(z, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max(),
+                                   err_msg=f"ZTorque states at t = {t} s")
+        assert c @ z == pytest.approx(demand, rel=1e-11, abs=1e-12 * abs(k_p * TF / Z_TOPDRIVE))
+    z_hp = scipy.linalg.expm(augmented * T_hp)[1, m]
+    assert z_hp == pytest.approx(1.0 - math.exp(-1.0), rel=1e-12)  # 0.632121 at t = T_hp
+
+
+def _law_by_hand(controller: Controller) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                   np.ndarray, float]:
+    """(A, B, C, D, J_comp) of a controller on the signals (setpoint, top speed, top torque,
+    bit speed), written out here from the module docstring's table (Kyllingstad & Nessjoen
+    2009; Dwars 2015) with Z = Z_TOPDRIVE and J_TD = 930, not from Controller.state_space."""
+    kind, z = controller.kind, Z_TOPDRIVE
+    if kind == "linear":
+        cols = [("setpoint", "top_speed", "top_torque", "bit_speed").index(s)
+                for s in controller.inputs]
+        a = np.array(controller.A, dtype=float)
+        b = np.zeros((a.shape[0], 4))
+        b[:, cols] = np.array(controller.B, dtype=float)
+        d = np.zeros(4)
+        d[cols] = np.array(controller.D, dtype=float)[0]
+        return a, b, np.array(controller.C, dtype=float)[0], d, 0.0
+    j_comp = controller.J_comp if kind == "soft" else 0.0
+    rule_p, rule_i = ((4.0 * z, (2.0 * math.pi * controller.f_t) ** 2 * (J_TD - j_comp))
+                      if kind == "soft" else (50.0 * z, 5.0 * J_TD))
+    k_p = rule_p if controller.K_p is None else controller.K_p
+    k_i = rule_i if controller.K_i is None else controller.K_i
+    d = np.array([k_p, -k_p, 0.0, 0.0])  # K_p (omega_sp - omega_TD)
+    if kind != "ztorque":  # z' = omega_sp - omega_TD, demand K_p e + K_i z (+ J_comp w')
+        return np.zeros((1, 1)), np.array([[1.0, -1.0, 0.0, 0.0]]), np.array([k_i]), d, j_comp
+    g, hp, lp = controller.TF / z, controller.T_hp, controller.T_lp
+    # (int e, x_hp, x_lp): e = omega_sp - omega_TD - g x_lp, x_hp' = (tau_p - x_hp) / T_hp,
+    # x_lp' = ((tau_p - x_hp) - x_lp) / T_lp
+    a = np.array([[0.0, 0.0, -g], [0.0, -1.0 / hp, 0.0], [0.0, -1.0 / lp, -1.0 / lp]])
+    b = np.array([[1.0, -1.0, 0.0, 0.0], [0.0, 0.0, 1.0 / hp, 0.0], [0.0, 0.0, 1.0 / lp, 0.0]])
+    return a, b, np.array([k_i, 0.0, -k_p * g]), d, 0.0
+
+
+def _closed_loop_by_hand(rig: Rig, omega: float) -> np.ndarray:
+    """The closed-loop Jacobian at the equilibrium of speed omega: the string from Newton's
+    law (helpers.chain_jacobian_by_hand), the measured signals linearised (top speed omega_1,
+    top torque tau_p = -(k_1 alpha_1 + c_1 (omega_2 - omega_1)), bit speed omega_4), the
+    controller of :func:`_law_by_hand` and the top's (J_TD - J_comp) omega_1' = C z + D m -
+    (table damping) omega_1 - tau_p."""
+    mech = chain_jacobian_by_hand(rig, omega)
+    n = rig.n
+    a, b, c, d, j_comp = _law_by_hand(rig.drive.controller)
+    size, m = mech.shape[0], a.shape[0]
+    signals = np.zeros((4, size))  # d(signal)/d(state); the set-point is not a state
+    top, bit = n - 1, 2 * n - 2
+    spring = rig.springs[0]
+    signals[1, top] = 1.0
+    signals[2, 0], signals[2, top + 1], signals[2, top] = -spring.k, -spring.c, spring.c
+    signals[3, bit] = 1.0
+    out = np.zeros((size + m, size + m))
+    out[:size, :size] = mech
+    out[size:, :size] = b @ signals
+    out[size:, size:] = a
+    row = np.zeros(size + m)
+    row[:size] = mech[top] * J_TD + d @ signals  # string, table damping and D m
+    row[size:] = c
+    out[top] = row / (J_TD - j_comp)
+    return out
+
+
+LOOPS = {
+    "stiff": Controller("stiff"),
+    "pi": Controller("pi", K_p=15_000.0, K_i=3_000.0),
+    "soft": Controller("soft", f_t=0.3, J_comp=100.0),
+    "soft-K_p": Controller("soft", K_p=900.0, f_t=0.25),
+    "ztorque-15s": Controller("ztorque", TF=0.3, T_hp=15.0, T_lp=0.01),
+    "ztorque-K_i": Controller("ztorque", K_i=2_000.0, T_hp=15.0),
+    # integral action on the speed error, a filtered bit speed and a top-torque feedthrough
+    "linear": Controller("linear", A=[[0.0, 0.0], [0.0, -2.0]],
+                         B=[[1.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 2.0]],
+                         C=[[5.0 * J_TD, -300.0]],
+                         D=[[50.0 * Z_TOPDRIVE, -50.0 * Z_TOPDRIVE, 0.05, 0.0]],
+                         inputs=("setpoint", "top_speed", "top_torque", "bit_speed"),
+                         downhole=True),
+}
+
+
+@pytest.mark.parametrize("name", list(LOOPS))
+def test_closed_loop_jacobian_of_every_controller_option_is_newtons_law(name):
+    """The closed-loop Jacobian of oilwell-4dof under every controller kind, with options
+    away from their defaults (gains given over the rules, f_t, J_comp, TF, T_hp, T_lp, a
+    linear law on all four signals), at set-points 2 and 10 rad/s: the compiled one
+    (Chain.equilibrium_jacobian) and the batched one (Chain.equilibrium_jacobians) against the
+    matrix assembled here from Newton's law and the controllers' laws as published
+    (:func:`_closed_loop_by_hand`), to 1e-11 entry by entry. The mistakes it catches: an
+    option ignored for its default (ZTorque's T_hp, the SoftTorque f_t or J_comp, a given gain
+    replaced by its rule), a signal read from the wrong state."""
+    rig = _with_controller(Rig.builtin(TOPDRIVE), LOOPS[name])
+    chain = Chain(rig)
+    for omega in (2.0, 10.0):
+        expected = _closed_loop_by_hand(rig, omega)
+        scale = np.abs(expected).max()
+        for what, jac in (("compiled", chain.equilibrium_jacobian(omega)),
+                          ("batched", chain.equilibrium_jacobians([omega])[0])):
+            np.testing.assert_allclose(jac, expected, rtol=1e-11, atol=1e-14 * scale,
+                                       err_msg=f"{what} Jacobian of {name} at {omega} rad/s")
+
+
+def test_ztorque_closed_loop_eigenvalues_move_with_T_hp():
+    """ZTorque's slow filter mode sits near -1/T_hp: the closed-loop eigenvalues at T_hp = 15 s
+    and 20 s (the default) differ, and each set is that of the matrix of
+    :func:`_closed_loop_by_hand` with its own T_hp. A filter built from the default time
+    constant gives the same eigenvalues for both."""
+    spectra = {}
+    for t_hp in (15.0, 20.0):
+        rig = _with_controller(Rig.builtin(TOPDRIVE), Controller("ztorque", T_hp=t_hp))
+        chain = Chain(rig)
+        spectra[t_hp] = chain.eigenvalues(2.0)
+        by_hand = np.linalg.eigvals(_closed_loop_by_hand(rig, 2.0))
+        got, want = _match(spectra[t_hp], by_hand)
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+    got, want = _match(spectra[15.0], spectra[20.0])
+    assert np.max(np.abs(got - want)) > 1e-3  # the filter's mode: ~ -1/15 vs -1/20 1/s
 
 
 # -- 2. PI on a single inertia: the closed-form second-order response --------------------------
