@@ -90,6 +90,69 @@ def test_small_uncertainty_monte_carlo_agrees_with_first_order(nominal):
                 assert gap <= 3.5 / math.sqrt(n - 3), (i, j, mc_corr[i, j], lin)
 
 
+#: a fit's correlation of PATHS (T_sl, k_theta, b_l, T_cl): the friction law's numbers move
+#: together, as a fit of the lower disc's law leaves them (positive definite: eigenvalues
+#: 0.169, 0.736, 1, 2.095)
+FIT_CORRELATION = np.array([[1.0, 0.0, -0.8, 0.5],
+                            [0.0, 1.0, 0.0, 0.0],
+                            [-0.8, 0.0, 1.0, -0.3],
+                            [0.5, 0.0, -0.3, 1.0]])
+
+
+def correlated(rel: float) -> UncertainParameters:
+    return dataclasses.replace(relative(rel), correlation=FIT_CORRELATION)
+
+
+def test_correlated_monte_carlo_agrees_with_first_order(nominal):
+    """1 % on four parameters correlated as a fit leaves them (FIT_CORRELATION), 300 samples
+    drawn through the copula: the Monte Carlo standard deviation of every point lies within 3
+    of its own standard errors of the first-order one (S C S^T with the full covariance), and
+    the first-order one is the closed form sqrt(s C s^T) computed here from the
+    sensitivities. The cross terms are large here: for E 21.6 % of the std, for B and D they
+    halve it, so a first order that drops the correlations (what every diagonal-covariance test
+    allows) is off by 5 and more Monte Carlo errors."""
+    result = propagate(P, correlated(0.01), (0.0, 5.0), method="both", n_samples=300,
+                       quiet=True)
+    cov = correlated(0.01).covariance
+    for point in result.points:
+        s = np.array([point["sensitivities"][q] for q in PATHS])
+        assert point["std_linear"] == pytest.approx(math.sqrt(s @ cov @ s), rel=1e-12)
+        if point["std_linear"] == 0.0:
+            continue
+        assert abs(point["std"] - point["std_linear"]) <= 3 * point["std_error_of_std"], point
+    e = result.point("E")
+    s_e = np.array([e["sensitivities"][q] for q in PATHS])
+    diagonal = math.sqrt(s_e @ np.diag(np.diag(cov)) @ s_e)
+    assert e["std_linear"] - diagonal > 0.2 * e["std_linear"]  # this case sees the cross term
+    assert result.nonlinear == []
+
+
+def test_first_order_probability_of_correlated_parameters_is_the_normal_cdf():
+    """With --method linear the probability of stick-slip near E is P(E >= u) =
+    Phi((E - u) / sigma_E) (D is 3.6 V away), sigma_E^2 = s C s^T from the point's
+    sensitivities and the full covariance of correlated parameters (FIT_CORRELATION), to 4
+    binomial errors of its 4000 samples at each input where P is between 0.02 and 0.98
+    (3.75-3.9 V on the 0.05 V grid). The mistake it
+    catches: the points' covariance for the samples (a propagation of its own) taken without
+    the parameters' correlations (sigma_E 22 % smaller, P off by up to 0.06)."""
+    from scipy.stats import norm
+
+    uncertain = correlated(0.01)
+    n = 4000
+    result = propagate(P, uncertain, (0.0, 5.0), method="linear", n_samples=n, grid=101,
+                       quiet=True)
+    line = result.probability
+    e = result.point("E")
+    s = np.array([e["sensitivities"][q] for q in PATHS])
+    sigma = math.sqrt(s @ uncertain.covariance @ s)
+    expected = norm.cdf((e["value"] - line.input) / sigma)
+    near = (expected > 0.02) & (expected < 0.98)  # where the fraction measures sigma_E
+    assert near.sum() >= 3
+    for u, fraction, p in zip(line.input[near], line.fractions["stick_slip"][near],
+                              expected[near], strict=True):
+        assert fraction == pytest.approx(p, abs=4 * math.sqrt(p * (1 - p) / n)), u
+
+
 def test_large_stiffness_uncertainty_is_nonlinear_at_the_end_of_stick_slip(nominal):
     """30 % on k_theta: E's spread is 15 % below the first-order one (measured 0.85 with 200
     samples) and it is reported; the equilibria's points (A, B, C) stay linear to within

@@ -106,6 +106,39 @@ def test_linear_propagation_algebra(nominal_sensitivities):
         linear_propagation(sens, two, np.eye(3))
 
 
+def test_linear_propagation_of_correlated_parameters_is_the_closed_form(nominal_sensitivities):
+    """Two correlated parameters (rho = -0.8): every point's variance is the closed form
+    sigma^2 = s_1^2 C_11 + 2 s_1 s_2 C_12 + s_2^2 C_22 and every pair's correlation
+    (s_k1 s_l1 C_11 + (s_k1 s_l2 + s_k2 s_l1) C_12 + s_k2 s_l2 C_22) / (sigma_k sigma_l),
+    written out term by term, to 1e-12; on made-up sensitivities and on the reference
+    diagram's in (T_sl, T_cl) (1 % and 5 %), where the cross term moves E's standard deviation
+    by a quarter. The mistake it catches: the covariance's off-diagonal terms dropped (every other
+    test uses a diagonal one)."""
+    from stickslip.uncertainty import PointSensitivity
+
+    _, _, sens = nominal_sensitivities
+    made_up = [PointSensitivity("P", "hopf", 1.0, {"a": 2.0, "b": -0.5}),
+               PointSensitivity("Q", "hopf", 2.0, {"a": 0.3, "b": 4.0}),
+               PointSensitivity("R", "hopf", 3.0, {"a": 1.0, "b": 1.0})]
+    cases = [(made_up, ["a", "b"], (0.1, 0.05)),
+             ([x for x in sens if x.label != "A"], ["T_sl", "T_cl"], (2.8e-3, 2.4e-3))]
+    rho = -0.8
+    for points, two, (sd1, sd2) in cases:
+        c11, c22, c12 = sd1 ** 2, sd2 ** 2, rho * sd1 * sd2
+        std, corr = linear_propagation(points, two, [[c11, c12], [c12, c22]])
+        s = [(p.sensitivities[two[0]], p.sensitivities[two[1]]) for p in points]
+        expected = [(a * a * c11 + 2.0 * a * b * c12 + b * b * c22) ** 0.5 for a, b in s]
+        np.testing.assert_allclose(std, expected, rtol=1e-12)
+        for k, (ak, bk) in enumerate(s):
+            for m, (am, bm) in enumerate(s):
+                cross = ak * am * c11 + (ak * bm + bk * am) * c12 + bk * bm * c22
+                assert corr[k, m] == pytest.approx(cross / (expected[k] * expected[m]),
+                                                   rel=1e-12, abs=1e-14)
+    e = next(x for x in sens if x.label == "E")
+    alone = linear_propagation([e], ["T_sl", "T_cl"], np.diag([2.8e-3 ** 2, 2.4e-3 ** 2]))[0]
+    assert abs(std[-1] - alone[0]) > 0.25 * std[-1]  # this case sees the cross term
+
+
 def test_bad_paths_are_one_line(nominal_sensitivities):
     p, diagram, _ = nominal_sensitivities
     with pytest.raises(InputError, match="unknown parameter"):
