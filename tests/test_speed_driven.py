@@ -89,6 +89,47 @@ def test_the_fit_sees_the_measured_weight_on_bit():
         r_without[n:2 * n] ** 2))
 
 
+def _ar1(rng, n: int, phi: float, sigma: float) -> np.ndarray:
+    """A stationary AR(1) series x_i = phi x_(i-1) + e_i, e_i ~ N(0, sigma^2)."""
+    e = rng.normal(0.0, sigma, n)
+    x = np.empty(n)
+    x[0] = e[0] / np.sqrt(1.0 - phi * phi)
+    for i in range(1, n):
+        x[i] = phi * x[i - 1] + e[i]
+    return x
+
+
+def test_torque_scale_error_covers_autocorrelated_residuals():
+    """The torque's scale alone (torque_factor): a measured torque on bit 1.3 times a simulated
+    one (torque_on_bit of the lab rig driven at 8.7 + 1.5 sin(2 pi 2.7 t) rad/s for 3 s at
+    1 kHz; the bit sticks and slips) plus AR(1) noise (phi = 0.97, the residuals' correlation
+    over ~100 samples), 200 seeds: the z-scores (lambda - 1.3) / se have an RMS in [0.7, 1.6]
+    (Newey-West gives 1.17: Bartlett weights under-count a correlation this long a little; the
+    RMS of 200 z-scores is good to about 5 %) and a mean within 3 of its standard errors of
+    zero (the factor is unbiased). The mistake it catches: the plain least-squares error
+    sqrt(r.r / (n - 1) / s.s), which ignores the autocorrelation and is 6 times too small
+    here (RMS 6.9); in the whole fit the motion's larger errors hid it."""
+    from stickslip.identify.speed_driven import torque_factor, torque_on_bit
+
+    rig = _rig()
+    t = np.arange(0.0, 3.0, 1e-3)
+    top = 8.7 + 1.5 * np.sin(2 * np.pi * 2.7 * t)
+    run = ss.simulate(rig, (t, top), float(t[-1]), rate=1000.0)
+    twist = np.interp(t, run.t, run.twists[:, 0])
+    simulated = torque_on_bit(rig, twist, top, np.interp(t, run.t, run.speed("bit")))
+    assert np.ptp(simulated) > 0.1 * np.abs(simulated).mean()  # a torque that varies
+    truth = 1.3
+    scores = []
+    for seed in range(200):
+        noise = _ar1(np.random.default_rng(seed), t.size, 0.97, 0.02 * np.abs(simulated).mean())
+        lam, se = torque_factor(truth * simulated + noise, simulated)
+        scores.append((lam - truth) / se)
+    z = np.array(scores)
+    rms = float(np.sqrt(np.mean(z ** 2)))
+    assert 0.7 <= rms <= 1.6, f"RMS of the scale's z-scores {rms:.3g} (Newey-West 1.17)"
+    assert abs(z.mean()) <= 3.0 * rms / np.sqrt(z.size)
+
+
 def test_identify_cli_on_a_speed_driven_recording_refuses_bad_input(tmp_path, capsys):
     """One line and exit 2, nothing written: a window outside the recording, a column mapped
     to a variable the file lacks, a weight on bit <= 0, a NaN sample."""
