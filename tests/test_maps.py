@@ -295,20 +295,33 @@ def test_map_of_a_field_rig_in_weight_on_bit():
     assert "permanent_stick" in {r["name"] for r in m.regions.regions}
 
 
+def _low_velocity_rig(low_slope: float):
+    """The low-velocity friction family's member of low_slope 0.1 (study_family) with its
+    low_slope set: the zoomed map of B in (u, low_slope)."""
+    from stickslip.rig import Rig
+    from stickslip.studies.friction_families import study_family
+
+    member = study_family(P, "low-velocity")[1].params
+    return Rig.from_parameters(member).replace_path("lower.friction.low_slope", low_slope)
+
+
+ZOOM = ("input", (0.17, 0.20), "lower.friction.low_slope", (0.0, 0.008))
+
+
 def test_fold_of_cycles_joins_the_generalised_hopf_and_the_grazing_fold():
     """Zoomed on B in (u, low_slope): past the generalised Hopf point the small cycles born
     at B are stable and fold back (a smooth fold of cycles, F1, found by the diagram at
     low_slope 0.002); the F1 curve runs from the generalised Hopf point (where its cycles
     shrink to zero) to the point where it meets the grazing (a grazing fold), beyond which
-    the D curve is a plain grazing. Provenance of the F1 points: independent one-parameter
-    diagrams at their ordinates (to 1e-6 V)."""
-    from stickslip.rig import Rig
-    from stickslip.studies.friction_families import study_family
-
-    member = study_family(P, "low-velocity")[1].params
-    rig = Rig.from_parameters(member).replace_path("lower.friction.low_slope", 0.002)
-    m = stability_map(rig, "input", (0.17, 0.20), "lower.friction.low_slope", (0.0, 0.008),
-                      options=MapOptions(seed_rows=1), quiet=True)
+    the D curve is a plain grazing. Every seed point is followed and nothing fails (a
+    spurious seed, e.g. a period doubling reported at F1 by a test of |mu| = 1, is skipped
+    with a failure). Provenance of the F1 points: independent one-parameter diagrams at their
+    ordinates (to 1e-6 V)."""
+    rig = _low_velocity_rig(0.002)
+    m = stability_map(rig, *ZOOM, options=MapOptions(seed_rows=1), quiet=True)
+    assert m.failures == ()
+    assert [s for s in m.seeds if "skipped" in s] == []
+    assert sorted(s["kind"] for s in m.seeds) == ["discontinuous_fold", "fold_cycle", "hopf"]
     kinds = sorted(c.kind for c in m.curves)
     assert kinds == ["discontinuous_fold", "fold_cycle", "grazing", "hopf"]
     (fold,) = [c for c in m.curves if c.kind == "fold_cycle"]
@@ -328,6 +341,118 @@ def test_fold_of_cycles_joins_the_generalised_hopf_and_the_grazing_fold():
         folds = [sp.value for sp in diagram.special_points if sp.kind == "fold_cycle"]
         assert folds and min(abs(v - point["x"]) for v in folds) < 1e-6
     assert m.regions.name_at(0.1874, 0.0072) == "vibration_without_stick"
+
+
+def _fold_of_cycles():
+    """F1 of the zoomed map's seed diagram (low_slope 0.002): the plane, the diagram's
+    orbit at the point and the point's unknowns z = (x0, T, u, low_slope)."""
+    from stickslip.maps.curves import seed_orbit
+    from stickslip.maps.plane import ParameterPlane
+
+    rig = _low_velocity_rig(0.002)
+    diagram = bifurcation_diagram(rig, *ZOOM[1], quiet=True)
+    (f1,) = [sp for sp in diagram.special_points if sp.kind == "fold_cycle"]
+    orbit = seed_orbit(diagram, f1)
+    assert orbit.value == f1.value  # the located point is one of the branch's orbits
+    plane = ParameterPlane.of(rig, *ZOOM)
+    return plane, diagram, orbit, np.concatenate([orbit.x0, [orbit.period, f1.value, 0.002]])
+
+
+def test_period_doublings_are_reported_only_at_a_multiplier_of_minus_one():
+    """A period doubling is a real non-trivial Floquet multiplier crossing -1: at every
+    period doubling the seed diagram of the zoomed map reports, the orbit at the point has a
+    real multiplier within 1e-6 of -1. This diagram has a smooth fold of cycles (F1, where a
+    multiplier passes +1) and no orbit with a multiplier within 0.5 of -1, so it has none;
+    at F1 two multipliers sit at +1, the trivial one and the one that folds (a Jordan block:
+    a rounding error delta splits it by sqrt(delta), 1e-5 here). The mistake it catches: a
+    period-doubling test of |mu| = 1 instead of mu = -1, which reports one at every fold of
+    cycles (on the paper's diagrams the only such crossings sit at grazing corners, bridged
+    without the detector)."""
+    _, diagram, orbit, _ = _fold_of_cycles()
+    orbits = [o for b in diagram.cycles for o in b.orbits]
+    for sp in (sp for b in diagram.cycles for sp in b.special_points
+               if sp.kind == "period_doubling"):
+        at = next(o for o in orbits if o.value == sp.value)
+        mult = at.nontrivial_multipliers
+        real = mult[np.abs(mult.imag) <= 1e-9 * np.maximum(1.0, np.abs(mult))]
+        assert real.size and np.min(np.abs(real + 1.0)) < 1e-6, (sp.value, mult)
+    assert min(np.min(np.abs(o.nontrivial_multipliers + 1.0)) for o in orbits) > 0.5
+    assert [sp.kind for sp in diagram.special_points] == ["discontinuous_fold", "hopf",
+                                                         "fold_cycle"]
+    assert np.max(np.abs(orbit.multipliers - 1.0)) > 0.9  # the third: a fast decay, ~1e-10
+    assert np.sort(np.abs(orbit.multipliers - 1.0))[1] < 1e-4
+
+
+def test_at_a_fold_of_cycles_the_fold_condition_vanishes_and_the_period_doubling_one_not():
+    """The bordered test functions of the cycle curves (maps.defining.CycleCurveProblem), at
+    their seed, are g = -sigma_min of their matrix (the bordered system [[A, b], [c^T, 0]]
+    with b, c A's last singular vectors solves to v = c, g = -sigma_min): at the fold of
+    cycles F1 the fold condition (A = dG/d(x0, T)) vanishes to rounding and the
+    period-doubling condition is -sigma_min(M + I), with M the monodromy of an independent
+    run of the flow at the point: about -0.99, far from zero (F1's multipliers are 1, 1 and
+    ~0). The mistake it catches: the period-doubling system built on M - I, the fold's
+    singularity (M - I is singular on every periodic orbit, so its condition vanishes
+    everywhere and every orbit would be a period doubling)."""
+    from stickslip.analysis.periodic import ShootingOptions
+    from stickslip.maps.defining import CycleCurveProblem
+    from stickslip.simulation.flow import Flow
+    from stickslip.vocabulary import PointKind
+
+    plane, _, orbit, z = _fold_of_cycles()
+    fold = CycleCurveProblem(plane, PointKind.FOLD_CYCLE, z)
+    doubling = CycleCurveProblem(plane, PointKind.PERIOD_DOUBLING, z)
+    g_fold = float(fold.evaluate(z).residual[-1])
+    g_pd = float(doubling.evaluate(z).residual[-1])
+    system, u = plane.at(float(z[-2]), float(z[-1]))
+    run = Flow(system, u, ShootingOptions().solver).evolve_with_monodromy(orbit.x0,
+                                                                           orbit.period)
+    sigma = np.linalg.svd(run.monodromy + np.eye(orbit.x0.size), compute_uv=False)[-1]
+    assert abs(g_fold) < 1e-9
+    assert g_pd == pytest.approx(-sigma, rel=1e-9)
+    assert abs(g_pd) > 0.5
+
+
+def test_period_doubling_condition_vanishes_exactly_where_a_multiplier_is_minus_one():
+    """The period-doubling defining system on a known monodromy (no rig of the package has a
+    flip yet): M(s) = V diag(1, s, 0.3) V^-1 with a fixed well-conditioned V, the problem's
+    border taken at F1. By Cramer's rule the bordered test function is
+    g = det(M + I) / det([[M + I, b], [c^T, 0]]) = 2.6 (s + 1) / det(K(s)): it vanishes at
+    s = -1 exactly (to 1e-12), changes sign there, and equals that closed form to 1e-10 for s
+    from -1.6 to 0.5. The mistake it catches: the
+    system built on M - I, whose determinant is zero for every s (the trivial multiplier),
+    so g vanishes everywhere."""
+    from stickslip.maps.defining import CycleCurveProblem
+    from stickslip.vocabulary import PointKind
+
+    plane, _, _, z = _fold_of_cycles()
+    problem = CycleCurveProblem(plane, PointKind.PERIOD_DOUBLING, z)
+    nx = problem.nx
+    assert nx == 3
+    rng = np.random.default_rng(5)
+    v = np.eye(3) + 0.3 * rng.standard_normal((3, 3))
+    assert np.linalg.cond(v) < 10.0
+    b, c = problem.border
+
+    def jacobian(s):
+        m = v @ np.diag([1.0, s, 0.3]) @ np.linalg.inv(v)
+        jac = np.zeros((nx + 1, nx + 2))
+        jac[:nx, :nx] = m - np.eye(nx)
+        jac[:nx, nx] = v[:, 0]  # the flow direction: M's eigenvector of multiplier 1
+        jac[nx, :nx] = v[:, 0]
+        return m, jac
+
+    for s in np.linspace(-1.6, 0.5, 22):
+        m, jac = jacobian(s)
+        k = np.zeros((nx + 1, nx + 1))
+        k[:nx, :nx] = m + np.eye(nx)
+        k[:nx, nx] = b
+        k[nx, :nx] = c
+        assert problem._bordered(jac) == pytest.approx(2.6 * (s + 1.0) / np.linalg.det(k),
+                                                       rel=1e-10, abs=1e-12)
+    assert abs(problem._bordered(jacobian(-1.0)[1])) < 1e-12
+    below, above = (problem._bordered(jacobian(s)[1]) for s in (-1.0 - 1e-3, -1.0 + 1e-3))
+    assert below * above < 0
+    assert abs(problem._bordered(jacobian(0.5)[1])) > 1e-3
 
 
 def test_cli_map_grid_resumes_from_its_store(tmp_path, capsys):
