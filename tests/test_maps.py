@@ -10,12 +10,13 @@ rig's scale path.
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from helpers import paper_routh_hurwitz_margin
+from helpers import chain_jacobian_by_hand, paper_routh_hurwitz_margin
 from stickslip import Parameters
 from stickslip.analysis.continuation import correct
 from stickslip.analysis.diagram import bifurcation_diagram
@@ -273,10 +274,25 @@ def reference_omega_b() -> float:
     return min(hopf_velocities(as_rig(P), np.geomspace(1e-3, 10, 4001)))
 
 
+def _oilwell_balance(omega: float, weight: float) -> tuple[float, float]:
+    """F(omega) [N m] of oilwell-4dof at weight on bit W and its slope dF/domega, written out
+    (docs/rigs.md): table and bit damping 425 + 50, the bit's Stribeck law
+    W R (mu_c + (mu_s - mu_c) exp(-gamma_b omega)), R = 0.155575 m, mu_s = 0.8, mu_c = 0.5,
+    gamma_b = 0.9 s/rad."""
+    friction = weight * 0.155575 * 0.3 * math.exp(-0.9 * omega)
+    return (475.0 * omega + weight * 0.155575 * 0.5 + friction,
+            475.0 - 0.9 * friction)
+
+
 def test_map_of_a_field_rig_in_weight_on_bit():
     """The 4-DOF oilwell string over surface torque x weight on bit: its threshold curve is
     the bit's static capacity W R mu_s / G (closed form), and its second Hopf curve ends
-    where the equilibrium speed reaches zero, on the sticking threshold (it meets A)."""
+    where the equilibrium speed reaches zero, on the sticking threshold (it meets A). Every
+    point of the Hopf and fold curves is checked against references independent of the
+    defining systems, to their corrector's tolerance (1e-9 of the scaled residual): an
+    equilibrium T_m = F(omega) of the closed form (_oilwell_balance); at a Hopf point the
+    Jacobian assembled from Newton's law (helpers.chain_jacobian_by_hand) has a pair with
+    |Re / Im| below 1e-9; at a fold dF/domega = 0 (to 1e-9 of the sum of its two terms)."""
     from stickslip.rig import Rig
 
     rig = Rig.load("oilwell-4dof")
@@ -292,6 +308,21 @@ def test_map_of_a_field_rig_in_weight_on_bit():
     ends = [e for c in m.curves if c.kind == "hopf" for e in c.ends
             if e.reason.value == "lost_point"]
     assert ends and all(e.meets == a.label for e in ends)
+    assert sorted(c.kind for c in m.curves) == ["fold", "hopf", "hopf", "sticking_threshold"]
+    for curve in (c for c in m.curves if c.kind in ("hopf", "fold")):
+        for point in curve.points:
+            omega, torque, weight = point["omega"], point["x"], point["y"]
+            balance, slope = _oilwell_balance(omega, weight)
+            scale = torque + weight * bit.radius * 0.8  # the problem's torque scale
+            assert abs(torque - balance) <= 1e-9 * scale, (curve.label, point)
+            if curve.kind == "fold":
+                assert abs(slope) <= 1e-9 * (475.0 + abs(slope - 475.0)), (curve.label, point)
+                continue
+            at = rig.replace_path("bit.normal_force", weight)
+            vals = np.linalg.eigvals(chain_jacobian_by_hand(at, omega))
+            pair = vals[vals.imag > 0]
+            lam = pair[np.argmin(np.abs(pair.real))]
+            assert abs(lam.real / lam.imag) <= 1e-9, (curve.label, point, lam)
     assert "permanent_stick" in {r["name"] for r in m.regions.regions}
 
 
