@@ -143,7 +143,7 @@ def test_ztorque_filter_step_response_is_the_closed_form_for_its_time_constants(
     and the chain both use) stepped by tau_p = 1 N m: its states z(t) = int_0^t expm(A s) ds B
     (the matrix exponential of the augmented system) against the closed form of the law
     (:func:`_ztorque_step_response`) at t = 5 ms to 60 s, to 1e-12; at t = T_hp the
-    high-pass state is 1 - 1/e = 0.632121 (T_hp = 15 s, the case of the issue). The mistake it
+    high-pass state is 1 - 1/e = 0.632121 (at 15 s for T_hp = 15 s). The mistake it
     catches: a filter built from the default time constant (T_hp = 20 s, T_lp = 5 ms) or
     factor (TF = 0.25) whatever the controller was given; every other ZTorque test uses the
     defaults."""
