@@ -17,6 +17,10 @@ final states and of all output samples, and the final-state error of each run ag
 scipy DOP853 at rtol 1e-13 (with stickslip's agreement at that tolerance: both codes converge
 to the same solution, so the differences at rtol 1e-9 are truncation errors).
 
+stickslip runs each case twice: with ``pair="auto"`` (the 8th-order Dormand-Prince 8(5,3) pair
+at this tolerance, the pair DOP853 uses) and with the 5th-order pair, and prints the ratio of
+each.
+
 Run:  python bench/bench_simulate.py [--repeats 21] [--scipy-repeats 5]
 """
 
@@ -35,6 +39,7 @@ import numpy as np
 import stickslip
 from stickslip import Parameters
 from stickslip.rig import Rig
+from stickslip.simulation.options import choose_pair
 
 sys.path.insert(0, str(Path(__file__).parent))
 from scipy_rig import integrate  # noqa: E402
@@ -61,16 +66,22 @@ def compare(title: str, systems: list[tuple[str, Parameters | Rig]], u: float, t
     print(f"{title}, {t_end:g} s from rest, rtol {RTOL:g}, atol {ATOL:g}, output {RATE:g} Hz")
     reference = None
     t_ref = 0.0
+    ours: dict[str, float] = {}
     for label, system in systems:
-        stickslip.simulate(system, u, 1.0)  # warm-up: load (or compile) the kernels
-        t_ours, traj = median_time(lambda s=system: stickslip.simulate(
-            s, u, t_end, rtol=RTOL, atol=ATOL, rate=RATE), repeats)
-        c = traj.counters
-        print(f"  stickslip ({label:<22}): {1e3 * t_ours:9.2f} ms  ({c['steps']} steps, "
-              f"{c['rejected']} rejected, {c['rhs_evaluations']} rhs evaluations, "
-              f"{len(traj.events)} mode changes)")
-        if reference is None:
-            reference, t_ref = traj, t_ours
+        for pair in ("auto", "dp5"):
+            options = stickslip.SolverOptions(rtol=RTOL, atol=ATOL, pair=pair)
+            stickslip.simulate(system, u, 1.0, options=options)  # warm-up: load the kernels
+            t_ours, traj = median_time(lambda s=system, o=options: stickslip.simulate(
+                s, u, t_end, rate=RATE, options=o), repeats)
+            c = traj.counters
+            name = f"{label}, {pair}" + (f" = {choose_pair('auto', RTOL)}" if pair == "auto"
+                                          else "")
+            print(f"  stickslip ({name:<28}): {1e3 * t_ours:9.2f} ms  ({c['steps']} steps, "
+                  f"{c['rejected']} rejected, {c['rhs_evaluations']} rhs evaluations, "
+                  f"{len(traj.events)} mode changes)")
+            ours.setdefault(pair, t_ours)
+            if reference is None:
+                reference, t_ref = traj, t_ours
     assert reference is not None
     system = systems[0][1]
     finals = {"stickslip": reference.x_final}
@@ -90,7 +101,8 @@ def compare(title: str, systems: list[tuple[str, Parameters | Rig]], u: float, t
             events += f" (times agree to {np.max(np.abs(run.event_times - ours)):.1e} s)"
         print(f"  scipy solve_ivp {method:<6} + events  : {1e3 * t_scipy:9.2f} ms  "
               f"({run.nfev} rhs evaluations, {run.segments} segments, {events})")
-        print(f"      ratio scipy {method} / stickslip : {t_scipy / t_ref:7.1f}x"
+        print(f"      ratio scipy {method} / stickslip : {t_scipy / t_ref:7.1f}x (auto), "
+              f"{t_scipy / ours['dp5']:7.1f}x (dp5)"
               + ("  (target >= 100x)" if method == "DOP853" else ""))
         print(f"      agreement (max abs): final state {final:.2e}, all {reference.t.size} "
               f"samples {samples:.2e}")

@@ -20,3 +20,10 @@ def diagram(nominal):
     from stickslip import bifurcation_diagram
 
     return bifurcation_diagram(nominal, 0.0, 5.0, quiet=True)
+
+
+@pytest.fixture(params=["dp5", "dp8"])
+def pair(request) -> str:
+    """Both Runge-Kutta pairs of the integrator (issue 31: the closed-form cases run on the
+    8th-order pair as on the 5th-order one)."""
+    return request.param

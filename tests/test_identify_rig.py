@@ -247,8 +247,10 @@ def test_default_state_shares_the_twist_like_springs_in_series():
 
     theta_u, theta_l, omega_u, omega_l = problem.simulate(rig, rec)
     x0 = np.concatenate([twists, np.zeros(5)])
+    from stickslip.simulation.options import SolverOptions
+
     traj = simulate(rig, (t[[0, 200]], u[[0, 200]]), 5.0, x0=x0, rate=100.0, rtol=1e-9,
-                    atol=1e-12)
+                    atol=1e-12, options=SolverOptions(pair=problem.options.pair))
     np.testing.assert_allclose(theta_u, traj.angle("a"), rtol=0, atol=1e-12)
     np.testing.assert_allclose(theta_l, traj.angle("c"), rtol=0, atol=1e-12)
     np.testing.assert_allclose(omega_l, traj.speed("c"), rtol=0, atol=1e-12)

@@ -140,7 +140,7 @@ def one_inertia() -> Rig:
 
 
 @pytest.mark.parametrize("torque", [4.0, -4.75])
-def test_one_inertia_above_breakaway_accelerates_linearly(torque):
+def test_one_inertia_above_breakaway_accelerates_linearly(torque, pair):
     """From rest with |T| > T_s: slip from t = 0 in the direction of T with the constant
     acceleration (T - sgn(T) T_k) / J, so omega(t) = (T - sgn(T) T_k) t / J and theta(t) =
     omega(t) t / 2 (Newton's law with a constant kinetic torque). A polynomial of degree <= 2
@@ -149,7 +149,7 @@ def test_one_inertia_above_breakaway_accelerates_linearly(torque):
     Catches: a breakaway against the static instead of the kinetic level, a friction torque
     with the wrong sign in slip-, a drive gain other than 1 on a torque drive.
     """
-    traj = simulate(one_inertia(), torque, 5.0, rate=100, **TIGHT)
+    traj = simulate(one_inertia(), torque, 5.0, rate=100, **TIGHT, options=SolverOptions(pair=pair))
     side = 1 if torque > 0 else -1
     acc = (torque - side * TK1) / J1
     assert traj.events == ()
@@ -172,7 +172,7 @@ def test_one_inertia_below_breakaway_stays_exactly_at_rest(torque):
     assert np.all(traj.speeds == 0.0) and np.all(traj.angles == 0.0)
 
 
-def test_one_inertia_sticks_after_a_torque_step_at_the_predicted_time():
+def test_one_inertia_sticks_after_a_torque_step_at_the_predicted_time(pair):
     """T = 4 N m from rest until t1 = 1.3 s, then T2 = 0.5 N m < T_k. Slip phase: omega(t1) =
     (T - T_k) t1 / J; after the step the inertia decelerates at (T_k - T2) / J and reaches
     rest at t_s = t1 + J omega(t1) / (T_k - T2) = 3.0333... s, where |T2| <= T_s holds it:
@@ -183,7 +183,8 @@ def test_one_inertia_sticks_after_a_torque_step_at_the_predicted_time():
     stick that is not located (time off by a step), a stuck inertia that creeps.
     """
     t1, T, T2 = 1.3, 4.0, 0.5
-    traj = simulate(one_inertia(), ([0.0, t1], [T, T2]), 10.0, rate=100, **TIGHT)
+    traj = simulate(one_inertia(), ([0.0, t1], [T, T2]), 10.0, rate=100, **TIGHT,
+                    options=SolverOptions(pair=pair))
     w1 = (T - TK1) * t1 / J1
     t_stick = t1 + J1 * w1 / (TK1 - T2)
     theta_stick = 0.5 * (T - TK1) * t1 ** 2 / J1 + 0.5 * w1 ** 2 * J1 / (TK1 - T2)
@@ -197,7 +198,7 @@ def test_one_inertia_sticks_after_a_torque_step_at_the_predicted_time():
                                w1 - (TK1 - T2) * (traj.t[slowing] - t1) / J1, atol=1e-12)
 
 
-def test_one_inertia_reverses_when_rest_cannot_hold_the_torque():
+def test_one_inertia_reverses_when_rest_cannot_hold_the_torque(pair):
     """As above with T2 = -3.5 N m (|T2| > T_s): at omega = 0, reached at t_0 = t1 + J
     omega(t1) / (T_k - T2), the static interval cannot hold T2, so the inertia reverses at
     once (slip+ -> slip-, no stick) and then accelerates at (T2 + T_k) / J.
@@ -205,7 +206,8 @@ def test_one_inertia_reverses_when_rest_cannot_hold_the_torque():
     Catches: a rest rule that always sticks at zero speed.
     """
     t1, T, T2 = 1.3, 4.0, -3.5
-    traj = simulate(one_inertia(), ([0.0, t1], [T, T2]), 4.0, rate=100, **TIGHT)
+    traj = simulate(one_inertia(), ([0.0, t1], [T, T2]), 4.0, rate=100, **TIGHT,
+                    options=SolverOptions(pair=pair))
     w1 = (T - TK1) * t1 / J1
     t0 = t1 + J1 * w1 / (TK1 - T2)
     assert [(e.from_mode, e.to_mode) for e in traj.events] == [("slip+", "slip-")]
@@ -216,7 +218,7 @@ def test_one_inertia_reverses_when_rest_cannot_hold_the_torque():
 
 
 # -- 3. N = 2: a mass dragged through a spring by an imposed speed (belt stick-slip) ---------
-def test_speed_driven_spring_mass_stick_slip_closed_form():
+def test_speed_driven_spring_mass_stick_slip_closed_form(pair):
     """The top follows the imposed speed v (speed drive); a spring k joins it to a mass J with
     Coulomb friction (static T_s > kinetic T_k, no viscous part). With alpha = theta_mass -
     theta_top the spring torque on the mass is -k alpha.
@@ -246,7 +248,7 @@ def test_speed_driven_spring_mass_stick_slip_closed_form():
     rig = chain("belt", [Inertia("top", 1.0),
                          Inertia("mass", J, friction=CoulombFriction(static=T_s, kinetic=T_k))],
                 [Spring(k)], "speed")
-    traj = simulate(rig, v, 45.0, rate=200, **TIGHT)
+    traj = simulate(rig, v, 45.0, rate=200, **TIGHT, options=SolverOptions(pair=pair))
     w = math.sqrt(k / J)
     D = (T_s - T_k) / k
     phi = math.atan(D * w / v)
@@ -329,7 +331,7 @@ def test_free_chain_jacobian_has_the_natural_frequencies(n):
 
 
 @pytest.mark.parametrize("n", sorted(FREE_CHAINS))
-def test_free_chain_vibrates_in_its_mode_shapes(n):
+def test_free_chain_vibrates_in_its_mode_shapes(n, pair):
     """Simulated free vibration: started at rest in the mode shape phi_k of eigh(K, M) (twists
     diff(phi_k)), every inertia follows theta_j(t) = phi_kj cos(omega_k t) exactly (the
     trajectory's top angle is counted from its start, hence the offset phi_k0); started with
@@ -346,18 +348,19 @@ def test_free_chain_vibrates_in_its_mode_shapes(n):
         phi = V[:, k] / np.max(np.abs(V[:, k]))
         w = math.sqrt(lam[k])
         x0 = np.concatenate([np.diff(phi), np.zeros(n)])
-        traj = simulate(rig, 0.0, t_end, x0=x0, rate=40 * w / (2 * math.pi), **TIGHT)
+        traj = simulate(rig, 0.0, t_end, x0=x0, rate=40 * w / (2 * math.pi), **TIGHT,
+                        options=SolverOptions(pair=pair))
         c = np.cos(w * traj.t)[:, None]
         s = np.sin(w * traj.t)[:, None]
         np.testing.assert_allclose(traj.angles + phi[0], c * phi, rtol=0, atol=1e-8)
         np.testing.assert_allclose(traj.speeds, -w * s * phi, rtol=0, atol=1e-8 * w)
     v = 0.37
     traj = simulate(rig, 0.0, 10.0, x0=np.concatenate([np.zeros(n - 1), np.full(n, v)]),
-                    rate=10, **TIGHT)
+                    rate=10, **TIGHT, options=SolverOptions(pair=pair))
     np.testing.assert_allclose(traj.angles, v * traj.t[:, None] * np.ones(n), atol=1e-12)
 
 
-def test_free_chain_monodromy_is_the_matrix_exponential():
+def test_free_chain_monodromy_is_the_matrix_exponential(pair):
     """For the linear free chain the monodromy over T is expm(A T) (A the Jacobian above)
     with eigenvalues 1 and exp(+/- i omega_k T): the variational equations of Flow integrated
     without any event, to 1e-8 at rtol 1e-12 (measured 2e-8 at rtol 1e-10)."""
@@ -366,7 +369,8 @@ def test_free_chain_monodromy_is_the_matrix_exponential():
     A = CompiledModel.from_rig(rig).jacobian(np.zeros(11), 0.0, (1,) * 6)
     T = 3.0
     x0 = np.concatenate([np.linspace(0.1, -0.2, 5), np.linspace(0.3, 0.5, 6)])
-    res = Flow(rig, 0.0, SolverOptions(rtol=1e-12, atol=1e-14)).evolve_with_monodromy(x0, T)
+    flow = Flow(rig, 0.0, SolverOptions(rtol=1e-12, atol=1e-14, pair=pair))
+    res = flow.evolve_with_monodromy(x0, T)
     np.testing.assert_allclose(res.monodromy, scipy.linalg.expm(A * T), rtol=0, atol=1e-8)
     mu = np.linalg.eigvals(res.monodromy)
     expected = np.concatenate([[1.0], np.exp(1j * np.sqrt(lam[1:]) * T),

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from stickslip import CoulombFriction, simulate
+from stickslip import CoulombFriction, SolverOptions, simulate
 
 
 def test_rest_below_breakaway_stays_exactly_at_rest(nominal):
@@ -20,7 +20,7 @@ def test_rest_below_breakaway_stays_exactly_at_rest(nominal):
     assert np.all(traj.mode_u == 0) and np.all(traj.mode_l == 0)
 
 
-def test_wind_up_below_sticking_threshold_is_the_linear_solution(nominal):
+def test_wind_up_below_sticking_threshold_is_the_linear_solution(nominal, pair):
     """u = 0.12 V breaks the upper disc free (k_m u > T_su + dT_su) but lies below the sticking
     threshold (T_su + dT_su + T_sl) / k_m = 0.1508 V. The lower disc holds throughout, and the
     upper disc obeys the linear ODE z' = -omega_u, J_u omega_u' = k_theta z - (b_u + db_u)
@@ -30,7 +30,7 @@ def test_wind_up_below_sticking_threshold_is_the_linear_solution(nominal):
 
     p = nominal
     u = 0.12
-    traj = simulate(p, u, 100.0, rtol=1e-11, atol=1e-13, rate=10)
+    traj = simulate(p, u, 100.0, rtol=1e-11, atol=1e-13, rate=10, options=SolverOptions(pair=pair))
     alpha_star = (p.T_su + p.dT_su - p.k_m * u) / p.k_theta
     a = np.array([[0.0, -1.0], [p.k_theta / p.J_u, -(p.b_u + p.db_u) / p.J_u]])
     z0 = np.array([-alpha_star, 0.0])
@@ -41,7 +41,7 @@ def test_wind_up_below_sticking_threshold_is_the_linear_solution(nominal):
     assert abs(p.k_theta * alpha_star) <= p.T_sl  # the limit lies in the equilibrium set
 
 
-def test_coulomb_free_oscillation_half_periods_and_rest_position(nominal):
+def test_coulomb_free_oscillation_half_periods_and_rest_position(nominal, pair):
     """Lower disc as a spring-mass with Coulomb friction, upper disc stuck (u = 0).
 
     Closed form: every slip phase is half a period pi / w of the harmonic oscillator
@@ -52,7 +52,8 @@ def test_coulomb_free_oscillation_half_periods_and_rest_position(nominal):
     t_s, t_k = 0.12, 0.05
     p = nominal.replace(lower_law=CoulombFriction(static=t_s, kinetic=t_k))
     alpha0 = -4.5
-    traj = simulate(p, 0.0, 20.0, x0=(alpha0, 0.0, 0.0), rtol=1e-11, atol=1e-13, rate=200)
+    traj = simulate(p, 0.0, 20.0, x0=(alpha0, 0.0, 0.0), rtol=1e-11, atol=1e-13, rate=200,
+                    options=SolverOptions(pair=pair))
     w = math.sqrt(p.k_theta / p.J_l)
     turning = [alpha0]
     modes = []
@@ -71,7 +72,7 @@ def test_coulomb_free_oscillation_half_periods_and_rest_position(nominal):
     assert np.all(traj.omega_u == 0.0)  # the upper disc holds throughout
 
 
-def test_belt_driven_stick_slip_cycle(nominal):
+def test_belt_driven_stick_slip_cycle(nominal, pair):
     """Classic stick-slip oscillator: the lower disc dragged through the string by an upper
     disc at constant speed Omega (the limit J_u -> infinity, here J_u = 1e10 kg m^2).
 
@@ -84,7 +85,8 @@ def test_belt_driven_stick_slip_cycle(nominal):
     t_s, t_k, omega = 0.3, 0.1, 1.0
     p = nominal.replace(J_u=1e10, lower_law=CoulombFriction(static=t_s, kinetic=t_k))
     u = (p.T_su + p.dT_su + (p.b_u + p.db_u) * omega) / p.k_m  # balances the upper friction
-    traj = simulate(p, u, 120.0, x0=(0.0, omega, 0.0), rtol=1e-11, atol=1e-13, rate=10)
+    traj = simulate(p, u, 120.0, x0=(0.0, omega, 0.0), rtol=1e-11, atol=1e-13, rate=10,
+                    options=SolverOptions(pair=pair))
     w = math.sqrt(p.k_theta / p.J_l)
     y0 = -(t_s - t_k) / p.k_theta
     theta0 = math.pi - math.asin(omega / (w * math.hypot(y0, omega / w)))
@@ -98,7 +100,7 @@ def test_belt_driven_stick_slip_cycle(nominal):
     np.testing.assert_allclose(starts[1:] - stops[: starts.size - 1], t_stick, rtol=1e-8)
 
 
-def test_high_voltage_settles_on_the_analytical_equilibrium(nominal):
+def test_high_voltage_settles_on_the_analytical_equilibrium(nominal, pair):
     """At u = 5 V the equilibrium is stable (omega_eq > 2.83 rad/s, the paper's unstable
     interval ends there): the simulation from rest must settle on omega_u = omega_l =
     omega_eq solving k_m u = T_fu(omega) + T_fl(omega), alpha_eq = -T_fl(omega_eq) / k_theta
@@ -114,7 +116,7 @@ def test_high_voltage_settles_on_the_analytical_equilibrium(nominal):
             + p.b_l * w
 
     omega_eq = brentq(lambda w: t_fu(w) + t_fl(w) - p.k_m * u, 1e-9, 100.0, xtol=1e-15)
-    traj = simulate(p, u, 400.0, rtol=1e-10, atol=1e-12)
+    traj = simulate(p, u, 400.0, rtol=1e-10, atol=1e-12, options=SolverOptions(pair=pair))
     np.testing.assert_allclose(traj.x_final, [-t_fl(omega_eq) / p.k_theta, omega_eq, omega_eq],
                                rtol=1e-7)
 

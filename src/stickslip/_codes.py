@@ -23,6 +23,10 @@ EVENT = 0  # exact set-valued model with located mode changes
 SWITCH = 1  # Leine's switch model with a velocity band
 SMOOTH = 2  # sign(v) replaced by tanh(v / eps)
 
+# Runge-Kutta pairs of the integrator (stickslip._compiled.rk)
+PAIR_DP5 = 0  # Dormand-Prince 5(4), DOPRI5
+PAIR_DP8 = 1  # Dormand-Prince 8(5,3), DOP853
+
 # integrator statuses
 OK = 0
 MAX_STEPS = 1

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._codes import EVENT, INFER_MODE, LAW_PYTHON, SLIP_NEG, SLIP_POS, STICK
+from ._codes import EVENT, INFER_MODE, LAW_PYTHON, LAW_TABULATED, SLIP_NEG, SLIP_POS, STICK
 from .errors import InputError
 from .params import Parameters
 from .rig import Rig
@@ -162,6 +162,15 @@ class CompiledModel:
 
     def has_friction(self, j: int) -> bool:
         return int(self.ri[2 + j]) != NO_FRICTION
+
+    @property
+    def smooth(self) -> bool:
+        """True if every friction law is analytic in the speed while it slips (no tabulated
+        law, whose cubic pieces meet with a jump in a derivative, and no Python law of unknown
+        smoothness): what a high-order pair needs to pay (:func:`~stickslip.simulation.
+        options.choose_pair`)."""
+        kinds = self.ri[2:2 + self.n]
+        return not bool(np.any((kinds == LAW_TABULATED) | (kinds == LAW_PYTHON)))
 
     @property
     def has_python_law(self) -> bool:

@@ -60,6 +60,18 @@ METHOD_CODES: dict[str, int] = {"event": _codes.EVENT, "switch": _codes.SWITCH,
                                 "smooth": _codes.SMOOTH}
 
 
+class Pair(StrEnum):
+    """Runge-Kutta pair of the integrator (see :mod:`stickslip._compiled.rk`): ``auto``
+    chooses by tolerance (:func:`stickslip.simulation.options.choose_pair`)."""
+
+    AUTO = "auto"
+    DP5 = "dp5"
+    DP8 = "dp8"
+
+
+PAIR_CODES: dict[str, int] = {"dp5": _codes.PAIR_DP5, "dp8": _codes.PAIR_DP8}
+
+
 class Status(IntEnum):
     """Outcome of one integrator run; :attr:`message` says it in words."""
 

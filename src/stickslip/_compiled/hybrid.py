@@ -67,19 +67,18 @@ from .._codes import (
     STICK,
 )
 from . import kernel, leaf
-from .dopri5 import (
-    dense_coefficients,
-    dense_eval,
-    dp5_step,
-    initial_step,
-    stage_inputs,
-    step_factor,
-)
 from .inputs import input_at
-from .locate import earliest_crossing, event_step, locate_extremum
+from .locate import (
+    NEED_DENSE,
+    earliest_crossing,
+    event_step,
+    linear_crossing,
+    locate_extremum,
+)
 from .model import (
     apply_transition,
     guard_values,
+    has_friction,
     initial_modes,
     n_free,
     n_state,
@@ -89,41 +88,86 @@ from .model import (
     set_kinematic_top,
     zero_stuck_rows,
 )
+from .rk import (
+    DENSE_LIMIT,
+    K_ROWS,
+    RC_ROWS,
+    dense_coefficients,
+    dense_eval,
+    dense_evaluations,
+    end_row,
+    initial_step,
+    rk_step,
+    stage_inputs,
+    step_factor,
+)
 
 
 @leaf
-def append_extrema(t, h, y, y_new, K, n, rc, modes, ri, ex_t, ex_v, ex_info, n_ex):
-    """Append the local extrema of every inertia's velocity inside the step [t, t + h].
+def _extremum_kind(K, end, j, modes, ri):
+    """MAXIMUM or MINIMUM if inertia j's velocity has an extremum inside the step (its
+    acceleration, K[0] at the start and K[end] at the end, changes sign; a stuck inertia and
+    a kinematic top have none), else 0."""
+    if modes[j] == STICK or (j == 0 and ri[1] != 0):
+        return 0
+    row = omega_index(ri, j)
+    a0 = K[0, row]
+    a1 = K[end, row]
+    if a0 > 0.0 and a1 <= 0.0:
+        return MAXIMUM
+    if a0 < 0.0 and a1 >= 0.0:
+        return MINIMUM
+    return 0
 
-    An extremum of a moving inertia's velocity is where its acceleration (K[0] at the start,
-    K[6] at the end of the step) changes sign; it is located on the dense output. Rows of
-    ``ex_info`` are ``(inertia, MAXIMUM / MINIMUM)``. The arrays have room for N more rows
-    (:func:`_advance` makes sure of it); returns the new count.
+
+@leaf
+def dense_needed(pair, K, modes, ri, t_out, i_out, t_stop, record_extrema):
+    """True if the step ending at t_stop writes output samples or (``record_extrema``) has
+    an extremum: its dense output is read."""
+    if i_out < t_out.shape[0] and t_out[i_out] <= t_stop:
+        return True
+    if record_extrema:
+        end = end_row(pair)
+        for j in range(ri[0]):
+            if _extremum_kind(K, end, j, modes, ri) != 0:
+                return True
+    return False
+
+
+@leaf
+def append_extrema(pair, t, h, K, rc, modes, ri, method, ex_t, ex_v, ex_info, n_ex):
+    """Append the local extrema of every inertia's velocity inside the step [t, t + h], located
+    on its dense output ``rc`` (filled when :func:`dense_needed`). Rows of ``ex_info`` are
+    ``(inertia, MAXIMUM / MINIMUM)``. The arrays have room for N more rows (:func:`_advance`
+    makes sure of it); returns the new count.
+
+    A slipping friction element's speed keeps its mode's sign until the step that ends on its
+    event: an extremum of the other sign is the dense output a hair past that event (a
+    near-tangential arrival at rest, -6e-30 rad/s measured) and is recorded as 0.
     """
-    have_rc = False
+    end = end_row(pair)
     for j in range(ri[0]):
-        if modes[j] == STICK or (j == 0 and ri[1] != 0):
-            continue
-        row = omega_index(ri, j)
-        a0 = K[0, row]
-        a1 = K[6, row]
-        extremum = 0
-        if a0 > 0.0 and a1 <= 0.0:
-            extremum = MAXIMUM
-        elif a0 < 0.0 and a1 >= 0.0:
-            extremum = MINIMUM
+        extremum = _extremum_kind(K, end, j, modes, ri)
         if extremum == 0:
             continue
-        if not have_rc:
-            dense_coefficients(y, y_new, K, h, n, rc)
-            have_rc = True
-        theta, value = locate_extremum(rc, row)
+        theta, value = locate_extremum(pair, rc, omega_index(ri, j))
+        if method == EVENT and has_friction(ri, j) and value * modes[j] < 0.0:
+            value = 0.0
         ex_t[n_ex] = t + theta * h
         ex_v[n_ex] = value
         ex_info[n_ex, 0] = j
         ex_info[n_ex, 1] = extremum
         n_ex += 1
     return n_ex
+
+
+@leaf
+def _others_hold(g, k):
+    """True if every guard but k is non-negative (no other mode ended before k's)."""
+    for i in range(g.shape[0]):
+        if i != k and g[i] < 0.0:
+            return False
+    return True
 
 
 @leaf
@@ -157,16 +201,15 @@ def _grown_values(values, count):
 
 
 @leaf
-def write_outputs(t_out, i_out, t, t_stop, h, y, y_new, K, n, rc, modes, ri, y_out, modes_out,
-                  tmp):
-    """Dense output of the step [t, t + h] at every output time up to t_stop; new i_out."""
+def write_outputs(pair, t_out, i_out, t, t_stop, h, rc, modes, ri, y_out, modes_out, tmp):
+    """Dense output ``rc`` of the step [t, t + h] (filled when :func:`dense_needed`) at every
+    output time up to t_stop; new i_out."""
     n_total = t_out.shape[0]
     if i_out >= n_total or t_out[i_out] > t_stop:
         return i_out
-    dense_coefficients(y, y_new, K, h, n, rc)
     ns = n_state(ri)
     while i_out < n_total and t_out[i_out] <= t_stop:
-        dense_eval(rc, (t_out[i_out] - t) / h, ns, tmp)
+        dense_eval(pair, rc, (t_out[i_out] - t) / h, ns, tmp)
         for i in range(ns):
             y_out[i_out, i] = tmp[i]
         for j in range(ri[0]):
@@ -206,7 +249,7 @@ def _store_samples(y, modes, ri, i_out, y_out, modes_out):
 @kernel
 def integrate(y0, t0, t_end, modes0, rf0, ri, lc, u_times, u_values, s_values, t_out, rtol,
               atol, h_max,
-              max_steps, method, width, with_var, record_extrema):
+              max_steps, method, width, with_var, record_extrema, pair):
     """Integrate the rig from ``(t0, y0)`` to ``t_end``.
 
     Parameters
@@ -239,6 +282,8 @@ def integrate(y0, t0, t_end, modes0, rf0, ri, lc, u_times, u_values, s_values, t
         Also integrate the (2N-1) x 2N sensitivity matrix (EVENT and SMOOTH only).
     record_extrema : bool
         Record the local extrema of every inertia's velocity (time, value, inertia, max/min).
+    pair : int
+        The Runge-Kutta pair, ``PAIR_DP5`` or ``PAIR_DP8`` (:mod:`stickslip._compiled.rk`).
 
     Returns
     -------
@@ -268,15 +313,15 @@ def integrate(y0, t0, t_end, modes0, rf0, ri, lc, u_times, u_values, s_values, t
     ex_v = np.empty(64)
     ex_info = np.empty((64, 2), dtype=np.int32)
 
-    K = np.empty((7, n))
+    K = np.empty((K_ROWS, n))
     y_new = np.empty(n)
     y_tmp = np.empty(n)
-    rc = np.empty((5, n))
+    rc = np.empty((RC_ROWS, ns))
     tmp = np.empty(ns)
     f_minus = np.empty(ns)
     f_plus = np.empty(ns)
     grad = np.empty(nx)
-    u_stage = np.empty(7)
+    u_stage = np.empty(K_ROWS)
     n_guards = 2 * n_in
     g_start = np.empty(n_guards)
     g_end = np.empty(n_guards)
@@ -310,15 +355,16 @@ def integrate(y0, t0, t_end, modes0, rf0, ri, lc, u_times, u_values, s_values, t
         i_out += 1
 
     rhs(y, modes, rf, ri, lc, u, method, width, with_var, K[0])
-    h = initial_step(y, K[0], h_max, rtol, atol, n, modes, rf, ri, lc, u, method, width,
+    h = initial_step(pair, y, K[0], h_max, rtol, atol, n, modes, rf, ri, lc, u, method, width,
                      with_var, y_tmp, y_new)
     counters[C_RHS] += 2
     if method == EVENT:
         guard_values(y, modes, rf, ri, lc, u, g_start)
 
-    sf = np.empty(2)
+    sf = np.empty(3)
     sf[_T] = t
     sf[_H] = h
+    sf[_ERR_OLD] = 1e-4
     si = np.zeros(_N_INT, dtype=np.int64)
     si[_SEGMENT] = segment
     si[_I_OUT] = i_out
@@ -327,7 +373,7 @@ def integrate(y0, t0, t_end, modes0, rf0, ri, lc, u_times, u_values, s_values, t
     # stops when the event or extremum arrays may fill up, and they are grown here
     while not _advance(sf, si, y, t_end, modes, rf, rf0, ri, lc, u_times, u_values, s_values,
                        t_out, rtol,
-                       atol, h_max, max_steps, method, width, with_var, record_extrema, K,
+                       atol, h_max, max_steps, method, width, with_var, record_extrema, pair, K,
                        y_new, y_tmp, rc, tmp, f_minus, f_plus, grad, u_stage, g_start, g_end,
                        old_modes, changed, y_out, modes_out, ev_t, ev_info, ex_t, ex_v,
                        ex_info, counters):
@@ -340,18 +386,20 @@ def integrate(y0, t0, t_end, modes0, rf0, ri, lc, u_times, u_values, s_values, t
             si[_N_EV], counters, ex_t, ex_v, ex_info, si[_N_EX])
 
 
-# loop state of _advance kept between its calls: floats (time, next step) and integers
-_T, _H = 0, 1
-_SEGMENT, _ZENO, _I_OUT, _N_EV, _N_EX, _STATUS = 0, 1, 2, 3, 4, 5
+# loop state of _advance kept between its calls: floats (time, next step, the error norm of
+# the last accepted step for the PI controller) and integers
+_T, _H, _ERR_OLD = 0, 1, 2
+_SEGMENT, _ZENO, _I_OUT, _N_EV, _N_EX, _STATUS, _REJECTED = 0, 1, 2, 3, 4, 5, 6
 #: shortest step [s per s of time] tried before a mode that starts on its guard ends at once
 _EXCURSION_FLOOR = 1e-10
-_N_INT = 6
+_N_INT = 7
 
 
 @leaf
 def _advance(sf, si, y, t_end, modes, rf, rf0, ri, lc, u_times, u_values, s_values, t_out,
              rtol, atol, h_max,
-             max_steps, method, width, with_var, record_extrema, K, y_new, y_tmp, rc, tmp,
+             max_steps, method, width, with_var, record_extrema, pair, K, y_new, y_tmp, rc,
+             tmp,
              f_minus, f_plus, grad, u_stage, g_start, g_end, old_modes, changed, y_out,
              modes_out, ev_t, ev_info, ex_t, ex_v, ex_info, counters):
     """The step loop of :func:`integrate`, from the state in ``sf``/``si`` to ``t_end``.
@@ -368,11 +416,15 @@ def _advance(sf, si, y, t_end, modes, rf, rf0, ri, lc, u_times, u_values, s_valu
     n_guards = 2 * n_in
     t = sf[_T]
     h = sf[_H]
+    err_old = sf[_ERR_OLD]
     segment = si[_SEGMENT]
     zeno = si[_ZENO]
     i_out = si[_I_OUT]
     n_ev = si[_N_EV]
     n_ex = si[_N_EX]
+    rejected = si[_REJECTED] != 0
+    end = end_row(pair)
+    stages = end  # new stages a step (FSAL: row 0 is the last step's row end)
     u = input_at(t, u_times, u_values, segment)
     status = OK
     finished = True
@@ -397,74 +449,126 @@ def _advance(sf, si, y, t_end, modes, rf, rf0, ri, lc, u_times, u_values, s_valu
         if h < h_min and not to_break:
             status = STEP_TOO_SMALL
             break
-        stage_inputs(t, h, u_times, u_values, segment, u_stage)
-        err = dp5_step(y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var, rtol,
-                       atol, y_new, y_tmp)
-        counters[C_RHS] += 6
+        stage_inputs(pair, t, h, u_times, u_values, segment, u_stage)
+        err = rk_step(pair, y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var,
+                      rtol, atol, y_new, y_tmp)
+        counters[C_RHS] += stages
         if not math.isfinite(err):
             counters[C_REJECTED] += 1
+            rejected = True
             h *= 0.25
             if h < h_min:
                 status = NONFINITE
                 break
             continue
-        if err > 1.0:
-            counters[C_REJECTED] += 1
-            h *= step_factor(err)
-            continue
-        counters[C_STEPS] += 1
-        t_new = t_break if to_break else t + h
-
-        # ---- event detection: the earliest guard crossing in the step ----------------------
+        dense = False  # rc holds this step's dense output
         k_event = np.int64(-1)
         theta_event = 2.0
-        if method == EVENT:
-            guard_values(y_new, modes, rf, ri, lc, u_stage[6], g_end)
-            k_event, theta_event = earliest_crossing(t, h, y, y_new, K, n, rc, tmp, grad, u,
-                                                     modes, rf, ri, lc, u_times, u_values,
-                                                     segment, g_start, g_end)
         h_e = 0.0
-        skipped = False
-        while k_event >= 0:
-            h_e = event_step(k_event, t, y, h, theta_event, K, u_stage, n, modes, rf, ri, lc,
-                             u_times, u_values, segment, method, width, with_var, rtol, atol,
-                             y_new, y_tmp, grad, counters, g_end[k_event] < 0.0)
-            if h_e >= 0.0:
-                break
-            # the guard dipped below zero in the dense output only, the solution passes by
-            # (a near-grazing): the full step again, without this guard's dip
-            g_end[k_event] = math.inf
-            skipped = True
-            stage_inputs(t, h, u_times, u_values, segment, u_stage)
-            dp5_step(y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var, rtol,
-                     atol, y_new, y_tmp)
-            counters[C_RHS] += 6
-            k_event, theta_event = earliest_crossing(t, h, y, y_new, K, n, rc, tmp, grad, u,
-                                                     modes, rf, ri, lc, u_times, u_values,
-                                                     segment, g_start, g_end)
-        if skipped:
-            guard_values(y_new, modes, rf, ri, lc, u_stage[6], g_end)  # the true values
-
-        if k_event >= 0 and theta_event == 0.0 and not g_start[k_event] > 0.0 \
-                and h > _EXCURSION_FLOOR * max(1.0, abs(t)):
-            # a mode that starts on its guard and shows no positive sample in this step: its
-            # excursion may be shorter than a sixteenth of the step (a disc reversing through
-            # zero speed with the torque a hair above the static level slips for ~1e-4 s);
-            # a zero-duration event here would re-enter the same mode at the same state,
-            # forever. Retry with a shorter step; only below the floor is it zero duration.
+        t_new = t_break if to_break else t + h
+        if err > 1.0:
             counters[C_REJECTED] += 1
-            h *= 1.0 / 16.0
-            continue
+            rejected = True
+            if method == EVENT:
+                # a trial step across a mode change meets the kink of the vector field there
+                # (a friction branch continued past zero speed, |omega| in a Stribeck law): a
+                # high-order error estimate rejects it, and shrinking steps creep towards the
+                # kink, rejected again and again. Instead end the step on the crossing, which
+                # the trial's guards bracket (event_step from their linear interpolation),
+                # and accept that step if its own error is, and no other guard crossed first.
+                guard_values(y_new, modes, rf, ri, lc, u_stage[end], g_end)
+                k_event, theta_event = linear_crossing(g_start, g_end)
+                if k_event >= 0:
+                    h_e, err_e = event_step(pair, k_event, t, y, h, theta_event, K, u_stage, n,
+                                            modes, rf, ri, lc, u_times, u_values, segment,
+                                            method, width, with_var, rtol, atol, y_new, y_tmp,
+                                            grad, counters, True)
+                    guard_values(y_new, modes, rf, ri, lc, u_stage[end], g_end)
+                    if not (h_e > 0.0 and err_e <= 1.0 and _others_hold(g_end, k_event)):
+                        k_event = np.int64(-1)
+            if k_event < 0:
+                h *= step_factor(pair, err, err_old, True)
+                continue
+            counters[C_STEPS] += 1  # the step to the crossing, accepted as an event step
+        else:
+            counters[C_STEPS] += 1
+
+            # ---- event detection: the earliest guard crossing in the step ------------------
+            if method == EVENT:
+                guard_values(y_new, modes, rf, ri, lc, u_stage[end], g_end)
+                k_event, theta_event = earliest_crossing(pair, t, h, y, K, rc, tmp, grad, u,
+                                                         modes, rf, ri, lc, u_times, u_values,
+                                                         segment, g_start, g_end, dense)
+                if k_event == NEED_DENSE:
+                    counters[C_RHS] += dense_evaluations(pair)
+                    if dense_coefficients(pair, t, y, y_new, K, h, ns, rc, modes, rf, ri, lc,
+                                          u_times, u_values, segment, method, width, y_tmp,
+                                          rtol, atol) > DENSE_LIMIT:
+                        counters[C_STEPS] -= 1  # its dense output fails its tolerance
+                        counters[C_REJECTED] += 1
+                        rejected = True
+                        h *= 0.5
+                        continue
+                    dense = True
+                    k_event, theta_event = earliest_crossing(pair, t, h, y, K, rc, tmp, grad,
+                                                             u, modes, rf, ri, lc, u_times,
+                                                             u_values, segment, g_start, g_end,
+                                                             dense)
+            skipped = False
+            while k_event >= 0:
+                h_e, _ = event_step(pair, k_event, t, y, h, theta_event, K, u_stage, n, modes,
+                                    rf, ri, lc, u_times, u_values, segment, method, width,
+                                    with_var, rtol, atol, y_new, y_tmp, grad, counters,
+                                    g_end[k_event] < 0.0)
+                if h_e >= 0.0:
+                    break
+                # the guard dipped below zero in the dense output only, the solution passes
+                # by (a near-grazing): the full step again (rc, of the full step, stays
+                # valid), without this guard's dip
+                g_end[k_event] = math.inf
+                skipped = True
+                stage_inputs(pair, t, h, u_times, u_values, segment, u_stage)
+                rk_step(pair, y, h, K, u_stage, n, modes, rf, ri, lc, method, width, with_var,
+                        rtol, atol, y_new, y_tmp)
+                counters[C_RHS] += stages
+                k_event, theta_event = earliest_crossing(pair, t, h, y, K, rc, tmp, grad, u,
+                                                         modes, rf, ri, lc, u_times, u_values,
+                                                         segment, g_start, g_end, dense)
+            if skipped:
+                guard_values(y_new, modes, rf, ri, lc, u_stage[end], g_end)  # the true values
+
+            if k_event >= 0 and theta_event == 0.0 and not g_start[k_event] > 0.0 \
+                    and h > _EXCURSION_FLOOR * max(1.0, abs(t)):
+                # a mode that starts on its guard and shows no positive sample in this step:
+                # its excursion may be shorter than a sixteenth of the step (a disc reversing
+                # through zero speed with the torque a hair above the static level slips for
+                # ~1e-4 s); a zero-duration event here would re-enter the same mode at the
+                # same state, forever. Retry with a shorter step; only below the floor is it
+                # zero duration.
+                counters[C_REJECTED] += 1
+                h *= 1.0 / 16.0
+                continue
         if k_event >= 0:
             t_e = t + h_e
             if h_e > 0.0:
-                i_out = write_outputs(t_out, i_out, t, t_e, h_e, y, y_new, K, n, rc, modes, ri,
-                                      y_out, modes_out, tmp)
-                if record_extrema:
-                    n_ex = append_extrema(t, h_e, y, y_new, K, n, rc, modes, ri, ex_t, ex_v,
-                                          ex_info, n_ex)
+                # the event step is a new step: its own dense output where it is read
+                if dense_needed(pair, K, modes, ri, t_out, i_out, t_e, record_extrema):
+                    counters[C_RHS] += dense_evaluations(pair)
+                    if dense_coefficients(pair, t, y, y_new, K, h_e, ns, rc, modes, rf, ri,
+                                          lc, u_times, u_values, segment, method, width,
+                                          y_tmp, rtol, atol) > DENSE_LIMIT:
+                        counters[C_STEPS] -= 1
+                        counters[C_REJECTED] += 1
+                        rejected = True
+                        h = 0.5 * h_e
+                        continue
+                    i_out = write_outputs(pair, t_out, i_out, t, t_e, h_e, rc, modes, ri,
+                                          y_out, modes_out, tmp)
+                    if record_extrema:
+                        n_ex = append_extrema(pair, t, h_e, K, rc, modes, ri, method, ex_t,
+                                              ex_v, ex_info, n_ex)
             _copy(y_new, y, n)
-            u = u_stage[6]
+            u = u_stage[end]
             for j in range(n_in):
                 old_modes[j] = modes[j]
             j_event = apply_transition(k_event, y, modes, rf, ri, lc, u, method, width,
@@ -488,25 +592,39 @@ def _advance(sf, si, y, t_end, modes, rf, rf0, ri, lc, u_times, u_values, s_valu
             counters[C_RHS] += 1
             guard_values(y, modes, rf, ri, lc, u, g_start)
             # the vector field changed: choose the next step afresh rather than reusing h
-            h = initial_step(y, K[0], min(h_wanted, h_max), rtol, atol, n, modes, rf, ri, lc, u,
-                             method, width, with_var, y_tmp, y_new)
+            h = initial_step(pair, y, K[0], min(h_wanted, h_max), rtol, atol, n, modes, rf, ri,
+                             lc, u, method, width, with_var, y_tmp, y_new)
             counters[C_RHS] += 1
+            rejected = False
             continue
 
         # ---- accepted step without event ---------------------------------------------------
-        i_out = write_outputs(t_out, i_out, t, t_new, h, y, y_new, K, n, rc, modes, ri, y_out,
-                              modes_out, tmp)
-        if record_extrema:
-            n_ex = append_extrema(t, h, y, y_new, K, n, rc, modes, ri, ex_t, ex_v, ex_info,
-                                  n_ex)
+        if dense or dense_needed(pair, K, modes, ri, t_out, i_out, t_new, record_extrema):
+            if not dense:
+                counters[C_RHS] += dense_evaluations(pair)
+            if not dense and dense_coefficients(pair, t, y, y_new, K, h, ns, rc, modes, rf, ri,
+                                                lc, u_times, u_values, segment, method, width,
+                                                y_tmp, rtol, atol) > DENSE_LIMIT:
+                counters[C_STEPS] -= 1
+                counters[C_REJECTED] += 1
+                rejected = True
+                h *= 0.5
+                continue
+            i_out = write_outputs(pair, t_out, i_out, t, t_new, h, rc, modes, ri, y_out,
+                                  modes_out, tmp)
+            if record_extrema:
+                n_ex = append_extrema(pair, t, h, K, rc, modes, ri, method, ex_t, ex_v,
+                                      ex_info, n_ex)
         _copy(y_new, y, n)
-        _copy(K[6], K[0], n)
+        _copy(K[end], K[0], n)
         t = t_new
-        u = u_stage[6]
+        u = u_stage[end]
         zeno = 0
         if method == EVENT:
             _copy(g_end, g_start, n_guards)
-        h_next = h * step_factor(err)
+        h_next = h * step_factor(pair, err, err_old, rejected)
+        err_old = max(err, 1e-4)
+        rejected = False
         if to_break and t < t_end:
             h_next = max(h_next, h_wanted)
             segment += 1
@@ -527,10 +645,12 @@ def _advance(sf, si, y, t_end, modes, rf, rf0, ri, lc, u_times, u_values, s_valu
 
     sf[_T] = t
     sf[_H] = h
+    sf[_ERR_OLD] = err_old
     si[_SEGMENT] = segment
     si[_ZENO] = zeno
     si[_I_OUT] = i_out
     si[_N_EV] = n_ev
     si[_N_EX] = n_ex
     si[_STATUS] = status
+    si[_REJECTED] = 1 if rejected else 0
     return finished

@@ -632,6 +632,31 @@ def guard_gradient(k, y, u, modes, rf, ri, grad):
 
 
 @leaf
+def guard_rate(k, K, s, y, u, modes, rf, ri, grad):
+    """d(guard k)/dt for the time derivative of the state in row s of ``K`` (the input is
+    constant inside a step). A friction element's guards are its speed or its static margin,
+    affine in the state with a few nonzero coefficients: their rates are read directly, O(1)
+    (the applied torque is linear in the state, so its rate is the applied torque of the
+    rates, without the drive); only a controlled top's clip guards go through the gradient
+    (``grad``, O(n_x))."""
+    j = k // 2
+    if j == 0 and is_controlled(ri):
+        guard_gradient(k, y, u, modes, rf, ri, grad)
+        rate = 0.0
+        for i in range(n_free(ri)):
+            rate += grad[i] * K[s, i]
+        return rate
+    kind, _ = law_of(ri, j)
+    if kind == NO_FRICTION or (j == 0 and ri[1] != 0):
+        return 0.0
+    mode = modes[j]
+    if mode != STICK:
+        return float(mode) * K[s, omega_index(ri, j)] if k % 2 == 0 else 0.0
+    rate = applied_torque(j, K[s], 0.0, rf, ri)
+    return -rate if k % 2 == 0 else rate
+
+
+@leaf
 def guard_values(y, modes, rf, ri, lc, u, out):
     """All 2N guards (see :func:`guard_value`) into ``out`` in one call."""
     for k in range(2 * ri[0]):

@@ -57,6 +57,9 @@ def _add_simulate(sub: Any) -> None:
                    help="output sampling rate [Hz] (default 100)")
     p.add_argument("--rtol", type=finite_float, default=1e-8, help="relative tolerance")
     p.add_argument("--atol", type=finite_float, default=1e-10, help="absolute tolerance")
+    p.add_argument("--pair", choices=("auto", "dp5", "dp8"), default="auto",
+                   help="Runge-Kutta pair: Dormand-Prince 5(4), 8(5,3), or auto (default: "
+                   "8(5,3) at rtol <= 1e-9 on a rig with smooth friction laws)")
     p.add_argument("--x0", type=finite_float, nargs="+", metavar="X",
                    help="initial twists [rad] then speeds [rad/s]: ALPHA OMEGA_U OMEGA_L on "
                    "the reference set-up, 2N - 1 numbers for a rig of N inertias (default: "
@@ -75,9 +78,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise InputError("the following arguments are required: --u (or --input)")
     within_budget("the output samples (--t-end x --rate)", args.t_end * args.rate, "samples",
                   "lower --rate or --t-end")
+    from ..simulation.options import SolverOptions
+
     traj = simulate(system, u, args.t_end, x0=args.x0,
                     method=args.method, rtol=args.rtol, atol=args.atol, rate=args.rate,
-                    eps=args.eps)
+                    eps=args.eps, options=SolverOptions(pair=args.pair))
     return emit(traj, files=[(args.out, traj.to_csv)], plot=args.plot, quiet=args.quiet,
                 after=[f"  wrote {path}" for path in (args.out, args.plot) if path])
 

@@ -85,6 +85,15 @@ class FitOptions:
         Budget of residual evaluations per start.
     rtol : float
         Integrator tolerance of the simulations.
+    pair : str
+        Runge-Kutta pair of the simulations (see :class:`~stickslip.SolverOptions`): the
+        5th-order pair by default. The fit's Jacobian is a difference quotient of simulations
+        and its covariance follows from it, which needs the simulated response to vary
+        smoothly with the parameters; the 8th-order pair's fewer, longer steps (and the
+        checks of its dense output at 500-2000 samples a second) switch the step sequence
+        with the parameters, and its 95 % intervals held the truth in 85 % of 20 repeated
+        recordings for dT_su, against 100 % with the 5th order
+        (``tests/test_identify_noise.py``).
     seed : int
         Seed of the multi-start generator.
     check_units : bool
@@ -122,6 +131,7 @@ class FitOptions:
     rank_tol: float = 1e-5
     max_evaluations: int = 400
     rtol: float = 1e-9
+    pair: str = "dp5"
     seed: int = 0
     check_units: bool = True
     segment: float | None = 20.0
@@ -143,6 +153,11 @@ class FitOptions:
                              "'newey-west'")
         if self.quantum is not None:
             positive_number("FitOptions.quantum [rad]", self.quantum)
+        from ..vocabulary import Pair
+
+        if self.pair not in [p.value for p in Pair]:
+            raise InputError(f"pair = {self.pair!r} must be one of "
+                             f"{', '.join(p.value for p in Pair)}")
 
 
 @dataclass(frozen=True, eq=False)

@@ -369,7 +369,8 @@ class FitProblem:
         while t0 + span < t_last:  # the last sample inside the run, whatever the rounding
             span = float(np.nextafter(span, math.inf))
         flow = Flow(params, signal, SolverOptions(rtol=self.options.rtol,
-                                                  atol=self.options.rtol * 1e-3))
+                                                  atol=self.options.rtol * 1e-3,
+                                                  pair=self.options.pair))
         run = flow.evolve(x0, span, t0=t0, t_out=t, theta_u0=float(theta0),
                           raise_on_failure=False)
         self.evaluations += 1

@@ -88,7 +88,7 @@ def run_kernel(model: CompiledModel, y0: NDArray[np.float64], t0: float, t_end: 
                      float(options.rtol), float(options.atol), float(options.h_max),
                      step_budget(options, t_end - t0), METHOD_CODES[method], float(eps),
                      bool(with_var),
-                     bool(record_extrema))
+                     bool(record_extrema), np.int64(options.pair_code(model.smooth)))
     except (ZeroDivisionError, FloatingPointError, OverflowError) as exc:
         # the arithmetic broke down (states or rates beyond the float range): a failed
         # integration, not an internal error
