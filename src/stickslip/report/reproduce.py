@@ -193,16 +193,31 @@ def reproduce(out: str | Path, *, quick: bool = False, quiet: bool = False,
     result = ReproduceResult(out=out)
     context: dict[str, Any] = {"settings": settings, "params": params, "quick": quick}
     stages = [("parameters", _stage_parameters), ("diagram", _stage_diagram),
-              ("studies", _stage_studies), ("map", _stage_map), ("sweep", _stage_sweep),
+              ("map", _stage_map), ("sweep", _stage_sweep),
               ("synthetic experiment", _stage_experiment), ("time series", _stage_series),
               ("uncertainty", _stage_uncertainty)]
-    with Progress("reproduce", total=len(stages), quiet=quiet, unit="stages") as progress:
+    with Progress("reproduce", total=len(stages) + len(_WORKER_STAGES), quiet=quiet,
+                  unit="stages") as progress:
+        # the friction studies (nine bifurcation diagrams, need nothing of the other stages,
+        # about half of the work) run in a second process, on the second core, while this
+        # one runs the rest
+        worker, pool = _start_worker_stages(context, out)
         for name, stage in stages:
             started = time.perf_counter()
             progress.update(0, name)
             stage(context, writer)
             result.timings[name] = time.perf_counter() - started
             progress.update(1, f"{name} done in {result.timings[name]:.1f} s")
+        progress.update(0, "waiting for " + ", ".join(n for n, _ in _WORKER_STAGES))
+        try:
+            delta, files, timings = worker.result()
+        finally:
+            pool.shutdown(wait=True)
+        context.update(delta)
+        writer.files += files
+        result.timings.update(timings)
+        progress.update(len(_WORKER_STAGES), ", ".join(
+            f"{name} done in {timings[name]:.1f} s" for name, _ in _WORKER_STAGES))
     result.special_points = context["special_points"]
     result.elapsed = time.perf_counter() - began
     context["timings"] = dict(result.timings)
@@ -217,6 +232,35 @@ def reproduce(out: str | Path, *, quick: bool = False, quiet: bool = False,
 
 
 # -- stages --------------------------------------------------------------------------------
+def _start_worker_stages(context: dict[str, Any], out: Path) -> tuple[Any, Any]:
+    """Submit :data:`_WORKER_STAGES` to a process of their own (the ``spawn`` start method:
+    a fresh interpreter that loads the cached kernels, safe beside threads); returns the
+    future of :func:`_run_worker_stages` and its pool."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(max_workers=1,
+                               mp_context=multiprocessing.get_context("spawn"))
+    inputs = {key: context[key] for key in ("settings", "params", "quick")}
+    return pool.submit(_run_worker_stages, inputs, str(out)), pool
+
+
+def _run_worker_stages(inputs: dict[str, Any], out: str
+                       ) -> tuple[dict[str, Any], list[str], dict[str, float]]:
+    """Run :data:`_WORKER_STAGES` (in the worker process): the context entries they add,
+    the files they wrote and their timings."""
+    context = dict(inputs)
+    writer = _Writer(Path(out))
+    timings = {}
+    for name, stage in _WORKER_STAGES:
+        started = time.perf_counter()
+        stage(context, writer)
+        timings[name] = time.perf_counter() - started
+    delta = {key: value for key, value in context.items() if key not in inputs}
+    return delta, writer.files, timings
+
+
+
 def _stage_parameters(ctx: dict[str, Any], w: _Writer) -> None:
     from ..plots.friction import plot_disc_friction
     from ..studies.characteristics import characteristics
@@ -375,6 +419,32 @@ def _stage_uncertainty(ctx: dict[str, Any], w: _Writer) -> None:
     ctx["fig_uncertainty"] = w.figure(result.plot(None), "fig_uncertainty")
 
 
+#: readable names of the invariants of the friction studies
+_INVARIANT_NAMES = {"static": "the static level", "curve above 1 rad/s":
+                    "the curve above 1 rad/s", "minimum_omega": "the speed of the minimum",
+                    "viscous_slope": "the viscous slope",
+                    "curve up to the minimum": "the curve up to the minimum"}
+
+
+def _invariants_sentence(invariants: dict[str, float]) -> str:
+    """What a study keeps, as a sentence: the invariants unchanged (to rounding, 1e-12 in
+    their units), or the largest change of those that move."""
+    names = [_INVARIANT_NAMES.get(k, k.replace("_", " ")) for k in invariants]
+    moved = [(_INVARIANT_NAMES.get(k, k), v) for k, v in invariants.items() if v > 1e-12]
+    if not moved:
+        return f"Across its curves {_join(names)} are unchanged."
+    return ("Across its curves " + _join(names) + " are kept, to within " + ", ".join(
+        f"{v:.2g} for {name}" for name, v in moved) + ".")
+
+
+def _join(words: list[str]) -> str:
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " and " + words[-1]
+
+
+#: the stages :func:`reproduce` runs in its second process (independent of the others)
+_WORKER_STAGES = (("studies", _stage_studies),)
+
+
 def _write_uncertainty_section(report: Any, ctx: dict[str, Any]) -> None:
     """Bands on A-E from the synthetic identification, against the true points."""
     settings: ReproduceSettings = ctx["settings"]
@@ -505,7 +575,8 @@ def _write_report(ctx: dict[str, Any], w: _Writer) -> None:
     report.paragraph("The parameter set of the paper's Table 1 (nominal case: 20.5 N normal "
                      "force at the brake, ondina oil 68, 25-30 degC). Units SI with radians.")
     report.table(["name", "value", "unit", "meaning"],
-                 [[n, v, u, m] for n, v, u, m in ctx["table"]], caption="Table 1")
+                 [[n, v, u, m] for n, v, u, m in ctx["table"]],
+                 caption="The parameters of the paper's Table 1.")
     report.figure(ctx["fig_friction"][0], "Friction torques of the upper and lower disc "
                   "(Figure 5 style): the static interval as a bar at zero speed, the slip "
                   "branches for both directions.", svg=ctx["fig_friction"][1])
@@ -553,8 +624,7 @@ def _write_report(ctx: dict[str, Any], w: _Writer) -> None:
         "friction gives larger amplitudes and E at a higher voltage."}
     for study, (number, result, fig) in ctx["studies"].items():
         report.subsection(f"Figure {number}: {study}")
-        report.paragraph(texts[study] + " Invariants kept to " + ", ".join(
-            f"{k} {v:.1e}" for k, v in result.invariants.items()) + ".")
+        report.paragraph(texts[study] + " " + _invariants_sentence(result.invariants))
         report.figure(fig[0], f"(a) the friction curves of the {study} study, (b) their "
                       "bifurcation diagrams.", svg=fig[1])
         points = []
