@@ -66,7 +66,7 @@ def compare(title: str, systems: list[tuple[str, Parameters | Rig]], u: float, t
     print(f"{title}, {t_end:g} s from rest, rtol {RTOL:g}, atol {ATOL:g}, output {RATE:g} Hz")
     reference = None
     t_ref = 0.0
-    ours: dict[str, float] = {}
+    t_pair: dict[str, float] = {}
     for label, system in systems:
         for pair in ("auto", "dp5"):
             options = stickslip.SolverOptions(rtol=RTOL, atol=ATOL, pair=pair)
@@ -79,7 +79,7 @@ def compare(title: str, systems: list[tuple[str, Parameters | Rig]], u: float, t
             print(f"  stickslip ({name:<28}): {1e3 * t_ours:9.2f} ms  ({c['steps']} steps, "
                   f"{c['rejected']} rejected, {c['rhs_evaluations']} rhs evaluations, "
                   f"{len(traj.events)} mode changes)")
-            ours.setdefault(pair, t_ours)
+            t_pair.setdefault(pair, t_ours)
             if reference is None:
                 reference, t_ref = traj, t_ours
     assert reference is not None
@@ -102,7 +102,7 @@ def compare(title: str, systems: list[tuple[str, Parameters | Rig]], u: float, t
         print(f"  scipy solve_ivp {method:<6} + events  : {1e3 * t_scipy:9.2f} ms  "
               f"({run.nfev} rhs evaluations, {run.segments} segments, {events})")
         print(f"      ratio scipy {method} / stickslip : {t_scipy / t_ref:7.1f}x (auto), "
-              f"{t_scipy / ours['dp5']:7.1f}x (dp5)"
+              f"{t_scipy / t_pair['dp5']:7.1f}x (dp5)"
               + ("  (target >= 100x)" if method == "DOP853" else ""))
         print(f"      agreement (max abs): final state {final:.2e}, all {reference.t.size} "
               f"samples {samples:.2e}")
