@@ -175,7 +175,7 @@ def periodic_eigenvalues(factors: Sequence[NDArray[np.float64]], *, max_sweeps: 
             # (an ill-conditioned factor's own noise): dropping it perturbs the last factor
             # by no more than the sweep itself does
             accept |= (coupling <= _STAGNANT) & (coupling > 0.5 * previous)
-        cuts = [0, *(i + 1 for i in np.flatnonzero(accept)), n]
+        cuts = [0, *(int(i) + 1 for i in np.flatnonzero(accept)), n]
         blocks = list(zip(cuts[:-1], cuts[1:], strict=True))
         parts = []
         done = True
