@@ -24,6 +24,9 @@ from numpy.typing import NDArray
 from ..errors import ConvergenceError, InputError, IntegrationError
 from ..vocabulary import Ending, EndReason
 
+#: points in a row at steps below 16 ds_min after which a branch is said to have stalled
+_MAX_CREEP = 25
+
 
 class ZeroProblem(Protocol):
     """What continuation needs: residual and Jacobian at y, plus any data to keep."""
@@ -168,6 +171,7 @@ def continue_branch(problem: ZeroProblem, start: BranchPoint, *,
     on_point(start)
     ds = options.ds
     failure = ""
+    creeping = 0  # consecutive points taken at steps near the smallest
     while len(points) < options.max_points:
         last = points[-1]
         try:
@@ -193,6 +197,16 @@ def continue_branch(problem: ZeroProblem, start: BranchPoint, *,
         ending = stop(points)
         if ending is not None:
             return points, ending
+        creeping = creeping + 1 if ds <= 16 * options.ds_min else 0
+        if creeping >= _MAX_CREEP:
+            # correctors that converge, but only slowly, at the smallest step: the branch
+            # creeps towards a singular point (a corner where a multiplier grows without
+            # bound) and would use up its point budget there
+            return points, Ending(
+                EndReason.STEP_TOO_SMALL,
+                f"{creeping} steps in a row within 16 ds_min = {16 * options.ds_min:g} "
+                "(slow correctors) "
+                f"at y = {np.array2string(points[-1].y, precision=6)}")
         if iterations <= 2:
             ds = min(ds * 1.5, options.ds_max)
         elif iterations >= 5:

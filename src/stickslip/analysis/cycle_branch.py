@@ -152,6 +152,9 @@ class CycleBranch(ResultBase):
         How the branch started and why it ended (in words).
     end_reason : EndReason
         Why it ended, as data (code compares this, never the words).
+    period_multiple : int
+        1 for a branch of cycles, 2 for the branch switched onto at a period doubling of a
+        branch of multiple 1 (its orbits' periods are about twice those there), and so on.
     """
 
     parameter: str
@@ -161,6 +164,7 @@ class CycleBranch(ResultBase):
     end: str
     arclength: NDArray[np.float64] = field(repr=False, default_factory=lambda: np.empty(0))
     end_reason: EndReason = EndReason.MAX_POINTS
+    period_multiple: int = 1
 
     @property
     def values(self) -> NDArray[np.float64]:
@@ -191,6 +195,7 @@ class CycleBranch(ResultBase):
     def to_dict(self) -> dict[str, Any]:
         return {"kind": "cycle", "parameter": self.parameter, "start": self.start,
                 "end": self.end, "end_reason": self.end_reason.value,
+                "period_multiple": self.period_multiple,
                 "points": [o.to_dict() for o in self.orbits],
                 "special_points": [sp.to_dict() for sp in self.special_points]}
 
@@ -231,19 +236,35 @@ def _grazing(point: BranchPoint) -> float:
 
 
 def _period_doubling(point: BranchPoint) -> float:
+    """det(M + I) over the non-trivial multipliers, prod (mu + 1): a complex pair gives
+    |mu + 1|^2 > 0, so the sign changes exactly where a real multiplier passes -1 (also
+    when pairs meet on the real axis and part, which the earlier test, undefined with any
+    complex multiplier, could not follow: no flip of a rig with a complex pair was seen)."""
     mult = point.data.nontrivial_multipliers
-    real = mult[np.abs(mult.imag) <= 1e-9 * np.maximum(1.0, np.abs(mult))]
-    if real.size != mult.size:
+    if not np.all(np.isfinite(mult)):
         return math.nan
-    return float(np.prod(real.real + 1.0))
+    return float(np.prod(mult + 1.0).real)
 
 
 def _neimark_sacker(point: BranchPoint) -> float:
+    """The bialternate test prod_{i<j} (mu_i mu_j - 1) over the non-trivial multipliers: zero
+    where a complex pair reaches the unit circle (mu conj(mu) = 1); also where two real
+    multipliers have product 1 (a neutral saddle), which :func:`_torus_pair` rejects at the
+    located point. Real for conjugate-closed spectra."""
     mult = point.data.nontrivial_multipliers
-    pair = mult[np.abs(mult.imag) > 1e-9 * np.maximum(1.0, np.abs(mult))]
-    if pair.size != 2:
+    if not np.all(np.isfinite(mult)):
         return math.nan
-    return float(np.abs(pair[0]) ** 2 - 1.0)
+    i, j = np.triu_indices(mult.size, 1)
+    return float(np.prod(mult[i] * mult[j] - 1.0).real)
+
+
+def _torus_pair(orbit: PeriodicOrbit, tol: float = 1e-3) -> complex | None:
+    """The complex multiplier (Im > 0) on the unit circle at a located torus point, or None
+    (the test vanished for a neutral saddle: real mu_i mu_j = 1)."""
+    mult = orbit.nontrivial_multipliers
+    pair = mult[(mult.imag > 1e-9 * np.maximum(1.0, np.abs(mult)))
+                & (np.abs(np.abs(mult) - 1.0) < tol)]
+    return complex(pair[0]) if pair.size else None
 
 
 def _changes_sign(test: Callable[[BranchPoint], float], a: BranchPoint, b: BranchPoint) -> bool:
@@ -258,11 +279,28 @@ def _special_point(kind: str, at: BranchPoint, before: BranchPoint, after: Branc
     change = ""
     if before.data.stable != after.data.stable:
         change = f"{words[before.data.stable]} -> {words[after.data.stable]}"
-    info = {"omega_l_min": orbit.omega_l_min, "omega_l_max": orbit.omega_l_max,
-            "period": orbit.period, "stick_duration": orbit.stick_duration_lower,
-            "multipliers_before": [[m.real, m.imag] for m in before.data.multipliers],
-            "multipliers_after": [[m.real, m.imag] for m in after.data.multipliers],
-            "parameter": orbit.parameter}
+    info: dict[str, Any] = {
+        "omega_l_min": orbit.omega_l_min, "omega_l_max": orbit.omega_l_max,
+        "period": orbit.period, "stick_duration": orbit.stick_duration_lower,
+        "multipliers_before": [[m.real, m.imag] for m in before.data.multipliers],
+        "multipliers_after": [[m.real, m.imag] for m in after.data.multipliers],
+        "multipliers": [[m.real, m.imag] for m in orbit.multipliers],
+        "parameter": orbit.parameter}
+    if kind in (PointKind.PERIOD_DOUBLING, PointKind.TORUS):
+        info["x0"] = orbit.x0.tolist()  # the orbit at the point, to switch branches there
+    if kind == PointKind.PERIOD_DOUBLING:
+        mult = orbit.nontrivial_multipliers
+        critical = mult[int(np.argmin(np.abs(mult + 1.0)))]
+        info["critical_multiplier"] = [critical.real, critical.imag]
+        # a flip through a smooth crossing has the multiplier at -1; one that jumps through
+        # -1 at a change of the orbit's sequence of events (a grazing of another phase) does
+        # not, and is a non-smooth period doubling
+        info["smooth"] = bool(abs(critical + 1.0) < 1e-3)
+    if kind == PointKind.TORUS:
+        pair = _torus_pair(orbit)
+        if pair is not None:
+            info["critical_multiplier"] = [pair.real, pair.imag]
+            info["rotation_number"] = float(np.angle(pair) / (2.0 * np.pi))
     sticking = [p.data for p in (before, after) if p.data.sticks]
     if kind in (PointKind.DISCONTINUOUS_FOLD, PointKind.GRAZING) and len(sticking) == 1:
         # which side of the point the stick-slip cycles of the branch lie on, in increasing
@@ -290,6 +328,8 @@ def detect_special_points(problem: CycleProblem, a: BranchPoint, b: BranchPoint,
                        (PointKind.TORUS, _neimark_sacker)):
         if _changes_sign(test, a, b):
             at = locate_on_step(problem, a, b, test, options=options)
+            if kind == PointKind.TORUS and _torus_pair(at.data) is None:
+                continue  # a neutral saddle, not a torus
             found.append((_special_point(kind, at, a, b), at))
     return found
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -28,6 +29,7 @@ from ..rig import Rig
 from ..system import SystemLike, as_rig, parameter_name, public_system, system_dict
 from ..system import axis_label as _axis_label
 from ..vocabulary import EndReason, PointKind
+from .branch_switching import period_two_start
 from .continuation import ContinuationOptions
 from .cycle_branch import CycleBranch, continue_cycles, hopf_cycle
 from .equilibrium_branch import EquilibriumBranch, equilibrium_branch
@@ -54,6 +56,10 @@ class DiagramOptions:
     continuation, shooting : options of the two layers.
     equilibrium_points : int
         Samples of the equilibrium branch.
+    period_doubling_depth : int
+        Levels of branch switching at smooth period doublings: 1 follows the period-2 branch
+        born at every flip of a cycle branch, 2 also the period-4 branches born on those, 0
+        none.
     """
 
     hopf_amplitude: float = 1e-3
@@ -62,6 +68,7 @@ class DiagramOptions:
         ds=0.002, ds_max=0.2, max_points=3000))
     shooting: ShootingOptions = field(default_factory=ShootingOptions)
     equilibrium_points: int = 400
+    period_doubling_depth: int = 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -313,12 +320,57 @@ def bifurcation_diagram(params: SystemLike, u_min: float = 0.0, u_max: float = 5
                         on_orbit=on_orbit))
                 except (ConvergenceError, IntegrationError) as exc:
                     failures.append(f"cycle branch seeded at {name} = {seed:g} {unit}: {exc}")
+        level = list(branches)
+        for _ in range(options.period_doubling_depth):
+            level = _switch_at_period_doublings(
+                rig, level, parameter=parameter, u=u, p_range=(u_min, u_max),
+                cycle_options=cycle_options, options=options, on_orbit=on_orbit,
+                failures=failures, name=name, unit=unit)
+            branches += level
     diagram = BifurcationDiagram(rig, float(u_min), float(u_max), eq, tuple(branches),
                                  (), elapsed=time.perf_counter() - started,
                                  failures=tuple(failures), parameter=parameter,
                                  u=None if u is None else float(u))
     return _with_points(diagram, label_special_points(
         list(eq.special_points) + [sp for b in branches for sp in b.special_points]))
+
+
+def _switch_at_period_doublings(rig: Rig, parents: list[CycleBranch], *, parameter: str,
+                                u: float | None, p_range: tuple[float, float],
+                                cycle_options: ContinuationOptions, options: DiagramOptions,
+                                on_orbit: Callable[[PeriodicOrbit], None], failures: list[str],
+                                name: str, unit: str) -> list[CycleBranch]:
+    """The branches of twice the period born at the smooth period doublings of ``parents``
+    (each flip once, though two parents may pass through it), followed away from the flip
+    to their ends; a flip that gives no period-2 orbit is a failure of the diagram."""
+    out: list[CycleBranch] = []
+    seen: list[float] = []
+    width = max(p_range[1] - p_range[0], 1e-300)
+    for parent in parents:
+        for sp in parent.special_points:
+            if sp.kind != PointKind.PERIOD_DOUBLING or not sp.info.get("smooth"):
+                continue
+            if any(abs(sp.value - v) < 1e-9 * width for v in seen):
+                continue
+            seen.append(sp.value)
+            where = f"the period doubling at {name} = {sp.value:.10g} {unit}"
+            try:
+                start = period_two_start(rig, sp, parameter=parameter, u=u,
+                                         shooting=options.shooting,
+                                         continuation=cycle_options)
+                branch = continue_cycles(rig, start.orbit, start.direction,
+                                         parameter=parameter, u=u, p_range=p_range,
+                                         start=f"period-{2 * parent.period_multiple} "
+                                               f"branch switched onto at {where}",
+                                         continuation=cycle_options,
+                                         shooting=options.shooting, on_orbit=on_orbit)
+            except (ConvergenceError, IntegrationError) as exc:
+                failures.append(f"period-{2 * parent.period_multiple} branch at {where}: "
+                                f"{exc}")
+                continue
+            out.append(dataclasses.replace(branch,
+                                           period_multiple=2 * parent.period_multiple))
+    return out
 
 
 def _with_points(diagram: BifurcationDiagram, special: list[SpecialPoint]
