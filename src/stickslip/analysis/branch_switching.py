@@ -26,7 +26,7 @@ from ..errors import ConvergenceError, InputError
 from ..system import SystemLike, as_rig
 from .continuation import ContinuationOptions, correct, tangent_of
 from .cycle_branch import CycleProblem
-from .periodic import PeriodicOrbit, ShootingOptions, section_modes
+from .periodic import PeriodicOrbit, ShootingOptions, section_modes, state_at_section
 from .special_points import SpecialPoint
 
 
@@ -76,8 +76,11 @@ def period_two_start(params: SystemLike, point: SpecialPoint, *, parameter: str 
     rig = as_rig(params)
     problem = CycleProblem(rig, parameter, u, shooting)
     nx = problem.n_x
-    x0 = np.asarray(point.info["x0"], dtype=float)
     period = float(point.info["period"])
+    # the point may come from multiple shooting, whose x0 lies on a plane: carry it to the
+    # section of single shooting used here
+    x0 = state_at_section(problem.flow_at(point.value),
+                          np.asarray(point.info["x0"], dtype=float), period)
     w = (np.ones(problem.size) if continuation.weights is None
          else np.asarray(continuation.weights, dtype=float))
     single = problem.evaluate(np.concatenate([x0, [period, point.value]]))

@@ -24,6 +24,7 @@ points, then bisection on the arclength):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -35,7 +36,7 @@ from numpy.typing import NDArray
 
 from .._compat import deprecated_function, warn_renamed
 from .._result import ResultBase
-from ..errors import ConvergenceError, InputError
+from ..errors import ConvergenceError, InputError, IntegrationError
 from ..model import CompiledModel
 from ..paths import ParameterPath
 from ..rig import Rig
@@ -60,6 +61,7 @@ from .periodic import (
     scaled_residual,
     section_value,
     shooting_system,
+    state_at_section,
 )
 from .special_points import SpecialPoint
 
@@ -534,7 +536,8 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
                     shooting: ShootingOptions = ShootingOptions(),
                     on_orbit: Callable[[PeriodicOrbit], None] = lambda orbit: None,
                     max_corners: int = 8, relative_amplitude: float = 1e-4,
-                    options: ContinuationOptions | None = None) -> CycleBranch:
+                    options: ContinuationOptions | None = None, method: str = "auto",
+                    segments: int | None = None) -> CycleBranch:
     """Follow the branch of cycles through ``orbit`` in ``direction`` until it leaves
     ``p_range``, shrinks to an equilibrium (passes through a Hopf point, or its amplitude
     falls below ``min_amplitude`` [rad/s] or ``relative_amplitude`` times its largest), or
@@ -545,20 +548,35 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
     is a parameter path (``"u"`` or a Table 1 name, then at the fixed input ``u``);
     ``options`` is the deprecated name of ``continuation``.
 
+    ``method`` chooses the shooting: ``"single"``, ``"multiple"``
+    (:mod:`stickslip.analysis.multiple_shooting`, with ``segments`` segments, default from the
+    largest multiplier) or ``"auto"``: single shooting while the largest multiplier stays
+    below :data:`MULTIPLE_SHOOTING_ABOVE`, and multiple shooting from the first orbit beyond
+    it, or from where single shooting stalls on an unstable cycle away from a grazing. Every
+    orbit records how it was solved (``shooting``, ``segments``).
+
     Raises
     ------
     InputError
-        If the range is not finite and increasing.
+        If the range is not finite and increasing, or ``method`` is unknown.
     """
     if options is not None:
         warn_renamed("continue_cycles(options=...)", "continuation=")
         continuation = options
     options = continuation
+    if method not in ("auto", "single", "multiple"):
+        raise InputError(f"method = {method!r} is not one of auto, single, multiple")
     lo, hi = p_range
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise InputError(f"parameter range {p_range!r} must be finite and increasing")
-    problem = CycleProblem(as_rig(params), parameter, u, shooting)
-    first = start_point(problem, orbit, direction, options)
+    rig = as_rig(params)
+    single_problem = CycleProblem(rig, parameter, u, shooting)
+    current: dict[str, Any] = {"problem": single_problem, "options": options,
+                               "switch": False}
+    first = start_point(single_problem, orbit, direction, options)
+    if method == "multiple":
+        first = _to_multiple(rig, parameter, u, shooting, options, current, first, None,
+                             segments)
     special: list[SpecialPoint] = []
     peak = [first.data.amplitude]
 
@@ -569,7 +587,7 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
     def stop(points: list[BranchPoint]) -> Ending | None:
         a, b = points[-2], points[-1]
         o: PeriodicOrbit = b.data
-        if not o.section_is_far_extremum:
+        if o.shooting == "single" and not o.section_is_far_extremum:
             # x0 turned into the other extremum of omega_l: the branch passed through zero
             # amplitude, i.e. it reached a Hopf point; drop that point
             points.pop()
@@ -583,36 +601,98 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
             return Ending(EndReason.AMPLITUDE,
                           f"amplitude shrank below {floor:.2g} rad/s (to an equilibrium) near "
                           f"{parameter} = {o.value:.6g}")
-        for sp, at in detect_special_points(problem, a, b, options):
+        if (o.shooting == "multiple" and _du_ds(a) * _du_ds(b) < 0
+                and min(a.data.amplitude, o.amplitude) < 0.05 * peak[0]):
+            # the plane phase condition carries the branch smoothly through zero amplitude,
+            # where the parameter turns (p - p_H ~ a^2): that is the Hopf point
+            points.pop()
+            return Ending(EndReason.HOPF, f"shrank to an equilibrium (Hopf point) near "
+                                          f"{parameter} = {points[-1].data.value:.6g}")
+        for sp, at in detect_special_points(current["problem"], a, b, current["options"]):
             special.append(sp)
             if a.s < at.s < b.s:
                 points.insert(len(points) - 1, at)  # the curve passes through the point
         peak[0] = max(peak[0], o.amplitude)
         if not lo <= o.value <= hi:
             return left_range(o.value)
+        if method == "auto" and o.shooting == "single" and _too_unstable(o):
+            current["switch"] = True
+            return Ending(EndReason.MAX_POINTS, "switching to multiple shooting")
+        if method == "auto" and o.shooting == "multiple" and _stable_enough(o):
+            current["switch"] = True
+            return Ending(EndReason.MAX_POINTS, "back to single shooting")
+        if getattr(current["problem"], "crowded", False):
+            current["resegment"] = True  # an event came close to a segment boundary
+            return Ending(EndReason.MAX_POINTS, "placing the segment boundaries again")
         return None
+
+    def on_point(point: BranchPoint) -> None:
+        accept = getattr(current["problem"], "accept", None)
+        if accept is not None:
+            accept(point.y)  # the phase plane follows the orbit
+        on_orbit(point.data)
 
     branch_points: list[BranchPoint] = []
     segment_start = first
     ending = Ending(EndReason.MAX_POINTS, "")
-    for _ in range(max_corners + 1):
-        points, ending = continue_branch(problem, segment_start, options=options, stop=stop,
-                                         on_point=lambda point: on_orbit(point.data),
-                                         accept=_stays_on_leg)
+    corners = 0
+    resegmented = 0
+    while True:
+        current["switch"] = False
+        current["resegment"] = False
+        points, ending = continue_branch(current["problem"], segment_start,
+                                         options=current["options"], stop=stop,
+                                         on_point=on_point, accept=_stays_on_leg)
         branch_points += points if not branch_points else points[1:]
         stalled = ending.reason is EndReason.STEP_TOO_SMALL
-        if not (stalled and len(branch_points) >= 2 and _near_grazing(branch_points[-1].data)):
+        last = branch_points[-1].data
+        previous = branch_points[-2] if len(branch_points) >= 2 else None
+        at_corner = (stalled and previous is not None and _near_grazing(last)
+                     and corners < max_corners)
+        change = None
+        if at_corner:
+            pass  # a grazing corner is crossed below, whatever the shooting
+        elif current["switch"]:
+            change = "single" if last.shooting == "multiple" else "multiple"
+        elif stalled and method == "auto" and last.shooting == "single" and \
+                not _near_grazing(last) and not last.stable and previous is not None:
+            change = "multiple"
+        elif current.get("resegment"):
+            change = "multiple"
+        elif stalled and last.shooting == "multiple" and resegmented < _MAX_RESEGMENT:
+            # the segment boundaries were placed on an earlier orbit, and a stick phase may
+            # have moved onto one: place them again on the last orbit
+            change = "multiple"
+            resegmented += 1
+        if change is not None:
+            try:
+                if change == "multiple":
+                    segment_start = _to_multiple(rig, parameter, u, shooting, options,
+                                                 current, branch_points[-1], previous,
+                                                 segments)
+                else:
+                    segment_start = _to_single(single_problem, options, current,
+                                               branch_points[-1], previous)
+            except (ConvergenceError, IntegrationError) as exc:
+                ending = Ending(ending.reason if stalled else EndReason.STEP_TOO_SMALL,
+                                f"{ending.message}; {change} shooting could not take over: "
+                                f"{exc}")
+                break
+            continue
+        if not at_corner:
             break
+        corners += 1
         try:
-            corner, sp = cross_grazing_corner(problem, branch_points[-1], branch_points[-2],
-                                              options)
-        except ConvergenceError as exc:
+            corner, sp = cross_grazing_corner(current["problem"], branch_points[-1],
+                                              branch_points[-2], current["options"])
+        except (ConvergenceError, IntegrationError, InputError) as exc:
+            # (an InputError: the corner's Newton stepped to an invalid parameter value)
             ending = Ending(EndReason.GRAZING_FAILED,
                             f"{ending.message}; could not cross the grazing there: {exc}")
             break
         special.append(sp)
         for point in corner:
-            on_orbit(point.data)
+            on_point(point)
         branch_points += corner
         segment_start = corner[-1]
         if not lo <= corner[-1].data.value <= hi:
@@ -622,6 +702,88 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
                        special_points=tuple(special), start=start, end=ending.message,
                        arclength=np.array([p.s for p in branch_points]),
                        end_reason=ending.reason)
+
+
+#: largest multiplier modulus up to which ``continue_cycles(method="auto")`` keeps single
+#: shooting (the paper's two discs stay below 13; the Hopf-born cycles of oilwell-4dof reach
+#: 1500, where single shooting creeps)
+MULTIPLE_SHOOTING_ABOVE = 50.0
+
+
+#: multiple shooting hands back to single shooting below this largest multiplier
+SINGLE_SHOOTING_BELOW = MULTIPLE_SHOOTING_ABOVE / 5.0
+#: re-placements of the segment boundaries per branch at most
+_MAX_RESEGMENT = 8
+
+
+def _stable_enough(orbit: PeriodicOrbit) -> bool:
+    mult = np.abs(orbit.multipliers)
+    return bool(np.all(np.isfinite(mult)) and np.max(mult) < SINGLE_SHOOTING_BELOW)
+
+
+def _to_single(problem: CycleProblem, options: ContinuationOptions, current: dict[str, Any],
+               last: BranchPoint, previous: BranchPoint | None) -> BranchPoint:
+    """Hand the branch back to single shooting at ``last`` (an orbit of multiple shooting):
+    its start carried to the section at the maximum of the monitored speed, the tangent
+    oriented along the secant from ``previous`` carried there too."""
+    def section_y(point: BranchPoint) -> NDArray[np.float64]:
+        orbit: PeriodicOrbit = point.data
+        p = float(point.y[-1])
+        x = state_at_section(problem.flow_at(p), orbit.x0, orbit.period)
+        return np.concatenate([x, [orbit.period, p]])
+
+    y = section_y(last)
+    ev = problem.evaluate(y)
+    w = np.ones(problem.size) if options.weights is None else np.asarray(options.weights)
+    guide = y - section_y(previous) if previous is not None else np.eye(problem.size)[-1] * \
+        float(np.sign(last.tangent[-1]) or 1.0)
+    current["problem"] = problem
+    current["options"] = options
+    return BranchPoint(y, tangent_of(ev.jacobian, guide, w), ev.data, last.s, 0)
+
+
+def _too_unstable(orbit: PeriodicOrbit) -> bool:
+    mult = np.abs(orbit.multipliers)
+    return bool(np.all(np.isfinite(mult)) and np.max(mult) > MULTIPLE_SHOOTING_ABOVE)
+
+
+def _to_multiple(rig: Rig, parameter: str, u: float | None, shooting: ShootingOptions,
+                 options: ContinuationOptions, current: dict[str, Any], last: BranchPoint,
+                 previous: BranchPoint | None, segments: int | None) -> BranchPoint:
+    """Carry the branch over to multiple shooting at the (single-shooting) point ``last``:
+    segments placed on its orbit, the phase plane through its x0, the tangent oriented along
+    the secant from ``previous`` (or along ``last``'s parameter direction); sets the current
+    problem and options."""
+    from .multiple_shooting import MultipleShootingProblem, segment_fractions, segments_for
+
+    orbit: PeriodicOrbit = last.data
+    p = float(last.y[-1])
+    probe = CycleProblem(rig, parameter, u, shooting).flow_at(p).evolve(
+        orbit.x0, orbit.period)
+    count = segments if segments is not None else segments_for(orbit.multipliers)
+    fractions = segment_fractions(probe, CompiledModel.of(rig).n, orbit.period, count)
+    problem = MultipleShootingProblem(rig, parameter, u, fractions, orbit.x0, p, shooting)
+    m, nx = problem.m, problem.n_x
+    w_single = (np.ones(nx + 2) if options.weights is None
+                else np.asarray(options.weights, dtype=float))
+    # the m copies of the state share the weight of one, so that a step of ds moves the
+    # orbit as far as it did under single shooting
+    weights = tuple([*np.repeat(w_single[:nx] / math.sqrt(m), m), w_single[nx],
+                     w_single[nx + 1]])
+    multiple_options = dataclasses.replace(options, weights=weights)
+    y = problem.y_from_orbit(orbit.x0, orbit.period, p)
+    ev = problem.evaluate(y)
+    if previous is not None:
+        guide = y - problem.y_from_orbit(previous.data.x0, previous.data.period,
+                                         float(previous.y[-1]))
+    else:
+        guide = np.zeros(problem.size)
+        guide[-1] = float(last.tangent[-1])
+        guide[-2] = float(last.tangent[-2])
+    tangent = tangent_of(ev.jacobian, guide, np.asarray(weights))
+    current["problem"] = problem
+    current["options"] = multiple_options
+    return BranchPoint(y, tangent, ev.data, last.s, 0)
 
 
 #: deprecated name of :func:`continue_cycles`

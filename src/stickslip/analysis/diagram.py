@@ -332,7 +332,19 @@ def bifurcation_diagram(params: SystemLike, u_min: float = 0.0, u_max: float = 5
                                  failures=tuple(failures), parameter=parameter,
                                  u=None if u is None else float(u))
     return _with_points(diagram, label_special_points(
-        list(eq.special_points) + [sp for b in branches for sp in b.special_points]))
+        list(eq.special_points) + _distinct([sp for b in branches for sp in b.special_points],
+                                            1e-7 * (float(u_max) - float(u_min)))))
+
+
+def _distinct(points: list[SpecialPoint], tol: float) -> list[SpecialPoint]:
+    """The points without repeats: two branches that run along the same cycles (the branch
+    from a Hopf point and one from a seed, met at a discontinuous fold) find the same points;
+    the first of each kind within ``tol`` of another is kept."""
+    out: list[SpecialPoint] = []
+    for sp in points:
+        if not any(sp.kind == q.kind and abs(sp.value - q.value) <= tol for q in out):
+            out.append(sp)
+    return out
 
 
 def _switch_at_period_doublings(rig: Rig, parents: list[CycleBranch], *, parameter: str,

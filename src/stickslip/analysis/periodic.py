@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -36,6 +37,7 @@ from ..errors import ConvergenceError, InputError
 from ..simulation.flow import Flow, FlowResult
 from ..simulation.options import SolverOptions
 from ..system import SystemLike
+from .floquet import periodic_eigenvalues
 
 
 @renamed_fields(flow="solver")
@@ -92,6 +94,12 @@ class PeriodicOrbit:
     omega_mean : float
         Mean speed over the period [rad/s], common to every inertia (the twists return):
         the top's angle advance over the period divided by the period.
+    shooting : str
+        ``"single"`` or ``"multiple"`` (:mod:`stickslip.analysis.multiple_shooting`): how the
+        orbit was solved for.
+    segments : int
+        Segments of the period (1 for single shooting); with more, the multipliers come from
+        the segment monodromies by the periodic method (:mod:`stickslip.analysis.floquet`).
     parameter : str
         The parameter path ``value`` belongs to (``"u"`` for the input voltage).
     section_curvature : float
@@ -120,6 +128,8 @@ class PeriodicOrbit:
     residual_history: tuple[float, ...] = ()
     monitor: int = 2
     omega_mean: float = math.nan
+    shooting: str = "single"
+    segments: int = 1
 
     @property
     def severity(self) -> float:
@@ -194,6 +204,7 @@ class PeriodicOrbit:
             "trivial_multiplier_error": self.trivial_error, "stable": self.stable,
             "x0": self.x0.tolist(), "newton_iterations": self.newton_iterations,
             "omega_mean": self.omega_mean, "severity": self.severity,
+            "shooting": self.shooting, "segments": self.segments,
         }
 
 
@@ -240,14 +251,24 @@ def section_gradient(flow: Flow, x: NDArray[np.float64]) -> NDArray[np.float64]:
 def orbit_from_flow(u: float, x0: NDArray[np.float64], period: float, result: FlowResult, *,
                     iterations: int = 0, residual: float = 0.0, parameter: str = "u",
                     section_curvature: float = math.nan, monitored: int = 1,
-                    inertias: int | None = None) -> PeriodicOrbit:
+                    inertias: int | None = None,
+                    segment_monodromies: Sequence[NDArray[np.float64]] | None = None
+                    ) -> PeriodicOrbit:
     """The orbit record from a monodromy run (with extrema) over one period from x0;
     ``monitored`` is the inertia the diagram reports (1, the lower disc, on the reference
     set-up), the top is inertia 0; ``inertias`` the number N of inertias (default: from
     the size of x0 without controller states). A run without the monodromy gives NaN
     multipliers (and an orbit that is not stable): the extent and stick times of a
-    difference quotient's run."""
-    if result.monodromy is None:
+    difference quotient's run. With ``segment_monodromies`` (the monodromies of the
+    consecutive segments of a multiple-shooting orbit) the multipliers come from them by the
+    periodic eigenvalue method, never from their product, and the orbit is recorded as
+    solved by multiple shooting."""
+    segments = 1
+    if segment_monodromies is not None and len(segment_monodromies) > 1:
+        mult = periodic_eigenvalues(segment_monodromies).values
+        trivial_error = float(np.min(np.abs(mult - 1.0)))
+        segments = len(segment_monodromies)
+    elif result.monodromy is None:
         mult = np.full(x0.size, np.nan, dtype=complex)
         trivial_error = math.nan
     else:
@@ -277,7 +298,8 @@ def orbit_from_flow(u: float, x0: NDArray[np.float64], period: float, result: Fl
         stick_duration_lower=stick_l, stick_duration_upper=stick_u,
         n_events=int(result.event_times.size), newton_iterations=iterations,
         residual=residual, parameter=parameter, section_curvature=section_curvature,
-        monitor=m_row, omega_mean=float(result.theta_u) / float(period))
+        monitor=m_row, omega_mean=float(result.theta_u) / float(period),
+        shooting="multiple" if segments > 1 else "single", segments=segments)
 
 
 def shooting_system(flow: Flow, x0: NDArray[np.float64], period: float
@@ -390,3 +412,20 @@ def _period_guess(times: NDArray[np.float64], values: NDArray[np.float64]
               1e-9 * abs(float(values[k])))
     j = next(i for i, gap in zip(earlier, gaps, strict=True) if gap <= tol)
     return float(times[k]), float(times[k] - times[j])
+
+
+def state_at_section(flow: Flow, x0: NDArray[np.float64], period: float) -> NDArray[np.float64]:
+    """The state where the orbit through x0 reaches the extremum of the monitored speed
+    farthest from zero (the section of single shooting), found by one period of simulation
+    with located extrema; x0 itself if the speed has no extremum (a state on a multiple
+    shooting orbit, whose phase condition is a plane, is carried to the section this way)."""
+    run = flow.evolve(x0, period, record_extrema=True)
+    m = flow.model.monitored
+    side = 1.0 if x0[monitor_index(flow)] >= 0 else -1.0
+    times, values = run.maxima(m) if side > 0 else run.minima(m)
+    if not times.size:
+        return np.asarray(x0, dtype=float).copy()
+    k = int(np.argmax(side * values))
+    if times[k] <= 0.0:
+        return np.asarray(x0, dtype=float).copy()
+    return flow.evolve(x0, float(times[k])).x
