@@ -74,7 +74,7 @@ def test_equal_moduli_are_solved_in_blocks() -> None:
     for q in chain:
         closing = q @ closing
     factors = [closing.T, *chain[:-1], v @ d @ np.linalg.inv(v) @ chain[-1]]
-    got = periodic_eigenvalues(factors).values
+    got = periodic_eigenvalues(factors, plain_up_to=0.0).values
     expected = np.array([1e4, 1.0, -1.0, 0.5 * np.exp(1j), 0.5 * np.exp(-1j), 1e-8])
     for value in expected:
         assert np.min(np.abs(got - value)) < 1e-10 * max(1.0, abs(value))
@@ -93,5 +93,5 @@ def test_a_stuck_segment_gives_an_exact_zero() -> None:
     method returns the zero multiplier exactly (the diagonal of a triangular factor)."""
     stick = np.diag([1.0, 0.0, 1.0])
     rot = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 2.0]])
-    got = periodic_eigenvalues([rot, stick, rot.T]).values
+    got = periodic_eigenvalues([rot, stick, rot.T], plain_up_to=0.0).values
     assert got[-1] == 0.0

@@ -161,6 +161,7 @@ class EndReason(StrEnum):
     HOPF = "hopf"  # the cycles shrank to an equilibrium through a Hopf point
     AMPLITUDE = "amplitude"  # the amplitude fell below what the tolerances resolve
     GRAZING_FAILED = "grazing_failed"  # a grazing corner could not be crossed
+    PERIOD_DOUBLING = "period_doubling"  # a period-2 branch returned onto the period-1 cycles
 
     @property
     def at_equilibrium(self) -> bool:

@@ -537,7 +537,7 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
                     on_orbit: Callable[[PeriodicOrbit], None] = lambda orbit: None,
                     max_corners: int = 8, relative_amplitude: float = 1e-4,
                     options: ContinuationOptions | None = None, method: str = "auto",
-                    segments: int | None = None) -> CycleBranch:
+                    segments: int | None = None, period_multiple: int = 1) -> CycleBranch:
     """Follow the branch of cycles through ``orbit`` in ``direction`` until it leaves
     ``p_range``, shrinks to an equilibrium (passes through a Hopf point, or its amplitude
     falls below ``min_amplitude`` [rad/s] or ``relative_amplitude`` times its largest), or
@@ -554,6 +554,10 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
     below :data:`MULTIPLE_SHOOTING_ABOVE`, and multiple shooting from the first orbit beyond
     it, or from where single shooting stalls on an unstable cycle away from a grazing. Every
     orbit records how it was solved (``shooting``, ``segments``).
+
+    A branch of ``period_multiple`` > 1 (switched onto at a period doubling) ends where it
+    returns onto the cycles of half its period (half its period closes the orbit again: at
+    another flip, or back through the one it started at), instead of following those.
 
     Raises
     ------
@@ -579,6 +583,14 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
                              segments)
     special: list[SpecialPoint] = []
     peak = [first.data.amplitude]
+    gaps: list[float] = []  # half-period gaps of a period-2 branch's orbits
+
+    def half_gap(o: PeriodicOrbit) -> float:
+        flow = single_problem.flow_at(o.value)
+        return float(np.max(np.abs(flow.evolve(o.x0, 0.5 * o.period).x - o.x0)))
+
+    if period_multiple > 1:
+        gaps.append(half_gap(first.data))
 
     def left_range(value: float) -> Ending:
         return Ending(EndReason.LEFT_RANGE,
@@ -608,11 +620,23 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
             points.pop()
             return Ending(EndReason.HOPF, f"shrank to an equilibrium (Hopf point) near "
                                           f"{parameter} = {points[-1].data.value:.6g}")
+        returned = False
         for sp, at in detect_special_points(current["problem"], a, b, current["options"]):
             special.append(sp)
             if a.s < at.s < b.s:
                 points.insert(len(points) - 1, at)  # the curve passes through the point
+            if period_multiple > 1 and sp.kind == PointKind.FOLD_CYCLE and \
+                    half_gap(at.data) < 0.05 * max(gaps):
+                # the period-2 orbits turn where they close after half their period: the
+                # branch folds at a flip of the cycles of half the period
+                returned = True
         peak[0] = max(peak[0], o.amplitude)
+        if period_multiple > 1:
+            gaps.append(half_gap(o))
+            if returned or (max(gaps) > 4.0 * gaps[0] and gaps[-1] < 0.05 * max(gaps)):
+                return Ending(EndReason.PERIOD_DOUBLING,
+                              f"returned onto the cycles of half the period (a period "
+                              f"doubling) near {parameter} = {o.value:.6g}")
         if not lo <= o.value <= hi:
             return left_range(o.value)
         if method == "auto" and o.shooting == "single" and _too_unstable(o):

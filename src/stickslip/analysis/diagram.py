@@ -362,7 +362,7 @@ def _switch_at_period_doublings(rig: Rig, parents: list[CycleBranch], *, paramet
         for sp in parent.special_points:
             if sp.kind != PointKind.PERIOD_DOUBLING or not sp.info.get("smooth"):
                 continue
-            if any(abs(sp.value - v) < 1e-9 * width for v in seen):
+            if any(abs(sp.value - v) < 1e-6 * width for v in seen):
                 continue
             seen.append(sp.value)
             where = f"the period doubling at {name} = {sp.value:.10g} {unit}"
@@ -375,13 +375,25 @@ def _switch_at_period_doublings(rig: Rig, parents: list[CycleBranch], *, paramet
                                          start=f"period-{2 * parent.period_multiple} "
                                                f"branch switched onto at {where}",
                                          continuation=cycle_options,
-                                         shooting=options.shooting, on_orbit=on_orbit)
+                                         shooting=options.shooting, on_orbit=on_orbit,
+                                         period_multiple=2 * parent.period_multiple)
             except (ConvergenceError, IntegrationError) as exc:
                 failures.append(f"period-{2 * parent.period_multiple} branch at {where}: "
                                 f"{exc}")
                 continue
             out.append(dataclasses.replace(branch,
                                            period_multiple=2 * parent.period_multiple))
+            if branch.end_reason is EndReason.PERIOD_DOUBLING:
+                # it ended at another flip of the parents (the one nearest its end):
+                # switching there would follow the same branch back
+                end = branch.orbits[-1].value
+                flips = [q.value for b in parents for q in b.special_points
+                         if q.kind == PointKind.PERIOD_DOUBLING and q.info.get("smooth")
+                         and abs(q.value - sp.value) > 1e-6 * width]
+                if flips:
+                    nearest = min(flips, key=lambda v: abs(v - end))
+                    if abs(nearest - end) < 1e-2 * width:
+                        seen.append(nearest)
     return out
 
 

@@ -116,7 +116,8 @@ def _lower_left(z: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def periodic_eigenvalues(factors: Sequence[NDArray[np.float64]], *, max_sweeps: int = 80,
-                         spread: float = 1e3) -> PeriodicEigenvalues:
+                         spread: float = 1e3, plain_up_to: float = 1e3
+                         ) -> PeriodicEigenvalues:
     """Eigenvalues of the product A_m ... A_2 A_1 of ``factors`` = (A_1, ..., A_m), without
     forming the product (see the module docstring).
 
@@ -129,6 +130,12 @@ def periodic_eigenvalues(factors: Sequence[NDArray[np.float64]], *, max_sweeps: 
     spread : float
         Largest ratio of moduli accepted inside one diagonal block (eigenvalues of a block are
         accurate relative to its largest one: to about ``spread * eps`` for the smallest).
+    plain_up_to : float
+        The plain product's eigenvalues are kept while its largest modulus is at most this:
+        its rounding, eps times that, then leaves every multiplier near the unit circle (the
+        ones stability and the test functions of bifurcations read) with 12 digits, and
+        the periodic iteration (a few QR sweeps) is spent only where multipliers are large.
+        0 always iterates (multipliers far below 1 to full relative accuracy).
 
     Returns
     -------
@@ -149,7 +156,7 @@ def periodic_eigenvalues(factors: Sequence[NDArray[np.float64]], *, max_sweeps: 
         product = a @ product
     plain = _sorted(np.linalg.eigvals(product))
     moduli = np.abs(plain)
-    if len(mats) == 1 or moduli[0] <= spread * moduli[-1]:
+    if len(mats) == 1 or moduli[0] <= spread * moduli[-1] or moduli[0] <= plain_up_to:
         # one factor, or every multiplier within ``spread`` of the largest: the plain
         # product's rounding (eps times the largest) is negligible for all of them
         return PeriodicEigenvalues(plain, "eig", 0, (n,))
