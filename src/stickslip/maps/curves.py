@@ -34,9 +34,10 @@ from ..analysis.continuation import (
     tangent_of,
 )
 from ..analysis.diagram import BifurcationDiagram
-from ..analysis.periodic import PeriodicOrbit, ShootingOptions
+from ..analysis.periodic import PeriodicOrbit, ShootingOptions, state_at_section
 from ..analysis.special_points import SpecialPoint
 from ..errors import ConvergenceError, InputError, IntegrationError
+from ..simulation.flow import Flow
 from ..vocabulary import Ending, EndReason, PointKind
 from .defining import (
     CycleCurveProblem,
@@ -193,7 +194,13 @@ def seed_problem(plane: ParameterPlane, diagram: BifurcationDiagram, sp: Special
         raise InputError(f"curves of {sp.kind} points are not followed")
     else:
         orbit = seed_orbit(diagram, sp)
-        z = np.concatenate([orbit.x0, [orbit.period, x0, y0]])
+        start = orbit.x0
+        if orbit.shooting == "multiple":
+            # the extended systems shoot singly, from the maximum of the monitored speed; a
+            # multiple-shooting orbit starts on its phase plane, so carry it there
+            system, u = plane.at(orbit.value, y0)
+            start = state_at_section(Flow(system, u, shooting.solver), orbit.x0, orbit.period)
+        z = np.concatenate([start, [orbit.period, x0, y0]])
     return problem_for(plane, sp.kind, z, shooting), z
 
 
