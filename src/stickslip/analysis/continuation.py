@@ -26,9 +26,9 @@ from ..vocabulary import Ending, EndReason
 
 #: points in a row at steps below 16 ds_min after which a branch is said to have stalled
 _MAX_CREEP = 25
-#: a window of points whose mean step below _SLOW_FRACTION ds_max ends a branch as stalled
-_SLOW_WINDOW = 400
-_SLOW_FRACTION = 1e-3
+#: a window of points whose mean step below SLOW_FRACTION ds_max ends a branch as stalled
+SLOW_WINDOW = 400
+SLOW_FRACTION = 1e-3
 
 
 class ZeroProblem(Protocol):
@@ -200,13 +200,13 @@ def continue_branch(problem: ZeroProblem, start: BranchPoint, *,
         ending = stop(points)
         if ending is not None:
             return points, ending
-        if len(points) > _SLOW_WINDOW and point.s - points[-_SLOW_WINDOW].s < \
-                _SLOW_WINDOW * _SLOW_FRACTION * options.ds_max:
+        if len(points) > SLOW_WINDOW and point.s - points[-SLOW_WINDOW].s < \
+                SLOW_WINDOW * SLOW_FRACTION * options.ds_max:
             # steps a thousandth of ds_max on average over hundreds of points: the branch
             # has stalled in slow motion (correctors that converge only for tiny steps)
             return points, Ending(
                 EndReason.STEP_TOO_SMALL,
-                f"the last {_SLOW_WINDOW} steps averaged below {_SLOW_FRACTION:g} ds_max "
+                f"the last {SLOW_WINDOW} steps averaged below {SLOW_FRACTION:g} ds_max "
                 f"(slow correctors) at y = {np.array2string(points[-1].y, precision=6)}")
         creeping = creeping + 1 if ds <= 16 * options.ds_min else 0
         if creeping >= _MAX_CREEP:

@@ -45,6 +45,8 @@ from ..system import SystemLike, as_rig
 from ..vocabulary import Ending, EndReason, PointKind
 from .chain import Chain
 from .continuation import (
+    SLOW_FRACTION,
+    SLOW_WINDOW,
     BranchPoint,
     ContinuationOptions,
     Evaluation,
@@ -668,6 +670,20 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
                                          options=current["options"], stop=stop,
                                          on_point=on_point, accept=_stays_on_leg)
         branch_points += points if not branch_points else points[1:]
+        window = SLOW_WINDOW
+        if ending.reason is EndReason.MAX_POINTS and len(branch_points) > window and \
+                branch_points[-1].s - branch_points[-window].s < \
+                window * SLOW_FRACTION * options.ds_max:
+            # the same guard as continue_branch's, over the whole branch: hand-overs between
+            # shootings and re-placed segment boundaries restart its window
+            ending = Ending(EndReason.STEP_TOO_SMALL,
+                            f"the last {window} steps averaged below {SLOW_FRACTION:g} ds_max "
+                            f"(slow correctors) near {parameter} = "
+                            f"{branch_points[-1].data.value:.6g}")
+            break
+        if len(branch_points) >= options.max_points:
+            ending = Ending(EndReason.MAX_POINTS, f"reached max_points = {options.max_points}")
+            break
         stalled = ending.reason is EndReason.STEP_TOO_SMALL
         last = branch_points[-1].data
         previous = branch_points[-2] if len(branch_points) >= 2 else None
@@ -702,6 +718,13 @@ def continue_cycles(params: SystemLike, orbit: PeriodicOrbit, direction: NDArray
                                 f"{ending.message}; {change} shooting could not take over: "
                                 f"{exc}")
                 break
+            if not stalled and previous is not None:
+                # a hand-over, not a failure: go on with the step the branch had reached
+                # (restarting from the initial ds at every re-placement of the segment
+                # boundaries kept the steps tiny)
+                o = current["options"]
+                step = min(max(branch_points[-1].s - previous.s, o.ds_min), o.ds_max)
+                current["options"] = dataclasses.replace(o, ds=step)
             continue
         if not at_corner:
             break
