@@ -27,7 +27,7 @@ from ..vocabulary import Ending, EndReason
 #: points in a row at steps below 16 ds_min after which a branch is said to have stalled
 _MAX_CREEP = 25
 #: a window of points whose mean step below SLOW_FRACTION ds_max ends a branch as stalled
-SLOW_WINDOW = 400
+SLOW_WINDOW = 150
 SLOW_FRACTION = 1e-3
 
 
