@@ -25,6 +25,7 @@ points, then bisection on the arclength):
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -258,8 +259,15 @@ def _neimark_sacker(point: BranchPoint) -> float:
     mult = point.data.nontrivial_multipliers
     if not np.all(np.isfinite(mult)):
         return math.nan
-    i, j = np.triu_indices(mult.size, 1)
+    i, j = _pairs(mult.size)
     return float(np.prod(mult[i] * mult[j] - 1.0).real)
+
+
+@functools.lru_cache(maxsize=64)
+def _pairs(n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Index pairs i < j of n multipliers (cached: the test runs at every branch point)."""
+    i, j = np.triu_indices(n, 1)
+    return i, j
 
 
 def _torus_pair(orbit: PeriodicOrbit, tol: float = 1e-3) -> complex | None:

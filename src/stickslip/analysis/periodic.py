@@ -24,6 +24,7 @@ decided by the others (all inside the unit circle).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -161,8 +162,10 @@ class PeriodicOrbit:
         """True for stick-slip orbits (the lower disc sticks for a finite time)."""
         return self.stick_duration_lower > 0.0
 
-    @property
+    @functools.cached_property
     def nontrivial_multipliers(self) -> NDArray[np.complex128]:
+        """The multipliers without the one nearest 1 (computed once: the test functions of
+        bifurcations read it at every branch point)."""
         return _nontrivial(self.multipliers)
 
     @property
