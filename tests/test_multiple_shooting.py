@@ -114,10 +114,11 @@ def test_a_hopf_born_cycle_of_the_four_inertia_string_by_multiple_shooting() -> 
     assert mu > 1000.0
     system, u = _oilwell_at(strong.value)
     flow = Flow(system, u)
-    # direct simulation over one period returns to the start (a saddle cycle: the error
-    # would grow by mu per period if the orbit were off)
+    # direct simulation over one period returns to the start: the segments' continuity
+    # residuals (1e-9 relative) grow by up to mu over one unbroken period, so the return is
+    # within 1e-9 mu relative, where an orbit off the cycle would miss by order one
     back = flow.evolve(strong.x0, strong.period).x
-    assert np.max(np.abs(back - strong.x0)) < 1e-7 * (1 + np.max(np.abs(strong.x0)))
+    assert np.max(np.abs(back - strong.x0)) < 1e-9 * mu * (1 + np.max(np.abs(strong.x0)))
     # a small push along the unstable direction grows by the largest multiplier
     run = flow.evolve_with_monodromy(strong.x0, strong.period)
     values, vectors = np.linalg.eig(run.monodromy)
