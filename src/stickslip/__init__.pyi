@@ -34,6 +34,7 @@ from .errors import DataError as DataError
 from .errors import IdentifiabilityError as IdentifiabilityError
 from .errors import InputError as InputError
 from .errors import IntegrationError as IntegrationError
+from .errors import OutputError as OutputError
 from .errors import ParameterError as ParameterError
 from .errors import StickslipError as StickslipError
 from .experiment import ConditionResults as ConditionResults

@@ -4,18 +4,28 @@ A reader (or a resumed run) never sees a half-written file: either the old conte
 complete new one. A symbolic link is followed (the file it names is replaced, the link stays);
 a target that is not a regular file (``/dev/stdout``, a pipe, a device) is written directly,
 since renaming over it would replace the device with a file.
+
+Inside a :func:`transaction` (every command of the CLI runs in one) the outputs are all or
+nothing: the declared outputs get their temporary files up front (so that an output that
+cannot be written is refused before any work), every file written goes to its temporary file,
+and the temporary files are renamed into place only when the transaction commits; a failure
+(an error, an interruption) removes them all, and the folders the transaction created. A
+write that fails on the way (a full disk, a file-size limit) is an
+:class:`~stickslip.errors.OutputError` naming the file.
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
-from .errors import InputError
+from .errors import InputError, OutputError
 
 
 def _current_umask() -> int:
@@ -28,7 +38,8 @@ _UMASK = _current_umask()
 
 
 def atomic_write(path: Path, write: Callable[[IO[Any]], object], *, binary: bool = False) -> None:
-    """Call ``write(handle)`` on a temporary file and move it to ``path`` atomically.
+    """Call ``write(handle)`` on a temporary file and move it to ``path`` atomically (inside a
+    :func:`transaction`: when it commits).
 
     Parameters
     ----------
@@ -41,6 +52,9 @@ def atomic_write(path: Path, write: Callable[[IO[Any]], object], *, binary: bool
     ------
     InputError
         If the directory does not exist or is not writable.
+    OutputError
+        If writing fails on the way (a full disk, a file-size limit, an I/O error); nothing
+        is left at ``path`` or beside it.
     """
     path = Path(path)
     try:
@@ -50,37 +64,276 @@ def atomic_write(path: Path, write: Callable[[IO[Any]], object], *, binary: bool
     if mode is not None and not stat.S_ISREG(mode):
         if stat.S_ISDIR(mode):
             raise InputError(f"cannot write {path}: it is a directory")
-        stream: IO[Any] = (open(path, "wb") if binary else
-                           open(path, "w", encoding="utf-8", newline=""))
-        with stream:
-            write(stream)
+        try:
+            stream: IO[Any] = (open(path, "wb") if binary else
+                               open(path, "w", encoding="utf-8", newline=""))
+            with stream:
+                write(stream)
+        except OSError as exc:
+            raise output_error(path, exc) from None
         return
-    if mode is not None:
-        path = Path(os.path.realpath(path))
-    directory = path.parent
-    if not directory.is_dir():
-        raise InputError(f"cannot write {path}: directory {directory} does not exist")
+    target = _target(path)
+    active = _ACTIVE
+    if active is not None and not active.closed:
+        tmp = active.temporary(target)
+        _write_file(tmp, target, write, binary, flags=os.O_WRONLY | os.O_TRUNC)
+        active.written(target)
+        return
+    tmp = _make_temporary(target)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+        _write_file(tmp, target, write, binary, flags=os.O_WRONLY)
+        os.replace(tmp, target)
+    except BaseException:
+        _unlink(tmp)
+        raise
+
+
+def _target(path: Path) -> Path:
+    """The file a write to ``path`` replaces: the file a symbolic link names (the link
+    stays), in an absolute form (the key of a transaction's outputs).
+
+    Raises
+    ------
+    InputError
+        If its directory does not exist.
+    """
+    target = Path(os.path.realpath(path) if os.path.exists(path) else os.path.abspath(path))
+    if not target.parent.is_dir():
+        raise InputError(f"cannot write {path}: directory {Path(path).parent} does not exist")
+    return target
+
+
+def _make_temporary(target: Path) -> str:
+    """A new empty temporary file beside ``target`` (mode of an ordinary new file)."""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+                                   dir=target.parent)
     except OSError as exc:
-        raise InputError(f"cannot write {path}: {exc.strerror}") from None
+        raise InputError(f"cannot write {target}: {exc.strerror}") from None
     try:
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp creates 0600; outputs are ordinary files
-        if binary:
-            handle: IO[Any] = os.fdopen(fd, "wb")
-        else:
-            handle = os.fdopen(fd, "w", encoding="utf-8", newline="")
+    finally:
+        os.close(fd)
+    return tmp
+
+
+def _write_file(tmp: str, target: Path, write: Callable[[IO[Any]], object], binary: bool,
+                flags: int) -> None:
+    """``write(handle)`` into the temporary file ``tmp`` of ``target``, flushed to disk."""
+    try:
+        fd = os.open(tmp, flags)
+        handle: IO[Any] = (os.fdopen(fd, "wb") if binary else
+                           os.fdopen(fd, "w", encoding="utf-8", newline=""))
         with handle:
             write(handle)
             handle.flush()
             os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
+    except OSError as exc:
+        raise output_error(target, exc) from None
+
+
+#: errors of a write that the disk or the system limits cause, not the path
+_FULL = {errno.ENOSPC: "no space left on the device", errno.EFBIG: "the file would exceed "
+         "the file-size limit (ulimit -f)", errno.EDQUOT: "the disk quota is exceeded",
+         errno.EIO: "an input/output error"}
+
+
+def output_error(path: Path, exc: OSError, left: str = "nothing was written") -> OutputError:
+    """One line for a write to ``path`` that failed with ``exc``, ending with what is
+    ``left``."""
+    reason = _FULL.get(exc.errno or 0, exc.strerror or str(exc))
+    return OutputError(f"cannot write {path}: {reason}; {left}")
+
+
+def _unlink(path: str | Path) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+class Transaction:
+    """The outputs of one command, renamed into place together (see :func:`transaction`)."""
+
+    def __init__(self) -> None:
+        #: target -> its temporary file (created up front or at the first write)
+        self._temporary: dict[Path, str] = {}
+        #: the targets written so far (their temporary files hold the content)
+        self._written: list[Path] = []
+        #: folders this transaction created, to remove on failure
+        self._created: list[Path] = []
+        self.closed = False
+
+    def reserve(self, path: str | Path) -> None:
+        """Create the temporary file of the output ``path`` now: an output that cannot be
+        written (no such folder, no permission, a read-only or special file system) is
+        refused before any work.
+
+        Raises
+        ------
+        InputError
+            Naming the path and the reason.
+        """
+        path = Path(path)
         try:
-            os.unlink(tmp)
+            mode = os.stat(path).st_mode
         except OSError:
-            pass
+            mode = None
+        if mode is not None and stat.S_ISDIR(mode):
+            raise InputError(f"cannot write {path}: it is a directory")
+        if mode is not None and not stat.S_ISREG(mode):
+            return  # a device or pipe is written directly
+        target = _target(path)
+        if target not in self._temporary:
+            self._temporary[target] = _make_temporary(target)
+
+    def reserve_folder(self, path: str | Path) -> None:
+        """Check that files can be written into the folder ``path`` (made when it is first
+        used, by :func:`make_directory`, and removed again on failure).
+
+        Raises
+        ------
+        InputError
+            For a file in its place, a missing parent or a folder that is not writable.
+        """
+        path = Path(path)
+        if path.exists() and not path.is_dir():
+            raise InputError(f"cannot write into {path}: it is a file, not a folder")
+        existing = path
+        while not existing.exists():
+            existing = existing.parent
+        if not existing.is_dir():
+            raise InputError(f"cannot write into {path}: {existing} is not a folder")
+        _unlink(_make_temporary(Path(os.path.realpath(existing)) / "probe"))
+
+    def temporary(self, target: Path) -> str:
+        """The temporary file of ``target`` (created now if it was not reserved)."""
+        if target not in self._temporary:
+            self._temporary[target] = _make_temporary(target)
+        return self._temporary[target]
+
+    def written(self, target: Path) -> None:
+        if target not in self._written:
+            self._written.append(target)
+
+    def created(self, folder: Path) -> None:
+        self._created.append(folder)
+
+    def commit(self) -> None:
+        """Rename every written file into place (signals held back meanwhile, so that an
+        interruption cannot leave some renamed and others not); drop the temporary files of
+        outputs that were not written."""
+        if self.closed:
+            return
+        self.closed = True
+        with _signals_held():
+            for target in self._written:
+                os.replace(self._temporary.pop(target), target)
+            for tmp in self._temporary.values():
+                _unlink(tmp)
+            self._temporary.clear()
+
+    def rollback(self) -> None:
+        """Remove every temporary file and the folders created (when empty)."""
+        self.closed = True
+        for tmp in self._temporary.values():
+            _unlink(tmp)
+        self._temporary.clear()
+        for folder in reversed(self._created):
+            try:
+                folder.rmdir()
+            except OSError:
+                pass
+
+
+_ACTIVE: Transaction | None = None
+
+
+@contextmanager
+def transaction(outputs: Sequence[str | Path] = (), folders: Sequence[str | Path] = ()
+                ) -> Iterator[Transaction]:
+    """All the files written inside, all or nothing: ``outputs`` (files) and ``folders`` are
+    checked writable at once (their temporary files are created in their directories), every
+    file written through this module goes to a temporary file, and all are renamed into place
+    when the block ends normally (or at :meth:`Transaction.commit`); an exception (also an
+    interruption) removes them and the folders made for them. Inside another transaction
+    this joins it.
+
+    Raises
+    ------
+    InputError
+        For an output that cannot be written.
+    """
+    global _ACTIVE
+    if _ACTIVE is not None and not _ACTIVE.closed:
+        for output in outputs:
+            _ACTIVE.reserve(output)
+        for folder in folders:
+            _ACTIVE.reserve_folder(folder)
+        yield _ACTIVE
+        return
+    previous, tx = _ACTIVE, Transaction()
+    _ACTIVE = tx
+    try:
+        for output in outputs:
+            tx.reserve(output)
+        for folder in folders:
+            tx.reserve_folder(folder)
+        yield tx
+    except BaseException:
+        tx.rollback()
         raise
+    else:
+        tx.commit()
+    finally:
+        _ACTIVE = previous
+
+
+def commit_outputs() -> None:
+    """Rename the outputs written so far into place now (inside a :func:`transaction`; else
+    nothing): what a command calls when its outputs are complete and it goes on to print."""
+    if _ACTIVE is not None:
+        _ACTIVE.commit()
+
+
+def make_directory(path: str | Path) -> Path:
+    """Make the folder ``path`` (and missing parents); inside a :func:`transaction` the
+    folders made are removed again if it fails."""
+    path = Path(path)
+    missing = []
+    probe = path
+    while not probe.exists():
+        missing.append(probe)
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise InputError(f"cannot make the folder {path}: a file is in its place") from None
+    except OSError as exc:
+        raise InputError(f"cannot make the folder {path}: {exc.strerror}") from None
+    if _ACTIVE is not None and not _ACTIVE.closed:
+        for folder in reversed(missing):
+            _ACTIVE.created(folder)
+    return path
+
+
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM held back (delivered at the end) in the main thread."""
+    import signal
+    import threading
+
+    held = {signal.SIGINT, signal.SIGTERM}
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def atomic_write_text(path: Path, text: str) -> None:

@@ -67,6 +67,12 @@ class IntegrationError(StickslipError, RuntimeError):
         super().__init__(message)
 
 
+class OutputError(StickslipError, OSError):
+    """An output that could not be written to the end (a full disk, a file-size limit, an
+    input/output error): a failure of the environment, not of the input; nothing of it is
+    left behind (exit code 1 from the CLI)."""
+
+
 class ConvergenceError(StickslipError, RuntimeError):
     """An iterative method (Newton, root finding, continuation) did not converge."""
 

@@ -85,6 +85,55 @@ def within_budget(what: str, amount: float, kind: str, advice: str) -> None:
                          "purpose)")
 
 
+def _memory_limit() -> tuple[float, str]:
+    """The memory a command may still take [bytes] under the soft address-space limit
+    (``ulimit -v``, RLIMIT_AS: the limit less what the process maps now) and that limit in
+    words; without a limit, infinity and the memory the system has available
+    (``/proc/meminfo``), named only."""
+    import resource
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY:
+        used = 0.0
+        try:
+            for line in Path("/proc/self/status").read_text().splitlines():
+                if line.startswith("VmSize:"):
+                    used = float(line.split()[1]) * 1024
+        except (OSError, ValueError, IndexError):
+            pass
+        return max(soft - used, 0.0), f"the address-space limit (ulimit -v, RLIMIT_AS) of " \
+            f"{soft / 2**30:.3g} GiB"
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                free = float(line.split()[1]) * 1024
+                return float("inf"), f"the memory available ({free / 2**30:.3g} GiB)"
+    except (OSError, ValueError, IndexError):
+        pass
+    return float("inf"), "the memory available"
+
+
+def memory_limit_text() -> str:
+    """The memory limit a command meets, in words (for an out-of-memory error)."""
+    return _memory_limit()[1]
+
+
+def within_memory(what: str, nbytes: float, advice: str) -> None:
+    """Refuse, before any work, a computation whose arrays alone would take more memory than
+    the process may still take under its address-space limit (:func:`_memory_limit`),
+    naming the limit.
+
+    Raises
+    ------
+    InputError
+        If ``nbytes`` exceeds what is left under the limit.
+    """
+    left, limit = _memory_limit()
+    if nbytes > left:
+        raise InputError(f"{what} would take about {nbytes / 2**30:.3g} GiB of memory, more "
+                         f"than is left under {limit}: {advice}")
+
+
 def bounded(kind: str, *, integer: bool = False, low: float = 0.0, inclusive: bool = False,
             option: str = "") -> Callable[[str], Any]:
     """argparse type: a finite number above ``low`` (or at it, when ``inclusive``) and within
@@ -334,9 +383,12 @@ def emit(result: Presentable, *, files: Sequence[tuple[str | None, Callable[[str
     (the command's own outputs: ``--out``, ``--csv``); ``json`` (``result.to_json``, or
     ``to_dict()`` with the keys of ``extra`` added); ``plot``, the figure output (``--plot``,
     or ``--report DIR`` of identify), by ``result.plot(path)`` or ``draw(path)`` when given
-    (figures with options, or several files); then, unless ``quiet``, the lines ``before``,
-    ``result.summary()`` and the lines ``after`` on stdout.
+    (figures with options, or several files); all are renamed into place together
+    (:func:`stickslip._io.commit_outputs`; none if one fails); then, unless ``quiet``, the
+    lines ``before``, ``result.summary()`` and the lines ``after`` on stdout.
     """
+    from .._io import commit_outputs
+
     for path, write in files:
         if path:
             write(path)
@@ -349,6 +401,7 @@ def emit(result: Presentable, *, files: Sequence[tuple[str | None, Callable[[str
             result.to_json(json)
     if plot:
         (draw or result.plot)(plot)
+    commit_outputs()
     if not quiet:
         for line in before:
             print(line)

@@ -167,7 +167,9 @@ def _identify_speed_driven(args: argparse.Namespace, rig: Any, free: list[str],
                            covariance=args.covariance))
     report = None if args.report is None else str(Path(args.report) / "speed_driven_fit.png")
     if report is not None:
-        Path(args.report).mkdir(parents=True, exist_ok=True)
+        from .._io import make_directory
+
+        make_directory(args.report)
     return emit(result, files=[(args.out, result.rig.to_toml)], json=args.json, plot=report,
                 quiet=args.quiet, after=[f"  wrote {args.out}"])
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .._io import make_directory
 from ._common import new_figure, save_figure
 from .friction import draw_friction_curves
 
@@ -91,7 +92,7 @@ def save_fit_figures(result: FitResult, directory: Path) -> list[Path]:
     minimum and steepest negative slope from ``result.friction_characteristics``). Returns
     the files.
     """
-    directory.mkdir(parents=True, exist_ok=True)
+    make_directory(directory)
     data = [r for r in result.responses if r.role == "fit"]
     files = []
     fig, axes = new_figure(4, 1, sharex=True, figsize=(9, 9))

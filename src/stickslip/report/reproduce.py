@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .._io import atomic_write_json, atomic_write_text, to_jsonable
+from .._io import atomic_write_json, atomic_write_text, make_directory, to_jsonable
 from ..errors import InputError
 from ..params import Parameters
 
@@ -141,8 +141,8 @@ class _Writer:
 
     def __init__(self, out: Path) -> None:
         self.out = out
-        (out / "figures").mkdir(parents=True, exist_ok=True)
-        (out / "data").mkdir(parents=True, exist_ok=True)
+        make_directory(out / "figures")
+        make_directory(out / "data")
         self.files: list[str] = []
 
     def figure(self, fig: Any, name: str) -> tuple[str, str]:
