@@ -22,6 +22,7 @@ import warnings
 from collections.abc import Sequence
 from typing import NoReturn
 
+from .._signals import Terminated, handled
 from ..errors import StickslipError
 from . import control, data, experiment, maps, model, reproduce, rig, sweep, uncertainty
 from ._common import Handler
@@ -63,10 +64,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 success, 2 bad input, 1 failed computation)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(argv[0] if argv and argv[0] in _SEPARATE else None)
-    args = parser.parse_args(argv)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        code = _run(args)
+    with handled():
+        args = parser.parse_args(argv)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            code = _run(args)
     if code == 0:  # a failed command says one line: its error
         _report_warnings(args, caught)
     return code
@@ -82,41 +84,64 @@ def _report_warnings(args: argparse.Namespace, caught: list[warnings.WarningMess
     print(f"stickslip {args.command}: warning: {'; '.join(texts)}", file=sys.stderr)
 
 
-#: output options of the commands: files (checked before any work) and folders (each command
-#: checks its own: they may exist)
-_OUTPUT_FILES = ("out", "json", "csv", "store")
+#: output options of the commands: files (checked before any work, written all or nothing)
+#: and folders (they may exist); the store is written as results arrive, for --resume
+_OUTPUT_FILES = ("out", "json", "csv", "plot")
 _OUTPUT_FOLDERS = ("report",)
+_STORE = "store"
 
 
-def _check_outputs(args: argparse.Namespace) -> None:
+def _check_outputs(args: argparse.Namespace) -> tuple[list[str], list[str]]:
     """Every output path of a command, before it computes anything: an empty path (a shell
     variable that was not set) is an error, not a silently skipped output; files must be
-    writable names and figures ``--plot`` .png, .svg or .pdf (:func:`._common.check_outputs`).
-    ``reproduce --out`` is a folder."""
+    writable names and figures ``--plot`` .png, .svg or .pdf (:func:`._common.check_outputs`),
+    and no two outputs may name the same file. ``reproduce --out`` is a folder. Returns the
+    output files and folders (for the command's :func:`stickslip._io.transaction`)."""
+    import os
+
     from ..errors import InputError
     from ._common import check_outputs
 
-    names = [*_OUTPUT_FILES, *_OUTPUT_FOLDERS, "plot"]
+    names = [*_OUTPUT_FILES, *_OUTPUT_FOLDERS, _STORE]
     for name in names:
         if getattr(args, name, None) == "":
             raise InputError(f"--{name} is an empty path (give a file name)")
-    files = [getattr(args, n, None) for n in _OUTPUT_FILES
-             if not (n == "out" and args.command == "reproduce")]
-    check_outputs(*(f for f in files if isinstance(f, str)),
-                  figures=[p for p in [getattr(args, "plot", None)] if isinstance(p, str)])
+    folder_names = [*_OUTPUT_FOLDERS, *(["out"] if args.command == "reproduce" else [])]
+    files = {n: getattr(args, n) for n in (*_OUTPUT_FILES, _STORE)
+             if n not in folder_names and isinstance(getattr(args, n, None), str)}
+    folders = [getattr(args, n) for n in folder_names
+               if isinstance(getattr(args, n, None), str)]
+    plot = files.get("plot")
+    check_outputs(*(f for n, f in files.items() if n != "plot"),
+                  figures=[plot] if plot is not None else [])
+    seen: dict[str, str] = {}
+    for name, path in files.items():
+        key = os.path.realpath(path)
+        if key in seen:
+            raise InputError(f"--{seen[key]} and --{name} name the same file {path}: give each "
+                             "output its own")
+        seen[key] = name
+    return [f for n, f in files.items() if n != _STORE], folders
 
 
 def _run(args: argparse.Namespace) -> int:
-    """The command's handler, with stickslip's errors turned into one line and an exit code."""
+    """The command's handler, with stickslip's errors turned into one line and an exit code;
+    its outputs are written all or nothing (:func:`stickslip._io.transaction`)."""
+    from .._io import transaction
+
     handler: Handler = args.handler
     try:
-        _check_outputs(args)
-        return handler(args)
+        files, folders = _check_outputs(args)
+        with transaction(files, folders):
+            return handler(args)
     except StickslipError as exc:
         print(f"stickslip {args.command}: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except Terminated:
+        print(f"stickslip {args.command}: terminated (nothing was written)", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
-        print(f"stickslip {args.command}: interrupted", file=sys.stderr)
+        print(f"stickslip {args.command}: interrupted (nothing was written)", file=sys.stderr)
         return 130
     except BrokenPipeError:
         # the reader went away (``stickslip rig show R | head``): stop quietly, as Unix tools
@@ -124,6 +149,9 @@ def _run(args: argparse.Namespace) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+    except MemoryError:
+        print(f"stickslip {args.command}: error: {_out_of_memory()}", file=sys.stderr)
+        return 1
     except OSError as exc:
         print(f"stickslip {args.command}: error: {exc}", file=sys.stderr)
         return 2
@@ -133,3 +161,11 @@ def _run(args: argparse.Namespace) -> int:
         print(f"stickslip {args.command}: internal error: {type(exc).__name__}: {exc} "
               "(set STICKSLIP_DEBUG=1 for the traceback)", file=sys.stderr)
         return 1
+
+
+def _out_of_memory() -> str:
+    """The line for a computation that ran out of memory, naming the limit it met."""
+    from ._common import memory_limit_text
+
+    return (f"out of memory: the computation needs more than {memory_limit_text()}; use a "
+            "smaller grid, range or sample rate (nothing was written)")

@@ -67,6 +67,19 @@ class ProcessExecutor:
         return set(done)
 
     def close(self) -> None:
+        """Wait for the running tasks and stop the workers; after an interruption (SIGINT,
+        SIGTERM: :func:`stickslip._signals.interrupted`) stop them at once instead, so that
+        the command ends now and leaves no worker behind."""
+        from .._signals import interrupted
+
+        if interrupted():
+            processes = list((getattr(self._pool, "_processes", None) or {}).values())
+            for process in processes:
+                process.terminate()
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            for process in processes:
+                process.join(timeout=5)
+            return
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
