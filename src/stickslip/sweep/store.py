@@ -5,7 +5,8 @@ finished task ``{"key": ..., "result": {...}}``, appended and flushed as each re
 A line cut off by a crash is ignored on reading. Resuming replays the sweep; every task whose
 key is in the store takes its stored result instead of being computed, so nothing finished is
 recomputed and, the algorithm being deterministic, the resumed sweep equals an uninterrupted
-one.
+one. The file is locked (``flock``) while a run writes it: a second run on the same store is
+refused, so that two runs cannot interleave their lines.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import json
 from pathlib import Path
 from typing import IO, Any
 
-from .._io import to_jsonable
+from .._io import output_error, to_jsonable
 from ..errors import InputError
 
 FORMAT = "stickslip-sweep-store/1"
@@ -54,16 +55,21 @@ class ResultStore:
         self._handle: IO[str] | None = None
         if path is None:
             return
-        if resume and path.exists():
-            valid = self._load(path)
-            with open(path, "r+b") as raw:  # drop a line torn by an interruption
-                raw.truncate(valid)
-            self._handle = open(path, "a", encoding="utf-8")
-        else:
-            if not path.parent.is_dir():
-                raise InputError(f"cannot write {path}: directory {path.parent} does not exist")
-            self._handle = open(path, "w", encoding="utf-8")
-            self._write({"format": FORMAT, "config": self.fingerprint})
+        if not path.parent.is_dir():
+            raise InputError(f"cannot write {path}: directory {path.parent} does not exist")
+        existed = path.exists()
+        self._handle = _open_locked(path)
+        try:
+            if resume and existed:
+                valid = self._load(path)
+                self._handle.truncate(valid)  # drop a line torn by an interruption
+                self._handle.seek(0, 2)
+            else:
+                self._handle.truncate(0)
+                self._write({"format": FORMAT, "config": self.fingerprint})
+        except BaseException:
+            self.close()
+            raise
 
     def _load(self, path: Path) -> int:
         """Read the finished tasks; returns the byte length of the complete lines."""
@@ -101,9 +107,15 @@ class ResultStore:
         return valid
 
     def _write(self, obj: Any) -> None:
+        """One line, written and flushed as one piece (a torn last line is what an
+        interruption can leave; reading drops it)."""
         assert self._handle is not None
-        self._handle.write(json.dumps(to_jsonable(obj)) + "\n")
-        self._handle.flush()
+        try:
+            self._handle.write(json.dumps(to_jsonable(obj)) + "\n")
+            self._handle.flush()
+        except OSError as exc:
+            raise output_error(self.path or Path("the results store"), exc, "the results "
+                               "stored before stay in it for --resume") from None
 
     def get(self, key: str) -> dict[str, Any] | None:
         result = self.results.get(key)
@@ -118,6 +130,38 @@ class ResultStore:
             self._write({"key": key, "result": result})
 
     def close(self) -> None:
+        """Close the file (which releases its lock)."""
         if self._handle is not None:
             self._handle.close()
             self._handle = None
+
+
+def _open_locked(path: Path) -> IO[str]:
+    """``path`` opened for reading and writing (created if missing, nothing truncated yet)
+    under an exclusive lock (``flock``) held until it is closed: a second process on the same
+    store is refused instead of interleaving its lines with the first's.
+
+    Raises
+    ------
+    InputError
+        If another process holds the store, or it cannot be opened.
+    """
+    import os
+
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as exc:
+        raise InputError(f"cannot open the results store {path}: {exc.strerror}") from None
+    try:
+        import fcntl
+    except ImportError:  # no advisory locks on this platform
+        fcntl = None  # type: ignore[assignment]
+    if fcntl is not None:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            raise InputError(f"the results store {path} is in use by another stickslip "
+                             "process (a run on the same --out/--store); wait for it to end "
+                             "or choose another file") from None
+    return open(fd, "r+", encoding="utf-8", newline="")
