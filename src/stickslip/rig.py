@@ -521,6 +521,29 @@ class Rig:
             return dataclasses.replace(self, springs=springs)
         return dataclasses.replace(self, drive=target.with_value(name, value))
 
+    def differences(self, other: Rig, *, rtol: float = 1e-9) -> list[str]:
+        """How ``other`` differs from this rig as a system (names and descriptions aside):
+        ``"a different layout: ..."`` when their parameter paths differ, else one entry
+        ``"PATH = VALUE here, OTHER there"`` per number further apart than ``rtol`` (relative),
+        else a difference the paths do not show (a law's kind or table, a controller); empty
+        when they are the same system."""
+        mine, theirs = self.paths(), other.paths()
+        if mine != theirs:
+            extra = [p for p in theirs if p not in mine] or [p for p in mine if p not in theirs]
+            return [f"a different layout (inertias {', '.join(self.names)} here, "
+                    f"{', '.join(other.names)} there; first different path: "
+                    f"{(extra or [theirs[0] if theirs else '?'])[0]})"]
+        out = []
+        for path in mine:
+            a, b = self.get(path), other.get(path)
+            if not (_close(a, b, rtol) or (math.isnan(a) and math.isnan(b))):
+                out.append(f"{path} = {a!r} here, {b!r} there")
+        if not out:
+            where = _structure_difference(self.to_dict(), other.to_dict(), rtol, "")
+            if where is not None:
+                out.append(f"{where or 'the rig'} differs")
+        return out
+
     def validate_path(self, path: str) -> None:
         """Raise :class:`InputError` (naming the nearest paths) unless ``path`` is a number of
         this rig; the Table 1 names are numbers of a rig built from
@@ -813,6 +836,42 @@ def _drive_to_dict(drive: Drive) -> dict[str, Any]:
             out["impedance"] = drive.impedance
         out.update(drive.controller.to_dict())
     return out
+
+
+def _close(a: float, b: float, rtol: float) -> bool:
+    return a == b or abs(a - b) <= rtol * max(abs(a), abs(b))
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _structure_difference(a: Any, b: Any, rtol: float, where: str) -> str | None:
+    """Where two rig tables (:meth:`Rig.to_dict`) differ in what the parameter paths do not
+    cover (kinds, names, tables of numbers), or None; scalar numbers of tables are left to the
+    paths (a default such as zero damping is omitted from a table)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b)):
+            if key in ("name", "description") and not where:
+                continue
+            va, vb = a.get(key), b.get(key)
+            if (va is None or _is_number(va)) and (vb is None or _is_number(vb)):
+                continue
+            found = _structure_difference(va, vb, rtol, f"{where}.{key}" if where else key)
+            if found is not None:
+                return found
+        return None
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return where
+        for k, (va, vb) in enumerate(zip(a, b, strict=True)):
+            found = _structure_difference(va, vb, rtol, f"{where}[{k}]")
+            if found is not None:
+                return found
+        return None
+    if _is_number(a) and _is_number(b):
+        return None if _close(float(a), float(b), rtol) else where
+    return None if a == b else where
 
 
 def law_numbers(law: FrictionLaw) -> list[str]:

@@ -78,21 +78,52 @@ def _map_option(text: list[str] | None) -> tuple[str, float, float, int] | None:
     return name, lo, hi, n
 
 
+def _fitted_system(args: argparse.Namespace, uncertain: Any, no_input: str) -> Any:
+    """The system of ``--fit``: the fitted one the fit's JSON records, whole (its layout and
+    every number it held fixed); ``--params``/``--rig`` may name it again, and must then be
+    that system in every number the fit did not estimate.
+
+    Raises
+    ------
+    InputError
+        For a file that records no system without ``--params``/``--rig``, a ``--params`` or
+        ``--rig`` that is another system, or ``--set`` (the estimates hold for the numbers
+        they were fitted with).
+    """
+    if args.settings:
+        name, value = args.settings[0]
+        raise InputError(f"--set {name}={value:g} with --fit: the fit's estimates hold for "
+                         f"the system they were fitted on, which {args.fit} records; fit the "
+                         "changed system again, or give its distributions (--distributions)")
+    given = args.params is not None or args.rig is not None
+    named = load_system(args, input_from=no_input) if given else None
+    if uncertain.system is None and named is None:
+        raise InputError(f"{args.fit} does not record the fitted system (a file of an older "
+                         "stickslip, or written by hand): name it with --params or --rig")
+    option = "--rig" if args.rig is not None else "--params"
+    return uncertain.system_for(named, f"{option} {args.params or args.rig}")
+
+
 def _cmd_uncertainty(args: argparse.Namespace) -> int:
     from ..sweep.executors import make_executor
+    from ..system import table_names
     from ..uncertainty import UncertainParameters
     from ..uncertainty.propagate import propagate
 
     check_outputs(args.json, args.store, figures=[args.plot])
     if args.resume and not args.store:
         raise InputError("--resume needs --store (the file the samples were stored in)")
-    system = load_system(args, input_from="the input is the axis of the diagram (--range)")
-    if args.range is None and args.rig is not None:
-        raise InputError("--rig needs the range of the input: --range A B (in the rig's "
-                         "input unit, see stickslip rig show)")
+    no_input = "the input is the axis of the diagram (--range)"
+    if args.fit:
+        uncertain = UncertainParameters.from_fit(args.fit)
+        system = _fitted_system(args, uncertain, no_input)
+    else:
+        system = load_system(args, input_from=no_input)
+        uncertain = UncertainParameters.from_toml(args.distributions)
+    if args.range is None and not table_names(system):
+        raise InputError(f"{'--rig' if args.rig else 'a rig'} needs the range of the input: "
+                         "--range A B (in the rig's input unit, see stickslip rig show)")
     u_range = tuple(args.range) if args.range is not None else (0.0, 5.0)
-    uncertain = (UncertainParameters.from_fit(args.fit) if args.fit
-                 else UncertainParameters.from_toml(args.distributions))
     map_y = _map_option(args.map)
     parallel = args.method != "linear" and (args.workers != 1 or args.scheduler)
     executor = make_executor(args.scheduler, args.workers) if parallel else None

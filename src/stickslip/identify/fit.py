@@ -248,8 +248,11 @@ class FitResult(ResultBase):
         return est - z * se, est + z * se
 
     def to_dict(self) -> dict[str, Any]:
-        """Estimates, errors, statistics and the fitted system (the JSON file; a rig's adds
-        ``channels``)."""
+        """Estimates, errors, statistics and the fitted system, whole (the JSON file):
+        ``parameters`` (its Table 1 dict, or the rig's table), ``system`` (which of the two:
+        ``"parameters"`` or ``"rig"``) and ``rig`` (the fitted rig's table either way, its
+        layout and every number, fixed or fitted); a rig's adds ``channels``. Everything read
+        from the file (``uncertainty --fit``) comes from this system, not from defaults."""
         out = {"estimates": self.estimates, "standard_errors": self.standard_errors,
                 "units": {n: self.unit(n) for n in self.free},
                 "correlation": {"names": list(self.free), "matrix": self.correlation},
@@ -263,7 +266,9 @@ class FitResult(ResultBase):
                 "responses": [r.to_dict() for r in self.responses],
                 "friction_characteristics": {disc: c.to_dict() for disc, c in
                                              self.friction_characteristics.items()},
-                "parameters": system_dict(self.rig)}
+                "parameters": system_dict(self.rig),
+                "system": "parameters" if table_names(self.rig) else "rig",
+                "rig": self.rig.to_dict()}
         if not table_names(self.rig):
             out["channels"] = dict(self.channels)
         return out

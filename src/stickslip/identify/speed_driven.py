@@ -394,7 +394,7 @@ class SpeedDrivenFit(ResultBase):
         return save_figure(fig, path)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"rig": self.rig.to_dict(), "parameters": dict(self.estimates),
+        return {"rig": self.rig.to_dict(), "system": "rig", "parameters": dict(self.estimates),
                 "estimates": dict(self.estimates),
                 "standard_errors": dict(self.standard_errors),
                 "correlation": {"names": list(self.estimates),

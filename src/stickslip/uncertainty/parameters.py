@@ -36,6 +36,7 @@ from scipy import stats
 from .._io import read_text_file, read_toml
 from ..errors import InputError
 from ..paths import ParameterPath
+from ..rig import Rig
 
 DISTRIBUTIONS: tuple[str, ...] = ("normal", "lognormal", "uniform", "truncated_normal")
 _KEYS: dict[str, tuple[set[str], set[str]]] = {  # required, optional
@@ -121,11 +122,17 @@ class UncertainParameters:
         Correlation of the Gaussian copula (the parameters' own correlation for normal
         marginals); symmetric positive semi-definite with unit diagonal.
     source : str
+    system : Rig or None
+        The system the distribution belongs to: a fit's fitted system, whole (its layout and
+        every number it did not estimate), which :func:`~stickslip.uncertainty.propagate`
+        uses and checks a system given with it against; None for distributions of a file
+        (they apply to any system with their paths).
     """
 
     marginals: tuple[Marginal, ...]
     correlation: NDArray[np.float64] = field(default_factory=lambda: np.eye(0))
     source: str = ""
+    system: Rig | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         n = len(self.marginals)
@@ -154,6 +161,38 @@ class UncertainParameters:
         correlation times the marginal standard deviations otherwise)."""
         std = np.sqrt([m.variance for m in self.marginals])
         return np.asarray(self.correlation * np.outer(std, std), dtype=float)
+
+    def system_for(self, system: Any = None, what: str = "the system given") -> Rig:
+        """The system to propagate through: :attr:`system` (a fit's) when ``system`` is None,
+        else ``system`` as a rig, which must then be that same system in every number the
+        fit did not estimate (the estimated ones are the distribution's).
+
+        Raises
+        ------
+        InputError
+            With no system at all, or a ``system`` that differs from the fitted one (naming
+            the first numbers that differ and ``what`` was given).
+        """
+        from ..system import as_rig, table_name
+
+        if system is None:
+            if self.system is None:
+                raise InputError(f"{self.source or 'the distributions'}: no system to "
+                                 "propagate them through; give one")
+            return self.system
+        rig = as_rig(system, "system")
+        if self.system is None:
+            return rig
+        self.check_paths(rig)
+        here = _with_centres(rig, self)
+        differences = here.differences(_with_centres(self.system, self))
+        if differences:
+            shown = [_named(rig, d, table_name) for d in differences[:2]]
+            more = f" and {len(differences) - 2} more" if len(differences) > 2 else ""
+            raise InputError(f"{what} is not the system fitted in {self.source}: "
+                             f"{'; '.join(shown)}{more} (here vs there); give the fitted "
+                             "system (identify's --out) or none, to use the fit's")
+        return rig
 
     def check_paths(self, system: Any) -> None:
         """Every path must be a parameter of ``system`` (not the input).
@@ -197,6 +236,7 @@ class UncertainParameters:
             For a fit without standard errors or correlations, or non-finite ones.
         """
         source = "the fit"
+        fitted: Rig | None = None
         if isinstance(fit, (str, Path)):
             source = str(fit)
             try:
@@ -209,8 +249,13 @@ class UncertainParameters:
         elif hasattr(fit, "free"):  # a FitResult
             data = {"estimates": fit.estimates, "standard_errors": fit.standard_errors,
                     "correlation": {"names": list(fit.free), "matrix": fit.correlation}}
-        else:  # a SpeedDrivenFit, or any result whose JSON has the three keys
+            fitted = fit.rig
+        elif hasattr(fit, "to_dict"):  # a SpeedDrivenFit, or any result with the three keys
             data = fit.to_dict()
+            fitted = getattr(fit, "rig", None)
+        else:
+            raise InputError(f"a fit is a FitResult, its JSON (a dict) or the path of that "
+                             f"file, not {type(fit).__name__}")
         for key in ("estimates", "standard_errors", "correlation"):
             if key not in data or data[key] is None:
                 raise InputError(f"{source}: a fit without {key} (no covariance) cannot "
@@ -232,7 +277,12 @@ class UncertainParameters:
                 raise InputError(f"{source}: {name} = {mean!r} +/- {std!r} is not a finite "
                                  "estimate with a standard error >= 0")
             marginals.append(Marginal(name, "normal", mean=mean, std=std))
-        return cls(tuple(marginals), matrix, source)
+        if fitted is None:
+            fitted = _fitted_system(data, source)
+        result = cls(tuple(marginals), matrix, source, system=fitted)
+        if fitted is not None:
+            result.check_paths(fitted)
+        return result
 
     @classmethod
     def from_toml(cls, path: str | Path) -> UncertainParameters:
@@ -289,6 +339,55 @@ class UncertainParameters:
             index = [order.index(n) for n in names]
             corr = given[np.ix_(index, index)]
         return cls(tuple(marginals), corr, source)
+
+
+def _fitted_system(data: Mapping[str, Any], source: str) -> Rig | None:
+    """The fitted system a fit's JSON records, whole: ``system`` says whether ``parameters``
+    is a Table 1 set or ``rig`` the rig table (``stickslip identify --json``); older files are
+    read by their content. None for a file that records no system.
+
+    Raises
+    ------
+    InputError
+        For a recorded system that is malformed.
+    """
+    from ..params import Parameters
+    from ..system import as_rig
+
+    kind = data.get("system")
+    table, rig = data.get("parameters"), data.get("rig")
+    if kind is not None and kind not in ("parameters", "rig"):
+        raise InputError(f"{source}: system = {kind!r} must be 'parameters' or 'rig'")
+    if kind is None:  # a file of an older stickslip: by content
+        if isinstance(table, Mapping) and "J_u" in table:
+            kind = "parameters"
+        elif isinstance(rig, Mapping) and "inertia" in rig:
+            kind = "rig"
+        elif isinstance(table, Mapping) and "inertia" in table:
+            kind, rig = "rig", table
+        else:
+            return None
+    if kind == "parameters":
+        if not isinstance(table, Mapping):
+            raise InputError(f"{source}: the fitted parameters are missing")
+        return as_rig(Parameters.from_dict(table, source=f"{source}: parameters"))
+    if not isinstance(rig, Mapping):
+        raise InputError(f"{source}: the fitted rig is missing")
+    return Rig.from_dict(rig, source=f"{source}: rig")
+
+
+def _with_centres(system: Rig, uncertain: UncertainParameters) -> Rig:
+    """``system`` with every uncertain path at its distribution's centre."""
+    for marginal in uncertain.marginals:
+        system, _ = ParameterPath.on(system, marginal.path).set(system, None, marginal.center)
+    return system
+
+
+def _named(rig: Rig, difference: str, table_name: Any) -> str:
+    """A difference of :meth:`Rig.differences` with its path under the Table 1 name where
+    ``rig`` is named by Table 1 (``lower.J`` -> ``J_l``)."""
+    path, sep, rest = difference.partition(" = ")
+    return f"{table_name(rig, path)} = {rest}" if sep else difference
 
 
 def _check_correlation(corr: NDArray[np.float64], n: int, source: str) -> None:

@@ -24,10 +24,10 @@ from numpy.typing import NDArray
 
 from .._result import ResultBase
 from .._validate import finite_number
-from ..errors import InputError
+from ..errors import InputError, WrongTypeError
 from ..paths import ParameterPath
 from ..rig import Rig
-from ..system import as_rig, public_system, system_dict
+from ..system import public_system, system_dict
 from .montecarlo import QUANTILES, MonteCarloResult, monte_carlo, point_seeds
 from .parameters import UncertainParameters
 from .probability import (
@@ -303,6 +303,10 @@ def propagate(system: Any, uncertain: UncertainParameters, u_range: Any, *,
 
     Parameters
     ----------
+    system : Parameters, Rig or None
+        The system; None: the one ``uncertain`` belongs to (a fit's fitted system,
+        :attr:`UncertainParameters.system`). Given together with a fit, it must be the fitted
+        system in every number the fit did not estimate.
     method : str
         ``linear`` (first order), ``monte-carlo`` or ``both``.
     n_samples : int
@@ -321,12 +325,15 @@ def propagate(system: Any, uncertain: UncertainParameters, u_range: Any, *,
     Raises
     ------
     InputError
-        For an unknown method, a bad range or grid, a path that is not a parameter, or a map
-        path that is uncertain itself.
+        For an unknown method, a bad range or grid, a path that is not a parameter, a map
+        path that is uncertain itself, or a system that is not the fitted one.
     """
     from ..analysis.diagram import DiagramOptions, bifurcation_diagram
 
-    if method not in METHODS:
+    if not isinstance(uncertain, UncertainParameters):
+        raise WrongTypeError(f"uncertain must be UncertainParameters (from_fit, from_toml), "
+                             f"not {type(uncertain).__name__}")
+    if not isinstance(method, str) or method not in METHODS:
         raise InputError(f"method {method!r} must be one of {', '.join(METHODS)}")
     lo, hi = (finite_number("range", v) for v in u_range)
     if not lo < hi:
@@ -336,7 +343,7 @@ def propagate(system: Any, uncertain: UncertainParameters, u_range: Any, *,
         raise InputError(f"samples = {n_samples!r} must be an integer >= 2")
     if grid is not None and (isinstance(grid, bool) or grid < 2):
         raise InputError(f"grid = {grid!r} must be an integer >= 2")
-    system = at_centres(as_rig(system), uncertain)
+    system = at_centres(uncertain.system_for(system), uncertain)
     paths = uncertain.paths
     options = diagram_options or DiagramOptions()
     elapsed: dict[str, float] = {}
