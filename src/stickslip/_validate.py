@@ -9,6 +9,7 @@ untyped error from deep inside (an ``OverflowError`` from an integer too large f
 from __future__ import annotations
 
 import math
+import sys
 from typing import Any
 
 from .errors import InputError, ParameterError, WrongTypeError
@@ -81,4 +82,13 @@ def finite_parameter(name: str, value: Any) -> float:
                              "number") from None
     if not math.isfinite(number):
         raise ParameterError(name, number, "must be finite (not NaN or infinite)")
+    if number != 0.0 and abs(number) < TINY:
+        raise ParameterError(name, number, SUBNORMAL)
     return number
+
+
+#: the smallest normal double: a nonzero physical number below it is subnormal, has lost
+#: precision, and its reciprocal (a rate such as k / J) overflows
+TINY = sys.float_info.min
+SUBNORMAL = (f"is subnormal (nonzero but below {TINY:.3g}): too small to compute with; its "
+             "rates overflow (use 0 where the number vanishes, or change the units)")

@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from ._io import atomic_write_text, read_toml, toml_float, toml_value
+from ._validate import SUBNORMAL, TINY
 from .errors import InputError, ParameterError
 from .friction import (
     AsymmetricCoulombViscousFriction,
@@ -99,6 +100,8 @@ def _number(where: str, name: str, value: Any) -> float:
                              "floating-point number") from None
     if not math.isfinite(number):
         raise ParameterError(f"{where}.{name}", value, "must be finite")
+    if number != 0.0 and abs(number) < TINY:
+        raise ParameterError(f"{where}.{name}", number, SUBNORMAL)
     return number
 
 
@@ -379,6 +382,29 @@ class Rig:
                 raise ParameterError(f"inertia {self.inertias[0].name!r}.friction", "a law",
                                      "the top follows the imposed speed of a speed drive: a "
                                      "friction element there has no effect")
+        self._check_rates()
+
+    def _check_rates(self) -> None:
+        """Refuse numbers that are finite but make the rig's rates overflow: a stiffness,
+        damping, friction torque or drive gain divided by its inertia beyond the floating-point
+        range (an inertia so small, or a number so large, that the equations of motion hold
+        infinities)."""
+        for j, inertia in enumerate(self.inertias):
+            near = [s for i, s in enumerate(self.springs) if i in (j - 1, j)]
+            law = inertia.friction
+            torque = max([abs(float(getattr(law, n))) for n in law_numbers(law)] or [0.0]) \
+                if law is not None else 0.0
+            terms = [("spring stiffness", sum(s.k for s in near)),
+                     ("damping", inertia.damping + sum(s.c for s in near)),
+                     ("friction torque", torque * inertia.torque_scale)]
+            if j == 0:
+                terms.append(("drive gain", self.drive.gain))
+            for what, value in terms:
+                if not math.isfinite(value) or not math.isfinite(value / inertia.J):
+                    raise ParameterError(f"inertia {inertia.name!r}.J", inertia.J,
+                                         f"is too small for its {what} {value:.3g}: their "
+                                         "ratio, a rate of the equations of motion, overflows "
+                                         "the floating-point range")
 
     def __getstate__(self) -> dict[str, Any]:
         # the compiled structures cached on a rig (CompiledModel.of, Chain.of) stay in their
