@@ -46,24 +46,53 @@ def _invalidate_stale_cache() -> None:
     kernels inline functions from the other modules here: after an upgrade the cache could
     hold code built against an older coefficient layout. A hash of all kernel sources (and the
     numba version) is kept beside the cache; when it differs, the cached kernels are removed
-    and recompiled on first use.
+    and recompiled on first use. That is done in every directory numba may cache them in
+    (:func:`_cache_directories`): beside the sources, under ``NUMBA_CACHE_DIR``, and in the
+    per-user cache numba falls back to for a read-only installation.
     """
     here = Path(__file__).parent
     digest = hashlib.sha256(numba.__version__.encode())
     for source in [*sorted(here.glob("*.py")), here.parent / "_codes.py"]:
         digest.update(source.read_bytes())
-    cache = here / "__pycache__"
-    stamp = cache / _STAMP
+    stamp_text = digest.hexdigest()
+    for cache, used in _cache_directories(here):
+        stamp = cache / _STAMP
+        try:
+            if stamp.exists() and stamp.read_text() == stamp_text:
+                continue
+            if cache.is_dir():
+                for stale in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
+                    stale.unlink(missing_ok=True)
+            elif not used:
+                continue
+            cache.mkdir(parents=True, exist_ok=True)
+            stamp.write_text(stamp_text)
+        except OSError:  # not writable: numba does not cache there either
+            pass
+
+
+def _cache_directories(here: Path) -> list[tuple[Path, bool]]:
+    """``(directory, in use)`` for every place numba's cache locators may keep the kernels of
+    the sources in ``here``: ``__pycache__`` beside them, ``NUMBA_CACHE_DIR/<subpath>`` when
+    that variable is set (numba then caches there only) and the per-user cache directory
+    ``<user cache>/numba/<subpath>``, with the subpath numba derives from the sources' folder
+    (its ``_CacheLocator.get_suitable_cache_subpath``: the folder's name and a hash of its
+    path). "In use": the directory numba writes new kernels to, which gets its stamp even
+    before numba made it (a stamp missing beside fresh kernels would drop them again)."""
+    from numba.core import caching, config
+
+    source = str(here / "model.py")
     try:
-        if stamp.exists() and stamp.read_text() == digest.hexdigest():
-            return
-        if cache.is_dir():
-            for stale in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
-                stale.unlink(missing_ok=True)
-        cache.mkdir(exist_ok=True)
-        stamp.write_text(digest.hexdigest())
-    except OSError:  # a read-only installation: numba then caches elsewhere, per user
-        pass
+        subpath = caching._CacheLocator.get_suitable_cache_subpath(source)
+    except AttributeError:  # numba moved it: the same rule, here
+        folder = os.path.dirname(os.path.abspath(source))
+        subpath = "_".join([os.path.split(folder)[-1],
+                            hashlib.sha1(folder.encode()).hexdigest()])
+    user = Path(caching.AppDirs(appname="numba", appauthor=False).user_cache_dir) / subpath
+    tree = here / "__pycache__"
+    if config.CACHE_DIR:
+        return [(Path(config.CACHE_DIR) / subpath, True), (tree, False), (user, False)]
+    return [(tree, True), (user, not os.access(here, os.W_OK))]
 
 
 _invalidate_stale_cache()
