@@ -21,6 +21,7 @@ from ._common import (
     load_params,
     load_system,
     values,
+    work_factor,
 )
 
 if TYPE_CHECKING:
@@ -171,18 +172,28 @@ def _add_study(sub: Any) -> None:
     p = add_command(sub, "study", _cmd_study, help="the paper's friction studies (section 4.2)",
                     description="Vary one characteristic of the lower-disc friction curve "
                     "(very-low-velocity part, negative damping, viscous level) and compare "
-                    "the bifurcation diagrams (Figures 8-10).")
+                    "the bifurcation diagrams (Figures 8-10): one diagram per curve (3), each "
+                    "over --u-min..--u-max. A curve whose stick-slip goes on beyond --u-max "
+                    "is computed again on a range widened upwards by its width at a time, "
+                    "up to --u-limit, to find where stick-slip ends (at most 100 diagrams; "
+                    "a terminal shows the progress and each widening).")
     p.add_argument("study", choices=("low-velocity", "negative-damping", "viscous"))
     add_params(p)
     add_voltage_range(p)
+    p.add_argument("--u-limit", type=finite_float, default=None, metavar="U",
+                   help="widen the range of a curve whose stick-slip goes on up to U [V] "
+                   "(default --u-min + 4 (--u-max - --u-min); --u-max: never widen)")
     p.add_argument("--json", metavar="FILE", help="write members and special points as JSON")
     p.add_argument("--plot", metavar="FILE", help="write the figure (.png, .svg, .pdf)")
     p.add_argument("--quiet", action="store_true", help="no progress display or summary")
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from ..studies.friction_study import run_study
+    from ..studies.friction_study import MAX_DIAGRAMS, run_study
 
+    if not args.u_max > args.u_min:
+        raise InputError(f"need --u-max > --u-min (got {args.u_min:g} and {args.u_max:g})")
     result = run_study(load_params(args.params), args.study, args.u_min, args.u_max,
-                       quiet=args.quiet)
+                       quiet=args.quiet, u_limit=args.u_limit,
+                       max_diagrams=MAX_DIAGRAMS * work_factor())
     return emit(result, json=args.json, plot=args.plot, quiet=args.quiet)
