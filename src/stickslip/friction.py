@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._codes import LAW_BIT_ROCK, LAW_PYTHON, LAW_STRIBECK, LAW_TABULATED
-from ._validate import finite_parameter, short_repr
+from ._validate import check_fields, finite_parameter, short_repr
 from .errors import InputError, ParameterError
 
 #: kind codes of the compiled kernels (defined once in ``stickslip._codes``; layouts in
@@ -207,12 +207,9 @@ class FrictionLaw(ABC):
 
 
 def _finite_fields(law: Any) -> None:
-    """Coerce dataclass fields to float and check finiteness (names the field)."""
-    for f in fields(law):
-        value = getattr(law, f.name)
-        if isinstance(value, tuple):
-            continue
-        object.__setattr__(law, f.name, finite_parameter(f"{law.kind}.{f.name}", value))
+    """Coerce dataclass fields to float and check finiteness and types by their annotations
+    (:func:`stickslip._validate.check_fields`; names the field)."""
+    check_fields(law, number=finite_parameter, prefix=law.kind)
 
 
 def _non_negative(law: Any, *names: str) -> None:
@@ -468,12 +465,7 @@ class BitRockFriction(FrictionLaw):
     static: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("a", "b1", "b2", "b3"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                    not math.isfinite(value):
-                raise ParameterError(f"{self.kind}.{name}", value, "must be a finite number")
-            object.__setattr__(self, name, float(value))
+        check_fields(self, number=finite_parameter, prefix=self.kind)
         if self.a < 0 or self.b2 < 0 or self.b3 < 0:
             raise ParameterError(self.kind, (self.a, self.b2, self.b3),
                                  "a, b2 and b3 must be >= 0 (the torque opposes the motion)")
@@ -566,7 +558,7 @@ class TabulatedFriction(FrictionLaw):
             values = getattr(self, name)
             if values is None:
                 continue
-            if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+            if isinstance(values, (str, bytes, Mapping)) or not hasattr(values, "__iter__"):
                 raise ParameterError(f"tabulated.{name}", short_repr(values),
                                      "must be a list of numbers")
             object.__setattr__(self, name, tuple(finite_parameter(f"tabulated.{name}[{i}]", v)

@@ -19,7 +19,7 @@ from typing import Any
 
 from ._io import atomic_write_text, read_toml, toml_float, toml_value
 from ._validate import finite_parameter
-from .errors import InputError, ParameterError
+from .errors import InputError, ParameterError, WrongTypeError
 from .friction import (
     AsymmetricCoulombViscousFriction,
     FrictionLaw,
@@ -217,7 +217,10 @@ class Parameters:
         source : str
             What to name in error messages (e.g. the file name).
         """
-        unknown = sorted(set(data) - set(TABLE_FIELDS) - set(_LAW_FIELDS))
+        if not isinstance(data, Mapping):
+            raise WrongTypeError(f"{source}: parameters are a table of the Table 1 names, not "
+                                 f"{type(data).__name__}")
+        unknown = sorted(map(str, set(data) - set(TABLE_FIELDS) - set(_LAW_FIELDS)))
         if unknown:
             raise InputError(f"{source}: unknown parameter(s) {', '.join(unknown)}; "
                              f"expected the Table 1 names {', '.join(TABLE_FIELDS)}")

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ._validate import finite_number
-from .errors import InputError
+from .errors import InputError, WrongTypeError
 from .params import TABLE_FIELDS, Parameters
 from .rig import Rig, unknown_path
 from .system import SystemLike, as_rig, given_as, parameter_name
@@ -52,7 +52,8 @@ class ParameterPath:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
-            raise TypeError(f"a parameter path is a string, not {type(self.name).__name__}")
+            raise WrongTypeError(f"a parameter path is a string, not "
+                                 f"{type(self.name).__name__}")
 
     @classmethod
     def of(cls, path: str | ParameterPath) -> ParameterPath:

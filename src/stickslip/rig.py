@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from ._io import atomic_write_text, read_toml, toml_float, toml_value
-from ._validate import SUBNORMAL, TINY
+from ._validate import SUBNORMAL, TINY, check_fields, finite_parameter
 from .errors import InputError, ParameterError
 from .friction import (
     AsymmetricCoulombViscousFriction,
@@ -213,6 +213,7 @@ class Drive:
     impedance: float | None = None
 
     def __post_init__(self) -> None:
+        check_fields(self, number=finite_parameter, prefix="drive")
         if self.kind not in DRIVE_KINDS:
             raise ParameterError("drive.kind", self.kind, f"must be one of "
                                  f"{', '.join(DRIVE_KINDS)}")
@@ -392,11 +393,13 @@ class Rig:
         for j, inertia in enumerate(self.inertias):
             near = [s for i, s in enumerate(self.springs) if i in (j - 1, j)]
             law = inertia.friction
-            torque = max([abs(float(getattr(law, n))) for n in law_numbers(law)] or [0.0]) \
-                if law is not None else 0.0
+            levels = [abs(float(getattr(law, name))) for name in law_numbers(law)
+                      if LAW_UNIT_KINDS.get(name, "level") in ("level", "slope")] \
+                if law is not None else []
+            torque = max(levels, default=0.0)
             terms = [("spring stiffness", sum(s.k for s in near)),
                      ("damping", inertia.damping + sum(s.c for s in near)),
-                     ("friction torque", torque * inertia.torque_scale)]
+                     ("friction level", torque * inertia.torque_scale)]
             if j == 0:
                 terms.append(("drive gain", self.drive.gain))
             for what, value in terms:
@@ -690,6 +693,7 @@ class Rig:
     def from_dict(cls, data: Mapping[str, Any], *, source: str = "rig") -> Rig:
         """Build from a mapping (a parsed TOML file); unknown, missing or misspelt keys and
         invalid values are one-line errors naming ``source``, the element and the field."""
+        source = str(source)
         if not isinstance(data, Mapping):
             raise InputError(f"{source}: a rig is a table, not {type(data).__name__}")
         _keys(data, {"name", "description", "drive", "inertia", "spring"}, {"drive", "inertia"},

@@ -90,8 +90,9 @@ def _cache_directories(here: Path) -> list[tuple[Path, bool]]:
                             hashlib.sha1(folder.encode()).hexdigest()])
     user = Path(caching.AppDirs(appname="numba", appauthor=False).user_cache_dir) / subpath
     tree = here / "__pycache__"
-    if config.CACHE_DIR:
-        return [(Path(config.CACHE_DIR) / subpath, True), (tree, False), (user, False)]
+    cache_dir = getattr(config, "CACHE_DIR", "")  # NUMBA_CACHE_DIR, as numba read it
+    if cache_dir:
+        return [(Path(cache_dir) / subpath, True), (tree, False), (user, False)]
     return [(tree, True), (user, not os.access(here, os.W_OK))]
 
 

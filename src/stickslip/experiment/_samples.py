@@ -22,8 +22,13 @@ MIN_SAMPLES = 20
 
 def as_samples(name: str, x: ArrayLike) -> FloatArray:
     """``x`` as a finite 1-D float array; :class:`DataError` naming ``name`` otherwise."""
+    if isinstance(x, (str, bytes)):
+        raise DataError(f"{name} is not numeric: text")
     try:
         arr = np.asarray(x, dtype=float)
+    except OverflowError:
+        raise DataError(f"{name} holds a number too large for a floating-point number") \
+            from None
     except (TypeError, ValueError) as exc:
         raise DataError(f"{name} is not numeric: {exc}") from None
     if arr.ndim != 1:

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 from .._io import read_toml, to_jsonable
 from .._result import ResultBase
-from .._validate import finite_number
+from .._validate import finite_number, path_argument
 from ..errors import InputError, ParameterError
 from ..params import Parameters
 
@@ -114,7 +114,7 @@ def load_conditions(path: str | Path) -> list[Condition]:
     InputError
         For an unreadable file, a missing or unknown key, a wrong type, or a missing file.
     """
-    path = Path(path)
+    path = path_argument("path", path)
     data = read_toml(path, "registry")
     table = data.get("conditions")
     if not isinstance(table, dict) or not table:

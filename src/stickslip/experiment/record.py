@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._io import to_jsonable
 from .._result import ResultBase
+from .._validate import check_fields, finite_number, of_type
 from ..errors import DataError, InputError
 from ..measurement.noise import second_difference_noise
 from ..vocabulary import Regime
@@ -114,6 +115,7 @@ class RecordOptions:
     friction_min_count: int = 10
 
     def __post_init__(self) -> None:
+        check_fields(self)
         positive = {"outlier_window": self.outlier_window, "outlier_sigmas": self.outlier_sigmas,
                     "stick_sigmas": self.stick_sigmas, "transient_sigmas": self.transient_sigmas}
         for name, value in positive.items():
@@ -354,6 +356,7 @@ def analyze_record(t: ArrayLike, omega: ArrayLike, *, torque: ArrayLike | None =
     >>> str(r.regime), round(r.period, 3), round(r.peak_speed, 2)
     ('stick_slip', 1.0, 5.0)
     """
+    of_type("options", options, RecordOptions)
     t_all, w_all = as_samples("t", t), as_samples("omega", omega)
     n_all = t_all.size
     if w_all.size != n_all:
@@ -374,6 +377,10 @@ def analyze_record(t: ArrayLike, omega: ArrayLike, *, torque: ArrayLike | None =
                         f"{tw[-1] if tw.size else math.nan:g} s, need at least "
                         f"{max(MIN_SAMPLES, 4 * h + 2)} (four outlier windows)")
     cut_request = _transient_request(transient)
+    if stick_threshold is not None:
+        stick_threshold = finite_number("stick_threshold", stick_threshold)
+    if bit_inertia is not None:
+        bit_inertia = finite_number("bit_inertia", bit_inertia)
     if stick_threshold is not None and not (math.isfinite(stick_threshold)
                                             and stick_threshold > 0):
         raise InputError(f"stick_threshold = {stick_threshold!r} rad/s must be finite and > 0")
@@ -631,10 +638,7 @@ def _transient_request(transient: str | float) -> float | None:
         if transient == "auto":
             return None
         raise InputError(f"transient = {transient!r} must be 'auto' or a duration in s")
-    try:
-        value = float(transient)
-    except (TypeError, ValueError):
-        raise InputError(f"transient = {transient!r} must be 'auto' or a duration in s") from None
+    value = finite_number("transient [s]", transient)
     if not (math.isfinite(value) and value >= 0):
         raise InputError(f"transient = {transient!r} s must be finite and >= 0")
     return value

@@ -41,7 +41,8 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
 from .._result import ResultBase
-from ..errors import IdentifiabilityError, InputError
+from .._validate import check_fields, of_type
+from ..errors import IdentifiabilityError, InputError, WrongTypeError
 from ..measurement.units import positive_number
 from ..params import Parameters
 from ..paths import ParameterPath
@@ -129,6 +130,7 @@ class FitOptions:
     covariance: str = "measurement"
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if self.fit_to not in ("both", "angles", "velocities"):
             raise InputError(f"fit_to = {self.fit_to!r} must be 'both', 'angles' or "
                              "'velocities'")
@@ -402,6 +404,13 @@ def identify(data: Any, *, free: Any, initial: SystemLike | None = None,
     IntegrationError
         If the model cannot be simulated with the initial or the fitted parameters.
     """
+    of_type("options", options, FitOptions)
+    if steady_states is not None:
+        steady_states = _recordings("steady_states", steady_states)
+    if validate is not None:
+        validate = _recordings("validate", validate)
+        if not validate:
+            raise InputError("validate holds no recording (give None for no validation)")
     if options.fit_to != "both":
         return _identify_once(data, free=free, initial=initial, bounds=bounds,
                               validate=validate, steady_states=steady_states, x0=x0,
@@ -427,7 +436,8 @@ def _identify_once(data: Any, *, free: Any, initial: SystemLike | None = None,
     from ..measurement import Recording
 
     began = time.perf_counter()
-    records = [data] if isinstance(data, Recording) else list(data)
+    of_type("options", options, FitOptions)
+    records = _recordings("data", data)
     if not records:
         raise InputError("no data to fit")
     try:
@@ -602,10 +612,32 @@ def parameter_unit(system: Rig, name: str) -> str:
     return ParameterPath(name).unit(system)
 
 
+def _recordings(name: str, data: Any) -> list[Any]:
+    """``data`` (a Recording or a sequence of them) as a list of recordings, or one
+    :class:`WrongTypeError` naming ``name``."""
+    from ..measurement import Recording
+
+    if isinstance(data, Recording):
+        return [data]
+    if isinstance(data, (str, bytes)) or not hasattr(data, "__iter__"):
+        raise WrongTypeError(f"{name} must be a Recording or a list of them (load_recording), "
+                             f"not {type(data).__name__}")
+    records = list(data)
+    for k, rec in enumerate(records):
+        if not isinstance(rec, Recording):
+            raise WrongTypeError(f"{name}[{k}] must be a Recording, not {type(rec).__name__}")
+    return records
+
+
 def _checked_free(initial: Rig, free: Any) -> tuple[str, ...]:
     """The free parameter paths as a tuple of names, each checked to exist on ``initial``
     (:meth:`ParameterPath.on`), none the input, none twice (also not as a Table 1 name and
     its rig path)."""
+    if isinstance(free, str):
+        free = [n.strip() for n in free.split(",") if n.strip()]
+    if isinstance(free, bytes) or not hasattr(free, "__iter__"):
+        raise WrongTypeError(f"free parameters must be parameter paths (a list of names), not "
+                             f"{type(free).__name__}")
     names = tuple(free)
     if not names or not all(isinstance(n, str) for n in names) \
             or len(set(names)) != len(names):

@@ -17,13 +17,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .._codes import OK
-from ..errors import InputError, IntegrationError, ParameterError
+from .._validate import short_repr
+from ..errors import InputError, IntegrationError, ParameterError, WrongTypeError
 from ..measurement.differentiate import SavitzkyGolay
 from ..measurement.noise import second_difference_noise
 from ..paths import ParameterPath
@@ -247,10 +249,13 @@ class FitProblem:
         layout = ("(alpha [rad], omega_u, omega_l [rad/s])" if table_names(self.initial)
                   else f"({self.n_inertias - 1} twists [rad], then {self.n_inertias} speeds "
                        "[rad/s], top to bottom)")
+        if isinstance(x0, (str, bytes)):
+            raise InputError(f"x0 = {x0!r} must hold {size} numbers {layout}")
         try:
             state = np.asarray(x0, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f"x0 = {x0!r} must hold {size} numbers {layout}") from None
+        except (TypeError, ValueError, OverflowError):
+            raise InputError(f"x0 = {short_repr(x0)} must hold {size} numbers {layout}") \
+                from None
         if state.shape != (size,) or not np.all(np.isfinite(state)):
             raise InputError(f"x0 = {np.ravel(state).tolist()} must hold {size} finite numbers "
                              f"{layout}")
@@ -541,13 +546,17 @@ class FitProblem:
             For bounds of parameters that are not free, ``low >= high``, or an initial value
             outside its bounds.
         """
+        if bounds is not None and not isinstance(bounds, Mapping):
+            raise WrongTypeError(f"bounds must be a dict name -> (low, high), not "
+                                 f"{type(bounds).__name__}")
         bounds = dict(bounds or {})
-        unknown = sorted(set(bounds) - set(self.free))
+        unknown = sorted(map(str, set(bounds) - set(self.free)))
         if unknown:
             raise InputError(f"bounds for parameters that are not free: {', '.join(unknown)}")
         out: dict[str, tuple[float, float]] = {}
         for name, path in zip(self.free, self.paths, strict=True):
-            lo, hi = bounds.get(name, (-math.inf if is_signed(name) else 0.0, math.inf))
+            lo, hi = _bound_pair(name, bounds.get(name, (-math.inf if is_signed(name) else 0.0,
+                                                          math.inf)))
             if not lo < hi:
                 raise InputError(f"bounds of {name}: low {lo!r} must be < high {hi!r}")
             value = path.get(self.initial)
@@ -611,4 +620,24 @@ def _moved(z: NDArray[np.float64], i: int, h: float) -> NDArray[np.float64]:
     moved = z.copy()
     moved[i] += h
     return moved
+
+
+def _bound_pair(name: str, pair: Any) -> tuple[float, float]:
+    """The bounds ``(low, high)`` of the free parameter ``name``: two real numbers (an
+    infinity for no bound), or one error naming it."""
+    if isinstance(pair, (str, bytes, Mapping)) or not hasattr(pair, "__iter__"):
+        raise WrongTypeError(f"bounds of {name} = {short_repr(pair)} must be (low, high)")
+    values = list(pair)
+    if len(values) != 2 or any(isinstance(v, bool) or not isinstance(
+            v, (int, float, np.integer, np.floating)) for v in values):
+        raise WrongTypeError(f"bounds of {name} = {short_repr(pair)} must be two numbers "
+                             "(low, high)")
+    try:
+        lo, hi = float(values[0]), float(values[1])
+    except OverflowError:
+        raise InputError(f"bounds of {name}: a number too large for a floating-point "
+                         "number") from None
+    if math.isnan(lo) or math.isnan(hi):
+        raise InputError(f"bounds of {name} = {short_repr(pair)} must be numbers, not NaN")
+    return lo, hi
 

@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._io import atomic_write
+from .._validate import check_fields, finite_number, integer
 from ..errors import InputError
 
 Samples = tuple[NDArray[np.float64], NDArray[np.float64]]
@@ -61,11 +62,7 @@ class Excitation(Protocol):
 
 
 def _number(owner: object, name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InputError(f"{type(owner).__name__}.{name} = {value!r} must be a number")
-    value = float(value)
-    if not math.isfinite(value):
-        raise InputError(f"{type(owner).__name__}.{name} = {value!r} must be finite")
+    value = finite_number(f"{type(owner).__name__}.{name}", value)
     object.__setattr__(owner, name, value)
     return value
 
@@ -75,6 +72,18 @@ def _positive(owner: object, name: str, value: Any) -> float:
     if not value > 0:
         raise InputError(f"{type(owner).__name__}.{name} = {value!r} must be > 0")
     return value
+
+
+#: most DAC periods of one hold or signal (their count must stay an exact whole number)
+MAX_PERIODS = 2.0**53
+
+
+def _periods(owner: object, name: str, seconds: float, dac_rate: float) -> None:
+    """Refuse a time whose count of DAC periods is beyond :data:`MAX_PERIODS`."""
+    if not seconds * dac_rate < MAX_PERIODS:
+        raise InputError(f"{type(owner).__name__}.{name} = {seconds!r} s is "
+                         f"{seconds * dac_rate:.3g} DAC periods at {dac_rate:g} Hz, beyond "
+                         f"{MAX_PERIODS:.3g}")
 
 
 def _check_limits(owner: Any) -> None:
@@ -88,17 +97,19 @@ def _check_limits(owner: Any) -> None:
 
 def _check_seed(owner: Any) -> None:
     seed = owner.seed
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))
-                             or seed < 0):
-        raise InputError(f"{type(owner).__name__}.seed = {seed!r} must be a non-negative "
-                         "integer or None")
+    if seed is not None:
+        integer(f"{type(owner).__name__}.seed", seed, low=0)
 
 
-def _check_duration(duration: Any) -> float:
-    if isinstance(duration, bool) or not isinstance(duration, (int, float, np.integer,
-                                                               np.floating)):
-        raise InputError(f"duration = {duration!r} must be a number [s]")
-    duration = float(duration)
+#: most DAC periods of the samples of one signal
+MAX_SIGNAL_PERIODS = 1e9
+
+
+def _check_duration(duration: Any, dac_rate: float | None = None) -> float:
+    duration = finite_number("duration [s]", duration)
+    if dac_rate is not None and not duration * dac_rate <= MAX_SIGNAL_PERIODS:
+        raise InputError(f"duration = {duration!r} s is {duration * dac_rate:.3g} DAC periods "
+                         f"at {dac_rate:g} Hz, beyond {MAX_SIGNAL_PERIODS:.3g}")
     if not (math.isfinite(duration) and duration > 0):
         raise InputError(f"duration = {duration!r} s must be positive and finite")
     return duration
@@ -146,9 +157,11 @@ class RandomSteps:
     seed: int | None = None
 
     def __post_init__(self) -> None:
+        check_fields(self)
         _check_limits(self)
         hold_min = _positive(self, "hold_min", self.hold_min)
         hold_max = _positive(self, "hold_max", self.hold_max)
+        _periods(self, "hold_max", hold_max, self.dac_rate)
         if hold_max < hold_min:
             raise InputError(f"RandomSteps.hold_max = {hold_max!r} s must be >= hold_min = "
                              f"{hold_min!r} s")
@@ -171,7 +184,7 @@ class RandomSteps:
 
     def samples(self, duration: float) -> Samples:
         """Switching instants ``t_k`` (t_0 = 0, all < duration) [s] and levels ``u_k`` [V]."""
-        duration = _check_duration(duration)
+        duration = _check_duration(duration, self.dac_rate)
         rng = np.random.default_rng(self.seed)
         k_lo, k_hi = self.hold_counts
         n_total = int(math.ceil(duration * self.dac_rate - 1e-9))
@@ -217,12 +230,14 @@ class Staircase:
     dac_rate: float = 1000.0
 
     def __post_init__(self) -> None:
+        check_fields(self)
         levels = tuple(float(v) for v in np.atleast_1d(np.asarray(self.levels, dtype=float)))
         if not levels or not all(math.isfinite(v) for v in levels):
             raise InputError(f"Staircase.levels = {self.levels!r} must be finite voltages")
         object.__setattr__(self, "levels", levels)
         _positive(self, "hold", self.hold)
         _positive(self, "dac_rate", self.dac_rate)
+        _periods(self, "hold", self.hold, self.dac_rate)
         if round(self.hold * self.dac_rate) < 1:
             raise InputError(f"Staircase.hold = {self.hold!r} s is shorter than one DAC period")
 
@@ -248,7 +263,8 @@ class Staircase:
     def samples(self, duration: float | None = None) -> Samples:
         """Switching instants ``t_k`` (a level every ``hold`` seconds) [s] and levels [V];
         ``duration`` defaults to the whole staircase and truncates it otherwise."""
-        duration = self.duration if duration is None else _check_duration(duration)
+        duration = self.duration if duration is None else _check_duration(duration,
+                                                                          self.dac_rate)
         t_k = np.arange(len(self.levels)) * self.hold_counts / self.dac_rate
         keep = t_k < duration
         return t_k[keep], np.asarray(self.levels)[keep]
@@ -297,6 +313,7 @@ class Multisine:
     seed: int | None = None
 
     def __post_init__(self) -> None:
+        check_fields(self)
         _check_limits(self)
         name = type(self).__name__
         try:
@@ -348,7 +365,7 @@ class Multisine:
 
     def phase_set(self, duration: float) -> NDArray[np.float64]:
         """The phases phi_j [rad] :meth:`samples` uses for a record of ``duration`` [s]."""
-        duration = _check_duration(duration)
+        duration = _check_duration(duration, self.dac_rate)
         weights = self._weights()
         if self.phases == "schroeder":
             power = weights ** 2 / np.sum(weights ** 2)
@@ -366,7 +383,7 @@ class Multisine:
 
     def crest_factor(self, duration: float) -> float:
         """Peak / RMS of the zero-mean part of the samples over ``duration`` [-]."""
-        t = _dac_grid(_check_duration(duration), self.dac_rate)
+        t = _dac_grid(_check_duration(duration, self.dac_rate), self.dac_rate)
         return _crest(self._shape(t, self.phase_set(duration)))
 
     def samples(self, duration: float) -> Samples:
@@ -419,6 +436,7 @@ class Chirp:
     method: str = "linear"
 
     def __post_init__(self) -> None:
+        check_fields(self)
         _check_limits(self)
         nyquist = 0.5 * self.dac_rate
         for name in ("f0", "f1"):
@@ -453,7 +471,7 @@ class Chirp:
 
     def samples(self, duration: float) -> Samples:
         """DAC samples ``t_k = k / dac_rate < duration`` [s] and ``u_k`` [V]."""
-        t = _dac_grid(_check_duration(duration), self.dac_rate)
+        t = _dac_grid(_check_duration(duration, self.dac_rate), self.dac_rate)
         mid, half = 0.5 * (self.u_min + self.u_max), 0.5 * (self.u_max - self.u_min)
         return t, mid + half * np.sin(self.phase(t))
 

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._io import atomic_write, to_jsonable
+from .._validate import integer, names, path_argument
 from ..errors import DataError, InputError
 from .recording import (
     COLUMN_UNITS,
@@ -168,18 +169,18 @@ def load_recording(path: str | Path, *, columns: Mapping[str, str] | None = None
         For invalid arguments (unknown column names in ``columns``/``units``/``require``, a
         non-positive ``sample_rate``).
     """
-    path = Path(path)
+    path = path_argument("path", path)
     columns = _check_names("columns", columns)
     units = _check_names("units", units)
-    if isinstance(require, str):  # a single name, not its characters
-        require = (require,)
+    require = names("require", require)  # a single name, not its characters
     required = set(_check_names("require", {name: name for name in require}))
     if sample_rate is not None:
         sample_rate = positive_number("sample_rate", sample_rate)
     if isinstance(min_samples, bool) or not isinstance(min_samples, int) or min_samples < 2:
         raise InputError(f"min_samples = {min_samples!r} must be an integer >= 2")
-    if isinstance(max_nan_gap, bool) or not isinstance(max_nan_gap, int) or max_nan_gap < 0:
-        raise InputError(f"max_nan_gap = {max_nan_gap!r} must be an integer >= 0 (samples)")
+    max_nan_gap = integer("max_nan_gap (samples)", max_nan_gap, low=0)
+    if counts_per_rev is not None:
+        counts_per_rev = positive_number("counts_per_rev", counts_per_rev)
     if max_gap is not None:
         max_gap = positive_number("max_gap", max_gap)
     sampling_rtol = positive_number("sampling_rtol", sampling_rtol)

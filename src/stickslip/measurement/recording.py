@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import finite_number
+from .._validate import finite_number, integer
 from ..errors import DataError, InputError
 from .units import COLUMN_QUANTITIES, SI_UNITS
 
@@ -259,11 +259,10 @@ class Recording:
         """
         if self.u is None:
             raise InputError(f"{self.source}: segments_by_input needs an input column u")
-        tol = float(tol)
+        tol = finite_number("tol [V]", tol)
         if not (math.isfinite(tol) and tol > 0):
             raise InputError(f"tol = {tol!r} V must be a positive finite number")
-        if isinstance(min_samples, bool) or not isinstance(min_samples, int) or min_samples < 2:
-            raise InputError(f"min_samples = {min_samples!r} must be an integer >= 2")
+        min_samples = integer("min_samples", min_samples, low=2)
         u = self.u.tolist()
         starts = [0]
         total, count = u[0], 1
@@ -313,8 +312,13 @@ class Recording:
 
 # -- validation helpers (shared with the file readers of .files) ----------------------------
 def _as_column(source: str, name: str, value: Any) -> NDArray[np.float64]:
+    if isinstance(value, (str, bytes)):
+        raise DataError(f"{source}: column {name} must be an array of numbers, not text")
     try:
         arr = np.asarray(value, dtype=float)
+    except OverflowError:
+        raise DataError(f"{source}: column {name} holds a number too large for a "
+                        "floating-point number") from None
     except (TypeError, ValueError):
         raise DataError(f"{source}: column {name} must be an array of numbers") from None
     if arr.ndim != 1:

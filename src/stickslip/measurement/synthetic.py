@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from .._validate import finite_array, finite_number, integer
 from ..errors import InputError
 from ..rig import Rig
 from ..system import SystemLike, as_rig, system_dict
@@ -104,6 +105,10 @@ def synthetic_recording(params: SystemLike, excitation: Any, duration: float, *,
     if not (duration > 0 and sample_rate > 0):
         raise InputError(f"duration = {duration!r} s and sample_rate = {sample_rate!r} Hz must "
                          "be > 0")
+    if not duration * sample_rate < MAX_SAMPLES:
+        raise InputError(f"duration = {duration:g} s at {sample_rate:g} Hz gives "
+                         f"{duration * sample_rate:.3g} samples; at most {MAX_SAMPLES} are "
+                         "allowed")
     noise_std = _nonnegative("noise_std", noise_std)
     speed_noise_std = _nonnegative("speed_noise_std", speed_noise_std)
     delay = _nonnegative("delay", delay)
@@ -114,9 +119,14 @@ def synthetic_recording(params: SystemLike, excitation: Any, duration: float, *,
             raise InputError(f"counts_per_rev = {counts_per_rev!r} must be >= 1 (counts per "
                              "revolution of the encoder)")
         q = 2.0 * math.pi / cpr
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
-        raise InputError(f"seed = {seed!r} must be an integer or None")
+    if seed is not None:
+        seed = integer("seed", seed, low=0)
     top_speed, m = rig.n - 1, rig.monitored  # the layout of x: twists, then speeds
+    if x0 is not None:
+        x0 = finite_array("x0", x0)
+    if not delay < duration:
+        raise InputError(f"delay = {delay!r} s leaves fewer than 2 delayed samples in "
+                         f"duration = {duration!r} s")
     x_init = initial_state(x0, 2 * rig.n - 1)
 
     if isinstance(excitation, Excitation):
@@ -124,8 +134,8 @@ def synthetic_recording(params: SystemLike, excitation: Any, duration: float, *,
         excitation_info: dict[str, Any] = excitation.to_dict()
     elif isinstance(excitation, (int, float, np.integer, np.floating)) \
             and not isinstance(excitation, bool):
-        u_samples = float(excitation)
-        excitation_info = {"kind": "constant", "u": float(excitation)}
+        u_samples = finite_number("excitation", excitation)
+        excitation_info = {"kind": "constant", "u": u_samples}
     else:
         u_samples = excitation
         excitation_info = {"kind": "samples"}
@@ -215,12 +225,7 @@ def _system_dict(rig: Rig) -> dict[str, Any]:
 
 
 def _nonnegative(name: str, value: Any) -> float:
-    if isinstance(value, bool):
-        raise InputError(f"{name} = {value!r} must be a number")
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} must be a number") from None
-    if not (math.isfinite(out) and out >= 0):
+    out = finite_number(name, value)
+    if not out >= 0:
         raise InputError(f"{name} = {value!r} must be finite and >= 0")
     return out

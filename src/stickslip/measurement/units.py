@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import finite_number
 from ..errors import InputError
 
 TWO_PI = 2.0 * math.pi
@@ -111,12 +112,7 @@ def canonical_unit(unit: Any, quantity: str) -> str:
 def positive_number(name: str, value: Any) -> float:
     """``value`` as a positive finite float; :class:`InputError` naming ``name`` otherwise
     (booleans are not numbers here). The one check of the measurement layer's arguments."""
-    if isinstance(value, bool):
-        raise InputError(f"{name} = {value!r} must be a positive number")
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} must be a positive number") from None
+    out = finite_number(name, value)
     if not (math.isfinite(out) and out > 0):
         raise InputError(f"{name} = {value!r} must be a positive finite number")
     return out

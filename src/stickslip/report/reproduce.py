@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from .._io import atomic_write_json, atomic_write_text, make_directory, to_jsonable
+from .._validate import check_fields
 from ..errors import InputError
 from ..params import Parameters
 
@@ -90,6 +91,21 @@ class ReproduceSettings:
     identification_duration: float = 60.0
     identification_noise: float = 2e-3
     uncertainty_samples: int = 500
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        for name in ("u_max", "sweep_step", "staircase_step", "staircase_hold", "sample_rate",
+                     "map_u_max", "identification_duration", "uncertainty_samples"):
+            if not getattr(self, name) > 0:
+                raise InputError(f"ReproduceSettings.{name} = {getattr(self, name)!r} must be "
+                                 "> 0")
+        for name in ("counts_per_rev", "noise_std", "identification_noise"):
+            if not getattr(self, name) >= 0:
+                raise InputError(f"ReproduceSettings.{name} = {getattr(self, name)!r} must be "
+                                 ">= 0")
+        if not 0 < self.map_scale[0] < self.map_scale[1]:
+            raise InputError(f"ReproduceSettings.map_scale = {self.map_scale!r} must be an "
+                             "increasing pair of positive factors")
 
     @classmethod
     def quick(cls) -> ReproduceSettings:

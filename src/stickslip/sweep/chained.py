@@ -33,8 +33,15 @@ from .._compat import renamed_fields
 from .._io import atomic_write
 from .._progress import Progress
 from .._result import ResultBase
-from .._validate import finite_array
-from ..errors import InputError
+from .._validate import (
+    check_fields,
+    finite_array,
+    finite_number,
+    of_type,
+    path_argument,
+    short_repr,
+)
+from ..errors import InputError, WrongTypeError
 from ..model import CompiledModel
 from ..paths import ParameterPath
 from ..rig import Rig
@@ -79,6 +86,7 @@ class SweepOptions:
     segment: int = 10
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if not (self.refine_tol >= 0 and self.max_refine >= 0 and self.segment >= 1):
             raise InputError("refine_tol and max_refine must be >= 0, segment >= 1")
 
@@ -382,7 +390,12 @@ def sweep(params: SystemLike, values: Any, *, direction: str = "up", parameter: 
     InputError
         For invalid values, directions, parameter names or a store of another sweep.
     """
+    of_type("options", options, SweepOptions)
     values = finite_array("sweep values", values)
+    if u is not None:
+        u = finite_number("u", u)
+    if store_path is not None:
+        store_path = path_argument("store_path", store_path)
     if values.ndim != 1 or values.size < 1 or not np.all(np.isfinite(values)):
         raise InputError("sweep values must be a non-empty 1-D array of finite numbers")
     if values.size > 1 and not np.all(np.diff(values) > 0):
@@ -400,14 +413,14 @@ def sweep(params: SystemLike, values: Any, *, direction: str = "up", parameter: 
             path.set(rig, u, float(v))  # validate every value up front
     start_state: tuple[float, ...] | None = None
     if x0 is not None:
-        x0_arr = np.asarray(x0, dtype=float)
+        x0_arr = finite_array("x0", x0)
         n_x = CompiledModel.of(rig).n_x
         if x0_arr.shape != (n_x,) or not np.all(np.isfinite(x0_arr)):
             raise InputError(f"x0 = {x0!r} must be {n_x} finite numbers (the twists, then the "
                              "speeds: alpha, omega_u, omega_l on the reference set-up)")
         start_state = tuple(float(v) for v in x0_arr)
-    starts = ([None] if initial_states is None else
-              [tuple(float(v) for v in s) for s in np.atleast_2d(initial_states)])
+    starts = ([None] if initial_states is None else _initial_states(initial_states,
+                                                                    CompiledModel.of(rig).n_x))
     config = {"params": system_dict(rig), "values": values, "direction": direction,
               "parameter": parameter, "u": u, "mode": mode, "x0": start_state,
               "starts": starts, "options": repr(options)}
@@ -431,6 +444,30 @@ def sweep(params: SystemLike, values: Any, *, direction: str = "up", parameter: 
     return SweepResult(parameter, None if u is None else float(u), mode, tuple(points),
                        tuple(transitions), tuple(_coexistence(points, transitions)), counters,
                        rig)
+
+
+def _initial_states(states: Any, n_x: int) -> list[tuple[float, ...] | None]:
+    """The starting states of a fixed sweep: rows of ``n_x`` finite numbers.
+
+    Raises
+    ------
+    InputError
+        For anything else (a :class:`WrongTypeError` for text and other non-numbers).
+    """
+    if isinstance(states, (str, bytes)):
+        raise WrongTypeError("initial_states must be rows of numbers, not text")
+    try:
+        rows = np.atleast_2d(np.asarray(states, dtype=float))
+    except OverflowError:
+        raise InputError("initial_states: a value is too large for a floating-point number") \
+            from None
+    except (TypeError, ValueError):
+        raise WrongTypeError(f"initial_states = {short_repr(states)} must be rows of "
+                             "numbers") from None
+    if rows.ndim != 2 or rows.shape[1] != n_x or not np.all(np.isfinite(rows)):
+        raise InputError(f"initial_states must be rows of {n_x} finite numbers (the twists, "
+                         "then the speeds)")
+    return [tuple(float(v) for v in row) for row in rows]
 
 
 def run_chained(rows: list[tuple[str, Rig]], parameter: str, u: float | None,

@@ -42,8 +42,9 @@ from numpy.typing import NDArray
 
 from .._codes import STICK
 from .._compat import renamed_fields, warn_renamed
+from .._validate import check_fields, finite_array, integer, of_type, short_repr
 from ..analysis.chain import Chain
-from ..errors import InputError
+from ..errors import InputError, WrongTypeError
 from ..rig import Rig
 from ..simulation.flow import Flow, FlowResult
 from ..simulation.options import SolverOptions
@@ -101,6 +102,7 @@ class SteadyStateOptions:
                                                                         atol=1e-11))
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if not (0 < self.t_chunk and 0 <= self.t_min <= self.t_max and self.t_stat > 0):
             raise InputError("steady-state times must satisfy t_chunk > 0, 0 <= t_min <= "
                              "t_max, t_stat > 0")
@@ -108,6 +110,24 @@ class SteadyStateOptions:
                 and self.stat_periods >= 1):
             raise InputError("steady-state tolerances must be positive, n_check >= 2, "
                              "stat_periods >= 1")
+
+
+def _modes(modes: Any, n: int) -> tuple[int, ...]:
+    """Initial modes of the ``n`` inertias: one of -1, 0, +1 or INFER_MODE (2) each.
+
+    Raises
+    ------
+    InputError
+        For anything else (a :class:`WrongTypeError` for non-integers).
+    """
+    if isinstance(modes, (str, bytes)) or not hasattr(modes, "__iter__"):
+        raise WrongTypeError(f"modes0 = {short_repr(modes)} must be a sequence of modes "
+                             "(-1, 0, 1, or 2 to infer)")
+    out = tuple(integer(f"modes0[{k}]", m) for k, m in enumerate(modes))
+    if any(m not in (-1, 0, 1, 2) for m in out) or len(out) != n:
+        raise InputError(f"modes0 = {short_repr(modes)} must hold one mode per inertia: -1, "
+                         "0, 1, or 2 to infer")
+    return out
 
 
 @dataclass(frozen=True)
@@ -285,11 +305,15 @@ def settle(params: SystemLike, u: float, x0: Any = None,
     Returns a :class:`SteadyState`; its regime is ``"unsettled"`` (``converged`` False) if no
     verdict within ``options.t_max``.
     """
+    of_type("options", options, SteadyStateOptions)
     flow = Flow(params, u, options.solver)
     model = flow.model
     monitored = model.monitored
-    x = np.zeros(model.n_x) if x0 is None else np.asarray(x0, dtype=float)
-    modes = modes0
+    x = np.zeros(model.n_x) if x0 is None else finite_array("x0", x0)
+    if x.shape != (model.n_x,):
+        raise InputError(f"x0 must be {model.n_x} finite numbers (the twists, then the "
+                         "speeds)")
+    modes = None if modes0 is None else _modes(modes0, model.n)
     record = _Record(monitored)
     verdict = "unsettled"
     lag_period: tuple[int, float] | None = None
