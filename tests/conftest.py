@@ -2,9 +2,22 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
+from hypothesis import HealthCheck, settings
 
 from stickslip import Parameters
+
+# Hypothesis profiles of every generated test (tests/test_fuzz.py, tests/test_api_errors.py):
+# "ci" (the default) keeps the run short; "slow" runs ten times as many; "campaign" is the
+# long campaign of issue 32 (500 examples per test, over 2000 in all), run on purpose:
+# HYPOTHESIS_PROFILE=campaign pytest tests/test_fuzz.py tests/test_api_errors.py
+_PROFILE = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+settings.register_profile("ci", max_examples=30, **_PROFILE)
+settings.register_profile("slow", max_examples=300, **_PROFILE)
+settings.register_profile("campaign", max_examples=500, **_PROFILE)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 @pytest.fixture(scope="session")

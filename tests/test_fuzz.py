@@ -5,8 +5,8 @@ Hypothesis generates the kinds a fuzz campaign found holes in (issue 18): parame
 with one value replaced by huge integers, non-finite or extreme floats, text, booleans, arrays
 nested deeply, tables, and bytes that are not UTF-8; friction-law tables of any shape; CSV
 recordings with bad bytes, extreme times and constant columns; numeric options of every
-magnitude. The number of examples is bounded for CI (``HYPOTHESIS_PROFILE=slow`` runs ten
-times as many).
+magnitude. The number of examples is bounded for CI (the profiles are in ``conftest.py``:
+``HYPOTHESIS_PROFILE=slow`` runs ten times as many, ``campaign`` the long campaign).
 """
 
 from __future__ import annotations
@@ -15,19 +15,13 @@ import os
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from stickslip import Parameters
 from stickslip.cli import main
 from stickslip.errors import InputError
 from stickslip.friction import friction_law_from_dict
-
-settings.register_profile("ci", max_examples=30, deadline=None,
-                          suppress_health_check=[HealthCheck.function_scoped_fixture])
-settings.register_profile("slow", max_examples=300, deadline=None,
-                          suppress_health_check=[HealthCheck.function_scoped_fixture])
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 #: values that go where a number belongs in a TOML file
 TOML_VALUES = st.one_of(
