@@ -134,6 +134,17 @@ def within_memory(what: str, nbytes: float, advice: str) -> None:
                          f"than is left under {limit}: {advice}")
 
 
+#: memory of one steady state of a sweep or grid cell as the commands hold it (the result,
+#: its dict in the store, the table row) [bytes], a generous estimate
+BYTES_PER_RUN = 8192
+
+
+def trajectory_bytes(samples: float, inertias: int) -> float:
+    """Memory a trajectory of ``samples`` samples of a rig of ``inertias`` inertias takes
+    while it is written (the arrays and their CSV text, twice) [bytes]."""
+    return samples * (4 * inertias + 3) * 8 * 2
+
+
 def bounded(kind: str, *, integer: bool = False, low: float = 0.0, inclusive: bool = False,
             option: str = "") -> Callable[[str], Any]:
     """argparse type: a finite number above ``low`` (or at it, when ``inclusive``) and within

@@ -9,6 +9,7 @@ from typing import Any
 
 from ..errors import ConvergenceError, InputError
 from ._common import (
+    BYTES_PER_RUN,
     add_command,
     add_executor_options,
     add_system,
@@ -16,6 +17,7 @@ from ._common import (
     finite_float,
     fixed_input,
     load_system,
+    within_memory,
 )
 
 
@@ -69,6 +71,9 @@ def _cmd_map(args: argparse.Namespace) -> int:
         if not kinds:
             raise InputError("--kinds names no kind")
     grid = tuple(args.grid) if args.grid else None
+    if grid is not None:
+        within_memory(f"the grid's {grid[0] * grid[1]} steady states",
+                      grid[0] * grid[1] * BYTES_PER_RUN, "use a coarser --grid")
     if (args.store or args.resume) and grid is None:
         raise InputError("--store and --resume belong to --grid")
     if args.resume and not args.store:

@@ -18,8 +18,10 @@ from ._common import (
     fixed_input,
     load_params,
     load_system,
+    trajectory_bytes,
     voltage_range,
     within_budget,
+    within_memory,
 )
 
 if TYPE_CHECKING:
@@ -75,6 +77,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise InputError("the following arguments are required: --u (or --input)")
     within_budget("the output samples (--t-end x --rate)", args.t_end * args.rate, "samples",
                   "lower --rate or --t-end")
+    within_memory("the trajectory (--t-end x --rate samples)",
+                  trajectory_bytes(args.t_end * args.rate, system.n), "lower --rate or --t-end")
     traj = simulate(system, u, args.t_end, x0=args.x0,
                     method=args.method, rtol=args.rtol, atol=args.atol, rate=args.rate,
                     eps=args.eps)

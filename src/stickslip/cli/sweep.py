@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
 from ._common import (
+    BYTES_PER_RUN,
     WORKERS,
     add_command,
     add_params,
@@ -21,6 +22,7 @@ from ._common import (
     load_params,
     load_system,
     values,
+    within_memory,
     work_factor,
 )
 
@@ -93,6 +95,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         rig_values = _rig_sweep(args, params, fixed)
     elif not (args.step > 0 and args.u_max > args.u_min):
         raise InputError("need --step > 0 and --u-max > --u-min")
+    _check_memory(args, rig_values)
     store = Path(args.out + ".store.jsonl") if args.out else None
     options = SweepOptions(steady_state=SteadyStateOptions(t_max=args.t_max),
                            refine_tol=args.refine)
@@ -135,6 +138,21 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     overlay = args.overlay and (rig_values is not None or not args.param)
     return emit(result, files=[(args.out, result.to_csv)], json=args.json, plot=args.plot,
                 draw=overlaid if overlay else None, quiet=args.quiet)
+
+
+def _check_memory(args: argparse.Namespace, rig_values: Any) -> None:
+    """Refuse, before any work, a sweep whose steady states would not fit under the
+    process's address-space limit (:func:`._common.within_memory`)."""
+    if rig_values is not None:
+        runs = len(rig_values[1])
+    elif args.param is not None:
+        runs = len(values(args.values)) * (
+            1 if fixed_input(args) is not None else len(grid(args.u_min, args.u_max, args.step)))
+    else:
+        runs = len(grid(args.u_min, args.u_max, args.step))
+    runs *= 2 if args.direction == "both" else 1
+    within_memory(f"the sweep's {runs} steady states", runs * BYTES_PER_RUN,
+                  "use fewer values or a larger step")
 
 
 def _rig_sweep(args: argparse.Namespace, system: Any, fixed: float | None
