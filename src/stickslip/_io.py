@@ -97,7 +97,9 @@ def _target(path: Path) -> Path:
     InputError
         If its directory does not exist.
     """
-    target = Path(os.path.realpath(path) if os.path.exists(path) else os.path.abspath(path))
+    path = Path(path)
+    target = Path(os.path.realpath(path) if os.path.exists(path) else
+                  os.path.join(os.path.realpath(path.parent), path.name))
     if not target.parent.is_dir():
         raise InputError(f"cannot write {path}: directory {Path(path).parent} does not exist")
     return target
@@ -204,7 +206,13 @@ class Transaction:
             existing = existing.parent
         if not existing.is_dir():
             raise InputError(f"cannot write into {path}: {existing} is not a folder")
-        _unlink(_make_temporary(Path(os.path.realpath(existing)) / "probe"))
+        try:
+            fd, probe = tempfile.mkstemp(prefix=".probe.", suffix=".tmp",
+                                         dir=os.path.realpath(existing))
+        except OSError as exc:
+            raise InputError(f"cannot write into {path}: {exc.strerror}") from None
+        os.close(fd)
+        _unlink(probe)
 
     def temporary(self, target: Path) -> str:
         """The temporary file of ``target`` (created now if it was not reserved)."""
@@ -287,6 +295,21 @@ def transaction(outputs: Sequence[str | Path] = (), folders: Sequence[str | Path
         tx.commit()
     finally:
         _ACTIVE = previous
+
+
+def is_output_file(path: str | Path) -> bool:
+    """True if ``path`` is a regular file, or a file written in the active
+    :func:`transaction` (in place when it commits): what a writer that checks its own outputs
+    (a report's links) asks instead of ``Path.is_file``."""
+    path = Path(path)
+    if path.is_file():
+        return True
+    if _ACTIVE is None or _ACTIVE.closed:
+        return False
+    try:
+        return _target(path) in _ACTIVE._written
+    except InputError:
+        return False
 
 
 def commit_outputs() -> None:

@@ -15,7 +15,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
 
-__all__ = ["Terminated", "handled", "interrupted"]
+__all__ = ["Terminated", "exit_on_signal", "handled", "interrupted"]
 
 
 class Terminated(KeyboardInterrupt):
@@ -58,3 +58,26 @@ def handled() -> Iterator[None]:
         for signum, handler in previous.items():
             signal.signal(signum, handler)
         _received.clear()
+
+
+def exit_on_signal(code: int) -> None:
+    """From now on SIGTERM and SIGINT end the process at once with ``code`` (the main thread
+    only): for the interpreter's shutdown after a command has finished (its outputs are in
+    place), where Python's defaults would end it by the signal, or print a traceback for a
+    KeyboardInterrupt in a finaliser."""
+    import os
+    import sys
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+
+    def leave(signum: int, frame: FrameType | None) -> None:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+
+    signal.signal(signal.SIGTERM, leave)
+    if signal.getsignal(signal.SIGINT) in (signal.default_int_handler, _on_interrupt):
+        signal.signal(signal.SIGINT, leave)

@@ -22,7 +22,7 @@ import warnings
 from collections.abc import Sequence
 from typing import NoReturn
 
-from .._signals import Terminated, handled
+from .._signals import Terminated, exit_on_signal, handled
 from ..errors import StickslipError
 from . import control, data, experiment, maps, model, reproduce, rig, sweep, uncertainty
 from ._common import Handler
@@ -62,6 +62,7 @@ def build_parser(separate: str | None = None) -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 success, 2 bad input, 1 failed computation)."""
+    program = argv is None  # the process is this command (console script, python -m)
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(argv[0] if argv and argv[0] in _SEPARATE else None)
     with handled():
@@ -69,8 +70,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             code = _run(args)
-    if code == 0:  # a failed command says one line: its error
-        _report_warnings(args, caught)
+        if code == 0:  # a failed command says one line: its error
+            _report_warnings(args, caught)
+    if program:  # a signal during the interpreter's shutdown ends it with this code
+        exit_on_signal(code)
     return code
 
 

@@ -50,7 +50,7 @@ from typing import Any
 from urllib.parse import quote, unquote, urlsplit
 
 from .. import __version__
-from .._io import atomic_write_text
+from .._io import atomic_write_text, is_output_file
 from ..errors import InputError
 
 __all__ = ["Report", "referenced_files", "MISSING"]
@@ -457,7 +457,7 @@ def missing_files(html_text: str, directory: str | os.PathLike[str]) -> list[str
         target = (root / path).resolve()
         if not target.is_relative_to(root):
             problems.append(f"{path} (outside the report directory)")
-        elif not target.is_file():
+        elif not is_output_file(target):
             problems.append(path)
     parser = _References()
     parser.feed(html_text)

@@ -130,10 +130,15 @@ class ResultStore:
             self._write({"key": key, "result": result})
 
     def close(self) -> None:
-        """Close the file (which releases its lock)."""
+        """Close the file (which releases its lock). After a write that failed (a full disk),
+        the rest of that line cannot be flushed either: it is dropped (the torn line is
+        dropped again on reading), the error was raised by the write."""
         if self._handle is not None:
-            self._handle.close()
-            self._handle = None
+            handle, self._handle = self._handle, None
+            try:
+                handle.close()
+            except OSError:
+                pass
 
 
 def _open_locked(path: Path) -> IO[str]:
