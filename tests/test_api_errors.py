@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import event, given
 from hypothesis import strategies as st
 
 import stickslip as ss
@@ -192,7 +192,7 @@ def _call(name: str, argument: str, value: Any) -> tuple[str, Any]:
     bound = inspect.signature(func).bind_partial(*args, **kwargs)
     bound.arguments[argument] = value
     previous = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, PATIENCE)
+    signal.setitimer(signal.ITIMER_REAL, PATIENCE, 1.0)  # repeating, in case one is lost
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -231,6 +231,7 @@ def test_a_wrong_argument_is_a_typed_error(data):
         outcome, _ = _call(name, argument.name, value)
     except Exception as exc:  # the promise broken: an untyped error
         pytest.fail(f"{name}({argument.name}={value!r}) raised {type(exc).__name__}: {exc}")
+    event(outcome)
     expects = _expects(argument.annotation)
     default = argument.default
     if isinstance(default, float) and not math.isfinite(default):

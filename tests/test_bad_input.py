@@ -87,6 +87,10 @@ CASES = {
                                                  str(d / "fig.xyz")], ".png", 2),
     "times near 1e300": (lambda d: ["identify", "--data", huge_times(d), "--out",
                                     str(d / "f.toml"), "--free", "J_l"], "beyond", 2),
+    # found by the campaign of issue 32: a steady state of each sweep point allowed 1e9 s of
+    # model time (the sweep ran on for hours, unbounded)
+    "endless steady state": (lambda d: ["sweep", "--u-max", "1", "--t-max", "1e9"], "--t-max",
+                             2),
     "encoder below one count": (lambda d: ["excite", "--out", str(d / "e.csv"), "--synthetic",
                                            "--counts-per-rev", "1e-320"], "counts_per_rev", 2),
 }

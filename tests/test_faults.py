@@ -238,9 +238,10 @@ def _address_space(limit: int):
 
 @pytest.mark.parametrize("argv, what", [
     (["map", "--x", "input", "--x-range", "0", "5", "--y", "lower.friction.scale",
-      "--y-range", "0.5", "1.5", "--grid", "1000", "1000", "--json", "m.json", "--plot",
-      "m.png"], "grid"),
-    (["sweep", "--u-max", "5", "--step", "5e-5", "--out", "c.csv"], "sweep"),
+      "--y-range", "0.5", "1.5", "--grid", "1000", "1000", "--workers", "1", "--json",
+      "m.json", "--plot", "m.png"], "grid"),
+    (["sweep", "--u-max", "5", "--step", "5e-5", "--workers", "1", "--out", "c.csv"],
+     "sweep"),
     (["simulate", "--u", "1", "--t-end", "1e5", "--rate", "200", "--out", "o.csv"],
      "trajectory"),
 ], ids=["map grid", "sweep grid", "sample grid"])

@@ -15,7 +15,7 @@ import os
 from pathlib import Path
 
 import pytest
-from hypothesis import given
+from hypothesis import event, given
 from hypothesis import strategies as st
 
 from stickslip import Parameters
@@ -135,3 +135,88 @@ def test_outputs_are_checked_before_any_work(tmp_path_factory, capsys, plot, out
     # every --plot here is bad (empty, unknown format, no format, missing folder, a folder):
     # refused before the simulation, so not even the good --out is written
     assert code == 2 and not list(folder.iterdir())
+
+
+class _StillWorking(BaseException):
+    """The alarm of a generated command that accepted its numbers and is computing."""
+
+
+def _alarm(signum, frame):
+    raise _StillWorking
+
+
+#: command templates: ``{}`` is a generated number, ``{out}`` an output path of OUTPUTS
+COMMANDS = (
+    ["equilibria", "--u-min", "{}", "--u-max", "{}", "--points", "{}", "--json", "{out}"],
+    ["diagram", "--u-min", "{}", "--u-max", "{}", "--json", "{out}", "--plot", "{out}"],
+    ["sweep", "--u-min", "{}", "--u-max", "{}", "--step", "{}", "--t-max", "{}", "--workers",
+     "1", "--out", "{out}", "--json", "{out}"],
+    ["sweep", "--param", "k_theta", "--values", "{}", "{}", "--u", "{}", "--workers", "1",
+     "--json", "{out}"],
+    ["excite", "--duration", "{}", "--rate", "{}", "--synthetic", "--counts-per-rev", "{}",
+     "--noise", "{}", "--out", "{out}"],
+    ["equilibria", "--u-min", "0", "--u-max", "1", "--set", "J_u={}", "--set", "k_theta={}"],
+    ["equilibria", "--set", "J_l={}", "--set", "T_sl={}", "--json", "{out}"],
+    ["simulate", "--rig", "paper", "--input", "{}", "--t-end", "{}", "--set",
+     "lower.friction.scale={}", "--out", "{out}", "--plot", "{out}"],
+    ["study", "viscous", "--u-min", "{}", "--u-max", "{}", "--u-limit", "{}", "--json",
+     "{out}"],
+)
+#: outputs: good names (half of the draws), and names of an unknown format, missing or
+#: unwritable folders, a folder, an empty name
+OUTPUTS = st.one_of(st.sampled_from(("o.json", "o.csv", "o.png", "p.json", "q.svg")),
+                    st.sampled_from(("o.xyz", "missing/o.json", "/proc/o.json", ".", "")))
+#: numbers: half of the draws a plain positive number, so that many commands run
+NUMBERS = st.one_of(MAGNITUDES, st.floats(min_value=0.05, max_value=3.0).map(repr))
+
+
+@pytest.fixture(scope="module")
+def compiled_kernels():
+    """The kernels compiled before a generated command runs under the alarm (an alarm in the
+    middle of numba's first compilation would leave it half done)."""
+    from stickslip import bifurcation_diagram, simulate
+
+    simulate(Parameters.nominal(), 1.0, 1.0)
+    bifurcation_diagram(Parameters.nominal(), 0.0, 0.3, quiet=True)
+
+
+@given(template=st.sampled_from(COMMANDS), data=st.data())
+def test_any_command_with_any_numbers(compiled_kernels, tmp_path_factory, capsys, template,
+                                      data):
+    """The promise over generated commands (numbers of every magnitude, outputs good and
+    bad): one line and exit 1 or 2, or success; nothing written by a run that failed (also
+    not the good outputs beside a bad one); and a run still computing after a few seconds
+    has accepted its numbers (bounded work, the CLI's limits are tested elsewhere)."""
+    import signal
+
+    folder = tmp_path_factory.mktemp("c")
+    argv = []
+    for token in template:
+        if token == "{}":
+            argv.append(data.draw(NUMBERS))
+        elif "{}" in token:
+            argv.append(token.replace("{}", data.draw(NUMBERS)))
+        elif token == "{out}":
+            argv.append(data.draw(OUTPUTS))
+        else:
+            argv.append(token)
+    cwd = Path.cwd()
+    os.chdir(folder)
+    previous = signal.signal(signal.SIGALRM, _alarm)
+    # repeating: an alarm that lands where an exception cannot get out (a callback of
+    # compiled code) is followed by another one a second later
+    signal.setitimer(signal.ITIMER_REAL, 3.0, 1.0)
+    try:
+        code = run([*argv, "--quiet"])
+    except _StillWorking:
+        event(f"{argv[0]}: still computing")
+        return
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+        os.chdir(cwd)
+    err = capsys.readouterr().err
+    event(f"{argv[0]}: exit {code}")
+    one_line_promise(code, err)
+    if code != 0:
+        assert not list(folder.iterdir()), (argv, err, list(folder.iterdir()))

@@ -198,6 +198,7 @@ def _add_excite(sub: Any) -> None:
 def _cmd_excite(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from .._io import commit_outputs
     from ..measurement import Chirp, Multisine, RandomSteps, synthetic_recording
     from ..measurement.excitation import write_plan
 
@@ -220,12 +221,14 @@ def _cmd_excite(args: argparse.Namespace) -> int:
                                   counts_per_rev=args.counts_per_rev or None,
                                   noise_std=args.noise, seed=args.seed)
         rec.to_csv(args.out)
+        commit_outputs()
         if not args.quiet:
             print(f"wrote synthetic recording {args.out} ({rec.n_samples} samples, "
                   f"{args.signal} excitation; SYNTHETIC data, not measured)")
     else:
         t_k, u_k = spec.samples(args.duration)
         write_plan(args.out, (t_k, u_k), label=f"{args.signal}, seed {args.seed}")
+        commit_outputs()
         if not args.quiet:
             print(f"wrote excitation plan {args.out} ({len(t_k)} levels over "
                   f"{args.duration:g} s)")

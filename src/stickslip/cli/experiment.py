@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ._common import FIGURE_HELP, add_command, emit, finite_float, load_params
+from ._common import FIGURE_HELP, add_command, bounded, emit, finite_float, load_params
 
 
 def add_commands(sub: Any) -> None:
@@ -71,7 +71,7 @@ def _add_compare(sub: Any) -> None:
     c.add_argument("--segment", type=int, default=None, metavar="K",
                    help="compare the K-th constant-voltage segment (0-based) of a stepped "
                    "record")
-    c.add_argument("--span", type=finite_float, default=None,
+    c.add_argument("--span", type=bounded("model_time"), default=None,
                    help="compared time [s] (default: 4 periods, 10 s without vibration)")
     c.add_argument("--start", choices=("measured", "rest"), default="measured",
                    help="initial state of the simulation (default: the measured one)")

@@ -24,9 +24,11 @@ def add_commands(sub: Any) -> None:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .._io import commit_outputs
     from ..report.reproduce import reproduce
 
     result = reproduce(args.out, quick=args.quick, quiet=args.quiet)
+    commit_outputs()  # the report's files in place before the summary names them
     # a report, not a result (its files are the output): only the summary goes through here
     if not args.quiet:
         print(result.summary())

@@ -15,6 +15,7 @@ from ._common import (
     add_params,
     add_system,
     add_voltage_range,
+    bounded,
     emit,
     finite_float,
     fixed_input,
@@ -61,7 +62,7 @@ def _add_sweep(sub: Any) -> None:
                    "value) for a 1-D sweep of --param; the same as --u")
     p.add_argument("--refine", type=finite_float, default=1e-3, metavar="TOL",
                    help="refine transitions to this width (0: off; default 1e-3)")
-    p.add_argument("--t-max", type=finite_float, default=3000.0,
+    p.add_argument("--t-max", type=bounded("model_time"), default=3000.0,
                    help="longest simulation per steady state [s]")
     p.add_argument("--scheduler", metavar="local|ADDRESS", help="run on Dask: 'local' starts a "
                    "LocalCluster, else the address of a scheduler (tcp://host:8786)")
