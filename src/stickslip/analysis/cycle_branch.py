@@ -480,8 +480,14 @@ def cross_grazing_corner(problem: CycleProblem, last: BranchPoint, previous: Bra
         trail.append(y_new)
     at = BranchPoint(y_g, tangent_of(ev_g.jacobian, points[0].y - y_g, w), ev_g.data,
                      last.s + float(np.linalg.norm(w * (y_g - last.y))), 0)
-    u_g = y_g[-1]
-    turns = (last.y[-1] - u_g) * (points[0].y[-1] - u_g) > 0
+    # c is monotone through the corner, so u turns there exactly when du/dc changes sign
+    # between the two legs. (Comparing u on either side of u_g instead fails when the last
+    # incoming point already sits at the corner: its u then differs from u_g by rounding, of
+    # either sign, and a turn was reported as a grazing or back, depending on the pair.)
+    slope_in = (last.y[-1] - previous.y[-1]) / (g_last - g_prev)
+    slope_out = ((points[-1].y[-1] - y_g[-1])
+                 / (points[-1].data.corner_coordinate - ev_g.data.corner_coordinate))
+    turns = slope_in * slope_out < 0
     special = _special_point(PointKind.DISCONTINUOUS_FOLD if turns else PointKind.GRAZING, at,
                              last, points[-1])
     return [at, *points], special

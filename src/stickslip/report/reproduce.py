@@ -27,12 +27,20 @@ from __future__ import annotations
 
 import math
 import platform
+import shutil
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .._io import atomic_write_json, atomic_write_text, make_directory, to_jsonable
+from .._io import (
+    atomic_write_bytes,
+    atomic_write_json,
+    atomic_write_text,
+    make_directory,
+    to_jsonable,
+)
 from .._validate import check_fields
 from ..errors import InputError
 from ..params import Parameters
@@ -217,18 +225,26 @@ def reproduce(out: str | Path, *, quick: bool = False, quiet: bool = False,
         # the friction studies (nine bifurcation diagrams, need nothing of the other stages,
         # about half of the work) run in a second process, on the second core, while this
         # one runs the rest
-        worker, pool = _start_worker_stages(context, out)
-        for name, stage in stages:
-            started = time.perf_counter()
-            progress.update(0, name)
-            stage(context, writer)
-            result.timings[name] = time.perf_counter() - started
-            progress.update(1, f"{name} done in {result.timings[name]:.1f} s")
-        progress.update(0, "waiting for " + ", ".join(n for n, _ in _WORKER_STAGES))
+        staging = Path(tempfile.mkdtemp(prefix="stickslip-report-"))
         try:
-            delta, files, timings = worker.result()
+            worker, pool = _start_worker_stages(context, staging)
+            try:
+                for name, stage in stages:
+                    started = time.perf_counter()
+                    progress.update(0, name)
+                    stage(context, writer)
+                    result.timings[name] = time.perf_counter() - started
+                    progress.update(1, f"{name} done in {result.timings[name]:.1f} s")
+                progress.update(0, "waiting for " + ", ".join(n for n, _ in _WORKER_STAGES))
+                delta, files, timings = worker.result()
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
+            # the worker wrote outside this process's transaction: its files join it here,
+            # so that they are put in place (or removed) with the others
+            for rel in files:
+                atomic_write_bytes(out / rel, (staging / rel).read_bytes())
         finally:
-            pool.shutdown(wait=True)
+            shutil.rmtree(staging, ignore_errors=True)
         context.update(delta)
         writer.files += files
         result.timings.update(timings)
@@ -250,8 +266,9 @@ def reproduce(out: str | Path, *, quick: bool = False, quiet: bool = False,
 # -- stages --------------------------------------------------------------------------------
 def _start_worker_stages(context: dict[str, Any], out: Path) -> tuple[Any, Any]:
     """Submit :data:`_WORKER_STAGES` to a process of their own (the ``spawn`` start method:
-    a fresh interpreter that loads the cached kernels, safe beside threads); returns the
-    future of :func:`_run_worker_stages` and its pool."""
+    a fresh interpreter that loads the cached kernels, safe beside threads), writing under
+    the staging folder ``out``; returns the future of :func:`_run_worker_stages` and its
+    pool."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
