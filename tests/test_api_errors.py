@@ -52,6 +52,9 @@ JUNK: tuple[Any, ...] = (
 #: junk that must never be accepted where a number (or a tuple of numbers) belongs
 NOT_A_NUMBER = ("abc", "", b"1", object(), 1j, {}, {"a": 1}, ["a"], ("a",), (None,))
 NOT_FINITE = (math.nan, math.inf, -math.inf, 10**400, (math.nan,), (1.0, math.nan))
+#: arguments whose default None stands for an infinite bound (simulate's h_max is
+#: SolverOptions.h_max, math.inf): infinity is a value they take
+UNBOUNDED = {("simulate", "h_max")}
 
 
 def _recording() -> Any:
@@ -140,19 +143,7 @@ def _calls() -> dict[str, tuple[Callable[..., Any], tuple[Any, ...], dict[str, A
 
 CALLS = _calls()
 
-#: callables whose validation lives in modules being rewritten under another issue
-#: (``analysis/``, ``simulation/``, ``maps/``): left out of the campaign here, their holes
-#: pinned by :func:`test_holes_left_to_the_rewrite` until the rewrite closes them (the fix:
-#: ``_validate.check_fields(self)`` first in each option's ``__post_init__``, and the verbs'
-#: arguments through ``_validate``; see the closing note of issue 32)
-ELSEWHERE = {"DiagramOptions": "analysis/diagram.py", "ContinuationOptions":
-             "analysis/continuation.py", "ShootingOptions": "analysis/periodic.py",
-             "SolverOptions": "simulation/options.py", "MapOptions": "maps/assemble.py",
-             "bifurcation_diagram": "analysis/diagram.py", "equilibria":
-             "analysis/equilibria.py", "equilibrium_branch": "analysis/equilibrium_branch.py",
-             "floquet_multipliers": "analysis/periodic.py", "simulate":
-             "simulation/engine.py"}
-CAMPAIGN = sorted(set(CALLS) - set(ELSEWHERE))
+CAMPAIGN = sorted(CALLS)
 
 
 def _expects(annotation: Any) -> str:
@@ -234,7 +225,8 @@ def test_a_wrong_argument_is_a_typed_error(data):
     event(outcome)
     expects = _expects(argument.annotation)
     default = argument.default
-    if isinstance(default, float) and not math.isfinite(default):
+    if (isinstance(default, float) and not math.isfinite(default)) or (
+            (name, argument.name) in UNBOUNDED):
         expects = "other"  # an infinity is this argument's own default (no bound)
     if outcome == "accepted" and expects in ("number", "array"):
         refuse = [v for v in NOT_A_NUMBER if _same(v, value)]
@@ -282,9 +274,9 @@ def test_every_public_callable_under_test_is_in_the_export_list():
     ("bifurcation_diagram", "options", None), ("equilibria", "u", None),
     ("floquet_multipliers", "monodromy", None), ("simulate", "t_end", 1e308),
 ], ids=lambda v: v if isinstance(v, str) else type(v).__name__)
-@pytest.mark.xfail(strict=True, reason="in a module being rewritten (ELSEWHERE): a bare "
-                   "error or an accepted NaN until the rewrite validates there")
-def test_holes_left_to_the_rewrite(name, argument, value):
+def test_the_analysis_options_and_verbs_give_typed_errors(name, argument, value):
+    """The holes the campaign left in the analysis modules while they were being rewritten:
+    bare AttributeError, TypeError, LinAlgError and OverflowError, or a NaN seed accepted."""
     try:
         outcome, _ = _call(name, argument, value)
     except Exception as exc:
@@ -298,7 +290,7 @@ def test_holes_left_to_the_rewrite(name, argument, value):
     ("ShootingOptions", {"max_iterations": "abc"}), ("SolverOptions", {"max_steps": 10**400}),
     ("MapOptions", {"meet_distance": "abc"}),
 ])
-def test_the_fix_proposed_for_the_rewrite_closes_those_holes(option, changes):
+def test_check_fields_alone_closes_the_options_holes(option, changes):
     """``_validate.check_fields`` (what every option of the modules here calls first) turns
     the holes of the options in the modules being rewritten into typed errors: the one line
     the closing note asks their ``__post_init__`` to begin with."""

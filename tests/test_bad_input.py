@@ -325,11 +325,6 @@ def test_the_api_gives_typed_errors_for_the_campaigns_cases(call, tmp_path):
         call(tmp_path)
 
 
-@pytest.mark.xfail(strict=True,
-                   reason="DiagramOptions lives in analysis/diagram.py, rewritten under "
-                   "another issue: its __post_init__ is to begin with "
-                   "_validate.check_fields(self) (tests/test_api_errors.py shows that this "
-                   "closes both cases)")
 @pytest.mark.parametrize("seeds", [("a",), (float("nan"),)], ids=["text", "nan"])
 def test_diagram_options_refuse_seeds_that_are_not_finite_numbers(seeds):
     from stickslip import DiagramOptions

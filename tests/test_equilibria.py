@@ -225,6 +225,17 @@ def test_bad_range():
 
 
 # -- property-based: any valid parameter set -----------------------------------------------
+def _flush(x: float) -> float:
+    """Zero for numbers below 1e-300: subnormal parameters (and those whose products are) are
+    refused by design (`_validate.finite_parameter`), not a case of these properties."""
+    return x if abs(x) > 1e-300 else 0.0
+
+
+def _ratio(low: float, high: float):
+    """A ratio of two parameters (T_cl / T_sl, dT_su / T_su, ...), flushed like them."""
+    return st.floats(low, high).map(_flush)
+
+
 @st.composite
 def parameter_sets(draw):
     t_su = draw(st.floats(0.05, 1.0))
@@ -232,10 +243,10 @@ def parameter_sets(draw):
     t_sl = draw(st.floats(0.05, 1.0))
     return Parameters(
         J_u=draw(st.floats(0.05, 2.0)), k_m=draw(st.floats(0.5, 10.0)), T_su=t_su,
-        dT_su=draw(st.floats(-0.9, 0.9)) * t_su, b_u=b_u, db_u=draw(st.floats(-0.9, 0.9)) * b_u,
+        dT_su=draw(_ratio(-0.9, 0.9)) * t_su, b_u=b_u, db_u=draw(_ratio(-0.9, 0.9)) * b_u,
         k_theta=draw(st.floats(0.01, 1.0)), J_l=draw(st.floats(0.005, 0.5)), T_sl=t_sl,
-        T_cl=draw(st.floats(0.0, 1.0)) * t_sl, omega_sl=draw(st.floats(0.1, 5.0)),
-        delta_sl=draw(st.floats(0.5, 3.0)), b_l=draw(st.floats(0.0, 0.1)))
+        T_cl=draw(_ratio(0.0, 1.0)) * t_sl, omega_sl=draw(st.floats(0.1, 5.0)),
+        delta_sl=draw(st.floats(0.5, 3.0)), b_l=draw(st.floats(0.0, 0.1).map(_flush)))
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

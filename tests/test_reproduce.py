@@ -144,4 +144,4 @@ def test_out_must_be_a_directory(tmp_path, capsys):
     afile = tmp_path / "file"
     afile.write_text("x")
     assert main(["reproduce", "--out", str(afile), "--quick", "--quiet"]) == 2
-    assert "not a directory" in capsys.readouterr().err
+    assert "it is a file, not a folder" in capsys.readouterr().err

@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from .._validate import check_fields
 from ..errors import ConvergenceError, InputError, IntegrationError
 from ..vocabulary import Ending, EndReason
 
@@ -69,6 +70,7 @@ class ContinuationOptions:
     weights: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
+        check_fields(self)
         if not (0 < self.ds_min <= self.ds <= self.ds_max):
             raise InputError(f"continuation steps must satisfy 0 < ds_min <= ds <= ds_max; got "
                              f"{self.ds_min}, {self.ds}, {self.ds_max}")

@@ -20,7 +20,7 @@ import numpy as np
 
 from .._progress import Progress
 from .._result import ResultBase
-from .._validate import finite_number
+from .._validate import check_fields, finite_number, of_type
 from ..errors import ConvergenceError, InputError, IntegrationError
 from ..model import CompiledModel
 from ..paths import ParameterPath
@@ -62,6 +62,15 @@ class DiagramOptions:
         ds=0.002, ds_max=0.2, max_points=3000))
     shooting: ShootingOptions = field(default_factory=ShootingOptions)
     equilibrium_points: int = 400
+
+    def __post_init__(self) -> None:
+        check_fields(self)  # seeds: finite numbers; the nested options: their types
+        if self.hopf_amplitude <= 0:
+            raise InputError(f"DiagramOptions.hopf_amplitude = {self.hopf_amplitude!r} must be "
+                             "> 0 [rad/s]")
+        if self.equilibrium_points < 2:
+            raise InputError(f"DiagramOptions.equilibrium_points = {self.equilibrium_points!r} "
+                             "must be >= 2")
 
 
 @dataclass(frozen=True, eq=False)
@@ -235,6 +244,9 @@ def bifurcation_diagram(params: SystemLike, u_min: float = 0.0, u_max: float = 5
     """
     started = time.perf_counter()
     rig = as_rig(params)
+    options = of_type("options", options, DiagramOptions)
+    if u is not None:
+        u = finite_number("u", u)
     path = ParameterPath.on(rig, parameter)
     cycle_options = options.continuation
     if not (path.is_input and rig.drive.kind == "voltage"):

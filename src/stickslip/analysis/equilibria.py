@@ -52,6 +52,7 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from .._result import ResultBase
+from .._validate import finite_number
 from ..errors import InputError
 from ..model import jacobian
 from ..rig import Rig
@@ -341,6 +342,7 @@ def equilibria(system: SystemLike, u: float) -> Equilibria:
     ([6.9521], True)
     """
     rig = as_rig(system)
+    u = finite_number("u", u)
     points = tuple(isolated_equilibrium(rig, u, w) for w in equilibrium_velocities(rig, u))
     return Equilibria(float(u), equilibrium_set(rig, u), points)
 

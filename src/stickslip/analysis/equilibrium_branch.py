@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._result import ResultBase
-from .._validate import finite_number
+from .._validate import finite_number, short_repr
 from ..errors import InputError
 from ..paths import ParameterPath
 from ..rig import Rig
@@ -220,8 +220,9 @@ def equilibrium_branch(params: SystemLike, u_min: float = 0.0, u_max: float = 5.
     u_min, u_max = finite_number("u_min", u_min), finite_number("u_max", u_max)
     if not (math.isfinite(u_min) and math.isfinite(u_max) and u_min < u_max):
         raise InputError(f"u range [{u_min!r}, {u_max!r}] V must be finite with u_min < u_max")
-    if not (isinstance(n_points, int) and n_points >= 10):
-        raise InputError(f"n_points = {n_points!r} must be an integer >= 10")
+    if not (isinstance(n_points, int) and 10 <= n_points <= 10_000_000):
+        raise InputError(f"n_points = {short_repr(n_points)} must be an integer in "
+                         "[10, 1e7]")
     rig = as_rig(params)
     chain = Chain.of(rig)
     u_neg, u_pos = sticking_thresholds(rig)

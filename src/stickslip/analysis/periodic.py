@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._compat import renamed_fields
+from .._validate import check_fields, finite_array
 from ..errors import ConvergenceError, InputError
 from ..simulation.flow import Flow, FlowResult
 from ..simulation.options import SolverOptions
@@ -56,6 +57,12 @@ class ShootingOptions:
     tol: float = 1e-9
     max_iterations: int = 15
     solver: SolverOptions = field(default_factory=lambda: SolverOptions(rtol=1e-10, atol=1e-12))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if self.tol <= 0 or self.max_iterations < 1:
+            raise InputError(f"ShootingOptions: tol = {self.tol!r} must be > 0 and "
+                             f"max_iterations = {self.max_iterations!r} >= 1")
 
 
 @dataclass(frozen=True, eq=False)
@@ -204,6 +211,11 @@ def _nontrivial(multipliers: NDArray[np.complex128]) -> NDArray[np.complex128]:
 
 def floquet_multipliers(monodromy: NDArray[np.float64]) -> NDArray[np.complex128]:
     """Eigenvalues of the monodromy matrix, sorted by decreasing modulus."""
+    shape = np.shape(np.asarray(monodromy, dtype=object))
+    entries = finite_array("monodromy", np.ravel(np.asarray(monodromy, dtype=object)))
+    if len(shape) != 2 or shape[0] != shape[1] or shape[0] == 0:
+        raise InputError(f"monodromy must be a square matrix, not of shape {shape}")
+    monodromy = entries.reshape(shape)
     vals = np.asarray(np.linalg.eigvals(monodromy), dtype=complex)
     return vals[np.argsort(-np.abs(vals), kind="stable")]
 

@@ -159,11 +159,34 @@ def _run(args: argparse.Namespace) -> int:
         print(f"stickslip {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # an unexpected failure: one line, traceback on request
+        signal_exit = _interrupted_inside(exc)
+        if signal_exit is not None:
+            word, code = signal_exit
+            print(f"stickslip {args.command}: {word} (nothing was written)", file=sys.stderr)
+            return code
         if os.environ.get("STICKSLIP_DEBUG"):
             raise
         print(f"stickslip {args.command}: internal error: {type(exc).__name__}: {exc} "
               "(set STICKSLIP_DEBUG=1 for the traceback)", file=sys.stderr)
         return 1
+
+
+def _interrupted_inside(exc: BaseException) -> tuple[str, int] | None:
+    """``("terminated", 143)`` or ``("interrupted", 130)`` when ``exc`` was caused by a
+    signal's exception, else None. A signal that arrives while compiled code runs raises its
+    exception inside numba's dispatcher, which then reports a ``SystemError`` ("returned a
+    result with an exception set") with the signal's exception as its cause: the same
+    interruption, to be reported as one."""
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        seen.add(id(cause))
+        if isinstance(cause, Terminated):
+            return "terminated", 143
+        if isinstance(cause, KeyboardInterrupt):
+            return "interrupted", 130
+        cause = cause.__cause__ or cause.__context__
+    return None
 
 
 def _out_of_memory() -> str:

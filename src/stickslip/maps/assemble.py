@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from .._io import to_jsonable
 from .._progress import Progress
 from .._result import ResultBase
+from .._validate import check_fields
 from ..analysis.continuation import ContinuationOptions
 from ..analysis.diagram import BifurcationDiagram, DiagramOptions, bifurcation_diagram
 from ..analysis.periodic import ShootingOptions
@@ -87,6 +88,10 @@ class MapOptions:
     meet_distance: float = 0.01
 
     def __post_init__(self) -> None:
+        check_fields(self)
+        if self.resolution < 2 or self.meet_distance <= 0:
+            raise InputError(f"MapOptions: resolution = {self.resolution!r} must be >= 2 and "
+                             f"meet_distance = {self.meet_distance!r} > 0")
         if self.seed_rows not in (1, 3):
             raise InputError(f"seed_rows must be 1 or 3, not {self.seed_rows}")
 

@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._codes import OK
-from .._validate import finite_number
+from .._validate import finite_number, of_type
 from ..errors import InputError, IntegrationError
 from ..system import SystemLike, as_rig, table_names
 from ..vocabulary import METHOD_CODES, Status
@@ -103,14 +103,15 @@ def simulate(params: SystemLike, u: Any, t_end: float, *, x0: Any = None,
         If integration fails and ``raise_on_failure``.
     """
     rig = as_rig(params)
+    method = of_type("method", method, str, "text")
     if method not in METHOD_CODES:
         raise InputError(f"method = {method!r} is not one of {', '.join(METHOD_CODES)}")
     t0 = finite_number("t0", t0)
     t_end = finite_number("t_end", t_end)
     if not t_end > t0:
         raise InputError(f"t_end = {t_end!r} s must be greater than t0 = {t0!r} s")
+    eps = finite_number("eps", eps)  # read by every method's flow, used by the smooth ones
     if method != "event":
-        eps = finite_number("eps", eps)
         if not eps > 0:
             raise InputError(f"eps = {eps!r} rad/s must be > 0 for method {method!r}")
     options = _solver_options(options, rtol=rtol, atol=atol, h_max=h_max, max_steps=max_steps)
@@ -205,10 +206,11 @@ def output_times(t0: float, t_end: float, rate: float | None) -> NDArray[np.floa
     rate = finite_number("rate", rate)
     if not rate > 0:
         raise InputError(f"rate = {rate!r} Hz must be > 0")
-    n = int(math.floor((t_end - t0) * rate)) + 2
-    if n > 200_000_000:
-        raise InputError(f"rate = {rate:g} Hz over {t_end - t0:g} s gives {n} samples; "
-                         "lower the rate")
+    samples = (t_end - t0) * rate  # a float first: it may overflow to infinity
+    if not samples <= 200_000_000:
+        raise InputError(f"rate = {rate:g} Hz over {t_end - t0:g} s gives {samples:.3g} "
+                         "samples (at most 2e8); lower the rate or t_end")
+    n = int(math.floor(samples)) + 2
     t = t0 + np.arange(n) / rate
     t = t[t <= t_end]
     if t_end - t[-1] <= 1e-9 / rate:

@@ -13,15 +13,15 @@ Three forms are accepted wherever an input ``u`` is expected:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import finite_number
-from ..errors import InputError
+from .._validate import finite_number, short_repr
+from ..errors import InputError, WrongTypeError
 
 if TYPE_CHECKING:
     from ..rig import Rig
@@ -155,9 +155,12 @@ def with_normal_forces(signal: InputSignal, system: Rig, forces: Any) -> InputSi
     if signal.is_callable:
         raise InputError("a time-varying normal force needs a sampled or constant input, not "
                          "a callable u(t)")
+    if not isinstance(forces, Mapping):
+        raise WrongTypeError(f"normal_force = {short_repr(forces)} must map inertia names to "
+                             "samples (t_k, W_k) [s, N] or constants [N]")
     t0 = float(signal.times[0])
     series = []
-    for name, value in dict(forces).items():
+    for name, value in forces.items():
         j = system.index(name)
         inertia = system.inertias[j]
         if inertia.friction is None:

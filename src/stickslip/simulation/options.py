@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .._validate import short_repr
 from ..errors import InputError
 from ..vocabulary import PAIR_CODES, Pair
 
@@ -43,8 +44,9 @@ class SolverOptions:
             raise InputError(f"atol = {self.atol!r} must be > 0 and finite")
         if not (isinstance(self.h_max, (int, float)) and self.h_max > 0):
             raise InputError(f"h_max = {self.h_max!r} must be > 0")
-        if not (isinstance(self.max_steps, int) and self.max_steps > 0):
-            raise InputError(f"max_steps = {self.max_steps!r} must be a positive integer")
+        if not (isinstance(self.max_steps, int) and 0 < self.max_steps < 2**63):
+            raise InputError(f"max_steps = {short_repr(self.max_steps)} must be a positive "
+                             "integer below 2**63")
         if self.pair not in [p.value for p in Pair]:
             raise InputError(f"pair = {self.pair!r} must be one of "
                              f"{', '.join(p.value for p in Pair)}")
