@@ -26,7 +26,9 @@ controlled drive ``drive.tau_max``, ``drive.impedance`` and the controller's gai
 reference layout (inertias ``upper`` and ``lower``) the Table 1 names are aliases.
 
 Rigs are read from and written to TOML (``Rig.from_toml``, ``Rig.to_toml``); built-in rigs are
-``paper`` (Table 1), ``oilwell-4dof`` and ``oilwell-4dof-topdrive`` (``docs/rigs.md``).
+``paper`` (Table 1), ``oilwell-4dof`` and ``oilwell-4dof-topdrive`` (``docs/rigs.md``), and
+``well-a``, a drill string described by its geometry (:mod:`stickslip.drillstring`,
+``docs/strings.md``), whose string-level numbers are paths ``string.<...>`` too.
 Units: SI with radians.
 """
 
@@ -39,7 +41,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ._io import atomic_write_text, read_toml, toml_float, toml_value
 from .errors import InputError, ParameterError
@@ -51,6 +53,9 @@ from .friction import (
 )
 from .params import UNITS as PARAMETER_UNITS
 from .params import Parameters
+
+if TYPE_CHECKING:
+    from .drillstring import DrillString
 
 DRIVE_KINDS: tuple[str, ...] = ("voltage", "torque", "speed", "controlled")
 #: unit of the input for each drive kind
@@ -336,6 +341,7 @@ class Rig:
     drive: Drive
     description: str = ""
     parameters: Parameters | None = field(default=None, compare=False, repr=False)
+    string: DrillString | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "inertias", tuple(self.inertias))
@@ -379,6 +385,13 @@ class Rig:
                 raise ParameterError(f"inertia {self.inertias[0].name!r}.friction", "a law",
                                      "the top follows the imposed speed of a speed drive: a "
                                      "friction element there has no effect")
+        if self.string is not None:
+            # the description stays only with the chain it makes: a rig changed by hand
+            # (dataclasses.replace of its inertias, springs or drive) is a plain rig
+            plain = self.string._plain_rig
+            if (self.inertias, self.springs, self.drive) != (plain.inertias, plain.springs,
+                                                             plain.drive):
+                object.__setattr__(self, "string", None)
 
     def __getstate__(self) -> dict[str, Any]:
         # the compiled structures cached on a rig (CompiledModel.of, Chain.of) stay in their
@@ -433,8 +446,9 @@ class Rig:
         return dict(TABLE_1_PATHS)
 
     def paths(self) -> list[str]:
-        """Every number's path (without ``input`` and the Table 1 aliases)."""
-        out: list[str] = []
+        """Every number's path (without ``input`` and the Table 1 aliases); on a rig made
+        from a drill string (:attr:`string`) the string's own paths ``string.<...>`` first."""
+        out: list[str] = [] if self.string is None else self.string.paths()
         for inertia in self.inertias:
             out += [f"{inertia.name}.J", f"{inertia.name}.damping"]
             if inertia.friction is not None:
@@ -453,6 +467,8 @@ class Rig:
         force and radius; speeds in rad/s; slopes per rad/s)."""
         if self.parameters is not None and path in TABLE_1_PATHS:
             return PARAMETER_UNITS[path]
+        if self.string is not None and path.startswith("string."):
+            return self.string.unit(path)
         path = self.aliases().get(path, path)
         last = path.rsplit(".", 1)[-1]
         if path.startswith(tuple(f"{n}.friction." for n in self.names)) and last != "scale":
@@ -469,6 +485,9 @@ class Rig:
         """The number at ``path`` (see the module docstring)."""
         if self.parameters is not None and path in TABLE_1_PATHS:
             return float(getattr(self.parameters, path))
+        if self._string_path(path):
+            assert self.string is not None
+            return self.string.get(path)
         target, name, sub = self._resolve(path)
         if isinstance(target, Inertia):
             if name == "friction":
@@ -496,10 +515,21 @@ class Rig:
             # a Table 1 name of the reference set-up: exactly Parameters.replace (which also
             # holds for a disc whose law replaces the paper's, where the number is inert)
             return Rig.named_by_table(self.parameters.replace(**{path: value}))
+        if self._string_path(path):
+            # a string-level number: the string rebuilt, every node it feeds updated
+            assert self.string is not None
+            return self.string.replace_path(path, value).discretise()
         target, name, sub = self._resolve(path)
         if self.parameters is not None:
             # any other number: the rig is no longer a Parameters set (e.g. a friction scale)
             return dataclasses.replace(self, parameters=None).replace_path(path, value)
+        if self.string is not None:
+            if isinstance(target, Drive):  # the top drive's: the description keeps it
+                string = self.string
+                return string.with_drive(string.top_drive.drive.with_value(name, value)
+                                         ).discretise()
+            # one node's number: the rig is no longer the string's discretisation
+            return dataclasses.replace(self, string=None).replace_path(path, value)
         if isinstance(target, Inertia):
             j = self.inertias.index(target)
             if name == "friction":
@@ -527,7 +557,17 @@ class Rig:
         :class:`~stickslip.Parameters` whatever its laws."""
         if self.parameters is not None and path in TABLE_1_PATHS:
             return
+        if self._string_path(path):
+            return
         self._resolve(path)
+
+    def _string_path(self, path: Any) -> bool:
+        """True for a string-level path of a rig made from a drill string (an unknown
+        ``string.`` path raises, naming the nearest)."""
+        if self.string is None or not isinstance(path, str) or not path.startswith("string."):
+            return False
+        self.string._known(path)
+        return True
 
     def _resolve(self, path: str) -> tuple[Any, str, str]:
         """(element, field, sub-field) of a path, or an InputError with the nearest paths."""
@@ -615,10 +655,14 @@ class Rig:
         return cls.from_toml(text)
 
     def to_dict(self) -> dict[str, Any]:
-        """The rig as a plain dict (the content of its TOML file)."""
+        """The rig as a plain dict (the content of its TOML file; a rig made from a drill string
+        as its ``string`` table)."""
         out: dict[str, Any] = {"name": self.name}
         if self.description:
             out["description"] = self.description
+        if self.string is not None:
+            out["string"] = self.string.to_dict()
+            return out
         out["drive"] = _drive_to_dict(self.drive)
         items = []
         for i in self.inertias:
@@ -643,8 +687,15 @@ class Rig:
         invalid values are one-line errors naming ``source``, the element and the field."""
         if not isinstance(data, Mapping):
             raise InputError(f"{source}: a rig is a table, not {type(data).__name__}")
-        _keys(data, {"name", "description", "drive", "inertia", "spring"}, {"drive", "inertia"},
-              source)
+        if "string" in data:  # a drill string by its geometry (or the file holding one)
+            from .drillstring import string_from_rig_data
+
+            _keys(data, {"name", "description", "string"}, {"string"}, source)
+            return string_from_rig_data(
+                data["string"], source=source, name=str(data.get("name", Path(source).stem)),
+                description=str(data.get("description", ""))).discretise()
+        _keys(data, {"name", "description", "drive", "inertia", "spring", "string"},
+              {"drive", "inertia"}, source)
         try:
             drive = _drive_from_dict(_table(data["drive"], f"{source}: [drive]"),
                                      f"{source}: [drive]")
@@ -698,6 +749,12 @@ class Rig:
 
     def to_toml_string(self) -> str:
         """The rig as an editable TOML text, with units as comments."""
+        if self.string is not None:
+            lines = [f"# stickslip rig {self.name!r} (SI units, radians): a drill string by its "
+                     "geometry, discretised when read", f"name = {toml_value(self.name)}"]
+            if self.description:
+                lines.append(f"description = {toml_value(self.description)}")
+            return "\n".join(lines + self.string.to_toml_lines()) + "\n"
         lines = [f"# stickslip rig {self.name!r} (SI units, radians): inertias top to bottom,",
                  "# springs between neighbours top to bottom, a drive on the top inertia.",
                  f"name = {toml_value(self.name)}"]
@@ -732,26 +789,39 @@ class Rig:
                       f"c = {toml_float(s.c)}  # [N m s/rad]"]
         return "\n".join(lines) + "\n"
 
+    def _drive_line(self) -> str:
+        """The drive's line of :meth:`summary` ("" for a torque or speed drive)."""
+        if self.drive.k_m is not None:
+            return f"  drive: k_m = {self.drive.k_m:g} N m/V"
+        if not self.drive.controlled:
+            return ""
+        c = self.drive.controller
+        gains = ", ".join(f"{name} = {self.get('drive.' + name):g} {_UNITS.get(name, '-')}"
+                          for name in c.tuning_fields())
+        z = "" if self.drive.impedance is None else \
+            f", pipe impedance Z = {self.drive.impedance:g} N m s/rad"
+        return (f"  drive: {c.kind} speed controller ({len(c.state_names())} "
+                f"state(s)){': ' + gains if gains else ''}; motor torque in "
+                f"[{self.drive.tau_min:g}, {self.drive.tau_max:g}] N m{z}")
+
     def to_toml(self, path: str | Path) -> None:
         """Write the rig as TOML (atomically)."""
         atomic_write_text(Path(path), self.to_toml_string())
 
     def summary(self) -> str:
-        """A readable description: the chain, its springs and the drive."""
+        """A readable description: the chain, its springs and the drive (a rig made from a
+        drill string: the string and its discretisation)."""
+        if self.string is not None:
+            return (f"rig {self.name!r}: {self.n} inertia(s), {self.drive.kind} drive (input "
+                    f"[{self.input_unit}])" + (f"; {self.description}" if self.description
+                                               else "") + "\n" + self.string.summary()
+                    + "\n" + self._drive_line())
         lines = [f"rig {self.name!r}: {self.n} inertia(s), {self.drive.kind} drive "
                  f"(input [{self.input_unit}])" + (f"; {self.description}"
                                                    if self.description else "")]
-        if self.drive.k_m is not None:
-            lines.append(f"  drive: k_m = {self.drive.k_m:g} N m/V")
-        if self.drive.controlled:
-            c = self.drive.controller
-            gains = ", ".join(f"{name} = {self.get('drive.' + name):g} {_UNITS.get(name, '-')}"
-                              for name in c.tuning_fields())
-            z = "" if self.drive.impedance is None else \
-                f", pipe impedance Z = {self.drive.impedance:g} N m s/rad"
-            lines.append(f"  drive: {c.kind} speed controller ({len(c.state_names())} "
-                         f"state(s)){': ' + gains if gains else ''}; motor torque in "
-                         f"[{self.drive.tau_min:g}, {self.drive.tau_max:g}] N m{z}")
+        drive = self._drive_line()
+        if drive:
+            lines.append(drive)
         for j, i in enumerate(self.inertias):
             text = f"  {j}: {i.name:<10} J = {i.J:g} kg m^2/rad"
             if i.damping:
@@ -915,7 +985,15 @@ def _oilwell_4dof_topdrive() -> Rig:
                     "controller (Z of a 5 1/2 in pipe); input: set-point speed [rad/s]")
 
 
+def _well_a() -> Rig:
+    """Well A of Aarsnes & Shor (2018) (strings.md section 2) in 100 elements
+    (:func:`stickslip.drillstring.well_a`)."""
+    from .drillstring import well_a
+
+    return well_a().discretise()
+
+
 BUILTIN_RIGS = {"paper": _paper, "oilwell-4dof": _oilwell_4dof,
-                "oilwell-4dof-topdrive": _oilwell_4dof_topdrive}
+                "oilwell-4dof-topdrive": _oilwell_4dof_topdrive, "well-a": _well_a}
 
 __all__ = ["BUILTIN_RIGS", "DRIVE_KINDS", "Drive", "Inertia", "Rig", "Spring", "TABLE_1_PATHS"]
