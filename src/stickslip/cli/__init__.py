@@ -6,9 +6,10 @@ with a non-zero exit code (2 for bad input, 1 for a computation that failed); se
 
 One module per command family, each with an ``add_commands(subparsers)``:
 :mod:`.model` (simulate, params, equilibria, diagram), :mod:`.sweep` (sweep, study),
-:mod:`.maps` (map), :mod:`.control` (control compare), :mod:`.uncertainty` (uncertainty),
+:mod:`.maps` (map), :mod:`.control` (control compare), :mod:`.startup` (startup),
+:mod:`.uncertainty` (uncertainty),
 :mod:`.data` (identify, excite), :mod:`.experiment` (experiment diagram|compare|analyze|
-conditions), :mod:`.reproduce` and :mod:`.rig` (rig show|write); :mod:`._common` holds the
+conditions), :mod:`.reproduce` and :mod:`.rig` (rig show|write|modes); :mod:`._common` holds the
 shared option types, the loading of the system (``--params``, ``--rig``, ``--set``) and the
 output tail (:func:`._common.emit`).
 """
@@ -23,18 +24,30 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from ..errors import StickslipError
-from . import control, data, experiment, maps, model, reproduce, rig, sweep, uncertainty
+from . import (
+    control,
+    data,
+    experiment,
+    maps,
+    model,
+    reproduce,
+    rig,
+    startup,
+    sweep,
+    uncertainty,
+)
 from ._common import Handler
 
 __all__ = ["build_parser", "main"]
 
 #: the command families, in the order ``stickslip --help`` lists their commands
-_FAMILIES = (model, sweep, maps, control, uncertainty, data, experiment, reproduce)
+_FAMILIES = (model, sweep, maps, control, startup, uncertainty, data, experiment, reproduce)
 #: command families parsed by a parser of their own when their name comes first (``stickslip
 #: rig ...``): kept out of the main command list, which the tests pin to the README's list of
 #: the documented commands; they move into _FAMILIES when that list names them
 _SEPARATE = {"rig": rig}
-_SEPARATE_HELP = "rigs: stickslip rig show NAME|FILE, stickslip rig write NAME FILE.toml"
+_SEPARATE_HELP = ("rigs: stickslip rig show NAME|FILE, stickslip rig write NAME FILE.toml, "
+                  "stickslip rig modes NAME|FILE")
 
 
 class _Parser(argparse.ArgumentParser):
