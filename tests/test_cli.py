@@ -17,7 +17,8 @@ from stickslip.cli import build_parser, main
 
 #: the subcommands of ``stickslip``, in the order of the README's command list
 DOCUMENTED = ("simulate", "params", "equilibria", "diagram", "sweep", "study", "map",
-              "control", "uncertainty", "identify", "excite", "experiment", "reproduce")
+              "control", "startup", "uncertainty", "identify", "excite", "experiment",
+              "reproduce")
 #: the commands that have subcommands of their own
 NESTED = {"params": ("show", "write"), "control": ("compare",),
           "experiment": ("diagram", "compare", "analyze", "conditions")}

@@ -108,7 +108,7 @@ def test_unknown_attribute_is_an_attribute_error():
 RESULT_TYPES = ["Trajectory", "Equilibria", "EquilibriumBranch", "CycleBranch",
                 "BifurcationDiagram", "SweepResult", "SweepMap", "StudyResult", "FitResult",
                 "RecordAnalysis", "ExperimentalDiagram", "SteadyStateComparison",
-                "ConditionResults"]
+                "ConditionResults", "NaturalModes", "StartupStudy"]
 
 
 @pytest.mark.parametrize("name", RESULT_TYPES)

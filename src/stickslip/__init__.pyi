@@ -23,12 +23,15 @@ from .analysis.equilibrium_continuation import EquilibriumContinuation as Equili
 from .analysis.equilibrium_continuation import continue_equilibria as continue_equilibria
 from .analysis.equilibrium_continuation import equilibria_along as equilibria_along
 from .analysis.hopf import HopfPoint as HopfPoint
+from .analysis.modes import NaturalModes as NaturalModes
+from .analysis.modes import natural_modes as natural_modes
 from .analysis.periodic import PeriodicOrbit as PeriodicOrbit
 from .analysis.periodic import ShootingOptions as ShootingOptions
 from .analysis.periodic import find_periodic_orbit as find_periodic_orbit
 from .analysis.periodic import floquet_multipliers as floquet_multipliers
 from .analysis.periodic import periodic_orbit_from_simulation as periodic_orbit_from_simulation
 from .analysis.special_points import SpecialPoint as SpecialPoint
+from .drillstring import DrillString as DrillString
 from .errors import ConvergenceError as ConvergenceError
 from .errors import DataError as DataError
 from .errors import IdentifiabilityError as IdentifiabilityError
@@ -85,6 +88,8 @@ from .simulation import Trajectory as Trajectory
 from .simulation import simulate as simulate
 from .studies import StudyResult as StudyResult
 from .studies import run_study as run_study
+from .studies.startup import StartupStudy as StartupStudy
+from .studies.startup import startup_study as startup_study
 from .sweep import SteadyState as SteadyState
 from .sweep import SteadyStateOptions as SteadyStateOptions
 from .sweep import SweepMap as SweepMap

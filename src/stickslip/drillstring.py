@@ -52,15 +52,15 @@ from ._io import read_text_file, read_toml, toml_float, toml_value
 from .errors import InputError, ParameterError
 from .friction import CoulombFriction, FrictionLaw, StribeckFriction, friction_law_from_dict
 from .rig import (
-    _NAME,
+    NAME_PATTERN,
     Drive,
     Inertia,
     Rig,
     Spring,
-    _drive_from_dict,
-    _drive_to_dict,
-    _keys,
-    _table,
+    as_table,
+    check_keys,
+    drive_from_dict,
+    drive_to_dict,
     law_numbers,
 )
 
@@ -220,7 +220,7 @@ class Section:
     element_length: float | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not _NAME.match(self.name):
+        if not isinstance(self.name, str) or not NAME_PATTERN.match(self.name):
             raise ParameterError("section.name", self.name, "must start with a letter and "
                                  "hold only letters, digits and _")
         if self.name in RESERVED:
@@ -889,8 +889,8 @@ class DrillString:
         row (section, survey station) and the field. ``base`` is the folder relative file
         names (a survey CSV) are read from."""
         where = f"{source}: [string]"
-        data = _table(data, where)
-        _keys(data, {"section", "survey", "friction", "k_t", "bit", "top_drive", "elements",
+        data = as_table(data, where)
+        check_keys(data, {"section", "survey", "friction", "k_t", "bit", "top_drive", "elements",
                      "element_length", "g", "element_damping"},
               {"section", "survey", "friction", "top_drive"}, where)
         base = Path(".") if base is None else base
@@ -969,7 +969,7 @@ class DrillString:
         else:
             out["bit"] = {"kind": "off_bottom"}
         top = {"J": self.top_drive.J, "damping": self.top_drive.damping}
-        top.update(_drive_to_dict(self.top_drive.drive))
+        top.update(drive_to_dict(self.top_drive.drive))
         out["top_drive"] = top
         return out
 
@@ -1063,9 +1063,9 @@ def _degrees(angle: float) -> float:
 
 # -- reading the [string] table ---------------------------------------------------------------
 def _section_from_dict(raw: Any, where: str) -> Section:
-    item = _table(raw, where)
+    item = as_table(raw, where)
     label = f"{where} ({item.get('name', '?')!s})"
-    _keys(item, {"name", "length", "OD", "ID", "G", "density", "material", "elements",
+    check_keys(item, {"name", "length", "OD", "ID", "G", "density", "material", "elements",
                  "element_length"}, {"name", "length", "OD", "ID"}, label)
     material = item.get("material")
     if material is not None:
@@ -1101,13 +1101,13 @@ def _section_from_dict(raw: Any, where: str) -> Section:
 
 def _survey_from(raw: Any, source: str, base: Path) -> Survey:
     where = f"{source}: [string.survey]"
-    item = _table(raw, where)
+    item = as_table(raw, where)
     if "file" in item:
-        _keys(item, {"file"}, {"file"}, where)
+        check_keys(item, {"file"}, {"file"}, where)
         path = Path(str(item["file"]))
         path = path if path.is_absolute() else base / path
         return read_survey_csv(path)
-    _keys(item, {"md", "inclination"}, {"md", "inclination"}, where)
+    check_keys(item, {"md", "inclination"}, {"md", "inclination"}, where)
     md, inc = item["md"], item["inclination"]
     for name, values in (("md", md), ("inclination", inc)):
         if not isinstance(values, list):
@@ -1187,8 +1187,8 @@ def read_survey_csv(path: str | Path) -> Survey:
 
 
 def _friction_from_dict(raw: Any, where: str) -> ContactFriction:
-    item = _table(raw, where)
-    _keys(item, {"mu", "law", "f_rat", "omega_s"}, {"mu", "law"}, where)
+    item = as_table(raw, where)
+    check_keys(item, {"mu", "law", "f_rat", "omega_s"}, {"mu", "law"}, where)
     law = item["law"]
     if law not in CONTACT_LAWS:
         raise InputError(f"{where}: law = {law!r} must be one of {', '.join(CONTACT_LAWS)}")
@@ -1206,16 +1206,16 @@ def _friction_from_dict(raw: Any, where: str) -> ContactFriction:
 
 
 def _bit_from_dict(raw: Any, where: str) -> Bit:
-    item = _table(raw, where)
+    item = as_table(raw, where)
     kind = item.get("kind")
     if kind == "off_bottom":
-        _keys(item, {"kind"}, {"kind"}, where)
+        check_keys(item, {"kind"}, {"kind"}, where)
         return Bit()
     if kind != "on_bottom":
         raise InputError(f"{where}: kind = {kind!r} must be off_bottom or on_bottom")
-    _keys(item, {"kind", "weight_on_bit", "radius", "friction"},
+    check_keys(item, {"kind", "weight_on_bit", "radius", "friction"},
           {"kind", "weight_on_bit", "radius", "friction"}, where)
-    law = friction_law_from_dict(_table(item["friction"], f"{where}.friction"),
+    law = friction_law_from_dict(as_table(item["friction"], f"{where}.friction"),
                                  source=f"{where}.friction")
     try:
         return Bit(law=law, weight_on_bit=quantity(item["weight_on_bit"], "weight_on_bit",
@@ -1227,14 +1227,14 @@ def _bit_from_dict(raw: Any, where: str) -> Bit:
 
 
 def _top_drive_from_dict(raw: Any, where: str) -> TopDrive:
-    item = dict(_table(raw, where))
+    item = dict(as_table(raw, where))
     J = quantity(item.pop("J", 0.0), "J", where)
     damping = quantity(item.pop("damping", 0.0), "damping", where)
     item.setdefault("kind", "controlled")
     for key, value in list(item.items()):
         if isinstance(value, str) and key in _DIMENSIONS:
             item[key] = quantity(value, key, where)
-    drive = _drive_from_dict(item, where)
+    drive = drive_from_dict(item, where)
     return TopDrive(drive=drive, J=J, damping=damping)
 
 

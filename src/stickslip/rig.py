@@ -61,7 +61,7 @@ DRIVE_KINDS: tuple[str, ...] = ("voltage", "torque", "speed", "controlled")
 #: unit of the input for each drive kind
 INPUT_UNITS: dict[str, str] = {"voltage": "V", "torque": "N m", "speed": "rad/s",
                                "controlled": "rad/s"}
-_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+NAME_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 #: Table 1 name -> rig path on the reference layout (see :meth:`Rig.aliases`)
 TABLE_1_PATHS: dict[str, str] = {
@@ -136,7 +136,7 @@ class Inertia:
     friction_scale: float = 1.0
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not _NAME.match(self.name):
+        if not isinstance(self.name, str) or not NAME_PATTERN.match(self.name):
             raise ParameterError("inertia.name", self.name, "must start with a letter and "
                                  "hold only letters, digits and _")
         where = f"inertia {self.name!r}"
@@ -663,7 +663,7 @@ class Rig:
         if self.string is not None:
             out["string"] = self.string.to_dict()
             return out
-        out["drive"] = _drive_to_dict(self.drive)
+        out["drive"] = drive_to_dict(self.drive)
         items = []
         for i in self.inertias:
             item: dict[str, Any] = {"name": i.name, "J": i.J}
@@ -690,24 +690,24 @@ class Rig:
         if "string" in data:  # a drill string by its geometry (or the file holding one)
             from .drillstring import string_from_rig_data
 
-            _keys(data, {"name", "description", "string"}, {"string"}, source)
+            check_keys(data, {"name", "description", "string"}, {"string"}, source)
             return string_from_rig_data(
                 data["string"], source=source, name=str(data.get("name", Path(source).stem)),
                 description=str(data.get("description", ""))).discretise()
-        _keys(data, {"name", "description", "drive", "inertia", "spring", "string"},
+        check_keys(data, {"name", "description", "drive", "inertia", "spring", "string"},
               {"drive", "inertia"}, source)
         try:
-            drive = _drive_from_dict(_table(data["drive"], f"{source}: [drive]"),
+            drive = drive_from_dict(as_table(data["drive"], f"{source}: [drive]"),
                                      f"{source}: [drive]")
             inertias = []
             for k, raw in enumerate(_array_of_tables(data, "inertia", source), start=1):
-                item = _table(raw, f"{source}: inertia {k}")
+                item = as_table(raw, f"{source}: inertia {k}")
                 label = f"{source}: inertia {k} ({item.get('name', '?')!s})"
-                _keys(item, {"name", "J", "damping", "friction", "normal_force", "radius",
+                check_keys(item, {"name", "J", "damping", "friction", "normal_force", "radius",
                              "friction_scale"}, {"name", "J"}, label)
                 law = None
                 if "friction" in item:
-                    law = friction_law_from_dict(_table(item["friction"], f"{label}: friction"),
+                    law = friction_law_from_dict(as_table(item["friction"], f"{label}: friction"),
                                                  source=f"{label}: friction")
                 inertias.append(Inertia(
                     name=item["name"], J=item["J"], damping=item.get("damping", 0.0),
@@ -716,8 +716,8 @@ class Rig:
                     friction_scale=item.get("friction_scale", 1.0)))
             springs = []
             for k, raw in enumerate(_array_of_tables(data, "spring", source), start=1):
-                item = _table(raw, f"{source}: spring {k}")
-                _keys(item, {"k", "c"}, {"k"}, f"{source}: spring {k}")
+                item = as_table(raw, f"{source}: spring {k}")
+                check_keys(item, {"k", "c"}, {"k"}, f"{source}: spring {k}")
                 try:
                     springs.append(Spring(item["k"], item.get("c", 0.0)))
                 except ParameterError as exc:  # name the spring, not just the field
@@ -762,7 +762,7 @@ class Rig:
             lines.append(f"description = {toml_value(self.description)}")
         lines += ["", "[drive]", f"kind = {toml_value(self.drive.kind)}  # voltage (input u "
                   "[V]), torque (input [N m]), speed or controlled (input [rad/s])"]
-        for key, value in _drive_to_dict(self.drive).items():
+        for key, value in drive_to_dict(self.drive).items():
             if key == "kind":
                 continue
             unit = _UNITS.get(key)
@@ -838,13 +838,13 @@ class Rig:
         return "\n".join(lines)
 
 
-def _drive_from_dict(data: Mapping[str, Any], where: str) -> Drive:
+def drive_from_dict(data: Mapping[str, Any], where: str) -> Drive:
     """A drive from its ``[drive]`` table (a controlled drive's controller keys included;
     a ``[drive.pipe]`` table gives the impedance from the pipe's geometry)."""
     from .control.controllers import CONTROLLER_KEYS, Controller, pipe_impedance
 
     own = {"kind", "k_m", "tau_max", "tau_min", "impedance", "pipe"}
-    _keys(data, own | set(CONTROLLER_KEYS), {"kind"}, where)
+    check_keys(data, own | set(CONTROLLER_KEYS), {"kind"}, where)
     kind = str(data["kind"])
     has_controller = [k for k in data if k not in ("kind", "k_m")]
     if kind != "controlled":
@@ -858,8 +858,8 @@ def _drive_from_dict(data: Mapping[str, Any], where: str) -> Drive:
         if impedance is not None:
             raise ParameterError("drive.pipe", "a pipe", "give the impedance or the pipe, "
                                  "not both")
-        pipe = _table(data["pipe"], f"{where}.pipe")
-        _keys(pipe, {"outer_diameter", "inner_diameter", "shear_modulus", "density"},
+        pipe = as_table(data["pipe"], f"{where}.pipe")
+        check_keys(pipe, {"outer_diameter", "inner_diameter", "shear_modulus", "density"},
               {"outer_diameter", "inner_diameter"}, f"{where}.pipe")
         impedance = pipe_impedance(**pipe)
     if "controller" not in data:
@@ -870,8 +870,8 @@ def _drive_from_dict(data: Mapping[str, Any], where: str) -> Drive:
                  tau_min=data.get("tau_min", 0.0), impedance=impedance)
 
 
-def _drive_to_dict(drive: Drive) -> dict[str, Any]:
-    """The ``[drive]`` table of a drive (the inverse of :func:`_drive_from_dict`)."""
+def drive_to_dict(drive: Drive) -> dict[str, Any]:
+    """The ``[drive]`` table of a drive (the inverse of :func:`drive_from_dict`)."""
     out: dict[str, Any] = {"kind": drive.kind}
     if drive.k_m is not None:
         out["k_m"] = drive.k_m
@@ -919,13 +919,17 @@ def _array_of_tables(data: Mapping[str, Any], key: str, source: str) -> list[Any
     return value
 
 
-def _table(value: Any, where: str) -> Mapping[str, Any]:
+def as_table(value: Any, where: str) -> Mapping[str, Any]:
+    """``value`` if it is a TOML table, else an InputError naming ``where``."""
     if not isinstance(value, Mapping):
         raise InputError(f"{where} must be a table, not {type(value).__name__}")
     return value
 
 
-def _keys(data: Mapping[str, Any], allowed: set[str], required: set[str], where: str) -> None:
+def check_keys(data: Mapping[str, Any], allowed: set[str], required: set[str],
+               where: str) -> None:
+    """One line naming ``where`` for an unknown key (with the nearest allowed one) or a
+    missing required key of a file's table."""
     for key in data:
         if not isinstance(key, str) or key not in allowed:
             near = difflib.get_close_matches(str(key), sorted(allowed), n=1, cutoff=0.6)
