@@ -321,8 +321,9 @@ def autocorrelation_period(t: NDArray[np.float64], y: NDArray[np.float64]
                            ) -> tuple[float | None, float | None]:
     """The period [s] of a sampled signal: the lag of the largest autocorrelation after its
     first zero crossing, within half the span, refined by a parabola through the three
-    samples around it, and that autocorrelation (the signal's periodicity, 1 for a periodic
-    one); (None, None) without a zero crossing. Samples uniform but possibly the last."""
+    samples around it (of the autocorrelation normalised by each lag's overlap), and that
+    autocorrelation there (the signal's periodicity, 1 for a periodic one); (None, None)
+    without a zero crossing. Samples uniform but possibly the last."""
     if t.size < 8:
         return None, None
     dt = float(np.median(np.diff(t)))
@@ -333,7 +334,7 @@ def autocorrelation_period(t: NDArray[np.float64], y: NDArray[np.float64]
     acf = np.fft.irfft(spectrum * np.conj(spectrum))[:m]
     if not acf[0] > 0:
         return None, None
-    acf = acf / acf[0]
+    acf = acf / acf[0]  # biased: the search is not misled by the noisy long lags
     below = np.flatnonzero(acf[: m // 2] < 0)
     if below.size == 0:
         return None, None
@@ -341,10 +342,12 @@ def autocorrelation_period(t: NDArray[np.float64], y: NDArray[np.float64]
     k = start + int(np.argmax(acf[start: m // 2]))
     if k <= start or k + 1 >= m:
         return None, None
-    a, b, c = acf[k - 1], acf[k], acf[k + 1]
+    # refined on the unbiased autocorrelation (each lag by its overlap), whose peak does not
+    # lean towards zero lag
+    a, b, c = acf[k - 1: k + 2] * m / (m - np.arange(k - 1, k + 2))
     curvature = a - 2 * b + c
-    shift = 0.5 * (a - c) / curvature if curvature < 0 else 0.0
-    return float((k + shift) * dt), float(b)
+    shift = min(max(0.5 * (a - c) / curvature, -1.0), 1.0) if curvature < 0 else 0.0
+    return float((k + shift) * dt), float(b - 0.25 * (a - c) * shift)
 
 
 def _stuck_time(events: Sequence[Any], stuck_at_start: bool, t0: float, t1: float) -> float:
