@@ -149,6 +149,30 @@ def test_node_shares_add_up_to_the_integral_of_the_contact_friction(elements):
         assert d.cell_shares[j] == pytest.approx(own, rel=1e-12, abs=1e-12)
 
 
+@pytest.mark.parametrize("on_bottom", [False, True])
+def test_shares_of_a_string_inclined_at_its_top_and_bottom(on_bottom):
+    """A string inclined everywhere (30 to 75 degrees): the top's share, which the top drive
+    cannot carry, moves to the node below, and with a bit law the bottom's to the node above;
+    the contact levels still add up to int F_c (a share dropped instead of moved fails)."""
+    from stickslip.drillstring import Bit, ContactFriction, Section, Survey, TopDrive
+    from stickslip.friction import BitRockFriction
+    from stickslip.rig import Drive
+
+    bit = Bit(BitRockFriction(0.024, 1.91, 8.5, 5.47), 5e4, 0.1) if on_bottom else Bit()
+    string = DrillString("inclined", (Section("a", 700.0, 0.14, 0.12, 79e9, 7850.0),
+                                      Section("b", 300.0, 0.17, 0.07, 79e9, 7850.0)),
+                         Survey((0.0, 1000.0), (math.radians(30), math.radians(75))),
+                         ContactFriction(0.4, "stribeck", 0.7, 2.0),
+                         TopDrive(Drive("torque"), J=10.0), elements=13, bit=bit)
+    rig = string.discretise()
+    d = string.discretisation
+    assert d.cell_shares[0] > 0 and d.cell_shares[-1] > 0
+    contact = sum(i.friction.T_s for i in (rig.inertias[:-1] if on_bottom else rig.inertias)
+                  if i.friction is not None)
+    assert contact == pytest.approx(reference_integral(string), rel=1e-9)
+    assert rig.inertias[0].friction is None
+
+
 def test_shares_of_a_file_with_units_and_a_survey_of_several_stations(tmp_path):
     """The test well (units everywhere, a build to 45 deg, then to 80 deg at the bottom, two
     sections whose boundary is not a survey station): shares add up to the quadrature to
