@@ -472,6 +472,7 @@ def integrate(system: Parameters | Rig, u: float, t_end: float, x0: Any = None, 
     t_eval = None if t_eval is None else np.asarray(t_eval, dtype=float)
     end_asked = t_eval is not None and bool(np.any(t_eval == t_end))
     nfev = segments = zero_duration = 0
+    first_step: float | None = None
     while t < t_end:
         guards = model.guards(modes)
         extrema = model.extremum_events(modes) if record_extrema else []
@@ -480,8 +481,13 @@ def integrate(system: Parameters | Rig, u: float, t_end: float, x0: Any = None, 
         if t_eval is not None:  # this segment's samples (t_end last, for the final state)
             later = t_eval[(t_eval >= t) if segments == 0 else (t_eval > t)]
             te = np.unique(np.append(later[later <= t_end], t_end))
+        # after a reversal the element's speed guard starts at exactly zero: a first step long
+        # enough for the speed to swing back would report a root at the segment's start (a
+        # spurious zero-duration event, repeated forever), so the first step is short then
+        extra = {} if first_step is None else {"first_step": first_step}
         sol = solve_ivp(model.field(modes), (t, t_end), y, method=method, rtol=rtol,
-                        atol=atol, events=events or None, t_eval=te)
+                        atol=atol, events=events or None, t_eval=te, **extra)
+        first_step = None
         nfev += sol.nfev
         segments += 1
         if sol.status == -1:
@@ -517,6 +523,8 @@ def integrate(system: Parameters | Rig, u: float, t_end: float, x0: Any = None, 
         if to is None:  # the speed reached zero: stick, or reverse
             y[model.w0 + j] = 0.0
             to = model.rest_mode(j, y)
+            if to != STICK:  # a reversal: its speed guard starts at zero (see above)
+                first_step = min(1e-9 * max(1.0, abs(t)), 0.5 * (t_end - t))
         modes[j] = to
         ev_t.append(t)
         ev_info.append((j, old, to))
