@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from ..errors import InputError
+from ..errors import InputError, ParameterError
 from ..paths import ParameterPath
 from ..rig import Rig
 from ..system import SystemLike, as_rig
@@ -69,14 +69,28 @@ class EquilibriumProblem:
         chain, u = self.chain_at(p)
         return chain.equilibrium_gap(omega, u)
 
+    def _residual_slope(self, omega: float, p: float, r: float) -> float:
+        """d residual / dp by a central difference, one-sided at the edge of the parameter's
+        domain (``string.f_rat`` = 1, a kinetic level equal to the static one: a range may end
+        there, and the side beyond it is no system)."""
+        h = 1e-7 * max(abs(p), 1e-3)
+        try:
+            above = self._residual(omega, p + h)
+        except ParameterError:
+            return (r - self._residual(omega, p - h)) / h
+        try:
+            below = self._residual(omega, p - h)
+        except ParameterError:
+            return (above - r) / h
+        return (above - below) / (2 * h)
+
     def evaluate(self, y: NDArray[np.float64]) -> Evaluation:
         omega, p = float(y[0]), float(y[1])
         if omega == 0.0:
             raise InputError("continuation reached omega = 0 (the equilibrium set)")
         chain, u = self.chain_at(p)
         r = self._residual(omega, p)
-        h = 1e-7 * max(abs(p), 1e-3)
-        dr_dp = (self._residual(omega, p + h) - self._residual(omega, p - h)) / (2 * h)
+        dr_dp = self._residual_slope(omega, p, r)
         slope = (float(chain.steady_input_slope(omega)) if chain.kinematic or chain.controlled
                  else float(chain.balance_slope(omega)))
         jac = np.array([[slope, dr_dp]])
