@@ -102,6 +102,9 @@ def _calls() -> dict[str, tuple[Callable[..., Any], tuple[Any, ...], dict[str, A
         "Spring": (ss.Spring, (1.0,), {}),
         "Drive": (ss.Drive, ("voltage",), {"k_m": 1.0}),
         "Rig.from_dict": (ss.Rig.from_dict, (ss.Rig.builtin("paper").to_dict(),), {}),
+        "DrillString.from_dict": (ss.DrillString.from_dict,
+                                  (ss.Rig.builtin("well-a").string.to_dict(),), {}),
+        "natural_modes": (ss.natural_modes, (ss.Rig.builtin("oilwell-4dof"),), {"count": 2}),
         "ParameterPath.on": (ss.ParameterPath.on, (p, "k_theta"), {}),
         "SolverOptions": (ss.SolverOptions, (), {}),
         "ShootingOptions": (ss.ShootingOptions, (), {}),
@@ -248,13 +251,13 @@ def test_every_public_callable_under_test_is_in_the_export_list():
                "RecordAnalysis", "ReproduceResult", "SpecialPoint", "StabilityMap",
                "SteadyState", "SteadyStateComparison", "StudyResult", "SweepMap",
                "SweepResult", "Trajectory", "FrictionLaw", "CustomFriction", "Rig",
-               "ParameterPath"}
+               "ParameterPath", "NaturalModes", "StartupStudy"}
     #: public verbs left to the other tests: long computations (a minute or more even for
     #: the smallest valid call) whose arguments the CLI's bounds and tests cover
     long = {"reproduce", "run_study", "stability_map", "sweep_map", "compare_conditions",
             "compare_steady_state", "continue_cycles", "follow_cycles", "continue_equilibria",
             "equilibria_along", "experimental_diagram", "find_periodic_orbit", "hopf_cycle",
-            "periodic_orbit_from_simulation", "Flow"}
+            "periodic_orbit_from_simulation", "Flow", "startup_study"}
     called = {name.split(".")[0] for name in CALLS}
     missing = []
     for name in ss.__all__:
