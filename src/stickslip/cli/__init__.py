@@ -172,11 +172,15 @@ def _run(args: argparse.Namespace) -> int:
         print(f"stickslip {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # an unexpected failure: one line, traceback on request
-        signal_exit = _interrupted_inside(exc)
-        if signal_exit is not None:
-            word, code = signal_exit
-            print(f"stickslip {args.command}: {word} (nothing was written)", file=sys.stderr)
-            return code
+        cause = _control_flow_cause(exc)
+        if isinstance(cause, Terminated):
+            print(f"stickslip {args.command}: terminated (nothing was written)", file=sys.stderr)
+            return 143
+        if isinstance(cause, KeyboardInterrupt):
+            print(f"stickslip {args.command}: interrupted (nothing was written)", file=sys.stderr)
+            return 130
+        if cause is not None:
+            raise cause from None  # SystemExit, a caller's own alarm: theirs to handle
         if os.environ.get("STICKSLIP_DEBUG"):
             raise
         print(f"stickslip {args.command}: internal error: {type(exc).__name__}: {exc} "
@@ -184,20 +188,20 @@ def _run(args: argparse.Namespace) -> int:
         return 1
 
 
-def _interrupted_inside(exc: BaseException) -> tuple[str, int] | None:
-    """``("terminated", 143)`` or ``("interrupted", 130)`` when ``exc`` was caused by a
-    signal's exception, else None. A signal that arrives while compiled code runs raises its
-    exception inside numba's dispatcher, which then reports a ``SystemError`` ("returned a
-    result with an exception set") with the signal's exception as its cause: the same
-    interruption, to be reported as one."""
+def _control_flow_cause(exc: BaseException) -> BaseException | None:
+    """The exception behind ``exc`` that is not an ``Exception`` (a ``KeyboardInterrupt``,
+    :class:`Terminated`, ``SystemExit`` or a caller's own ``BaseException``), else None.
+
+    A signal handler that raises while compiled code runs raises inside numba's dispatcher,
+    which then reports ``SystemError: ... returned a result with an exception set`` with the
+    handler's exception as its cause: the interruption itself, to be handled as one, not an
+    internal error."""
     seen: set[int] = set()
     cause: BaseException | None = exc
     while cause is not None and id(cause) not in seen:
         seen.add(id(cause))
-        if isinstance(cause, Terminated):
-            return "terminated", 143
-        if isinstance(cause, KeyboardInterrupt):
-            return "interrupted", 130
+        if not isinstance(cause, Exception):
+            return cause
         cause = cause.__cause__ or cause.__context__
     return None
 
