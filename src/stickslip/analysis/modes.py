@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._result import ResultBase
+from .._validate import short_repr
 from ..errors import InputError
 from ..rig import Rig
 from ..system import SystemLike, as_rig
@@ -163,8 +164,9 @@ def natural_modes(system: SystemLike, *, top: str = "held", count: int = 4) -> N
     rig = as_rig(system)
     if top not in TOPS:
         raise InputError(f"top = {top!r} must be held or free")
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-        raise InputError(f"count = {count!r} must be a whole number >= 1")
+    if (isinstance(count, bool) or not isinstance(count, (int, np.integer))
+            or not 1 <= count <= 1_000_000):
+        raise InputError(f"count = {short_repr(count)} must be a whole number in [1, 1e6]")
     J, k, c, d = structure(rig)
     kd, ko = _tridiagonal(J, k)
     cd, co = _tridiagonal(J, c)
