@@ -26,7 +26,9 @@ controlled drive ``drive.tau_max``, ``drive.impedance`` and the controller's gai
 reference layout (inertias ``upper`` and ``lower``) the Table 1 names are aliases.
 
 Rigs are read from and written to TOML (``Rig.from_toml``, ``Rig.to_toml``); built-in rigs are
-``paper`` (Table 1), ``oilwell-4dof`` and ``oilwell-4dof-topdrive`` (``docs/rigs.md``).
+``paper`` (Table 1), ``oilwell-4dof`` and ``oilwell-4dof-topdrive`` (``docs/rigs.md``), and
+``well-a``, a drill string described by its geometry (:mod:`stickslip.drillstring`,
+``docs/strings.md``), whose string-level numbers are paths ``string.<...>`` too.
 Units: SI with radians.
 """
 
@@ -39,9 +41,10 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ._io import atomic_write_text, read_toml, toml_float, toml_value
+from ._validate import SUBNORMAL, TINY, check_fields, finite_parameter
 from .errors import InputError, ParameterError
 from .friction import (
     AsymmetricCoulombViscousFriction,
@@ -52,11 +55,14 @@ from .friction import (
 from .params import UNITS as PARAMETER_UNITS
 from .params import Parameters
 
+if TYPE_CHECKING:
+    from .drillstring import DrillString
+
 DRIVE_KINDS: tuple[str, ...] = ("voltage", "torque", "speed", "controlled")
 #: unit of the input for each drive kind
 INPUT_UNITS: dict[str, str] = {"voltage": "V", "torque": "N m", "speed": "rad/s",
                                "controlled": "rad/s"}
-_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+NAME_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 #: Table 1 name -> rig path on the reference layout (see :meth:`Rig.aliases`)
 TABLE_1_PATHS: dict[str, str] = {
@@ -99,6 +105,8 @@ def _number(where: str, name: str, value: Any) -> float:
                              "floating-point number") from None
     if not math.isfinite(number):
         raise ParameterError(f"{where}.{name}", value, "must be finite")
+    if number != 0.0 and abs(number) < TINY:
+        raise ParameterError(f"{where}.{name}", number, SUBNORMAL)
     return number
 
 
@@ -131,7 +139,7 @@ class Inertia:
     friction_scale: float = 1.0
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not _NAME.match(self.name):
+        if not isinstance(self.name, str) or not NAME_PATTERN.match(self.name):
             raise ParameterError("inertia.name", self.name, "must start with a letter and "
                                  "hold only letters, digits and _")
         where = f"inertia {self.name!r}"
@@ -210,6 +218,7 @@ class Drive:
     impedance: float | None = None
 
     def __post_init__(self) -> None:
+        check_fields(self, number=finite_parameter, prefix="drive")
         if self.kind not in DRIVE_KINDS:
             raise ParameterError("drive.kind", self.kind, f"must be one of "
                                  f"{', '.join(DRIVE_KINDS)}")
@@ -336,6 +345,7 @@ class Rig:
     drive: Drive
     description: str = ""
     parameters: Parameters | None = field(default=None, compare=False, repr=False)
+    string: DrillString | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "inertias", tuple(self.inertias))
@@ -379,6 +389,38 @@ class Rig:
                 raise ParameterError(f"inertia {self.inertias[0].name!r}.friction", "a law",
                                      "the top follows the imposed speed of a speed drive: a "
                                      "friction element there has no effect")
+        if self.string is not None:
+            # the description stays only with the chain it makes: a rig changed by hand
+            # (dataclasses.replace of its inertias, springs or drive) is a plain rig
+            plain = self.string._plain_rig
+            if (self.inertias, self.springs, self.drive) != (plain.inertias, plain.springs,
+                                                             plain.drive):
+                object.__setattr__(self, "string", None)
+        self._check_rates()
+
+    def _check_rates(self) -> None:
+        """Refuse numbers that are finite but make the rig's rates overflow: a stiffness,
+        damping, friction torque or drive gain divided by its inertia beyond the floating-point
+        range (an inertia so small, or a number so large, that the equations of motion hold
+        infinities)."""
+        for j, inertia in enumerate(self.inertias):
+            near = [s for i, s in enumerate(self.springs) if i in (j - 1, j)]
+            law = inertia.friction
+            levels = [abs(float(getattr(law, name))) for name in law_numbers(law)
+                      if LAW_UNIT_KINDS.get(name, "level") in ("level", "slope")] \
+                if law is not None else []
+            torque = max(levels, default=0.0)
+            terms = [("spring stiffness", sum(s.k for s in near)),
+                     ("damping", inertia.damping + sum(s.c for s in near)),
+                     ("friction level", torque * inertia.torque_scale)]
+            if j == 0:
+                terms.append(("drive gain", self.drive.gain))
+            for what, value in terms:
+                if not math.isfinite(value) or not math.isfinite(value / inertia.J):
+                    raise ParameterError(f"inertia {inertia.name!r}.J", inertia.J,
+                                         f"is too small for its {what} {value:.3g}: their "
+                                         "ratio, a rate of the equations of motion, overflows "
+                                         "the floating-point range")
 
     def __getstate__(self) -> dict[str, Any]:
         # the compiled structures cached on a rig (CompiledModel.of, Chain.of) stay in their
@@ -433,8 +475,9 @@ class Rig:
         return dict(TABLE_1_PATHS)
 
     def paths(self) -> list[str]:
-        """Every number's path (without ``input`` and the Table 1 aliases)."""
-        out: list[str] = []
+        """Every number's path (without ``input`` and the Table 1 aliases); on a rig made
+        from a drill string (:attr:`string`) the string's own paths ``string.<...>`` first."""
+        out: list[str] = [] if self.string is None else self.string.paths()
         for inertia in self.inertias:
             out += [f"{inertia.name}.J", f"{inertia.name}.damping"]
             if inertia.friction is not None:
@@ -453,6 +496,8 @@ class Rig:
         force and radius; speeds in rad/s; slopes per rad/s)."""
         if self.parameters is not None and path in TABLE_1_PATHS:
             return PARAMETER_UNITS[path]
+        if self.string is not None and path.startswith("string."):
+            return self.string.unit(path)
         path = self.aliases().get(path, path)
         last = path.rsplit(".", 1)[-1]
         if path.startswith(tuple(f"{n}.friction." for n in self.names)) and last != "scale":
@@ -469,6 +514,9 @@ class Rig:
         """The number at ``path`` (see the module docstring)."""
         if self.parameters is not None and path in TABLE_1_PATHS:
             return float(getattr(self.parameters, path))
+        if self._string_path(path):
+            assert self.string is not None
+            return self.string.get(path)
         target, name, sub = self._resolve(path)
         if isinstance(target, Inertia):
             if name == "friction":
@@ -496,10 +544,21 @@ class Rig:
             # a Table 1 name of the reference set-up: exactly Parameters.replace (which also
             # holds for a disc whose law replaces the paper's, where the number is inert)
             return Rig.named_by_table(self.parameters.replace(**{path: value}))
+        if self._string_path(path):
+            # a string-level number: the string rebuilt, every node it feeds updated
+            assert self.string is not None
+            return self.string.replace_path(path, value).discretise()
         target, name, sub = self._resolve(path)
         if self.parameters is not None:
             # any other number: the rig is no longer a Parameters set (e.g. a friction scale)
             return dataclasses.replace(self, parameters=None).replace_path(path, value)
+        if self.string is not None:
+            if isinstance(target, Drive):  # the top drive's: the description keeps it
+                string = self.string
+                return string.with_drive(string.top_drive.drive.with_value(name, value)
+                                         ).discretise()
+            # one node's number: the rig is no longer the string's discretisation
+            return dataclasses.replace(self, string=None).replace_path(path, value)
         if isinstance(target, Inertia):
             j = self.inertias.index(target)
             if name == "friction":
@@ -521,13 +580,46 @@ class Rig:
             return dataclasses.replace(self, springs=springs)
         return dataclasses.replace(self, drive=target.with_value(name, value))
 
+    def differences(self, other: Rig, *, rtol: float = 1e-9) -> list[str]:
+        """How ``other`` differs from this rig as a system (names and descriptions aside):
+        ``"a different layout: ..."`` when their parameter paths differ, else one entry
+        ``"PATH = VALUE here, OTHER there"`` per number further apart than ``rtol`` (relative),
+        else a difference the paths do not show (a law's kind or table, a controller); empty
+        when they are the same system."""
+        mine, theirs = self.paths(), other.paths()
+        if mine != theirs:
+            extra = [p for p in theirs if p not in mine] or [p for p in mine if p not in theirs]
+            return [f"a different layout (inertias {', '.join(self.names)} here, "
+                    f"{', '.join(other.names)} there; first different path: "
+                    f"{(extra or [theirs[0] if theirs else '?'])[0]})"]
+        out = []
+        for path in mine:
+            a, b = self.get(path), other.get(path)
+            if not (_close(a, b, rtol) or (math.isnan(a) and math.isnan(b))):
+                out.append(f"{path} = {a!r} here, {b!r} there")
+        if not out:
+            where = _structure_difference(self.to_dict(), other.to_dict(), rtol, "")
+            if where is not None:
+                out.append(f"{where or 'the rig'} differs")
+        return out
+
     def validate_path(self, path: str) -> None:
         """Raise :class:`InputError` (naming the nearest paths) unless ``path`` is a number of
         this rig; the Table 1 names are numbers of a rig built from
         :class:`~stickslip.Parameters` whatever its laws."""
         if self.parameters is not None and path in TABLE_1_PATHS:
             return
+        if self._string_path(path):
+            return
         self._resolve(path)
+
+    def _string_path(self, path: Any) -> bool:
+        """True for a string-level path of a rig made from a drill string (an unknown
+        ``string.`` path raises, naming the nearest)."""
+        if self.string is None or not isinstance(path, str) or not path.startswith("string."):
+            return False
+        self.string._known(path)
+        return True
 
     def _resolve(self, path: str) -> tuple[Any, str, str]:
         """(element, field, sub-field) of a path, or an InputError with the nearest paths."""
@@ -615,11 +707,15 @@ class Rig:
         return cls.from_toml(text)
 
     def to_dict(self) -> dict[str, Any]:
-        """The rig as a plain dict (the content of its TOML file)."""
+        """The rig as a plain dict (the content of its TOML file; a rig made from a drill string
+        as its ``string`` table)."""
         out: dict[str, Any] = {"name": self.name}
         if self.description:
             out["description"] = self.description
-        out["drive"] = _drive_to_dict(self.drive)
+        if self.string is not None:
+            out["string"] = self.string.to_dict()
+            return out
+        out["drive"] = drive_to_dict(self.drive)
         items = []
         for i in self.inertias:
             item: dict[str, Any] = {"name": i.name, "J": i.J}
@@ -641,22 +737,30 @@ class Rig:
     def from_dict(cls, data: Mapping[str, Any], *, source: str = "rig") -> Rig:
         """Build from a mapping (a parsed TOML file); unknown, missing or misspelt keys and
         invalid values are one-line errors naming ``source``, the element and the field."""
+        source = str(source)
         if not isinstance(data, Mapping):
             raise InputError(f"{source}: a rig is a table, not {type(data).__name__}")
-        _keys(data, {"name", "description", "drive", "inertia", "spring"}, {"drive", "inertia"},
-              source)
+        if "string" in data:  # a drill string by its geometry (or the file holding one)
+            from .drillstring import string_from_rig_data
+
+            check_keys(data, {"name", "description", "string"}, {"string"}, source)
+            return string_from_rig_data(
+                data["string"], source=source, name=str(data.get("name", Path(source).stem)),
+                description=str(data.get("description", ""))).discretise()
+        check_keys(data, {"name", "description", "drive", "inertia", "spring", "string"},
+              {"drive", "inertia"}, source)
         try:
-            drive = _drive_from_dict(_table(data["drive"], f"{source}: [drive]"),
+            drive = drive_from_dict(as_table(data["drive"], f"{source}: [drive]"),
                                      f"{source}: [drive]")
             inertias = []
             for k, raw in enumerate(_array_of_tables(data, "inertia", source), start=1):
-                item = _table(raw, f"{source}: inertia {k}")
+                item = as_table(raw, f"{source}: inertia {k}")
                 label = f"{source}: inertia {k} ({item.get('name', '?')!s})"
-                _keys(item, {"name", "J", "damping", "friction", "normal_force", "radius",
+                check_keys(item, {"name", "J", "damping", "friction", "normal_force", "radius",
                              "friction_scale"}, {"name", "J"}, label)
                 law = None
                 if "friction" in item:
-                    law = friction_law_from_dict(_table(item["friction"], f"{label}: friction"),
+                    law = friction_law_from_dict(as_table(item["friction"], f"{label}: friction"),
                                                  source=f"{label}: friction")
                 inertias.append(Inertia(
                     name=item["name"], J=item["J"], damping=item.get("damping", 0.0),
@@ -665,8 +769,8 @@ class Rig:
                     friction_scale=item.get("friction_scale", 1.0)))
             springs = []
             for k, raw in enumerate(_array_of_tables(data, "spring", source), start=1):
-                item = _table(raw, f"{source}: spring {k}")
-                _keys(item, {"k", "c"}, {"k"}, f"{source}: spring {k}")
+                item = as_table(raw, f"{source}: spring {k}")
+                check_keys(item, {"k", "c"}, {"k"}, f"{source}: spring {k}")
                 try:
                     springs.append(Spring(item["k"], item.get("c", 0.0)))
                 except ParameterError as exc:  # name the spring, not just the field
@@ -698,6 +802,12 @@ class Rig:
 
     def to_toml_string(self) -> str:
         """The rig as an editable TOML text, with units as comments."""
+        if self.string is not None:
+            lines = [f"# stickslip rig {self.name!r} (SI units, radians): a drill string by its "
+                     "geometry, discretised when read", f"name = {toml_value(self.name)}"]
+            if self.description:
+                lines.append(f"description = {toml_value(self.description)}")
+            return "\n".join(lines + self.string.to_toml_lines()) + "\n"
         lines = [f"# stickslip rig {self.name!r} (SI units, radians): inertias top to bottom,",
                  "# springs between neighbours top to bottom, a drive on the top inertia.",
                  f"name = {toml_value(self.name)}"]
@@ -705,7 +815,7 @@ class Rig:
             lines.append(f"description = {toml_value(self.description)}")
         lines += ["", "[drive]", f"kind = {toml_value(self.drive.kind)}  # voltage (input u "
                   "[V]), torque (input [N m]), speed or controlled (input [rad/s])"]
-        for key, value in _drive_to_dict(self.drive).items():
+        for key, value in drive_to_dict(self.drive).items():
             if key == "kind":
                 continue
             unit = _UNITS.get(key)
@@ -732,26 +842,39 @@ class Rig:
                       f"c = {toml_float(s.c)}  # [N m s/rad]"]
         return "\n".join(lines) + "\n"
 
+    def _drive_line(self) -> str:
+        """The drive's line of :meth:`summary` ("" for a torque or speed drive)."""
+        if self.drive.k_m is not None:
+            return f"  drive: k_m = {self.drive.k_m:g} N m/V"
+        if not self.drive.controlled:
+            return ""
+        c = self.drive.controller
+        gains = ", ".join(f"{name} = {self.get('drive.' + name):g} {_UNITS.get(name, '-')}"
+                          for name in c.tuning_fields())
+        z = "" if self.drive.impedance is None else \
+            f", pipe impedance Z = {self.drive.impedance:g} N m s/rad"
+        return (f"  drive: {c.kind} speed controller ({len(c.state_names())} "
+                f"state(s)){': ' + gains if gains else ''}; motor torque in "
+                f"[{self.drive.tau_min:g}, {self.drive.tau_max:g}] N m{z}")
+
     def to_toml(self, path: str | Path) -> None:
         """Write the rig as TOML (atomically)."""
         atomic_write_text(Path(path), self.to_toml_string())
 
     def summary(self) -> str:
-        """A readable description: the chain, its springs and the drive."""
+        """A readable description: the chain, its springs and the drive (a rig made from a
+        drill string: the string and its discretisation)."""
+        if self.string is not None:
+            return (f"rig {self.name!r}: {self.n} inertia(s), {self.drive.kind} drive (input "
+                    f"[{self.input_unit}])" + (f"; {self.description}" if self.description
+                                               else "") + "\n" + self.string.summary()
+                    + "\n" + self._drive_line())
         lines = [f"rig {self.name!r}: {self.n} inertia(s), {self.drive.kind} drive "
                  f"(input [{self.input_unit}])" + (f"; {self.description}"
                                                    if self.description else "")]
-        if self.drive.k_m is not None:
-            lines.append(f"  drive: k_m = {self.drive.k_m:g} N m/V")
-        if self.drive.controlled:
-            c = self.drive.controller
-            gains = ", ".join(f"{name} = {self.get('drive.' + name):g} {_UNITS.get(name, '-')}"
-                              for name in c.tuning_fields())
-            z = "" if self.drive.impedance is None else \
-                f", pipe impedance Z = {self.drive.impedance:g} N m s/rad"
-            lines.append(f"  drive: {c.kind} speed controller ({len(c.state_names())} "
-                         f"state(s)){': ' + gains if gains else ''}; motor torque in "
-                         f"[{self.drive.tau_min:g}, {self.drive.tau_max:g}] N m{z}")
+        drive = self._drive_line()
+        if drive:
+            lines.append(drive)
         for j, i in enumerate(self.inertias):
             text = f"  {j}: {i.name:<10} J = {i.J:g} kg m^2/rad"
             if i.damping:
@@ -768,13 +891,13 @@ class Rig:
         return "\n".join(lines)
 
 
-def _drive_from_dict(data: Mapping[str, Any], where: str) -> Drive:
+def drive_from_dict(data: Mapping[str, Any], where: str) -> Drive:
     """A drive from its ``[drive]`` table (a controlled drive's controller keys included;
     a ``[drive.pipe]`` table gives the impedance from the pipe's geometry)."""
     from .control.controllers import CONTROLLER_KEYS, Controller, pipe_impedance
 
     own = {"kind", "k_m", "tau_max", "tau_min", "impedance", "pipe"}
-    _keys(data, own | set(CONTROLLER_KEYS), {"kind"}, where)
+    check_keys(data, own | set(CONTROLLER_KEYS), {"kind"}, where)
     kind = str(data["kind"])
     has_controller = [k for k in data if k not in ("kind", "k_m")]
     if kind != "controlled":
@@ -788,8 +911,8 @@ def _drive_from_dict(data: Mapping[str, Any], where: str) -> Drive:
         if impedance is not None:
             raise ParameterError("drive.pipe", "a pipe", "give the impedance or the pipe, "
                                  "not both")
-        pipe = _table(data["pipe"], f"{where}.pipe")
-        _keys(pipe, {"outer_diameter", "inner_diameter", "shear_modulus", "density"},
+        pipe = as_table(data["pipe"], f"{where}.pipe")
+        check_keys(pipe, {"outer_diameter", "inner_diameter", "shear_modulus", "density"},
               {"outer_diameter", "inner_diameter"}, f"{where}.pipe")
         impedance = pipe_impedance(**pipe)
     if "controller" not in data:
@@ -800,8 +923,8 @@ def _drive_from_dict(data: Mapping[str, Any], where: str) -> Drive:
                  tau_min=data.get("tau_min", 0.0), impedance=impedance)
 
 
-def _drive_to_dict(drive: Drive) -> dict[str, Any]:
-    """The ``[drive]`` table of a drive (the inverse of :func:`_drive_from_dict`)."""
+def drive_to_dict(drive: Drive) -> dict[str, Any]:
+    """The ``[drive]`` table of a drive (the inverse of :func:`drive_from_dict`)."""
     out: dict[str, Any] = {"kind": drive.kind}
     if drive.k_m is not None:
         out["k_m"] = drive.k_m
@@ -813,6 +936,42 @@ def _drive_to_dict(drive: Drive) -> dict[str, Any]:
             out["impedance"] = drive.impedance
         out.update(drive.controller.to_dict())
     return out
+
+
+def _close(a: float, b: float, rtol: float) -> bool:
+    return a == b or abs(a - b) <= rtol * max(abs(a), abs(b))
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _structure_difference(a: Any, b: Any, rtol: float, where: str) -> str | None:
+    """Where two rig tables (:meth:`Rig.to_dict`) differ in what the parameter paths do not
+    cover (kinds, names, tables of numbers), or None; scalar numbers of tables are left to the
+    paths (a default such as zero damping is omitted from a table)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b)):
+            if key in ("name", "description") and not where:
+                continue
+            va, vb = a.get(key), b.get(key)
+            if (va is None or _is_number(va)) and (vb is None or _is_number(vb)):
+                continue
+            found = _structure_difference(va, vb, rtol, f"{where}.{key}" if where else key)
+            if found is not None:
+                return found
+        return None
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return where
+        for k, (va, vb) in enumerate(zip(a, b, strict=True)):
+            found = _structure_difference(va, vb, rtol, f"{where}[{k}]")
+            if found is not None:
+                return found
+        return None
+    if _is_number(a) and _is_number(b):
+        return None if _close(float(a), float(b), rtol) else where
+    return None if a == b else where
 
 
 def law_numbers(law: FrictionLaw) -> list[str]:
@@ -849,13 +1008,17 @@ def _array_of_tables(data: Mapping[str, Any], key: str, source: str) -> list[Any
     return value
 
 
-def _table(value: Any, where: str) -> Mapping[str, Any]:
+def as_table(value: Any, where: str) -> Mapping[str, Any]:
+    """``value`` if it is a TOML table, else an InputError naming ``where``."""
     if not isinstance(value, Mapping):
         raise InputError(f"{where} must be a table, not {type(value).__name__}")
     return value
 
 
-def _keys(data: Mapping[str, Any], allowed: set[str], required: set[str], where: str) -> None:
+def check_keys(data: Mapping[str, Any], allowed: set[str], required: set[str],
+               where: str) -> None:
+    """One line naming ``where`` for an unknown key (with the nearest allowed one) or a
+    missing required key of a file's table."""
     for key in data:
         if not isinstance(key, str) or key not in allowed:
             near = difflib.get_close_matches(str(key), sorted(allowed), n=1, cutoff=0.6)
@@ -915,7 +1078,15 @@ def _oilwell_4dof_topdrive() -> Rig:
                     "controller (Z of a 5 1/2 in pipe); input: set-point speed [rad/s]")
 
 
+def _well_a() -> Rig:
+    """Well A of Aarsnes & Shor (2018) (strings.md section 2) in 100 elements
+    (:func:`stickslip.drillstring.well_a`)."""
+    from .drillstring import well_a
+
+    return well_a().discretise()
+
+
 BUILTIN_RIGS = {"paper": _paper, "oilwell-4dof": _oilwell_4dof,
-                "oilwell-4dof-topdrive": _oilwell_4dof_topdrive}
+                "oilwell-4dof-topdrive": _oilwell_4dof_topdrive, "well-a": _well_a}
 
 __all__ = ["BUILTIN_RIGS", "DRIVE_KINDS", "Drive", "Inertia", "Rig", "Spring", "TABLE_1_PATHS"]

@@ -9,11 +9,13 @@ from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
 from ._common import (
+    BYTES_PER_RUN,
     WORKERS,
     add_command,
     add_params,
     add_system,
     add_voltage_range,
+    bounded,
     emit,
     finite_float,
     fixed_input,
@@ -21,6 +23,8 @@ from ._common import (
     load_params,
     load_system,
     values,
+    within_memory,
+    work_factor,
 )
 
 if TYPE_CHECKING:
@@ -58,7 +62,7 @@ def _add_sweep(sub: Any) -> None:
                    "value) for a 1-D sweep of --param; the same as --u")
     p.add_argument("--refine", type=finite_float, default=1e-3, metavar="TOL",
                    help="refine transitions to this width (0: off; default 1e-3)")
-    p.add_argument("--t-max", type=finite_float, default=3000.0,
+    p.add_argument("--t-max", type=bounded("model_time"), default=3000.0,
                    help="longest simulation per steady state [s]")
     p.add_argument("--scheduler", metavar="local|ADDRESS", help="run on Dask: 'local' starts a "
                    "LocalCluster, else the address of a scheduler (tcp://host:8786)")
@@ -92,6 +96,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         rig_values = _rig_sweep(args, params, fixed)
     elif not (args.step > 0 and args.u_max > args.u_min):
         raise InputError("need --step > 0 and --u-max > --u-min")
+    _check_memory(args, rig_values)
     store = Path(args.out + ".store.jsonl") if args.out else None
     options = SweepOptions(steady_state=SteadyStateOptions(t_max=args.t_max),
                            refine_tol=args.refine)
@@ -136,6 +141,21 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 draw=overlaid if overlay else None, quiet=args.quiet)
 
 
+def _check_memory(args: argparse.Namespace, rig_values: Any) -> None:
+    """Refuse, before any work, a sweep whose steady states would not fit under the
+    process's address-space limit (:func:`._common.within_memory`)."""
+    if rig_values is not None:
+        runs = len(rig_values[1])
+    elif args.param is not None:
+        runs = len(values(args.values)) * (
+            1 if fixed_input(args) is not None else len(grid(args.u_min, args.u_max, args.step)))
+    else:
+        runs = len(grid(args.u_min, args.u_max, args.step))
+    runs *= 2 if args.direction == "both" else 1
+    within_memory(f"the sweep's {runs} steady states", runs * BYTES_PER_RUN,
+                  "use fewer values or a larger step")
+
+
 def _rig_sweep(args: argparse.Namespace, system: Any, fixed: float | None
                ) -> tuple[str, list[float], float | None]:
     """``(path, values, fixed input)`` of a sweep with ``--rig``: ``--param`` (default the
@@ -171,18 +191,28 @@ def _add_study(sub: Any) -> None:
     p = add_command(sub, "study", _cmd_study, help="the paper's friction studies (section 4.2)",
                     description="Vary one characteristic of the lower-disc friction curve "
                     "(very-low-velocity part, negative damping, viscous level) and compare "
-                    "the bifurcation diagrams (Figures 8-10).")
+                    "the bifurcation diagrams (Figures 8-10): one diagram per curve (3), each "
+                    "over --u-min..--u-max. A curve whose stick-slip goes on beyond --u-max "
+                    "is computed again on a range widened upwards by its width at a time, "
+                    "up to --u-limit, to find where stick-slip ends (at most 100 diagrams; "
+                    "a terminal shows the progress and each widening).")
     p.add_argument("study", choices=("low-velocity", "negative-damping", "viscous"))
     add_params(p)
     add_voltage_range(p)
+    p.add_argument("--u-limit", type=finite_float, default=None, metavar="U",
+                   help="widen the range of a curve whose stick-slip goes on up to U [V] "
+                   "(default --u-min + 4 (--u-max - --u-min); --u-max: never widen)")
     p.add_argument("--json", metavar="FILE", help="write members and special points as JSON")
     p.add_argument("--plot", metavar="FILE", help="write the figure (.png, .svg, .pdf)")
     p.add_argument("--quiet", action="store_true", help="no progress display or summary")
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from ..studies.friction_study import run_study
+    from ..studies.friction_study import MAX_DIAGRAMS, run_study
 
+    if not args.u_max > args.u_min:
+        raise InputError(f"need --u-max > --u-min (got {args.u_min:g} and {args.u_max:g})")
     result = run_study(load_params(args.params), args.study, args.u_min, args.u_max,
-                       quiet=args.quiet)
+                       quiet=args.quiet, u_limit=args.u_limit,
+                       max_diagrams=MAX_DIAGRAMS * work_factor())
     return emit(result, json=args.json, plot=args.plot, quiet=args.quiet)
