@@ -20,7 +20,7 @@ DOCUMENTED = ("simulate", "params", "equilibria", "diagram", "sweep", "study", "
               "control", "uncertainty", "identify", "excite", "experiment", "reproduce")
 #: the commands that have subcommands of their own
 NESTED = {"params": ("show", "write"), "control": ("compare",),
-          "experiment": ("diagram", "compare", "analyze", "conditions")}
+          "experiment": ("diagram", "compare", "analyze", "conditions", "validate")}
 
 
 def assert_svg(path: Path) -> None:

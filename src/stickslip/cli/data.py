@@ -71,8 +71,10 @@ def _add_identify(sub: Any) -> None:
     p.add_argument("--max-nan-gap", type=int, default=10, metavar="N",
                    help="fill runs of at most N missing (NaN) samples by interpolation; a "
                    "longer gap is an error (default 10 samples; 0: none allowed)")
-    p.add_argument("--window", nargs=2, type=finite_float, metavar=("T0", "T1"),
-                   help="fit on this part of the recording [s]")
+    p.add_argument("--window", nargs=2, type=finite_float, action="append",
+                   metavar=("T0", "T1"), help="fit on this part of the recording [s]; "
+                   "speed-driven rigs: repeat it to fit one parameter set to several "
+                   "disjoint windows jointly")
     p.add_argument("--validate-window", nargs=2, type=finite_float, action="append",
                    metavar=("A", "B"), help="a part of the recording not fitted, on which the "
                    "fitted rig's prediction is compared with the measurement [s] (repeatable)")
@@ -117,7 +119,10 @@ def _cmd_identify(args: argparse.Namespace) -> int:
                          "a speed-driven rig from speeds (--rig with a speed drive, a "
                          "recording without u)")
     if args.window is not None:
-        t0, t1 = args.window
+        if len(args.window) > 1:
+            raise InputError("--window once: a joint fit of several windows is available for "
+                             "a speed-driven rig identified from speeds")
+        t0, t1 = args.window[0]
         if not (data.t[0] <= t0 < t1 <= data.t[-1]):
             raise InputError(f"--window {t0:g} {t1:g} lies outside the recording "
                              f"([{data.t[0]:g}, {data.t[-1]:g}] s) or is not increasing")
@@ -161,7 +166,8 @@ def _identify_speed_driven(args: argparse.Namespace, rig: Any, free: list[str],
                          "speeds")
     segment = 0.5 if args.segment == 20.0 else args.segment
     result = identify_speed_driven(
-        data, rig, free, window=tuple(args.window), validate=args.validate_window or (),
+        data, rig, free, window=[tuple(w) for w in args.window],
+        validate=args.validate_window or (),
         stick_speed=args.stick_speed, friction_from_torque=args.friction_from_torque,
         options=FitOptions(starts=args.starts, fit_to=args.fit_to, segment=segment,
                            covariance=args.covariance))

@@ -1,26 +1,36 @@
-"""``experiment diagram|compare|analyze|conditions``: the experimental bifurcation analysis of
-recordings."""
+"""``experiment diagram|compare|analyze|conditions|validate``: the experimental bifurcation
+analysis of recordings, and a fitted rig predicted on every window of one."""
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
 
-from ._common import FIGURE_HELP, add_command, emit, finite_float, load_params
+from ._common import (
+    FIGURE_HELP,
+    add_command,
+    add_system,
+    emit,
+    finite_float,
+    load_params,
+    load_system,
+)
 
 
 def add_commands(sub: Any) -> None:
-    """Add experiment (with its four subcommands) to the subparsers ``sub``."""
+    """Add experiment (with its five subcommands) to the subparsers ``sub``."""
     p = sub.add_parser("experiment", help="experimental bifurcation analysis of recordings",
                        description="Steady states of measured recordings: the experimental "
                        "bifurcation diagram (paper's Figure 11), measured against simulated "
-                       "time series (Figure 12), single-record statistics, and the diagrams "
-                       "of several physical conditions (Figures 13-14).")
+                       "time series (Figure 12), single-record statistics, the diagrams "
+                       "of several physical conditions (Figures 13-14), and a fitted rig "
+                       "predicted on every window of a recording.")
     esub = p.add_subparsers(dest="experiment_command", required=True)
     _add_diagram(esub)
     _add_compare(esub)
     _add_analyze(esub)
     _add_conditions(esub)
+    _add_validate(esub)
 
 
 # -- experiment diagram --------------------------------------------------------------------
@@ -160,3 +170,69 @@ def _cmd_conditions(args: argparse.Namespace) -> int:
     results = compare_conditions(load_conditions(args.registry), u_max=args.u_max,
                                  quiet=args.quiet)
     return emit(results, json=args.json, plot=args.plot, quiet=args.quiet)
+
+
+# -- experiment validate -------------------------------------------------------------------
+def _add_validate(sub: Any) -> None:
+    v = add_command(sub, "validate", _cmd_validate,
+                    help="a fitted speed-driven rig predicted on every window of a recording",
+                    description="Free runs of the rig (a speed drive: the top follows the "
+                    "measured top speed, the weight on bit is the bit's normal force) from "
+                    "the measured state at each window's start; period, peak and mean bit "
+                    "speed, stick time per cycle and torque peak and trough, predicted "
+                    "against measured, with the measurement's window-to-window spread as "
+                    "the yardstick.")
+    add_system(v, params=None)
+    v.add_argument("--data", required=True, metavar="FILE", help="recording (CSV or MAT) "
+                   "with top and bit speed, optionally torque and weight on bit")
+    v.add_argument("--columns", metavar="NAME=COLUMN,...", help="map the recording's columns "
+                   "(t, omega_u, omega_l, torque, normal_force) to the file's names")
+    v.add_argument("--units", metavar="NAME=UNIT,...", help="units of the mapped columns, e.g. "
+                   "omega_u=rpm,omega_l=rpm (default SI)")
+    v.add_argument("--max-nan-gap", type=int, default=10, metavar="N",
+                   help="fill runs of at most N missing samples by interpolation (default 10)")
+    v.add_argument("--span", nargs=2, type=finite_float, metavar=("T0", "T1"),
+                   help="cut the windows from this part of the recording [s] (default: all)")
+    v.add_argument("--length", type=finite_float, default=4.0, metavar="SECONDS",
+                   help="window length [s] (default 4)")
+    v.add_argument("--step", type=finite_float, metavar="SECONDS",
+                   help="start of one window to the next [s] (default the length: disjoint)")
+    v.add_argument("--window", nargs=2, type=finite_float, action="append", metavar=("A", "B"),
+                   help="validate on this window instead [s] (repeatable)")
+    v.add_argument("--fit-window", nargs=2, type=finite_float, action="append",
+                   metavar=("A", "B"), default=[], help="a window the fit used: marked and "
+                   "left out of the scores [s] (repeatable)")
+    v.add_argument("--stick-speed", type=finite_float, metavar="W", help="bit speed [rad/s] "
+                   "below which the bit counts as stuck (default 2 %% of the 99th percentile)")
+    v.add_argument("--json", metavar="FILE", help="windows, spreads and scores")
+    v.add_argument("--csv", metavar="FILE", help="one row per window")
+    v.add_argument("--plot", metavar="FILE", help=FIGURE_HELP)
+    v.add_argument("--quiet", action="store_true", help="no progress display or summary")
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from ..errors import InputError
+    from ..identify.validation import record_windows, validate_record
+    from ..measurement import load_recording
+    from .data import _mapping
+
+    if args.rig is None:
+        raise InputError("--rig FILE.toml: name the fitted rig to predict with (stickslip "
+                         "identify --rig ... --out FITTED.toml writes one)")
+    rig = load_system(args, input_from="validate takes the input from the recording")
+    if rig.drive.kind != "speed":
+        raise InputError(f"rig {rig.name!r}: validate predicts a speed-driven rig (its top "
+                         f"follows the measured top speed); this one has a "
+                         f"{rig.drive.kind!r} drive")
+    if args.max_nan_gap < 0:
+        raise InputError(f"--max-nan-gap {args.max_nan_gap} must be >= 0 (samples)")
+    if args.window and (args.span is not None or args.step is not None):
+        raise InputError("--window names the windows itself: leave out --span and --step")
+    rec = load_recording(args.data, columns=_mapping(args.columns, "--columns"),
+                         units=_mapping(args.units, "--units"), max_nan_gap=args.max_nan_gap)
+    windows = args.window or record_windows(rec, None if args.span is None
+                                            else tuple(args.span), args.length, args.step)
+    result = validate_record(rec, rig, windows, fit_windows=args.fit_window,
+                             stick_speed=args.stick_speed, quiet=args.quiet)
+    return emit(result, files=[(args.csv, result.to_csv)], json=args.json, plot=args.plot,
+                quiet=args.quiet)

@@ -424,13 +424,50 @@ class SpeedDrivenFit(ResultBase):
         return "\n".join(lines)
 
 
+def fit_windows(window: Any) -> list[tuple[float, float]]:
+    """``window`` as a list of (t0, t1) [s]: one pair of numbers, or a sequence of pairs (a
+    joint fit of one parameter set to several windows).
+
+    Raises
+    ------
+    InputError
+        For anything else, or a window that is not finite and increasing.
+    """
+    try:
+        items = list(window)
+    except TypeError:
+        raise InputError(f"window {window!r}: give (t0, t1) or a list of them [s]") from None
+    if len(items) == 2 and all(isinstance(v, (int, float, np.floating, np.integer))
+                               for v in items):
+        items = [items]
+    out = []
+    for w in items:
+        try:
+            t0, t1 = (float(v) for v in w)
+        except (TypeError, ValueError):
+            raise InputError(f"window {w!r}: a window is (t0, t1) [s]") from None
+        if not (math.isfinite(t0) and math.isfinite(t1) and t0 < t1):
+            raise InputError(f"window ({t0!r}, {t1!r}) s must be finite and increasing")
+        out.append((t0, t1))
+    if not out:
+        raise InputError("name at least one window to fit")
+    for (a0, a1), (b0, b1) in zip(sorted(out), sorted(out)[1:], strict=False):
+        if b0 < a1:
+            raise InputError(f"the fit windows [{a0:g}, {a1:g}] and [{b0:g}, {b1:g}] s overlap "
+                             "(a joint fit counts every sample once)")
+    return out
+
+
 def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
-                          window: tuple[float, float],
+                          window: Any,
                           validate: Any = (), fixed: str | None = None,
                           stick_speed: float | None = None, options: Any = None,
                           friction_from_torque: bool = False) -> SpeedDrivenFit:
     """Identify a speed-driven rig from a recording of its top and bit speed, torque on bit
     and weight on bit (module docstring).
+
+    ``window`` is (t0, t1) [s], or a list of disjoint windows fitted jointly: one parameter
+    set to all of them, each simulated from its own measured start (:func:`fit_windows`).
 
     1. The motion: the free paths fitted to the bit speed over ``window`` with the
        scale-fixing inertia ``fixed`` (default the monitored inertia's J) held, the top
@@ -471,7 +508,9 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
                  if friction_from_torque else [])
     motion_paths = [p for p in free if p not in law_paths]
     options = options or FitOptions(segment=0.5)
-    part = speed_driven_recording(rec, window=window)
+    spans = fit_windows(window)
+    parts = [speed_driven_recording(rec, window=w) for w in spans]
+    part = parts[0] if len(parts) == 1 else _joined(parts)
     if stick_speed is None:
         assert part.omega_l is not None
         stick_speed = max(0.02 * float(np.percentile(np.abs(part.omega_l), 99)), 1e-3)
@@ -496,12 +535,15 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
         raise InputError("free at least one path of the motion (spring1.k, spring1.c, "
                          f"{bit}.J, ...)")
     # 2. the motion (bit speed) with the friction fixed
-    shape = identify(part, free=motion_paths, initial=fitted, options=options)
-    response = shape.responses[0]
-    twist = response.angles_simulated[1] - response.angles_simulated[0]
-    sim_torque = torque_on_bit(shape.params, twist, response.speeds_simulated[0],
-                               response.speeds_simulated[1])
-    lam, lam_se = torque_factor(np.asarray(part.torque, dtype=float), sim_torque)
+    shape = identify(parts if len(parts) > 1 else parts[0], free=motion_paths,
+                     initial=fitted, options=options)
+    sim_pieces = []
+    for response in shape.responses[:len(parts)]:
+        twist = response.angles_simulated[1] - response.angles_simulated[0]
+        sim_pieces.append(torque_on_bit(shape.params, twist, response.speeds_simulated[0],
+                                        response.speeds_simulated[1]))
+    lam, lam_se = torque_factor(np.concatenate([np.asarray(p.torque, dtype=float)
+                                                for p in parts]), np.concatenate(sim_pieces))
     if law_paths:
         # the friction came from the torque: the factor is a check of the model (about 1)
         fitted = shape.params
@@ -534,8 +576,7 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
                 rel = math.hypot(rel_shape, rel_scale) if scales else rel_shape
             estimates[path] = value
             errors[path] = abs(value) * rel
-    windows: list[tuple[tuple[float, float], str]] = [
-        ((float(window[0]), float(window[1])), "fit")]
+    windows: list[tuple[tuple[float, float], str]] = [(w, "fit") for w in spans]
     windows += [((float(w[0]), float(w[1])), "validation") for w in validate]
     records = []
     traces: list[dict[str, Any]] = []
@@ -566,6 +607,21 @@ def identify_speed_driven(rec: Recording, rig: Any, free: Any, *,
     return SpeedDrivenFit(fitted, shape, fixed, lam, lam_se, estimates, errors,
                           tuple(records), time.perf_counter() - began, tuple(traces),
                           correlation)
+
+
+def _joined(parts: list[Recording]) -> Recording:
+    """The samples of several windows end to end (for the statistics that pool them: the
+    stick band's default and the slip friction's fit); not a record to simulate."""
+    def cat(name: str) -> Any:
+        values = [getattr(p, name) for p in parts]
+        return None if any(v is None for v in values) else np.concatenate(values)
+
+    dt = float(np.median(np.diff(parts[0].t)))
+    n = sum(p.n_samples for p in parts)
+    t = float(parts[0].t[0]) + dt * np.arange(n)
+    return parts[0].replace(t=t, u=cat("u"), omega_u=cat("omega_u"), omega_l=cat("omega_l"),
+                            theta_u=cat("theta_u"), theta_l=cat("theta_l"),
+                            torque=cat("torque"), normal_force=cat("normal_force"))
 
 
 def _estimates_correlation(paths: list[str], shape: Any, errors: dict[str, float],
@@ -621,6 +677,7 @@ def _estimates_correlation(paths: list[str], shape: Any, errors: dict[str, float
     return np.asarray(corr, dtype=float)
 
 
-__all__ = ["STATISTICS", "SpeedDrivenFit", "identify_speed_driven", "integrated",
+__all__ = ["STATISTICS", "SpeedDrivenFit", "fit_windows", "identify_speed_driven",
+           "integrated",
            "predict_window", "scaled_rig",
            "speed_driven_recording", "torque_factor", "torque_on_bit", "window_statistics"]
