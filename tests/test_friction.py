@@ -200,3 +200,29 @@ def test_custom_python_law_runs_every_analysis(nominal):
     assert hopf_custom == pytest.approx(hopf_nominal, rel=1e-10)
     with pytest.raises(InputError, match="cannot be written"):
         custom.to_toml_string()
+
+
+def test_breakaway_stribeck_holds_more_in_stick_than_the_curve_at_zero_plus():
+    """The static level is T_s + breakaway, the slip curve starts at T_s (closed form of the
+    law's definition); breakaway = 0 is the Stribeck law; the law reads back from its dict;
+    a negative breakaway is refused."""
+    from stickslip.errors import ParameterError
+    from stickslip.friction import (
+        BreakawayStribeckFriction,
+        StribeckFriction,
+        friction_law_from_dict,
+    )
+
+    law = BreakawayStribeckFriction(T_s=2.0, T_c=1.0, omega_s=3.0, delta=1.5, b=0.1,
+                                    breakaway=0.5)
+    assert law.static_interval() == pytest.approx((-2.5, 2.5))
+    v = np.array([1e-9, 0.7, 3.0, 10.0])
+    expected = 1.0 + 1.0 * np.exp(-(v / 3.0) ** 1.5) + 0.1 * v
+    np.testing.assert_allclose(law.slip_torque(v), expected, rtol=1e-12)
+    np.testing.assert_allclose(law.slip_torque(-v), -expected, rtol=1e-12)
+    plain = BreakawayStribeckFriction(2.0, 1.0, 3.0, 1.5, 0.1)
+    assert plain.compiled()[1].tolist() == StribeckFriction(2.0, 1.0, 3.0, 1.5, 0.1
+                                                             ).compiled()[1].tolist()
+    assert friction_law_from_dict(law.to_dict()) == law
+    with pytest.raises(ParameterError, match="breakaway"):
+        BreakawayStribeckFriction(2.0, 1.0, 3.0, 1.5, 0.1, breakaway=-0.1)

@@ -48,6 +48,7 @@ from .experiment import experimental_diagram as experimental_diagram
 from .experiment import load_conditions as load_conditions
 from .friction import AsymmetricCoulombViscousFriction as AsymmetricCoulombViscousFriction
 from .friction import BitRockFriction as BitRockFriction
+from .friction import BreakawayStribeckFriction as BreakawayStribeckFriction
 from .friction import CoulombFriction as CoulombFriction
 from .friction import CustomFriction as CustomFriction
 from .friction import ExtendedStribeckFriction as ExtendedStribeckFriction

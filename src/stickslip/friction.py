@@ -11,6 +11,8 @@ Laws provided
 -------------
 * :class:`StribeckFriction`: the paper's lower-disc law (4); :class:`AsymmetricCoulombViscous`
   ``Friction``: the paper's upper-disc law (3); :class:`CoulombFriction`: static above kinetic.
+* :class:`BreakawayStribeckFriction`: the Stribeck law with a static level above the slip
+  curve's limit at 0+ (a breakaway excess).
 * :class:`ExtendedStribeckFriction`: the Stribeck law with an adjustable low-velocity part
   (positive or negative damping near zero speed at the same static level) and a viscous knee
   (more or less viscous friction beyond a speed, the curve below unchanged): the families of
@@ -313,6 +315,49 @@ class StribeckFriction(_StribeckFamily):
 
     def branches(self) -> tuple[StribeckBranch, StribeckBranch]:
         branch = StribeckBranch(self.T_s, self.T_s, self.T_c, self.omega_s, self.delta, self.b)
+        return branch, branch
+
+
+@dataclass(frozen=True)
+class BreakawayStribeckFriction(_StribeckFamily):
+    """The Stribeck law (4) with a static level above the slip curve's limit at 0+.
+
+    T_cl(v) = T_c + (T_s - T_c) exp(-|v/omega_s|^delta) + b |v|, T_f = T_cl(v) sgn(v),
+    T_f(0) in [-(T_s + breakaway), T_s + breakaway].
+
+    A stuck contact holds up to T_s + breakaway; once it slips the torque drops at once to
+    T_s (the curve at 0+) and follows the curve: the breakaway excess of a contact whose
+    static friction exceeds the kinetic one at vanishing speed (as :class:`CoulombFriction`
+    with a Stribeck curve). breakaway = 0 is :class:`StribeckFriction`.
+
+    Attributes
+    ----------
+    T_s, T_c, omega_s, delta, b : float
+        As :class:`StribeckFriction` [N m, N m, rad/s, -, N m s/rad]; T_s is the slip curve's
+        limit at 0+.
+    breakaway : float
+        Static level above T_s [N m], >= 0.
+    """
+
+    kind: ClassVar[str] = "breakaway_stribeck"
+    T_s: float
+    T_c: float
+    omega_s: float
+    delta: float
+    b: float
+    breakaway: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite_fields(self)
+        _non_negative(self, "T_s", "T_c", "breakaway")
+        if not self.T_s >= self.T_c:
+            raise ParameterError("breakaway_stribeck.T_s", self.T_s,
+                                 f"must be >= T_c = {self.T_c!r}")
+        self._validate()
+
+    def branches(self) -> tuple[StribeckBranch, StribeckBranch]:
+        branch = StribeckBranch(self.T_s + self.breakaway, self.T_s, self.T_c, self.omega_s,
+                                self.delta, self.b)
         return branch, branch
 
 
@@ -684,7 +729,8 @@ class CustomFriction(FrictionLaw):
 
 
 _LAWS: dict[str, type[FrictionLaw]] = {
-    cls.kind: cls for cls in (StribeckFriction, ExtendedStribeckFriction,
+    cls.kind: cls for cls in (StribeckFriction, BreakawayStribeckFriction,
+                              ExtendedStribeckFriction,
                               AsymmetricCoulombViscousFriction, CoulombFriction,
                               TabulatedFriction, BitRockFriction)
 }
