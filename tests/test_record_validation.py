@@ -262,3 +262,77 @@ def test_stability_scores_closed_form():
         stability_scores([1.0], [1.0])
     with pytest.raises(InputError, match="positive finite"):
         stability_scores([1.0, 2.0], [1.0, 0.0])
+
+
+def test_the_truth_wins_every_window_against_a_wrong_rig(twin):
+    from stickslip.identify.validation import window_errors, wins_and_losses
+
+    windows = record_windows(twin, (0.0, 12.0), 4.0)
+    truth = validate_record(twin, _rig(), windows, stick_speed=STICK, quiet=True)
+    wrong = validate_record(twin, _rig(k=1.84 * 1.3), windows, stick_speed=STICK, quiet=True)
+    assert max(window_errors(truth)) < 0.5
+    assert all(a < b for a, b in zip(window_errors(truth), window_errors(wrong), strict=True))
+    verdict = wins_and_losses(truth, wrong)
+    assert verdict["wins"] == [list(w) for w in windows] and verdict["losses"] == []
+    with pytest.raises(InputError, match="same windows"):
+        wins_and_losses(truth, validate_record(twin, _rig(), windows[:2], stick_speed=STICK,
+                                               quiet=True))
+
+
+def test_the_loop_fit_moves_a_start_ten_percent_off_towards_the_truth(twin):
+    """The hysteresis loop and the stick and slip durations of one 4-s window of the twin,
+    by free runs, from k, T_s and omega_s 10-15 % off: the friction coefficients back within
+    2 % of the truth, the stiffness nearer than it started (measured: 5 % off; the loop and
+    the durations pin it weakly, see the module docstring)."""
+    from stickslip.identify.loop_fit import fit_loop, loop_branches
+
+    start = _rig(k=1.84 * 1.1, T_s=0.0049 * 0.88, omega_s=24.0 * 1.15)
+    free = ["spring1.k", "bit.friction.T_s", "bit.friction.omega_s"]
+    fit = fit_loop(twin, start, free, (4.0, 8.0), stick_speed=STICK)
+    for path in free[1:]:
+        assert fit.estimates[path] == pytest.approx(TRUTH[path], rel=0.02), \
+            (path, fit.estimates[path])
+    assert abs(fit.estimates["spring1.k"] - 1.84) < 0.6 * abs(1.84 * 1.1 - 1.84)
+    assert all(0 < fit.standard_errors[p] < math.inf for p in free)
+    assert np.nanmax(np.abs(fit.predicted_loops[0] - fit.measured_loops[0])) < 0.1
+    # the loop's two branches differ (a hysteresis loop, not a curve)
+    loop = loop_branches(twin.window(4.0, 8.0).omega_l, twin.window(4.0, 8.0).torque,
+                         fit.edges)
+    assert np.nanmax(np.abs(loop[0] - loop[1])) > 0.2
+    with pytest.raises(InputError, match="bins"):
+        fit_loop(twin, start, free, (4.0, 8.0), stick_speed=STICK, bins=2)
+
+
+def test_a_compliant_top_predicts_its_own_record():
+    """A three-inertia rig (motor at a measured speed, coupling, top, string, bit) simulated
+    from the state the predictor reconstructs (the coupling carrying the string's torque, the
+    top at the motor's speed): its free run over the record reproduces the
+    bit speed and the torque on bit (fit > 99 %), and the two-inertia predictor, which takes
+    the motor's speed for the top's, does not."""
+    from stickslip.identify.compliant_top import compliant_top_rig, predict_compliant_window
+    from stickslip.identify.response import fit_percent
+    from stickslip.identify.speed_driven import predict_window
+
+    rig = compliant_top_rig(_rig(), J_top=2e-3, k_coupling=30.0, c_coupling=0.05)
+    assert rig.names == ("motor", "top", "bit") and rig.springs[1].k == 1.84
+    t = np.round(np.arange(0.0, 6.0, 1e-3), 9)
+    motor = 8.7 + 6.0 * np.sin(2 * np.pi * 2.75 * t)
+    wob = np.full(t.size, 554.0)
+    torque0 = 2.0 + 0.11 * motor[0]  # the string's torque at rest with the bit stuck
+    x0 = [-torque0 / 30.0, -2.0 / 1.84, motor[0], motor[0], 0.0]
+    run = ss.simulate(rig, (t, motor), float(t[-1]), x0=x0, rate=1000.0,
+                      normal_force={"bit": (t, wob)})
+    bit = np.interp(t, run.t, run.speed("bit"))
+    top = np.interp(t, run.t, run.speed("top"))
+    twist = np.interp(t, run.t, run.twists[:, 1])
+    torque = -(1.84 * twist + 0.11 * (bit - top))
+    rec = Recording(t=t, omega_u=motor, omega_l=bit, torque=torque, normal_force=wob,
+                    source="compliant")
+    out = predict_compliant_window(rig, rec, (0.0, 5.9))
+    part = rec.window(0.0, 5.9)
+    assert fit_percent(part.omega_l, out["bit_speed"]) > 99.0
+    assert fit_percent(part.torque, out["torque"]) > 99.0
+    stiff = predict_window(_rig(), rec, (0.0, 5.9))
+    assert fit_percent(part.omega_l, stiff["bit_speed"]) < 95.0
+    with pytest.raises(InputError, match="three"):
+        predict_compliant_window(_rig(), rec, (0.0, 5.9))
