@@ -332,6 +332,9 @@ def test_a_compliant_top_predicts_its_own_record():
     part = rec.window(0.0, 5.9)
     assert fit_percent(part.omega_l, out["bit_speed"]) > 99.0
     assert fit_percent(part.torque, out["torque"]) > 99.0
+    # the validation picks the compliant predictor for a three-inertia rig by itself
+    checked = validate_record(rec, rig, [(0.0, 5.9)], stick_speed=STICK, quiet=True)
+    assert checked.windows[0]["fit_percent"] > 99.0
     stiff = predict_window(_rig(), rec, (0.0, 5.9))
     assert fit_percent(part.omega_l, stiff["bit_speed"]) < 95.0
     with pytest.raises(InputError, match="three"):

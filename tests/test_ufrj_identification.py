@@ -122,3 +122,34 @@ def test_a_synthetic_twin_is_identified_back_within_its_standard_errors():
     assert uncertain.paths == names
     np.testing.assert_allclose(np.sqrt(np.diag(uncertain.covariance)),
                                [fit.standard_errors[p] for p in names], rtol=1e-12)
+
+
+def test_every_model_is_judged_on_every_window_of_the_record(example_output):
+    """Issue 33: each model predicted on the nine 4-s windows of 20-56 s, with its estimates,
+    standard errors, the windows it wins and loses against the time-series fit and the
+    targets met; the chosen model is the one with the lowest mean window error."""
+    models = example_output["models"]
+    assert {"time_series", "joint_time_series", "loop", "compliant_top"} <= set(models)
+    for name, entry in models.items():
+        windows = entry["validation"]["windows"]
+        assert [w["window"][0] for w in windows] == [20.0 + 4 * k for k in range(9)]
+        assert set(entry["estimates"]) == set(entry["standard_errors"])
+        assert set(entry["targets_met"]) == set(STATISTICS)
+        judged = len(entry["wins"]) + len(entry["losses"])
+        assert judged == 0 if name == "time_series" else 0 < judged <= 9, name
+    chosen = example_output["chosen"]
+    assert models[chosen]["mean_window_error"] == min(
+        m["mean_window_error"] for m in models.values())
+    # the period follows the measured top speed: within 5 % on every validation window,
+    # for the time-series fit (measured: 0.4 % mean)
+    scores = models["time_series"]["validation"]["scores"]
+    assert scores["period"]["within"] == 1.0 and scores["period"]["mean_rel_error"] < 0.05
+
+
+def test_the_window_stability_of_the_estimates_is_reported(example_output):
+    stability = example_output["window_stability"]
+    assert [tuple(w) for w in stability["windows"]] == [(30.0, 34.0), (37.0, 41.0),
+                                                        (44.0, 48.0)]
+    for path, score in stability["scores"].items():
+        assert len(score["z"]) == 3 and score["dof"] == 2, path
+        assert all(math.isfinite(z) for z in score["z"])

@@ -118,13 +118,14 @@ class WindowStability(ResultBase):
 
 
 def window_stability(rec: Any, rig: Any, free: Sequence[str],
-                     windows: Sequence[Sequence[float]], **fit_options: Any
-                     ) -> WindowStability:
+                     windows: Sequence[Sequence[float]], *, known: dict[Any, Any] | None = None,
+                     **fit_options: Any) -> WindowStability:
     """Fit ``rig`` (its ``free`` paths) to each of ``windows`` of ``rec`` on its own
     (:func:`~stickslip.identify.speed_driven.identify_speed_driven`, with ``fit_options``:
     ``stick_speed``, ``options``, ``friction_from_torque``, ``fixed``) and score the estimates'
     stability (module docstring). The windows must be disjoint: the z-scores assume
-    independent estimates.
+    independent estimates. ``known`` maps windows (t0, t1) already fitted (with the same
+    model and options) to their fits, which are used instead of fitting again.
 
     Raises
     ------
@@ -136,7 +137,9 @@ def window_stability(rec: Any, rig: Any, free: Sequence[str],
     spans = fit_windows(list(windows))  # checks that they are disjoint
     if len(spans) < 2:
         raise InputError("the stability across windows needs at least two disjoint windows")
-    fits = tuple(identify_speed_driven(rec, rig, list(free), window=w, **fit_options)
+    known = {(float(a), float(b)): f for (a, b), f in (known or {}).items()}
+    fits = tuple(known[w] if w in known else
+                 identify_speed_driven(rec, rig, list(free), window=w, **fit_options)
                  for w in spans)
     paths = list(fits[0].estimates)
     estimates = {p: [float(f.estimates[p]) for f in fits] for p in paths}

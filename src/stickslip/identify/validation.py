@@ -361,8 +361,9 @@ def validate_record(rec: Recording, rig: Any, windows: Sequence[Sequence[float]]
         Stick band [rad/s] (default :func:`default_stick_speed`).
     predict : callable, optional
         The free run of one window (default
-        :func:`~stickslip.identify.speed_driven.predict_window`); another model of the top
-        brings its own.
+        :func:`~stickslip.identify.speed_driven.predict_window` for two inertias,
+        :func:`~stickslip.identify.compliant_top.predict_compliant_window` for three: a
+        compliant top); another model of the top brings its own.
     quiet : bool
         No progress display.
 
@@ -391,7 +392,20 @@ def validate_record(rec: Recording, rig: Any, windows: Sequence[Sequence[float]]
         stick_speed = default_stick_speed(rec, spans)
     elif not (math.isfinite(stick_speed) and stick_speed > 0):
         raise InputError(f"stick speed {stick_speed!r} rad/s must be a positive number")
-    predict = predict or predict_window
+    run_window: Predictor
+    if predict is not None:
+        run_window = predict
+    else:
+        if rig.drive.kind != "speed" or rig.n not in (2, 3):
+            raise InputError(f"rig {rig.name!r}: the windows are predicted for a speed-driven "
+                             "rig of two inertias (top, bit) or three (motor, top, bit: a "
+                             "compliant top); give a predictor for another")
+        if rig.n == 3:
+            from .compliant_top import predict_compliant_window
+
+            run_window = predict_compliant_window
+        else:
+            run_window = predict_window
     records = []
     with Progress(f"predicting {len(spans)} windows", total=len(spans), quiet=quiet,
                   unit="window") as bar:
@@ -401,7 +415,7 @@ def validate_record(rec: Recording, rig: Any, windows: Sequence[Sequence[float]]
             bit = np.asarray(part.omega_l, dtype=float)
             torque = None if part.torque is None else np.asarray(part.torque, dtype=float)
             measured = window_statistics(t, bit, torque, stick_speed=stick_speed)
-            run = predict(rig, rec, span)
+            run = run_window(rig, rec, span)
             predicted = window_statistics(run["t"], run["bit_speed"],
                                           None if torque is None else run["torque"],
                                           stick_speed=stick_speed)
