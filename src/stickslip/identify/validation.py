@@ -324,17 +324,23 @@ def window_errors(result: WindowValidation) -> list[float]:
     return out
 
 
-def wins_and_losses(result: WindowValidation, baseline: WindowValidation
-                    ) -> dict[str, list[list[float]]]:
-    """The windows on which ``result`` predicts better (``wins``) or worse (``losses``) than
-    ``baseline`` by :func:`window_errors`; the two must cover the same windows. Measured
-    against the same yardstick (the baseline's spreads are the measurement's, equal)."""
+def wins_and_losses(result: WindowValidation, baseline: WindowValidation, *,
+                    tie: float = 0.01) -> dict[str, list[list[float]]]:
+    """The validation windows on which ``result`` predicts better (``wins``) or worse
+    (``losses``) than ``baseline`` by :func:`window_errors`, by more than ``tie`` (a
+    difference of at most ``tie`` allowances is neither); the two must cover the same
+    windows, and a window counts only where both mark it ``validation``."""
     if [w["window"] for w in result.windows] != [w["window"] for w in baseline.windows]:
         raise InputError("compare validations of the same windows")
     ours, theirs = window_errors(result), window_errors(baseline)
-    wins = [w["window"] for w, a, b in zip(result.windows, ours, theirs, strict=True) if a < b]
-    losses = [w["window"] for w, a, b in zip(result.windows, ours, theirs, strict=True)
-              if a > b]
+    wins, losses = [], []
+    for w, v, a, b in zip(result.windows, baseline.windows, ours, theirs, strict=True):
+        if w["role"] != "validation" or v["role"] != "validation":
+            continue
+        if a < b - tie:
+            wins.append(w["window"])
+        elif a > b + tie:
+            losses.append(w["window"])
     return {"wins": wins, "losses": losses}
 
 
