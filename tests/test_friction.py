@@ -202,7 +202,7 @@ def test_custom_python_law_runs_every_analysis(nominal):
         custom.to_toml_string()
 
 
-def test_breakaway_stribeck_holds_more_in_stick_than_the_curve_at_zero_plus():
+def test_breakaway_stribeck_holds_more_in_stick_than_the_curve_at_zero_plus(tmp_path):
     """The static level is T_s + breakaway, the slip curve starts at T_s (closed form of the
     law's definition); breakaway = 0 is the Stribeck law; the law reads back from its dict;
     a negative breakaway is refused."""
@@ -226,3 +226,10 @@ def test_breakaway_stribeck_holds_more_in_stick_than_the_curve_at_zero_plus():
     assert friction_law_from_dict(law.to_dict()) == law
     with pytest.raises(ParameterError, match="breakaway"):
         BreakawayStribeckFriction(2.0, 1.0, 3.0, 1.5, 0.1, breakaway=-0.1)
+    from stickslip.rig import Drive, Inertia, Rig, Spring
+
+    rig = Rig("b", (Inertia("top", 1.0), Inertia("bit", 0.1, friction=law)), (Spring(2.0),),
+              Drive("speed"))
+    rig.to_toml(tmp_path / "b.toml")
+    assert Rig.from_toml(tmp_path / "b.toml") == rig
+    assert rig.get("bit.friction.breakaway") == 0.5
