@@ -298,8 +298,8 @@ def main(argv: list[str] | None = None) -> int:
         stability = window_stability(rec, rig, free, STABILITY_WINDOWS,
                                      known={FIT_WINDOW: best}, stick_speed=STICK_SPEED,
                                      options=FitOptions(segment=0.5))
-        say("models on every 4-s window of "
-            f"{SPAN[0]:g}-{SPAN[1]:g} s (error in units of the targets or the spread):")
+        say(f"models on every 4-s window of {SPAN[0]:g}-{SPAN[1]:g} s, scored on those no "
+            "fit used (error in units of the targets or the spread):")
         models, validations = compare_models(rec, fits, winner, args.quiet)
         chosen = min(models, key=lambda n: models[n]["mean_window_error"])
         part = rec.window(*FIT_WINDOW)
