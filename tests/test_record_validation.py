@@ -195,10 +195,9 @@ def test_the_validate_command_names_a_malformed_file(tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def gaussian_twin():
-    """The twin with Gaussian speed noise: the noise the fit's standard errors account for
-    (with the encoders' quantisation instead the estimates stay within 1.5 % of the truth but
-    their standard errors are 3-9 times too small: the quantised top speed is an input the
-    fit takes as exact)."""
+    """The twin with Gaussian speed noise, the noise the fit's standard errors model (with
+    the encoders' speeds instead, one 3-s window measured within 1.5 % of the truth, up to 9
+    standard errors off on the bit's inertia: the common bias of the z-score test below)."""
     return twin_recording(duration=20.0, seed=5, encoder=False)
 
 
