@@ -20,7 +20,6 @@ from stickslip.identify.fit import FitOptions
 from stickslip.identify.speed_driven import STATISTICS, identify_speed_driven
 from stickslip.measurement.recording import Recording
 
-
 #: the example fits eight models (the law comparison, the stability windows, the joint fit,
 #: the loop, breakaway and compliant-top models): 17 min measured on a loaded shared 2-core
 #: machine (the bit-rock fit alone 6-10 min there), beyond the suite's 900-s hang guard; the
