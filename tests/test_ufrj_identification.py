@@ -20,6 +20,12 @@ from stickslip.identify.fit import FitOptions
 from stickslip.identify.speed_driven import STATISTICS, identify_speed_driven
 from stickslip.measurement.recording import Recording
 
+#: the example fits eight models (the law comparison, the stability windows, the joint fit,
+#: the loop, breakaway and compliant-top models): 17 min measured on a loaded shared 2-core
+#: machine (the bit-rock fit alone 6-10 min there), beyond the suite's 900-s hang guard; the
+#: data are not in a clean clone, so CI skips these tests
+pytestmark = pytest.mark.timeout(2400)
+
 
 def _example():
     return load_example("ufrj_identification")
@@ -122,3 +128,38 @@ def test_a_synthetic_twin_is_identified_back_within_its_standard_errors():
     assert uncertain.paths == names
     np.testing.assert_allclose(np.sqrt(np.diag(uncertain.covariance)),
                                [fit.standard_errors[p] for p in names], rtol=1e-12)
+
+
+def test_every_model_is_judged_on_every_window_of_the_record(example_output):
+    """Issue 33: each model predicted on the nine 4-s windows of 20-56 s, with its estimates,
+    standard errors, the windows it wins and loses against the time-series fit and the
+    targets met; the chosen model is the one with the lowest mean window error (measured:
+    the joint fit, 0.88 allowances against 0.95 for the single-window fit)."""
+    models = example_output["models"]
+    assert {"time_series", "joint_time_series", "loop", "compliant_top"} <= set(models)
+    for name, entry in models.items():
+        windows = entry["validation"]["windows"]
+        assert [w["window"][0] for w in windows] == [20.0 + 4 * k for k in range(9)]
+        assert set(entry["estimates"]) == set(entry["standard_errors"])
+        assert set(entry["targets_met"]) == set(STATISTICS)
+        # counted on the five windows no model was fitted on (20-28 s, 44-56 s); ties are
+        # neither (the breakaway law fitted by time series is the Stribeck fit again)
+        judged = len(entry["wins"]) + len(entry["losses"])
+        assert judged == 0 if name == "time_series" else judged <= 5, name
+        assert sum(w["role"] == "validation" for w in windows) == 5
+    chosen = example_output["chosen"]
+    assert models[chosen]["mean_window_error"] == min(
+        m["mean_window_error"] for m in models.values())
+    # the period follows the measured top speed: within 5 % on every validation window,
+    # for the time-series fit (measured: 0.4 % mean)
+    scores = models["time_series"]["validation"]["scores"]
+    assert scores["period"]["within"] == 1.0 and scores["period"]["mean_rel_error"] < 0.05
+
+
+def test_the_window_stability_of_the_estimates_is_reported(example_output):
+    stability = example_output["window_stability"]
+    assert [tuple(w) for w in stability["windows"]] == [(30.0, 34.0), (37.0, 41.0),
+                                                        (44.0, 48.0)]
+    for path, score in stability["scores"].items():
+        assert len(score["z"]) == 3 and score["dof"] == 2, path
+        assert all(math.isfinite(z) for z in score["z"])
