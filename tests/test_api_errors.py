@@ -93,6 +93,8 @@ def _calls() -> dict[str, tuple[Callable[..., Any], tuple[Any, ...], dict[str, A
         "Parameters.replace": (p.replace, (), {"J_u": 0.5}),
         "StribeckFriction": (ss.StribeckFriction, (), law),
         "ExtendedStribeckFriction": (ss.ExtendedStribeckFriction, (), law),
+        "BreakawayStribeckFriction": (ss.BreakawayStribeckFriction, (), {**law,
+                                                                         "breakaway": 0.02}),
         "CoulombFriction": (ss.CoulombFriction, (0.3, 0.2), {}),
         "AsymmetricCoulombViscousFriction": (ss.AsymmetricCoulombViscousFriction,
                                              (0.38, -0.005, 2.4, -0.008), {}),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .._validate import short_repr
+from .._validate import finite_number, short_repr
 from ..errors import InputError
 from ..vocabulary import PAIR_CODES, Pair
 
@@ -38,6 +38,11 @@ class SolverOptions:
     pair: str = "auto"
 
     def __post_init__(self) -> None:
+        # numbers as floats first: an integer beyond the float range (10**400) is no tolerance
+        for name in ("rtol", "atol", "h_max"):
+            value = getattr(self, name)
+            if not (name == "h_max" and value == math.inf):
+                object.__setattr__(self, name, finite_number(f"SolverOptions.{name}", value))
         if not (isinstance(self.rtol, (int, float)) and 1e-15 <= self.rtol < 1):
             raise InputError(f"rtol = {self.rtol!r} must lie in [1e-15, 1)")
         if not (isinstance(self.atol, (int, float)) and 0 < self.atol < math.inf):
