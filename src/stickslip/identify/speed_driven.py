@@ -19,6 +19,7 @@ Units: SI with radians (speeds rad/s, torque N m, force N).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -165,6 +166,18 @@ def window_statistics(t: NDArray[np.float64], bit_speed: NDArray[np.float64],
     out["torque_peak"] = float(np.mean(peaks)) if peaks else math.nan
     out["torque_trough"] = float(np.mean(troughs)) if troughs else math.nan
     return out
+
+
+def window_rows(windows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The summary's table of windows: a header, then per window its span, role and every
+    statistic of :data:`STATISTICS` as measured / predicted."""
+    lines = ["  window           role        " + "".join(f"{k:>22}" for k in STATISTICS)]
+    for w in windows:
+        t0, t1 = w["window"]
+        cells = "".join(f"{w['measured'][k]:>10.4g} /{w['predicted'][k]:>10.4g}"
+                        for k in STATISTICS)
+        lines.append(f"  [{t0:g}, {t1:g}] s  {w['role']:<11} {cells}")
+    return lines
 
 
 def predict_window(rig: Any, rec: Recording, window: tuple[float, float]
@@ -412,12 +425,7 @@ class SpeedDrivenFit(ResultBase):
         for path, value in self.estimates.items():
             lines.append(f"  {path:<24} = {value:12.6g} +/- {self.standard_errors[path]:.2g} "
                          f"{self.rig.unit(path)}")
-        lines.append("  window           role        " + "".join(f"{k:>22}" for k in STATISTICS))
-        for w in self.windows:
-            t0, t1 = w["window"]
-            cells = "".join(f"{w['measured'][k]:>10.4g} /{w['predicted'][k]:>10.4g}"
-                            for k in STATISTICS)
-            lines.append(f"  [{t0:g}, {t1:g}] s  {w['role']:<11} {cells}")
+        lines += window_rows(self.windows)
         lines.append("  (measured / predicted; period, stick time [s], speeds [rad/s], torque "
                      "[N m]); free-run fit of the bit speed: " + ", ".join(
                          f"{w['fit_percent']:.1f} %" for w in self.windows))

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from .._result import ResultBase
 from ..errors import InputError
 from ..measurement.recording import Recording
-from .speed_driven import STATISTICS
+from .speed_driven import STATISTICS, window_rows
 
 #: relative targets per statistic (issue 33): period and bit speeds within 5 %, stick time
 #: per cycle and torque peak and trough within 10 % of the measured value (or within the
@@ -215,13 +215,7 @@ class WindowValidation(ResultBase):
                          f"{s['mean_abs_error']:>11.3g}{100 * s['mean_rel_error']:>8.1f}%"
                          f"{s['bias']:>+10.3g}{100 * TARGETS[key]:>7.0f}%"
                          f"{100 * s['within']:>7.0f}%  {'yes' if s['met'] else 'no'}")
-        lines.append("  window            role        " + "".join(f"{k:>22}" for k in
-                                                                   STATISTICS))
-        for w in self.windows:
-            t0, t1 = w["window"]
-            cells = "".join(f"{w['measured'][k]:>10.4g} /{w['predicted'][k]:>10.4g}"
-                            for k in STATISTICS)
-            lines.append(f"  [{t0:g}, {t1:g}] s  {w['role']:<11}{cells}")
+        lines += window_rows(self.windows)
         lines.append("  (measured / predicted; period, stick time [s], speeds [rad/s], torque "
                      "[N m]; spread: the measurement's robust window-to-window std)")
         return "\n".join(lines)
