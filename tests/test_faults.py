@@ -141,7 +141,12 @@ def check_interrupted(name: str, argv: list[str], outputs: list[str], delay: flo
     context = f"{name}: {signal.Signals(signum).name} after {delay:.2f} s: exit {code}: {err}"
     assert "Traceback" not in err, context
     left = leftovers(folder, inputs)
-    if code == 0:  # it finished first: everything is there, no temporary file
+    # it finished first: everything is there, no temporary file. (A signal in the last
+    # moments of the interpreter's teardown, after CPython's signal module has restored the
+    # default handlers, ends a finished command by the signal: -signum, its outputs in
+    # place. Seen once on a fresh CI machine; the command had completed.)
+    if code == 0 or (code == -signum and left and all((folder / out).exists()
+                                                      for out in outputs)):
         assert all(not Path(p).name.startswith(".") for p in left), context
         assert all((folder / out).exists() for out in outputs), context
         return "finished"
